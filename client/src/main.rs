@@ -1,0 +1,3 @@
+//! lfd-client: streams DMP-generated joint setpoints to lfdd and applies goal updates.
+
+fn main() {}

@@ -1,0 +1,1 @@
+//! Typed TOML configuration for every lfd process: raw serde structs, validation with key paths, embedded defaults.

@@ -1,0 +1,3 @@
+//! lfdd: the hard 1 kHz CMAC-BLF torque loop over iceoryx2.
+
+fn main() {}
