@@ -1,0 +1,1 @@
+//! In-process closed loop on a simulated clock: CMAC-BLF controller, plant simulation and setpoint generators.
