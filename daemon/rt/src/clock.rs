@@ -1,0 +1,132 @@
+//! The loop clock: absolute deadlines on CLOCK_MONOTONIC.
+
+use std::hint::spin_loop;
+
+/// How a loop waits for its next deadline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitStrategy {
+    /// Absolute `clock_nanosleep` only: cheapest, wake-up error as the kernel gives it.
+    Sleep,
+    /// Sleep until `spin_window_ns` before the deadline, then spin: µs wake-up error for a
+    /// fraction of a core.
+    Hybrid {
+        /// How long before the deadline the thread wakes to spin.
+        spin_window_ns: u64,
+    },
+    /// Spin all the time: one core fully used, the smallest error.
+    Spin,
+}
+
+impl WaitStrategy {
+    /// The name used in config files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WaitStrategy::Sleep => "sleep",
+            WaitStrategy::Hybrid { .. } => "hybrid",
+            WaitStrategy::Spin => "spin",
+        }
+    }
+}
+
+/// Nanoseconds on CLOCK_MONOTONIC (the clock every lfd timestamp uses).
+#[inline]
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleeps until the absolute CLOCK_MONOTONIC time `deadline_ns`, resuming after signals.
+#[inline]
+pub fn sleep_until_ns(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    loop {
+        // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with
+        // TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
+        };
+        // EINTR: a signal (SIGTERM) arrived; the caller checks its stop flag after the tick.
+        if rc != libc::EINTR {
+            return;
+        }
+    }
+}
+
+/// Waits until `deadline_ns` with `strategy` and returns the time it woke.
+#[inline]
+pub fn wait_until(strategy: WaitStrategy, deadline_ns: u64) -> u64 {
+    match strategy {
+        WaitStrategy::Sleep => sleep_until_ns(deadline_ns),
+        WaitStrategy::Hybrid { spin_window_ns } => {
+            let wake = deadline_ns.saturating_sub(spin_window_ns);
+            if monotonic_ns() < wake {
+                sleep_until_ns(wake);
+            }
+            spin_until(deadline_ns);
+        }
+        WaitStrategy::Spin => spin_until(deadline_ns),
+    }
+    monotonic_ns()
+}
+
+#[inline]
+fn spin_until(deadline_ns: u64) {
+    while monotonic_ns() < deadline_ns {
+        spin_loop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn monotonic_never_goes_back() {
+        let mut last = monotonic_ns();
+        for _ in 0..10_000 {
+            let now = monotonic_ns();
+            assert!(now >= last);
+            last = now;
+        }
+    }
+
+    #[test]
+    fn every_strategy_wakes_at_or_after_the_deadline() {
+        for s in [
+            WaitStrategy::Sleep,
+            WaitStrategy::Hybrid {
+                spin_window_ns: 200_000,
+            },
+            WaitStrategy::Spin,
+        ] {
+            let deadline = monotonic_ns() + 2_000_000;
+            let woke = wait_until(s, deadline);
+            assert!(
+                woke >= deadline,
+                "{} woke {} ns early",
+                s.name(),
+                deadline - woke
+            );
+        }
+    }
+
+    #[test]
+    fn past_deadline_returns_at_once() {
+        let now = monotonic_ns();
+        let woke = wait_until(WaitStrategy::Sleep, now.saturating_sub(1_000_000));
+        assert!(woke >= now);
+    }
+}

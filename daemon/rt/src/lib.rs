@@ -1,0 +1,21 @@
+//! Real-time plumbing shared by `lfdd` and `lfd-plant`.
+//!
+//! * [`clock`]: CLOCK_MONOTONIC in nanoseconds and waiting for an absolute deadline by
+//!   `clock_nanosleep(TIMER_ABSTIME)`, optionally spinning the last microseconds — never
+//!   relative sleeps, never an event loop as the clock (DESIGN.md's timing model).
+//! * [`setup`]: mlockall, SCHED_FIFO and CPU pinning before arming, each applied when
+//!   permitted and reported as a warning when not.
+//! * [`latency`]: fixed-bound hdrhistograms that never resize, their summaries and the
+//!   HdrHistogram percentile-distribution (`.hgrm`) text format.
+//! * [`signals`]: SIGTERM/SIGINT turned into a flag the loops poll.
+//! * [`notify`]: the systemd notification protocol (`READY=1`, `WATCHDOG=1`, `STATUS=`).
+
+pub mod clock;
+pub mod latency;
+pub mod notify;
+pub mod setup;
+pub mod signals;
+
+pub use clock::{WaitStrategy, monotonic_ns, wait_until};
+pub use latency::{LatencyHistogram, LatencySummary};
+pub use setup::{RealtimeSetup, SetupReport};
