@@ -1,1 +1,12 @@
 //! Motion model: DMPs (eq. 1-6) learned from several demonstrations by GMM/GMR (eq. 7-12) and FGMM with its regression (eq. 13-21), and inverse kinematics; no IPC.
+//!
+//! * [`dmp`]: the DMP of eq. 1–6 ([`Dmp`], [`CartesianDmp`]) with online stepping.
+//! * [`prng`]: the deterministic generator used for initialization and synthesis.
+
+pub mod demo;
+pub mod dmp;
+pub mod error;
+pub mod prng;
+
+pub use dmp::{AxisState, CartesianDmp, CartesianState, Dmp, DmpParams};
+pub use error::MotionError;
