@@ -1,0 +1,2 @@
+//! Criterion benches of the per-tick model functions (placeholder filled below).
+fn main() {}

@@ -1,0 +1,209 @@
+//! Minimal 6D spatial algebra (Featherstone, "Rigid Body Dynamics Algorithms", ch. 2) on
+//! fixed-size 3-vectors: motion vectors (ω, v), force vectors (n, f), rigid-body inertias
+//! and the parent→child coordinate transform of one joint. Everything is `Copy` and lives
+//! on the stack, so the algorithms built on it never allocate.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Spatial motion vector: angular part `w`, linear part `v` (velocity of the frame origin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Motion {
+    pub w: Vector3<f64>,
+    pub v: Vector3<f64>,
+}
+
+/// Spatial force vector: moment `n` about the frame origin, force `f`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Force {
+    pub n: Vector3<f64>,
+    pub f: Vector3<f64>,
+}
+
+impl Motion {
+    pub const ZERO: Self = Self {
+        w: Vector3::new(0.0, 0.0, 0.0),
+        v: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Motion cross product `self ×m other` (derivative of `other` moving with `self`).
+    #[inline(always)]
+    pub fn cross_motion(&self, other: &Motion) -> Motion {
+        Motion {
+            w: self.w.cross(&other.w),
+            v: self.w.cross(&other.v) + self.v.cross(&other.w),
+        }
+    }
+
+    /// Force cross product `self ×* f`.
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            n: self.w.cross(&f.n) + self.v.cross(&f.f),
+            f: self.w.cross(&f.f),
+        }
+    }
+
+    /// `self * s`.
+    #[inline(always)]
+    pub fn scale(&self, s: f64) -> Motion {
+        Motion {
+            w: self.w * s,
+            v: self.v * s,
+        }
+    }
+
+    /// Power pairing `self · f`.
+    #[inline(always)]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w.dot(&f.n) + self.v.dot(&f.f)
+    }
+}
+
+impl core::ops::Add for Motion {
+    type Output = Motion;
+    #[inline(always)]
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            w: self.w + o.w,
+            v: self.v + o.v,
+        }
+    }
+}
+
+impl Force {
+    pub const ZERO: Self = Self {
+        n: Vector3::new(0.0, 0.0, 0.0),
+        f: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+impl core::ops::Add for Force {
+    type Output = Force;
+    #[inline(always)]
+    fn add(self, o: Force) -> Force {
+        Force {
+            n: self.n + o.n,
+            f: self.f + o.f,
+        }
+    }
+}
+
+impl core::ops::AddAssign for Force {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Force) {
+        self.n += o.n;
+        self.f += o.f;
+    }
+}
+
+/// Rigid-body inertia about a frame's origin, in that frame's axes: mass `m`, first moment
+/// `h = m·c` (c = centre of mass) and rotational inertia `i_o` about the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RigidInertia {
+    pub m: f64,
+    pub h: Vector3<f64>,
+    pub i_o: Matrix3<f64>,
+}
+
+impl RigidInertia {
+    pub const ZERO: Self = Self {
+        m: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        i_o: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass, centre of mass and inertia about the centre of mass (parallel-axis theorem).
+    pub fn from_com(m: f64, com: &Vector3<f64>, i_com: &Matrix3<f64>) -> Self {
+        let cx = com.cross_matrix();
+        Self {
+            m,
+            h: com * m,
+            i_o: i_com - cx * cx * m,
+        }
+    }
+
+    /// Centre of mass (origin when massless).
+    pub fn com(&self) -> Vector3<f64> {
+        if self.m > 0.0 {
+            self.h / self.m
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// Rotational inertia about the centre of mass.
+    pub fn inertia_about_com(&self) -> Matrix3<f64> {
+        let c = self.com();
+        let cx = c.cross_matrix();
+        self.i_o + cx * cx * self.m
+    }
+
+    /// `I · m` for a motion vector: the momentum (or the force for an acceleration).
+    #[inline(always)]
+    pub fn apply(&self, mv: &Motion) -> Force {
+        Force {
+            n: self.i_o * mv.w + self.h.cross(&mv.v),
+            f: mv.v * self.m + mv.w.cross(&self.h),
+        }
+    }
+
+    /// Re-expresses an inertia given in a child frame in its parent frame, where the child
+    /// frame has orientation `e` and origin `r` (parent coordinates).
+    #[inline(always)]
+    pub fn expressed_in_parent(&self, e: &Matrix3<f64>, r: &Vector3<f64>) -> RigidInertia {
+        let h_rot = e * self.h;
+        let i_rot = e * self.i_o * e.transpose();
+        let rx = r.cross_matrix();
+        let hx = h_rot.cross_matrix();
+        // I_new = I' − ([r]×[h']× + [h']×[r]× + m[r]×[r]×), h_new = h' + m r.
+        let i_o = i_rot - (rx * hx + hx * rx + rx * rx * self.m);
+        RigidInertia {
+            m: self.m,
+            h: h_rot + r * self.m,
+            i_o,
+        }
+    }
+}
+
+impl core::ops::AddAssign for RigidInertia {
+    #[inline(always)]
+    fn add_assign(&mut self, o: RigidInertia) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i_o += o.i_o;
+    }
+}
+
+/// Coordinate transform of one joint at its current value: the child frame has orientation
+/// `e` and origin `r` expressed in the parent frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Xform {
+    pub e: Matrix3<f64>,
+    pub r: Vector3<f64>,
+}
+
+impl Xform {
+    pub const IDENTITY: Self = Self {
+        e: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        r: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Motion vector in parent coordinates → child coordinates.
+    #[inline(always)]
+    pub fn motion_to_child(&self, m: &Motion) -> Motion {
+        Motion {
+            w: self.e.tr_mul(&m.w),
+            v: self.e.tr_mul(&(m.v + m.w.cross(&self.r))),
+        }
+    }
+
+    /// Force vector in child coordinates → parent coordinates.
+    #[inline(always)]
+    pub fn force_to_parent(&self, f: &Force) -> Force {
+        let fp = self.e * f.f;
+        Force {
+            n: self.e * f.n + self.r.cross(&fp),
+            f: fp,
+        }
+    }
+}
