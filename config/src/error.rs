@@ -1,0 +1,117 @@
+//! The one error type of configuration loading: every variant names the file and the key.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Why a configuration could not be loaded. Every variant names where the problem is.
+#[derive(Debug)]
+pub enum ConfigError {
+    /// The file could not be read.
+    Io {
+        /// The file asked for.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML, or a key has the wrong type or is unknown.
+    Parse {
+        /// The file (or `<embedded defaults>`).
+        file: String,
+        /// Dotted key path, e.g. `daemon.rate_hz` (empty for a syntax error at top level).
+        key: String,
+        /// Line and column, 1-based, where known.
+        line_col: Option<(usize, usize)>,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key parsed but its value is outside what the system accepts.
+    Invalid {
+        /// The file (or `<embedded defaults>`).
+        file: String,
+        /// Dotted key path, e.g. `controller.k_b_rad[4]`.
+        key: String,
+        /// The value found, as written.
+        value: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+    /// The robot description named by `robot.urdf` could not be turned into an arm model.
+    Model {
+        /// The file (or `<embedded defaults>`) that configured the robot.
+        file: String,
+        /// The model library's error.
+        source: lfd_model::ModelError,
+    },
+}
+
+impl ConfigError {
+    pub(crate) fn invalid(
+        file: &str,
+        key: impl Into<String>,
+        value: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        ConfigError::Invalid {
+            file: file.to_owned(),
+            key: key.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// The dotted key path the error is about, if it is about one key.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ConfigError::Parse { key, .. } | ConfigError::Invalid { key, .. } => Some(key),
+            ConfigError::Io { .. } | ConfigError::Model { .. } => None,
+        }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Io { path, source } => {
+                write!(f, "cannot read config file {}: {source}", path.display())
+            }
+            ConfigError::Parse {
+                file,
+                key,
+                line_col,
+                message,
+            } => {
+                write!(f, "{file}")?;
+                if let Some((line, col)) = line_col {
+                    write!(f, ":{line}:{col}")?;
+                }
+                if key.is_empty() {
+                    write!(f, ": {message}")
+                } else {
+                    write!(f, ": key `{key}`: {message}")
+                }
+            }
+            ConfigError::Invalid {
+                file,
+                key,
+                value,
+                allowed,
+            } => write!(
+                f,
+                "{file}: key `{key}`: invalid value {value}; allowed: {allowed}"
+            ),
+            ConfigError::Model { file, source } => {
+                write!(f, "{file}: key `robot`: {source}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ConfigError::Io { source, .. } => Some(source),
+            ConfigError::Model { source, .. } => Some(source),
+            ConfigError::Parse { .. } | ConfigError::Invalid { .. } => None,
+        }
+    }
+}

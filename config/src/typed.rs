@@ -1,0 +1,459 @@
+//! Validated configuration: typed values with units, defaults filled in.
+
+use std::path::{Path, PathBuf};
+
+use crate::raw::{RawConfig, RawRealtime, RawWait};
+use crate::{BAXTER_URDF, ConfigError, EMBEDDED};
+pub use lfd_rt::{RealtimeSetup, WaitStrategy};
+
+/// Everything any lfd process is configured with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// Where it came from, for messages.
+    pub source: String,
+    /// `[robot]`: which URDF and which arm.
+    pub robot: RobotConfig,
+    /// `[timing]`: the loop rate and how daemon and plant are coupled.
+    pub timing: TimingConfig,
+    /// `[daemon]`: lfdd's loop, supervision and state directory.
+    pub daemon: DaemonConfig,
+    /// `[plant_process]`: the lfd-plant process's own waiting and timeouts.
+    pub plant_process: PlantProcessConfig,
+    /// `[client]`: lfd-client's streaming.
+    pub client: ClientConfig,
+}
+
+/// Where the robot description comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UrdfSource {
+    /// The Baxter URDF shipped with (and embedded in) the project: `urdf = "builtin:baxter"`.
+    BuiltinBaxter,
+    /// A URDF file on disk.
+    File(PathBuf),
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotConfig {
+    /// The URDF.
+    pub urdf: UrdfSource,
+    /// The moving joints, root to tip.
+    pub joints: Vec<String>,
+    /// The frame whose pose is the end-effector pose.
+    pub end_frame: String,
+    /// Values at which other joints are locked (others not listed: 0).
+    pub locked_joints_rad: Vec<(String, f64)>,
+    /// Gravity in the URDF root frame.
+    pub gravity_mps2: [f64; 3],
+    /// Effort limits replacing the URDF's, by joint name. Baxter's URDF gives s1 50 N·m but
+    /// gravity alone needs ~57 N·m there; Rethink's own description uses 100 N·m.
+    pub effort_limit_overrides_nm: Vec<(String, f64)>,
+}
+
+impl RobotConfig {
+    /// The arm description for the model library.
+    pub fn arm_spec(&self) -> lfd_model::ArmSpec {
+        lfd_model::ArmSpec {
+            joints: self.joints.clone(),
+            end_frame: self.end_frame.clone(),
+            locked_joints: self.locked_joints_rad.clone(),
+            gravity_mps2: self.gravity_mps2.into(),
+        }
+    }
+
+    /// Loads the URDF and builds the 7-joint arm model, effort overrides applied.
+    pub fn load_model(&self, file: &str) -> Result<lfd_model::BaxterArm, ConfigError> {
+        let spec = self.arm_spec();
+        let model_err = |source| ConfigError::Model {
+            file: file.to_owned(),
+            source,
+        };
+        let mut model = match &self.urdf {
+            UrdfSource::BuiltinBaxter => {
+                lfd_model::BaxterArm::from_urdf_str(BAXTER_URDF, &spec, "builtin:baxter")
+            }
+            UrdfSource::File(p) => lfd_model::BaxterArm::from_urdf_file(p, &spec),
+        }
+        .map_err(model_err)?;
+        for (name, effort) in &self.effort_limit_overrides_nm {
+            model.set_effort_limit(name, *effort).map_err(model_err)?;
+        }
+        Ok(model)
+    }
+}
+
+/// How daemon and plant advance together.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coupling {
+    /// The plant integrates exactly one period per command (deterministic).
+    Lockstep,
+    /// The plant runs on its own clock with a zero-order hold on the last command.
+    FreeRunning,
+}
+
+/// `[timing]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimingConfig {
+    /// Loop rate.
+    pub rate_hz: u32,
+    /// `1e9 / rate_hz`.
+    pub period_ns: u64,
+    /// Daemon ↔ plant coupling.
+    pub coupling: Coupling,
+}
+
+/// `[daemon]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DaemonConfig {
+    /// How the tick waits for its deadline.
+    pub wait: WaitStrategy,
+    /// Scheduling set-up.
+    pub realtime: RealtimeSetup,
+    /// Where final histograms and counters go; `None`: `$STATE_DIRECTORY`, else `./lfd-state`.
+    pub state_dir: Option<PathBuf>,
+    /// No fresh plant state for this long → fault `plant_lost`.
+    pub plant_timeout_ns: u64,
+    /// How long a tick polls for the plant's answer before counting it late.
+    pub plant_wait_ns: u64,
+    /// No setpoint due for this long while tracking → hold, `setpoint_lost`.
+    pub setpoint_timeout_ns: u64,
+    /// Setpoints buffered ahead (preallocated ring).
+    pub setpoint_buffer: usize,
+    /// Deceleration used to bring the hold target to rest.
+    pub hold_decel_rad_s2: f64,
+    /// Consecutive overruns that fault the loop.
+    pub overrun_fault_streak: u32,
+    /// Status publication rate.
+    pub status_rate_hz: f64,
+    /// Leave SafeStop by itself once the cause has been gone for a second.
+    pub auto_reset: bool,
+}
+
+/// `[plant_process]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantProcessConfig {
+    /// How the plant waits for the next command (lockstep) or deadline (free-running).
+    pub wait: WaitStrategy,
+    /// Scheduling set-up.
+    pub realtime: RealtimeSetup,
+    /// No command for this long → brake and flag it.
+    pub command_timeout_ns: u64,
+}
+
+/// `[client]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClientConfig {
+    /// Learned model file; `None`: learn FGMM(2) from the shipped demonstrations at start.
+    pub model: Option<PathBuf>,
+    /// How many ticks ahead setpoints are streamed.
+    pub lead_ticks: u32,
+    /// Motion duration scale τ_s (eq. 1–2).
+    pub tau_s: f64,
+    /// Fixed gripper orientation (the paper keeps [−π, 0, 0]).
+    pub orientation_rpy_rad: [f64; 3],
+    /// End-frame distance to the goal counted as arrival.
+    pub arrival_tolerance_m: f64,
+}
+
+/// Turns the raw file into typed values, filling defaults and checking ranges.
+pub(crate) fn validate(raw: RawConfig, file: &str, base: &Path) -> Result<Config, ConfigError> {
+    let v = Validator { file, base };
+    Ok(Config {
+        source: file.to_owned(),
+        robot: v.robot(raw.robot.unwrap_or_default())?,
+        timing: v.timing(raw.timing.unwrap_or_default())?,
+        daemon: v.daemon(raw.daemon.unwrap_or_default())?,
+        plant_process: v.plant_process(raw.plant_process.unwrap_or_default())?,
+        client: v.client(raw.client.unwrap_or_default())?,
+    })
+}
+
+struct Validator<'a> {
+    file: &'a str,
+    base: &'a Path,
+}
+
+const BAXTER_LEFT: [&str; 7] = [
+    "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2",
+];
+
+impl Validator<'_> {
+    fn err(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> ConfigError {
+        ConfigError::invalid(self.file, key, value, allowed)
+    }
+
+    fn path(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() || self.file == EMBEDDED {
+            p.to_owned()
+        } else {
+            self.base.join(p)
+        }
+    }
+
+    fn finite_in(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, &format!("a finite number in [{lo}, {hi}]")))
+        }
+    }
+
+    fn ms_to_ns(&self, key: &str, ms: f64, lo_ms: f64, hi_ms: f64) -> Result<u64, ConfigError> {
+        Ok((self.finite_in(key, ms, lo_ms, hi_ms)? * 1e6).round() as u64)
+    }
+
+    fn robot(&self, r: crate::raw::RawRobot) -> Result<RobotConfig, ConfigError> {
+        let urdf = match r.urdf.as_deref() {
+            None | Some("builtin:baxter") => UrdfSource::BuiltinBaxter,
+            Some("") => return Err(self.err("robot.urdf", "\"\"", "\"builtin:baxter\" or a path")),
+            Some(p) => UrdfSource::File(self.path(p)),
+        };
+        let side = r.arm.as_deref().unwrap_or("left");
+        let prefix = match side {
+            "left" | "right" => side,
+            other => {
+                return Err(self.err("robot.arm", format!("{other:?}"), "\"left\" or \"right\""));
+            }
+        };
+        let joints = match r.joints {
+            Some(j) => {
+                if j.len() != 7 {
+                    return Err(self.err(
+                        "robot.joints",
+                        format!("{} names", j.len()),
+                        "exactly 7 joint names, root to tip",
+                    ));
+                }
+                j
+            }
+            None => BAXTER_LEFT
+                .iter()
+                .map(|j| j.replacen("left", prefix, 1))
+                .collect(),
+        };
+        let end_frame = r.end_frame.unwrap_or_else(|| format!("{prefix}_gripper"));
+        let locked_joints_rad = r
+            .locked_joints_rad
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(k, v)| {
+                let key = format!("robot.locked_joints_rad.{k}");
+                self.finite_in(&key, v, -1e3, 1e3).map(|v| (k, v))
+            })
+            .collect::<Result<_, _>>()?;
+        let gravity_mps2 = r.gravity_mps2.unwrap_or([0.0, 0.0, -9.81]);
+        for (i, g) in gravity_mps2.iter().enumerate() {
+            self.finite_in(&format!("robot.gravity_mps2[{i}]"), *g, -100.0, 100.0)?;
+        }
+        let overrides = r
+            .effort_limit_overrides_nm
+            .unwrap_or_else(|| [(format!("{prefix}_s1"), 100.0)].into_iter().collect());
+        let effort_limit_overrides_nm = overrides
+            .into_iter()
+            .map(|(k, v)| {
+                let key = format!("robot.effort_limit_overrides_nm.{k}");
+                if v.is_finite() && v > 0.0 && v <= 1e4 {
+                    Ok((k, v))
+                } else {
+                    Err(self.err(&key, v, "a finite torque in (0, 10000] N·m"))
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(RobotConfig {
+            urdf,
+            joints,
+            end_frame,
+            locked_joints_rad,
+            gravity_mps2,
+            effort_limit_overrides_nm,
+        })
+    }
+
+    fn timing(&self, t: crate::raw::RawTiming) -> Result<TimingConfig, ConfigError> {
+        let rate_hz = t.rate_hz.unwrap_or(1000);
+        if !(100..=10_000).contains(&rate_hz) {
+            return Err(self.err("timing.rate_hz", rate_hz, "an integer in [100, 10000]"));
+        }
+        let coupling = match t.coupling.as_deref().unwrap_or("lockstep") {
+            "lockstep" => Coupling::Lockstep,
+            "free_running" => Coupling::FreeRunning,
+            other => {
+                return Err(self.err(
+                    "timing.coupling",
+                    format!("{other:?}"),
+                    "\"lockstep\" or \"free_running\"",
+                ));
+            }
+        };
+        Ok(TimingConfig {
+            rate_hz,
+            period_ns: 1_000_000_000 / u64::from(rate_hz),
+            coupling,
+        })
+    }
+
+    fn wait(
+        &self,
+        section: &str,
+        w: Option<RawWait>,
+        default: &str,
+    ) -> Result<WaitStrategy, ConfigError> {
+        let w = w.unwrap_or_default();
+        let window_us = w.spin_window_us.unwrap_or(100);
+        if window_us > 900 {
+            return Err(self.err(
+                &format!("{section}.wait.spin_window_us"),
+                window_us,
+                "an integer in [0, 900] µs",
+            ));
+        }
+        match w.strategy.as_deref().unwrap_or(default) {
+            "sleep" => Ok(WaitStrategy::Sleep),
+            "hybrid" => Ok(WaitStrategy::Hybrid {
+                spin_window_ns: u64::from(window_us) * 1000,
+            }),
+            "spin" => Ok(WaitStrategy::Spin),
+            other => Err(self.err(
+                &format!("{section}.wait.strategy"),
+                format!("{other:?}"),
+                "\"sleep\", \"hybrid\" or \"spin\"",
+            )),
+        }
+    }
+
+    fn realtime(
+        &self,
+        section: &str,
+        r: Option<RawRealtime>,
+        default_cpu: Option<usize>,
+    ) -> Result<RealtimeSetup, ConfigError> {
+        let r = r.unwrap_or_default();
+        let cpu = match r.cpu {
+            None => default_cpu,
+            Some(c) if c < 0 => None,
+            Some(c) if c < 1024 => Some(c as usize),
+            Some(c) => {
+                return Err(self.err(
+                    &format!("{section}.realtime.cpu"),
+                    c,
+                    "a CPU index in [0, 1023], or -1 for none",
+                ));
+            }
+        };
+        let priority = match r.priority {
+            None => Some(80),
+            Some(0) => None,
+            Some(p @ 1..=99) => Some(p as i32),
+            Some(p) => {
+                return Err(self.err(
+                    &format!("{section}.realtime.priority"),
+                    p,
+                    "0 (no SCHED_FIFO) or 1–99",
+                ));
+            }
+        };
+        Ok(RealtimeSetup {
+            cpu,
+            priority,
+            lock_memory: r.lock_memory.unwrap_or(true),
+        })
+    }
+
+    fn daemon(&self, d: crate::raw::RawDaemon) -> Result<DaemonConfig, ConfigError> {
+        let setpoint_buffer = d.setpoint_buffer.unwrap_or(64);
+        if !(4..=4096).contains(&setpoint_buffer) {
+            return Err(self.err(
+                "daemon.setpoint_buffer",
+                setpoint_buffer,
+                "an integer in [4, 4096]",
+            ));
+        }
+        let overrun_fault_streak = d.overrun_fault_streak.unwrap_or(20);
+        if overrun_fault_streak == 0 {
+            return Err(self.err("daemon.overrun_fault_streak", 0, "an integer ≥ 1"));
+        }
+        let plant_wait_us = d.plant_wait_us.unwrap_or(500);
+        if plant_wait_us > 900 {
+            return Err(self.err(
+                "daemon.plant_wait_us",
+                plant_wait_us,
+                "an integer in [0, 900] µs",
+            ));
+        }
+        Ok(DaemonConfig {
+            wait: self.wait("daemon", d.wait, "hybrid")?,
+            realtime: self.realtime("daemon", d.realtime, Some(1))?,
+            state_dir: d.state_dir.as_deref().map(|p| self.path(p)),
+            plant_timeout_ns: self.ms_to_ns(
+                "daemon.plant_timeout_ms",
+                d.plant_timeout_ms.unwrap_or(10.0),
+                1.0,
+                1000.0,
+            )?,
+            plant_wait_ns: u64::from(plant_wait_us) * 1000,
+            setpoint_timeout_ns: self.ms_to_ns(
+                "daemon.setpoint_timeout_ms",
+                d.setpoint_timeout_ms.unwrap_or(20.0),
+                2.0,
+                1000.0,
+            )?,
+            setpoint_buffer: setpoint_buffer as usize,
+            hold_decel_rad_s2: self.finite_in(
+                "daemon.hold_decel_rad_s2",
+                d.hold_decel_rad_s2.unwrap_or(4.0),
+                0.1,
+                100.0,
+            )?,
+            overrun_fault_streak,
+            status_rate_hz: self.finite_in(
+                "daemon.status_rate_hz",
+                d.status_rate_hz.unwrap_or(10.0),
+                0.5,
+                100.0,
+            )?,
+            auto_reset: d.auto_reset.unwrap_or(false),
+        })
+    }
+
+    fn plant_process(
+        &self,
+        p: crate::raw::RawPlantProcess,
+    ) -> Result<PlantProcessConfig, ConfigError> {
+        Ok(PlantProcessConfig {
+            wait: self.wait("plant_process", p.wait, "spin")?,
+            realtime: self.realtime("plant_process", p.realtime, Some(0))?,
+            command_timeout_ns: self.ms_to_ns(
+                "plant_process.command_timeout_ms",
+                p.command_timeout_ms.unwrap_or(20.0),
+                2.0,
+                1000.0,
+            )?,
+        })
+    }
+
+    fn client(&self, c: crate::raw::RawClient) -> Result<ClientConfig, ConfigError> {
+        let lead_ticks = c.lead_ticks.unwrap_or(5);
+        if !(1..=1000).contains(&lead_ticks) {
+            return Err(self.err("client.lead_ticks", lead_ticks, "an integer in [1, 1000]"));
+        }
+        let orientation_rpy_rad =
+            c.orientation_rpy_rad
+                .unwrap_or([-std::f64::consts::PI, 0.0, 0.0]);
+        for (i, a) in orientation_rpy_rad.iter().enumerate() {
+            self.finite_in(&format!("client.orientation_rpy_rad[{i}]"), *a, -7.0, 7.0)?;
+        }
+        Ok(ClientConfig {
+            model: c.model.as_deref().map(|p| self.path(p)),
+            lead_ticks,
+            tau_s: self.finite_in("client.tau_s", c.tau_s.unwrap_or(1.0), 0.05, 100.0)?,
+            orientation_rpy_rad,
+            arrival_tolerance_m: self.finite_in(
+                "client.arrival_tolerance_m",
+                c.arrival_tolerance_m.unwrap_or(0.001),
+                1e-5,
+                0.1,
+            )?,
+        })
+    }
+}

@@ -1,0 +1,108 @@
+//! Config loading: defaults, key paths in errors, ranges.
+
+use std::path::Path;
+
+use lfd_config::{Config, ConfigError, Coupling, EMBEDDED, UrdfSource, WaitStrategy};
+
+fn parse(text: &str) -> Result<Config, ConfigError> {
+    Config::from_toml_str(text, "test.toml", Path::new("/etc/lfd"))
+}
+
+#[test]
+fn embedded_preset_equals_an_empty_file() {
+    let empty = Config::from_toml_str("", EMBEDDED, Path::new("")).unwrap();
+    assert_eq!(Config::default(), empty);
+    assert_eq!(empty.timing.rate_hz, 1000);
+    assert_eq!(empty.timing.period_ns, 1_000_000);
+    assert_eq!(empty.timing.coupling, Coupling::Lockstep);
+    assert_eq!(empty.robot.urdf, UrdfSource::BuiltinBaxter);
+    assert_eq!(empty.robot.joints[1], "left_s1");
+    assert_eq!(empty.robot.end_frame, "left_gripper");
+    assert_eq!(
+        empty.daemon.wait,
+        WaitStrategy::Hybrid {
+            spin_window_ns: 100_000
+        }
+    );
+}
+
+#[test]
+fn unknown_key_names_its_path() {
+    let e = parse("[daemon]\nrate = 5\n").unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("test.toml"), "{msg}");
+    assert!(msg.contains("rate"), "{msg}");
+    assert!(matches!(e, ConfigError::Parse { .. }), "{e:?}");
+}
+
+#[test]
+fn wrong_type_names_its_path() {
+    let e = parse("[timing]\nrate_hz = \"fast\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("timing.rate_hz"), "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("test.toml:2:"), "{msg}");
+}
+
+#[test]
+fn nested_wrong_type_names_its_path() {
+    let e = parse("[daemon.wait]\nspin_window_us = -3\n").unwrap_err();
+    assert_eq!(e.key(), Some("daemon.wait.spin_window_us"), "{e}");
+}
+
+#[test]
+fn out_of_range_names_key_value_and_range() {
+    let e = parse("[timing]\nrate_hz = 5\n").unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(e.key(), Some("timing.rate_hz"));
+    assert!(msg.contains('5') && msg.contains("[100, 10000]"), "{msg}");
+
+    let e = parse("[daemon.wait]\nstrategy = \"nap\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("daemon.wait.strategy"));
+    assert!(e.to_string().contains("\"nap\""));
+
+    let e = parse("[client]\ntau_s = nan\n").unwrap_err();
+    assert_eq!(e.key(), Some("client.tau_s"));
+}
+
+#[test]
+fn syntax_error_reports_line() {
+    let e = parse("[timing\nrate_hz = 1000\n").unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.starts_with("test.toml:1:"), "{msg}");
+}
+
+#[test]
+fn right_arm_and_relative_paths() {
+    let c = parse("[robot]\narm = \"right\"\nurdf = \"robots/b.urdf\"\n").unwrap();
+    assert_eq!(c.robot.joints[0], "right_s0");
+    assert_eq!(c.robot.end_frame, "right_gripper");
+    assert_eq!(
+        c.robot.urdf,
+        UrdfSource::File("/etc/lfd/robots/b.urdf".into())
+    );
+    assert_eq!(
+        c.robot.effort_limit_overrides_nm,
+        vec![("right_s1".to_owned(), 100.0)]
+    );
+}
+
+#[test]
+fn missing_config_file_names_it() {
+    let e = Config::from_file(Path::new("/nonexistent/lfd.toml")).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/lfd.toml"), "{e}");
+}
+
+#[test]
+fn builtin_model_loads_with_s1_override() {
+    let c = Config::default();
+    let model = c.robot.load_model(EMBEDDED).unwrap();
+    assert_eq!(model.joints()[1].effort_nm, 100.0);
+}
+
+#[test]
+fn missing_urdf_file_is_a_model_error() {
+    let c = parse("[robot]\nurdf = \"/nonexistent/x.urdf\"\n").unwrap();
+    let e = c.robot.load_model("test.toml").unwrap_err();
+    assert!(matches!(e, ConfigError::Model { .. }), "{e:?}");
+    assert!(e.to_string().contains("/nonexistent/x.urdf"), "{e}");
+}
