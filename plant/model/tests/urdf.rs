@@ -1,0 +1,260 @@
+//! URDF handling: an analytic planar two-link arm (with a fixed base offset, a merged fixed
+//! link and a locked joint) and every construction error.
+
+mod common;
+
+use lfd_model::{ArmModel, ArmSpec, BaxterArm, ModelError};
+use nalgebra::{Vector2, Vector3};
+
+const L1: f64 = 0.7;
+const L2: f64 = 0.5;
+const LC1: f64 = 0.3;
+const LC2: f64 = 0.2;
+const M1: f64 = 2.0;
+const M2: f64 = 1.5;
+const I1: f64 = 0.04;
+const I2: f64 = 0.02;
+const G: f64 = 9.81;
+const TOOL: f64 = 0.1;
+const LOCK_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Planar two-link arm in the x–y plane, joints about z, gravity along −y. Body 2's mass
+/// sits in a separate link fixed to it (rotated: the isotropic inertia must survive the
+/// merge); the end frame hangs behind a locked revolute joint; the base has a heavy
+/// pedestal before the first joint that must not matter.
+fn two_link_urdf(m2: &str) -> String {
+    format!(
+        r#"<robot name="two_link">
+  <link name="world"/>
+  <link name="pedestal"><inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="link1"><inertial><origin xyz="{LC1} 0 0"/><mass value="{M1}"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="{I1}" iyz="0" izz="{I1}"/></inertial></link>
+  <link name="link2"/>
+  <link name="link2_mass"><inertial><origin xyz="0 0 0" rpy="0.4 -0.3 1.1"/><mass value="{m2}"/>
+    <inertia ixx="{I2}" ixy="0" ixz="0" iyy="{I2}" iyz="0" izz="{I2}"/></inertial></link>
+  <link name="wrist"/>
+  <link name="tool"/>
+  <joint name="mount" type="fixed"><parent link="world"/><child link="pedestal"/><origin xyz="0.1 0.2 0.3"/></joint>
+  <joint name="j1" type="revolute"><parent link="pedestal"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/><dynamics damping="0.5" friction="0.1"/></joint>
+  <joint name="j2" type="continuous"><parent link="link1"/><child link="link2"/><origin xyz="{L1} 0 0"/>
+    <axis xyz="0 0 2"/></joint>
+  <joint name="mass_fix" type="fixed"><parent link="link2"/><child link="link2_mass"/><origin xyz="{LC2} 0 0" rpy="0.2 0.1 -0.7"/></joint>
+  <joint name="wrist_lock" type="revolute"><parent link="link2"/><child link="wrist"/><origin xyz="{L2} 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="tool_fix" type="fixed"><parent link="wrist"/><child link="tool"/><origin xyz="{TOOL} 0 0"/></joint>
+</robot>"#
+    )
+}
+
+fn two_link_spec() -> ArmSpec {
+    ArmSpec {
+        joints: vec!["j1".into(), "j2".into()],
+        end_frame: "tool".into(),
+        locked_joints: vec![("wrist_lock".into(), LOCK_RAD)],
+        gravity_mps2: Vector3::new(0.0, -G, 0.0),
+    }
+}
+
+fn two_link() -> ArmModel<2> {
+    ArmModel::<2>::from_urdf_str(
+        &two_link_urdf(&M2.to_string()),
+        &two_link_spec(),
+        "two_link.urdf",
+    )
+    .unwrap()
+}
+
+#[test]
+fn planar_two_link_matches_closed_form() {
+    let model = two_link();
+    assert_eq!(model.joints()[0].damping_nms_per_rad, 0.5);
+    assert_eq!(model.joints()[0].friction_nm, 0.1);
+    assert_eq!(model.joints()[1].lower_rad, f64::NEG_INFINITY);
+    assert_eq!(model.joints()[1].axis, Vector3::new(0.0, 0.0, 1.0));
+    assert_eq!(model.body_mass_kg(1), M2);
+    assert_eq!(model.total_moving_mass_kg(), M1 + M2);
+    let mut rng = common::SplitMix64(21);
+    for _ in 0..50 {
+        let q = Vector2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
+        let v = Vector2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+        let a = Vector2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+        let (c2, s2) = (q[1].cos(), q[1].sin());
+        let m11 = M1 * LC1 * LC1 + I1 + M2 * (L1 * L1 + LC2 * LC2 + 2.0 * L1 * LC2 * c2) + I2;
+        let m12 = M2 * (LC2 * LC2 + L1 * LC2 * c2) + I2;
+        let m22 = M2 * LC2 * LC2 + I2;
+        let m = model.mass_matrix(&q);
+        let want_m = nalgebra::Matrix2::new(m11, m12, m12, m22);
+        assert!((m - want_m).abs().max() < 1e-12, "M {m} vs {want_m}");
+        let hh = M2 * L1 * LC2 * s2;
+        let want_cv = Vector2::new(-hh * (2.0 * v[0] * v[1] + v[1] * v[1]), hh * v[0] * v[0]);
+        assert!((model.coriolis_torque(&q, &v) - want_cv).abs().max() < 1e-12);
+        let c12 = (q[0] + q[1]).cos();
+        let want_g = Vector2::new(
+            (M1 * LC1 + M2 * L1) * G * q[0].cos() + M2 * LC2 * G * c12,
+            M2 * LC2 * G * c12,
+        );
+        assert!((model.gravity(&q) - want_g).abs().max() < 1e-12);
+        let tau = model.rnea(&q, &v, &a);
+        assert!((tau - (want_m * a + want_cv + want_g)).abs().max() < 1e-12);
+        // End frame: base offset + two links + the tool behind the locked wrist.
+        let th = q[0] + q[1];
+        let p = Vector3::new(
+            0.1 + L1 * q[0].cos() + L2 * th.cos() + TOOL * (th + LOCK_RAD).cos(),
+            0.2 + L1 * q[0].sin() + L2 * th.sin() + TOOL * (th + LOCK_RAD).sin(),
+            0.3,
+        );
+        let pose = model.fk(&q);
+        assert!((pose.translation.vector - p).norm() < 1e-12);
+        let want_rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th + LOCK_RAD);
+        assert!(pose.rotation.angle_to(&want_rot) < 1e-9);
+        let jac = model.jacobian(&q);
+        assert_eq!(jac[(5, 0)], 1.0);
+        assert!((jac[(0, 1)] + (p.y - 0.2 - L1 * q[0].sin())).abs() < 1e-12);
+    }
+}
+
+fn err_of<const N: usize>(xml: &str, spec: &ArmSpec) -> ModelError {
+    ArmModel::<N>::from_urdf_str(xml, spec, "test.urdf").unwrap_err()
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    let path = std::path::Path::new("/nonexistent/robot.urdf");
+    let err = BaxterArm::from_urdf_file(path, &ArmSpec::baxter_left()).unwrap_err();
+    assert!(matches!(err, ModelError::FileUnreadable { .. }), "{err:?}");
+    assert!(err.to_string().contains("/nonexistent/robot.urdf"), "{err}");
+}
+
+#[test]
+fn bad_xml_is_reported_with_the_source() {
+    let err = err_of::<2>("<robot name=\"x\"><link name=", &two_link_spec());
+    assert!(matches!(err, ModelError::BadXml { .. }), "{err:?}");
+    assert!(err.to_string().starts_with("test.urdf: "), "{err}");
+}
+
+#[test]
+fn unknown_joint_and_frame() {
+    let xml = two_link_urdf("1.5");
+    let mut spec = two_link_spec();
+    spec.joints[1] = "elbow".into();
+    let err = err_of::<2>(&xml, &spec);
+    assert_eq!(
+        err,
+        ModelError::UnknownJoint {
+            source_name: "test.urdf".into(),
+            joint: "elbow".into()
+        }
+    );
+    assert!(err.to_string().contains("'elbow'"));
+    let mut spec = two_link_spec();
+    spec.end_frame = "gripper".into();
+    let err = err_of::<2>(&xml, &spec);
+    assert!(
+        matches!(&err, ModelError::UnknownFrame { frame, .. } if frame == "gripper"),
+        "{err:?}"
+    );
+    let mut spec = two_link_spec();
+    spec.locked_joints.push(("nope".into(), 0.0));
+    assert!(matches!(
+        err_of::<2>(&xml, &spec),
+        ModelError::UnknownJoint { .. }
+    ));
+}
+
+#[test]
+fn non_serial_chains_are_rejected() {
+    let xml = std::fs::read_to_string(common::urdf_path()).unwrap();
+    // Left-arm joints but the right gripper as end frame.
+    let mut spec = ArmSpec::baxter_left();
+    spec.end_frame = "right_gripper".into();
+    let err = err_of::<7>(&xml, &spec);
+    assert!(matches!(err, ModelError::NotSerialChain { .. }), "{err:?}");
+    assert!(
+        err.to_string().contains("left_s0") && err.to_string().contains("right_gripper"),
+        "{err}"
+    );
+    // Wrong order.
+    let mut spec = ArmSpec::baxter_left();
+    spec.joints.swap(2, 3);
+    let err = err_of::<7>(&xml, &spec);
+    assert!(matches!(err, ModelError::NotSerialChain { .. }), "{err:?}");
+    // A joint listed twice.
+    let mut spec = ArmSpec::baxter_left();
+    spec.joints[6] = "left_w1".into();
+    assert!(matches!(
+        err_of::<7>(&xml, &spec),
+        ModelError::NotSerialChain { .. }
+    ));
+    // End frame before the last joint.
+    let mut spec = ArmSpec::baxter_left();
+    spec.end_frame = "left_upper_elbow".into();
+    assert!(matches!(
+        err_of::<7>(&xml, &spec),
+        ModelError::NotSerialChain { .. }
+    ));
+    // Count mismatch with N.
+    let mut spec = ArmSpec::baxter_left();
+    spec.joints.pop();
+    assert!(matches!(
+        err_of::<7>(&xml, &spec),
+        ModelError::JointCountMismatch {
+            expected: 7,
+            found: 6,
+            ..
+        }
+    ));
+    // Moving a fixed joint.
+    let mut spec = two_link_spec();
+    spec.joints[1] = "mass_fix".into();
+    spec.end_frame = "link2_mass".into();
+    let err = err_of::<2>(&two_link_urdf("1.5"), &spec);
+    assert!(
+        matches!(&err, ModelError::UnsupportedJointType { joint, .. } if joint == "mass_fix"),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn malformed_trees_and_inertias_are_rejected() {
+    let spec = two_link_spec();
+    let err = err_of::<2>(&two_link_urdf("-1.5"), &spec);
+    assert!(
+        matches!(&err, ModelError::InvalidInertia { link, .. } if link == "link2_mass"),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("-1.5"), "{err}");
+    // A second root.
+    let xml = two_link_urdf("1.5").replace(
+        "<link name=\"tool\"/>",
+        "<link name=\"tool\"/><link name=\"stray\"/>",
+    );
+    assert!(matches!(
+        err_of::<2>(&xml, &spec),
+        ModelError::MalformedTree { .. }
+    ));
+    // A joint naming a missing link.
+    let xml = two_link_urdf("1.5").replace("<child link=\"tool\"/>", "<child link=\"toool\"/>");
+    assert!(matches!(
+        err_of::<2>(&xml, &spec),
+        ModelError::MalformedTree { .. }
+    ));
+    // A zero axis on a moving joint.
+    let xml = two_link_urdf("1.5").replace("<axis xyz=\"0 0 2\"/>", "<axis xyz=\"0 0 0\"/>");
+    assert!(matches!(
+        err_of::<2>(&xml, &spec),
+        ModelError::InvalidJoint { .. }
+    ));
+    // Locking a moving joint is a contradiction.
+    let mut spec = two_link_spec();
+    spec.locked_joints.push(("j1".into(), 0.2));
+    assert!(matches!(
+        err_of::<2>(&two_link_urdf("1.5"), &spec),
+        ModelError::InvalidParameter { .. }
+    ));
+    // A massless tip makes M singular.
+    let xml = two_link_urdf("0").replace(&format!("\"{I2}\""), "\"0\"");
+    let err = err_of::<2>(&xml, &two_link_spec());
+    assert!(matches!(err, ModelError::InvalidInertia { .. }), "{err:?}");
+    assert!(err.to_string().contains("positive definite"), "{err}");
+}
