@@ -1,0 +1,89 @@
+//! Proves that one controller tick allocates nothing after warm-up (DESIGN.md RT rules). In its
+//! own test binary so the counting allocator affects nothing else.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use lfd_control::{BarrierLyapunov, ControllerParams, SwitchingTerm};
+use nalgebra::SVector;
+
+/// Counts every allocation (and reallocation) made through the global allocator.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call unchanged to the system allocator; only adds a counter.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn tick_allocates_nothing_after_warm_up() {
+    // The counter is live: a deliberate allocation is seen.
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let probe = std::hint::black_box(vec![1u8; 16]);
+    assert!(ALLOCATIONS.load(Ordering::Relaxed) > before);
+    drop(probe);
+
+    for switching in [
+        SwitchingTerm::Sign,
+        SwitchingTerm::BoundaryLayer { width_rad_s: 0.02 },
+    ] {
+        let mut p = ControllerParams::baxter_left();
+        p.switching = switching;
+        let mut c = BarrierLyapunov::new(p).unwrap();
+        let neutral = SVector::<f64, 7>::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]);
+        let run = |c: &mut BarrierLyapunov<7>, ticks: usize| {
+            let mut checksum = 0.0;
+            for k in 0..ticks {
+                let t = k as f64 * 1e-3;
+                let w = 2.0 * std::f64::consts::PI / 3.0;
+                let mut q_d = neutral;
+                q_d[4] = 0.5 * (w * t).sin() + 1.0;
+                q_d[5] = 0.5 * (w * t).cos() + 0.2;
+                let mut qd_d = SVector::<f64, 7>::zeros();
+                qd_d[4] = 0.5 * w * (w * t).cos();
+                qd_d[5] = -0.5 * w * (w * t).sin();
+                let qdd_d = SVector::<f64, 7>::zeros();
+                let q = q_d.add_scalar(0.01 * (t * 3.0).sin());
+                let out = c.tick(&q, &qd_d, &q_d, &qd_d, &qdd_d, 1e-3);
+                checksum += out.tau_nm.sum();
+                // Also the fault paths: a NaN tick and a saturating one.
+                if k % 1000 == 999 {
+                    let bad = q.add_scalar(f64::NAN);
+                    checksum += c.tick(&bad, &qd_d, &q_d, &qd_d, &qdd_d, 1e-3).e1_rad.len() as f64;
+                    let far = q.add_scalar(0.15);
+                    checksum += c.tick(&far, &qd_d, &q_d, &qd_d, &qdd_d, 1e-3).tau_nm.sum();
+                }
+            }
+            checksum
+        };
+        run(&mut c, 100); // warm-up (first adapt re-bases the table: no allocation either)
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let checksum = run(&mut c, 5000);
+        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        assert!(checksum.is_finite());
+        assert_eq!(
+            after - before,
+            0,
+            "{} allocations in 5000 ticks",
+            after - before
+        );
+    }
+}
