@@ -180,7 +180,9 @@ impl Demo {
         let n = (1.0 / dt_s).round() as usize;
         let dt = 1.0 / n as f64;
         let (t0, dur) = (self.t_s[0], self.duration_s());
-        let mut positions = vec![Vec::with_capacity(n + 1); self.positions.len()];
+        let mut positions: Vec<Vec<f64>> = (0..self.positions.len())
+            .map(|_| Vec::with_capacity(n + 1))
+            .collect();
         let mut seg = 0;
         for k in 0..=n {
             let t = t0 + dur * (k as f64 * dt);

@@ -6,7 +6,13 @@
 pub mod demo;
 pub mod dmp;
 pub mod error;
+pub mod fgmm;
+pub mod gmm;
+pub mod learning;
+pub mod mixture;
+pub mod model_file;
 pub mod prng;
+pub mod synth;
 
 pub use dmp::{AxisState, CartesianDmp, CartesianState, Dmp, DmpParams};
 pub use error::MotionError;

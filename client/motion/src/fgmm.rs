@@ -1,0 +1,789 @@
+//! Fuzzy Gaussian mixture model of generalized single Gaussians (section II-C, eq. 13–17) and
+//! its regression (section II-D, eq. 18–21).
+//!
+//! A component is a Gaussian whose principal axis is bent into a parabola: PCA of its weighted
+//! points gives T and Q (eq. 13), a weighted least-squares parabola r2 = a r1² + b (eq. 14) in the
+//! principal plane is the curved axis, and a point's density (eq. 17) multiplies a 1-D Gaussian in
+//! the arc length l_a from the vertex to the point's foot on the parabola with one in the distance
+//! l_b from the foot, summed over all feet. Fitting uses EM with fuzzy memberships.
+
+use nalgebra::{Matrix2, Vector2};
+
+use crate::error::MotionError;
+use crate::mixture::{
+    EmOptions, Point, Standardizer, check_data, eigen_sym2, kmeans_pp, log_sum_exp,
+    weighted_moments,
+};
+use crate::prng::SplitMix64;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// Below this |a| (standardized units) the component is a straight Gaussian (a = 0): the
+/// parabola is flat on the data's scale and the cubic for the feet becomes ill-conditioned.
+pub const FLAT_CURVATURE: f64 = 1e-6;
+
+/// One generalized single Gaussian θ_i = (Q_i, T_i, a_pi, b_pi, σ̄_1i, σ̄_2i) with weight α_i,
+/// expressed in the standardized coordinates of its [`Fgmm`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sgm {
+    /// Mixing weight α_i.
+    pub weight: f64,
+    /// Translation T (weighted mean), eq. 13.
+    pub t: Vector2<f64>,
+    /// Rotation Q (rows: principal directions, first the major one): r = Q (o − T), eq. 13.
+    pub q: Matrix2<f64>,
+    /// Curvature a_p of the axis r2 = a r1² + b (eq. 14).
+    pub a: f64,
+    /// Offset b_p of the axis (eq. 14).
+    pub b: f64,
+    /// Variance σ̄_1 along the curved axis (arc length, eq. 15).
+    pub var_arc: f64,
+    /// Variance σ̄_2 across the axis (eq. 16).
+    pub var_normal: f64,
+}
+
+/// Real roots z of 2a²z³ + (1 − 2a r2 + 2ab) z − r1 = 0: the r1-coordinates of the feet of the
+/// normals from (r1, r2) to the parabola r2 = a r1² + b. Returns the count (1 to 3).
+pub fn feet(a: f64, b: f64, r1: f64, r2: f64, out: &mut [f64; 3]) -> usize {
+    let p = 1.0 - 2.0 * a * r2 + 2.0 * a * b;
+    if a.abs() < FLAT_CURVATURE {
+        out[0] = r1;
+        return 1;
+    }
+    // Depressed cubic z³ + P z + R = 0.
+    let c3 = 2.0 * a * a;
+    let (pp, rr) = (p / c3, -r1 / c3);
+    let disc = 0.25 * rr * rr + pp * pp * pp / 27.0;
+    let n = if disc > 0.0 {
+        // One real root; Cardano in the form without cancellation.
+        let h = -0.5 * rr;
+        let w = h + h.signum() * disc.sqrt();
+        let u = w.cbrt();
+        out[0] = if u == 0.0 { 0.0 } else { u - pp / (3.0 * u) };
+        1
+    } else {
+        // Three real roots (trigonometric form); P ≤ 0 here.
+        let m = 2.0 * (-pp / 3.0).sqrt();
+        if m == 0.0 {
+            out[0] = 0.0;
+            1
+        } else {
+            let arg = (3.0 * rr / (pp * m)).clamp(-1.0, 1.0);
+            let phi = arg.acos() / 3.0;
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = m * (phi - std::f64::consts::TAU * k as f64 / 3.0).cos();
+            }
+            3
+        }
+    };
+    // One Newton step polishes each root against the original cubic.
+    for z in out.iter_mut().take(n) {
+        let g = c3 * *z * *z * *z + p * *z - r1;
+        let dg = 3.0 * c3 * *z * *z + p;
+        if dg.abs() > 1e-300 {
+            *z -= g / dg;
+        }
+    }
+    n
+}
+
+/// Arc length of r2 = a r1² + b from the vertex (r1 = 0) to r1 = z, signed like z (closed form
+/// of ∫₀^z √(1 + 4a²x²) dx).
+pub fn arc_length(a: f64, z: f64) -> f64 {
+    if a.abs() < FLAT_CURVATURE {
+        return z;
+    }
+    let u = 2.0 * a * z;
+    0.5 * z * (1.0 + u * u).sqrt() + u.asinh() / (4.0 * a)
+}
+
+impl Sgm {
+    /// log(α_i p(o|θ_i)) by eq. 17 for a standardized point `o`.
+    pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
+        let r = self.q * (o - self.t);
+        let mut z = [0.0; 3];
+        let n = feet(self.a, self.b, r[0], r[1], &mut z);
+        let mut terms = [f64::NEG_INFINITY; 3];
+        for j in 0..n {
+            let (la, lb2) = self.arc_and_normal2(z[j], r);
+            terms[j] = -0.5 * la * la / self.var_arc - 0.5 * lb2 / self.var_normal;
+        }
+        self.weight.ln() + log_sum_exp(&terms[..n])
+            - LN_2PI
+            - 0.5 * (self.var_arc * self.var_normal).ln()
+    }
+
+    /// (l_a, l_b²) for foot z and principal-plane point r.
+    fn arc_and_normal2(&self, z: f64, r: Vector2<f64>) -> (f64, f64) {
+        let dz = z - r[0];
+        let dr = self.a * z * z + self.b - r[1];
+        (arc_length(self.a, z), dz * dz + dr * dr)
+    }
+
+    /// Points where the component's curved axis (eq. 19: ō = Qᵀ c + T, c = (z, a z² + b)) crosses
+    /// the vertical line at standardized input `x`: (output y, arc length l_a) for each, at most 2.
+    pub fn axis_at(&self, x: f64, out: &mut [(f64, f64); 2]) -> usize {
+        // Data coordinate k of Qᵀc + T is T_k + q1_k z + q2_k (a z² + b), q1/q2 the rows of Q.
+        let (q1, q2) = (self.q.row(0), self.q.row(1));
+        let qa = self.a * q2[0];
+        let qb = q1[0];
+        let qc = self.b * q2[0] + self.t[0] - x;
+        let mut zs = [0.0; 2];
+        let n = if qa.abs() < 1e-12 * qb.abs().max(1e-300) || qa == 0.0 {
+            if qb.abs() < 1e-300 {
+                0
+            } else {
+                zs[0] = -qc / qb;
+                1
+            }
+        } else {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                0
+            } else {
+                // Stable quadratic roots.
+                let sq = disc.sqrt();
+                let h = -0.5 * (qb + qb.signum() * sq);
+                if h == 0.0 {
+                    zs[0] = 0.0;
+                    1
+                } else {
+                    zs[0] = h / qa;
+                    zs[1] = qc / h;
+                    2
+                }
+            }
+        };
+        for j in 0..n {
+            let z = zs[j];
+            let c2 = self.a * z * z + self.b;
+            out[j] = (self.t[1] + q1[1] * z + q2[1] * c2, arc_length(self.a, z));
+        }
+        n
+    }
+}
+
+/// Options of the FGMM fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FgmmOptions {
+    /// EM options (components, seed, restarts, iteration limit, tolerance, variance floor).
+    pub em: EmOptions,
+    /// Fuzziness exponent m > 1 of the memberships (2 makes them the usual posteriors).
+    pub fuzziness: f64,
+}
+
+impl Default for FgmmOptions {
+    fn default() -> Self {
+        Self {
+            em: EmOptions {
+                restarts: 3,
+                max_iter: 100,
+                tol: 1e-7,
+                ..EmOptions::default()
+            },
+            fuzziness: 2.0,
+        }
+    }
+}
+
+/// A fitted FGMM.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fgmm {
+    /// Components in standardized coordinates.
+    pub components: Vec<Sgm>,
+    /// The standardization of the training data.
+    pub standardizer: Standardizer,
+    /// Data-space log-likelihood Σ_t log Σ_i α_i p(o_t|θ_i) with eq. 17.
+    pub log_likelihood: f64,
+    /// Iterations of the kept run.
+    pub iterations: usize,
+    /// Iterations whose M-step would have lowered the likelihood and were rejected (the run then
+    /// stops): the fuzzy M-step is not an exact maximizer.
+    pub rejected_steps: usize,
+}
+
+impl Fgmm {
+    /// Fits by fuzzy EM from `restarts` k-means++ initializations, keeping the best likelihood.
+    pub fn fit(points: &[Point], opts: &FgmmOptions) -> Result<Fgmm, MotionError> {
+        Ok(Self::fit_traced(points, opts)?.0)
+    }
+
+    /// As [`Fgmm::fit`], also returning the data-space log-likelihood after each accepted iteration.
+    ///
+    /// Each iteration: E-step memberships u_it = 1/Σ_k (D_it/D_kt)^{1/(m−1)} with dissimilarity
+    /// D_it = 1/(α_i p(o_t|θ_i)); M-step per component with weights u_it^m: PCA (eq. 13), weighted
+    /// LS parabola (eq. 14), feet, and the variances of l_a and l_b (foot-responsibility weighted);
+    /// α_i = Σ_t u_it / n. The M-step is a heuristic (no closed-form maximizer of eq. 17 exists),
+    /// so a step that would lower the likelihood is rejected and the run ends: the recorded
+    /// likelihood is monotone by this safeguard, not by an EM theorem.
+    pub fn fit_traced(
+        points: &[Point],
+        opts: &FgmmOptions,
+    ) -> Result<(Fgmm, Vec<f64>), MotionError> {
+        opts.em.validate()?;
+        if !(opts.fuzziness.is_finite() && opts.fuzziness > 1.0 && opts.fuzziness <= 10.0) {
+            return Err(MotionError::InvalidParam {
+                field: "fuzziness",
+                value: opts.fuzziness,
+                allowed: "in (1, 10]",
+            });
+        }
+        check_data(points, opts.em.components)?;
+        let st = Standardizer::fit(points);
+        let z: Vec<Vector2<f64>> = points.iter().map(|p| st.forward(p)).collect();
+        let mut rng = SplitMix64::new(opts.em.seed);
+        let mut best: Option<(Vec<Sgm>, Vec<f64>, usize)> = None;
+        let mut ws = Workspace::new(z.len(), opts.em.components);
+        for _ in 0..opts.em.restarts {
+            let assign = kmeans_pp(&z, opts.em.components, &mut rng);
+            let run = fuzzy_em(&z, &assign, opts, &mut ws);
+            if best.as_ref().is_none_or(|b| run.1.last() > b.1.last()) {
+                best = Some(run);
+            }
+        }
+        let (components, trace, rejected_steps) =
+            best.ok_or_else(|| MotionError::Degenerate("no EM run".into()))?;
+        let jac = st.log_jacobian() * points.len() as f64;
+        let trace: Vec<f64> = trace.iter().map(|l| l + jac).collect();
+        let log_likelihood = *trace.last().unwrap_or(&f64::NEG_INFINITY);
+        Ok((
+            Fgmm {
+                components,
+                standardizer: st,
+                log_likelihood,
+                iterations: trace.len(),
+                rejected_steps,
+            },
+            trace,
+        ))
+    }
+
+    /// Data-space log-likelihood of `points` under eq. 17.
+    pub fn log_likelihood(&self, points: &[Point]) -> f64 {
+        let jac = self.standardizer.log_jacobian();
+        let mut lp = vec![0.0; self.components.len()];
+        points
+            .iter()
+            .map(|p| {
+                let o = self.standardizer.forward(p);
+                for (l, c) in lp.iter_mut().zip(&self.components) {
+                    *l = c.log_weighted_density(&o);
+                }
+                log_sum_exp(&lp) + jac
+            })
+            .sum()
+    }
+
+    /// FGMM regression F̄_R(s) (eq. 21): the components' curved axes y_ci(s) (eq. 19) weighted by
+    /// β_ci(s) (eq. 20), the normalized α_i-weighted arc-length Gaussians G(l_a | 0, σ̄_1i) at the
+    /// axis' crossings with the vertical line at s. A component whose axis misses that line gets no
+    /// weight; if every component misses it, their straight principal axes are used instead.
+    pub fn regress(&self, s: f64) -> f64 {
+        let st = &self.standardizer;
+        let x = (s - st.mean[0]) / st.scale[0];
+        let mut logw = [f64::NEG_INFINITY; 128];
+        let mut ys = [0.0; 128];
+        let mut n = 0;
+        let mut hits = [(0.0, 0.0); 2];
+        for c in &self.components {
+            let m = c.axis_at(x, &mut hits);
+            for &(y, la) in &hits[..m] {
+                if n < logw.len() {
+                    logw[n] = c.weight.ln()
+                        - 0.5 * la * la / c.var_arc
+                        - 0.5 * (std::f64::consts::TAU * c.var_arc).ln();
+                    ys[n] = y;
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 || log_sum_exp(&logw[..n]) == f64::NEG_INFINITY {
+            n = 0;
+            for c in &self.components {
+                let straight = Sgm {
+                    a: 0.0,
+                    b: 0.0,
+                    ..*c
+                };
+                let m = straight.axis_at(x, &mut hits);
+                for &(y, la) in &hits[..m] {
+                    logw[n] = c.weight.ln() - 0.5 * la * la / c.var_arc;
+                    ys[n] = y;
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            // Every axis vertical: the weighted mean output.
+            let y = self
+                .components
+                .iter()
+                .map(|c| c.weight * c.t[1])
+                .sum::<f64>();
+            return st.mean[1] + st.scale[1] * y;
+        }
+        let norm = log_sum_exp(&logw[..n]);
+        let y: f64 = (0..n).map(|j| (logw[j] - norm).exp() * ys[j]).sum();
+        st.mean[1] + st.scale[1] * y
+    }
+
+    /// Points of component `i`'s curved axis in the data space (eq. 19), for plotting: `n` points
+    /// with arc-length parameter spanning ±3 σ̄_1.
+    pub fn axis_curve(&self, i: usize, n: usize) -> Vec<Point> {
+        let Some(c) = self.components.get(i) else {
+            return Vec::new();
+        };
+        let st = &self.standardizer;
+        let half = 3.0 * c.var_arc.sqrt();
+        (0..n)
+            .map(|k| {
+                let la = -half + 2.0 * half * k as f64 / (n.max(2) - 1) as f64;
+                // Invert the arc length by bisection-free Newton (dl/dz = √(1 + 4a²z²)).
+                let mut z = la;
+                for _ in 0..30 {
+                    let g = arc_length(c.a, z) - la;
+                    z -= g / (1.0 + 4.0 * c.a * c.a * z * z).sqrt();
+                }
+                let cp = Vector2::new(z, c.a * z * z + c.b);
+                let o = c.q.transpose() * cp + c.t;
+                [
+                    st.mean[0] + st.scale[0] * o[0],
+                    st.mean[1] + st.scale[1] * o[1],
+                ]
+            })
+            .collect()
+    }
+}
+
+/// Preallocated buffers of one fit.
+struct Workspace {
+    /// log(α_i p_i) per point and component.
+    lp: Vec<f64>,
+    /// Memberships u per point and component.
+    u: Vec<f64>,
+    w: Vec<f64>,
+    r: Vec<Vector2<f64>>,
+}
+
+impl Workspace {
+    fn new(n: usize, k: usize) -> Self {
+        Self {
+            lp: vec![0.0; n * k],
+            u: vec![0.0; n * k],
+            w: vec![0.0; n],
+            r: vec![Vector2::zeros(); n],
+        }
+    }
+}
+
+/// E-step: fills `ws.lp`, `ws.u` and returns the log-likelihood.
+fn e_step(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace) -> f64 {
+    let k = comps.len();
+    let mut ll = 0.0;
+    for (t, o) in z.iter().enumerate() {
+        let lp = &mut ws.lp[t * k..(t + 1) * k];
+        for (l, c) in lp.iter_mut().zip(comps) {
+            *l = c.log_weighted_density(o);
+        }
+        ll += log_sum_exp(lp);
+        // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1).
+        let mut scaled = [0.0; 64];
+        for i in 0..k {
+            scaled[i] = lp[i] / (m - 1.0);
+        }
+        let norm = log_sum_exp(&scaled[..k]);
+        for i in 0..k {
+            ws.u[t * k + i] = if norm.is_finite() {
+                (scaled[i] - norm).exp()
+            } else {
+                1.0 / k as f64
+            };
+        }
+    }
+    ll
+}
+
+/// Rotations tried besides the principal directions when orienting a component's parabola.
+const ORIENTATIONS: usize = 24;
+
+/// Weighted LS parabola r2 = a r1² + b (eq. 14) of the points r = Q(o − T): (a, b, Σ w residual²).
+/// A flat fit (|a| < [`FLAT_CURVATURE`]) becomes the straight axis a = 0.
+fn fit_parabola(
+    z: &[Vector2<f64>],
+    w: &[f64],
+    t: &Vector2<f64>,
+    q: &Matrix2<f64>,
+) -> (f64, f64, f64) {
+    let (mut s4, mut s2, mut s0, mut s2y, mut sy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (p, w) in z.iter().zip(w) {
+        let r = q * (p - t);
+        let r1s = r[0] * r[0];
+        s4 += w * r1s * r1s;
+        s2 += w * r1s;
+        s0 += w;
+        s2y += w * r1s * r[1];
+        sy += w * r[1];
+    }
+    let det = s4 * s0 - s2 * s2;
+    let (mut a, mut b) = if det > 1e-12 * s4 * s0 {
+        ((s2y * s0 - s2 * sy) / det, (s4 * sy - s2 * s2y) / det)
+    } else {
+        (0.0, sy / s0)
+    };
+    if a.abs() < FLAT_CURVATURE || !a.is_finite() {
+        a = 0.0;
+        b = sy / s0;
+    }
+    let mut resid = 0.0;
+    for (p, w) in z.iter().zip(w) {
+        let r = q * (p - t);
+        resid += w * (r[1] - a * r[0] * r[0] - b).powi(2);
+    }
+    (a, b, resid)
+}
+
+/// M-step of component `i` from weights `ws.w`; `prev` supplies the variances that weight the
+/// feet (None: the nearest foot).
+fn m_step_component(
+    z: &[Vector2<f64>],
+    ws: &mut Workspace,
+    prev: Option<&Sgm>,
+    floor: f64,
+) -> Option<Sgm> {
+    let sw: f64 = ws.w.iter().sum();
+    if sw <= 1e-12 {
+        return None;
+    }
+    let (t, cov, _) = weighted_moments(z, &ws.w);
+    let (_, q_pca) = eigen_sym2(&cov);
+    // Eq. 13–14. Which direction carries the parabola's r1 is chosen by the smallest weighted LS
+    // residual among both principal directions and a grid of rotations: when the two eigenvalues
+    // are nearly equal (after standardization, or for a symmetric arc) the eigenvectors are
+    // arbitrary and say nothing about the curve's orientation.
+    let swapped = Matrix2::new(q_pca[(1, 0)], q_pca[(1, 1)], q_pca[(0, 0)], q_pca[(0, 1)]);
+    let mut best: Option<(f64, Matrix2<f64>, f64, f64)> = None;
+    let grid = (0..ORIENTATIONS).map(|k| {
+        let th = std::f64::consts::PI * k as f64 / ORIENTATIONS as f64;
+        let (sn, cs) = th.sin_cos();
+        Matrix2::new(cs, sn, -sn, cs)
+    });
+    for q in [q_pca, swapped].into_iter().chain(grid) {
+        let (a, b, resid) = fit_parabola(z, &ws.w, &t, &q);
+        if best.is_none_or(|bst| resid < bst.0 * (1.0 - 1e-9)) {
+            best = Some((resid, q, a, b));
+        }
+    }
+    let (_, q, a, b) = best?;
+    for (p, r) in z.iter().zip(ws.r.iter_mut()) {
+        *r = q * (p - t);
+    }
+    let mut c = Sgm {
+        weight: 0.0,
+        t,
+        q,
+        a,
+        b,
+        var_arc: 1.0,
+        var_normal: 1.0,
+    };
+    let (va, vn) = prev.map_or((f64::NAN, f64::NAN), |p| (p.var_arc, p.var_normal));
+    let (mut sa, mut sn) = (0.0, 0.0);
+    let mut zf = [0.0; 3];
+    for (r, w) in ws.r.iter().zip(&ws.w) {
+        let n = feet(a, b, r[0], r[1], &mut zf);
+        let mut la = [0.0; 3];
+        let mut lb2 = [0.0; 3];
+        let mut lw = [f64::NEG_INFINITY; 3];
+        for j in 0..n {
+            (la[j], lb2[j]) = c.arc_and_normal2(zf[j], *r);
+        }
+        if va.is_finite() {
+            for j in 0..n {
+                lw[j] = -0.5 * la[j] * la[j] / va - 0.5 * lb2[j] / vn;
+            }
+        } else {
+            let j = (0..n)
+                .min_by(|&i, &j| lb2[i].total_cmp(&lb2[j]))
+                .unwrap_or(0);
+            lw[j] = 0.0;
+        }
+        let norm = log_sum_exp(&lw[..n]);
+        for j in 0..n {
+            let rho = (lw[j] - norm).exp();
+            sa += w * rho * la[j] * la[j];
+            sn += w * rho * lb2[j];
+        }
+    }
+    c.var_arc = (sa / sw).max(floor);
+    c.var_normal = (sn / sw).max(floor);
+    Some(c)
+}
+
+/// One fuzzy EM run from a hard assignment: (components, likelihood trace in standardized space,
+/// rejected steps).
+fn fuzzy_em(
+    z: &[Vector2<f64>],
+    assign: &[usize],
+    opts: &FgmmOptions,
+    ws: &mut Workspace,
+) -> (Vec<Sgm>, Vec<f64>, usize) {
+    let (n, k, m) = (z.len(), opts.em.components, opts.fuzziness);
+    ws.u.iter_mut().for_each(|u| *u = 0.0);
+    for (t, a) in assign.iter().enumerate() {
+        ws.u[t * k + a] = 1.0;
+    }
+    let mut comps: Vec<Sgm> = Vec::new();
+    let mut trace = Vec::new();
+    let mut rejected = 0;
+    for it in 0..opts.em.max_iter {
+        let mut next = Vec::with_capacity(k);
+        for i in 0..k {
+            let mut su = 0.0;
+            for t in 0..n {
+                let u = ws.u[t * k + i];
+                su += u;
+                ws.w[t] = u.powf(m);
+            }
+            let prev = comps.get(i);
+            match m_step_component(z, ws, prev, opts.em.var_floor) {
+                Some(mut c) => {
+                    c.weight = (su / n as f64).max(1e-300);
+                    next.push(c);
+                }
+                None => next.push(prev.copied().map_or(
+                    Sgm {
+                        weight: 1e-300,
+                        t: Vector2::zeros(),
+                        q: Matrix2::identity(),
+                        a: 0.0,
+                        b: 0.0,
+                        var_arc: 1.0,
+                        var_normal: 1.0,
+                    },
+                    |p| Sgm {
+                        weight: 1e-300,
+                        ..p
+                    },
+                )),
+            }
+        }
+        let wsum: f64 = next.iter().map(|c| c.weight).sum();
+        next.iter_mut().for_each(|c| c.weight /= wsum);
+        let saved_u = if it > 0 { Some(ws.u.clone()) } else { None };
+        let ll = e_step(z, &next, m, ws);
+        if let Some(&prev) = trace.last() {
+            if ll < prev {
+                rejected += 1;
+                if let Some(u) = saved_u {
+                    ws.u = u;
+                }
+                break;
+            }
+            comps = next;
+            trace.push(ll);
+            if ll - prev < opts.em.tol * n as f64 {
+                break;
+            }
+        } else {
+            comps = next;
+            trace.push(ll);
+        }
+    }
+    (comps, trace, rejected)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gmm::Gmm;
+
+    #[test]
+    fn feet_are_the_nearest_points() {
+        let mut r = SplitMix64::new(11);
+        for _ in 0..2000 {
+            let (a, b) = (r.uniform(-3.0, 3.0), r.uniform(-1.0, 1.0));
+            let (r1, r2) = (r.uniform(-2.0, 2.0), r.uniform(-2.0, 2.0));
+            let mut z = [0.0; 3];
+            let n = feet(a, b, r1, r2, &mut z);
+            let d2 = |x: f64| (x - r1).powi(2) + (a * x * x + b - r2).powi(2);
+            for j in 0..n {
+                let g = 2.0 * a * a * z[j].powi(3) + (1.0 - 2.0 * a * r2 + 2.0 * a * b) * z[j] - r1;
+                assert!(
+                    g.abs() < 1e-8 * (1.0 + r1.abs() + a * a),
+                    "root residual {g}"
+                );
+            }
+            let best = (0..n).map(|j| d2(z[j])).fold(f64::MAX, f64::min);
+            // Dense scan: no point of the parabola is nearer than the best foot.
+            for k in 0..=4000 {
+                let x = -4.0 + 8.0 * k as f64 / 4000.0;
+                assert!(d2(x) >= best - 1e-6, "a {a} b {b} r ({r1},{r2})");
+            }
+        }
+    }
+
+    #[test]
+    fn arc_length_matches_quadrature() {
+        for &(a, z) in &[(0.5, 1.3), (-2.0, 0.7), (1e-9, 2.0), (3.0, -1.0)] {
+            let n = 20000;
+            let h = z / n as f64;
+            let q: f64 = (0..n)
+                .map(|i| (1.0 + 4.0 * a * a * (h * (i as f64 + 0.5)).powi(2)).sqrt() * h)
+                .sum();
+            assert!((arc_length(a, z) - q).abs() < 1e-6, "a {a} z {z}");
+        }
+    }
+
+    fn parabola_points(seed: u64, n: usize) -> Vec<Point> {
+        let mut r = SplitMix64::new(seed);
+        (0..n)
+            .map(|_| {
+                let s = r.uniform(0.0, 1.0);
+                [s, 2.0 * (s - 0.5).powi(2) + 0.01 * r.normal()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_component_beats_one_gaussian_on_a_parabola() {
+        let pts = parabola_points(3, 500);
+        let f = Fgmm::fit(
+            &pts,
+            &FgmmOptions {
+                em: EmOptions {
+                    components: 1,
+                    ..FgmmOptions::default().em
+                },
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let g = Gmm::fit(
+            &pts,
+            &EmOptions {
+                components: 1,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!(
+            "{:?} iters {} rej {}",
+            f.components, f.iterations, f.rejected_steps
+        );
+        assert!(
+            f.log_likelihood > g.log_likelihood + 100.0,
+            "fgmm {} gmm {}",
+            f.log_likelihood,
+            g.log_likelihood
+        );
+        assert!((f.log_likelihood - f.log_likelihood(&pts)).abs() < 1e-6 * f.log_likelihood.abs());
+        // And its regression follows the curve.
+        for k in 1..10 {
+            let s = k as f64 / 10.0;
+            assert!(
+                (f.regress(s) - 2.0 * (s - 0.5).powi(2)).abs() < 0.01,
+                "s {s}: {}",
+                f.regress(s)
+            );
+        }
+    }
+
+    #[test]
+    fn likelihood_trace_never_decreases() {
+        let mut total_rejected = 0;
+        for seed in 0..10 {
+            let mut r = SplitMix64::new(seed + 50);
+            let pts: Vec<Point> = (0..300)
+                .map(|_| {
+                    let s = r.next_f64();
+                    [s, (6.0 * s).sin() + 0.05 * r.normal()]
+                })
+                .collect();
+            for k in 1..=3 {
+                let opts = FgmmOptions {
+                    em: EmOptions {
+                        components: k,
+                        seed,
+                        restarts: 1,
+                        ..FgmmOptions::default().em
+                    },
+                    ..Default::default()
+                };
+                let (f, trace) = Fgmm::fit_traced(&pts, &opts).unwrap();
+                total_rejected += f.rejected_steps;
+                for w in trace.windows(2) {
+                    assert!(w[1] >= w[0], "seed {seed} k {k}: {} -> {}", w[0], w[1]);
+                }
+                assert!(f.log_likelihood.is_finite());
+            }
+        }
+        // Reported, not asserted: how often the fuzzy M-step overshot.
+        println!("rejected fuzzy M-steps over 30 runs: {total_rejected}");
+    }
+
+    #[test]
+    fn regression_recovers_nonlinear_curve() {
+        let mut r = SplitMix64::new(21);
+        let pts: Vec<Point> = (0..1500)
+            .map(|_| {
+                let s = r.next_f64();
+                [s, (3.0 * s).sin() + 0.01 * r.normal()]
+            })
+            .collect();
+        let f = Fgmm::fit(
+            &pts,
+            &FgmmOptions {
+                em: EmOptions {
+                    components: 3,
+                    ..FgmmOptions::default().em
+                },
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        for k in 1..20 {
+            let s = k as f64 / 20.0;
+            assert!(
+                (f.regress(s) - (3.0 * s).sin()).abs() < 0.03,
+                "s {s}: {}",
+                f.regress(s)
+            );
+        }
+    }
+
+    #[test]
+    fn degenerate_inputs() {
+        let same = vec![[0.5, 0.1]; 40];
+        let opts = |k| FgmmOptions {
+            em: EmOptions {
+                components: k,
+                ..FgmmOptions::default().em
+            },
+            ..Default::default()
+        };
+        assert!(
+            Fgmm::fit(&same, &opts(2))
+                .unwrap_err()
+                .to_string()
+                .contains("distinct")
+        );
+        let f = Fgmm::fit(&same, &opts(1)).unwrap();
+        assert!((f.regress(0.5) - 0.1).abs() < 1e-9 && f.log_likelihood.is_finite());
+        // A straight line of points: flat fallback, exact regression.
+        let line: Vec<Point> = (0..100)
+            .map(|i| [i as f64 / 99.0, 0.3 * i as f64 / 99.0])
+            .collect();
+        let f = Fgmm::fit(&line, &opts(1)).unwrap();
+        assert!((f.regress(0.4) - 0.12).abs() < 1e-6, "{}", f.regress(0.4));
+        assert!(
+            Fgmm::fit(
+                &line,
+                &FgmmOptions {
+                    fuzziness: 1.0,
+                    ..opts(1)
+                }
+            )
+            .is_err()
+        );
+    }
+}

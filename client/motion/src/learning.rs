@@ -1,0 +1,373 @@
+//! Learning one DMP per axis from several demonstrations (section II-B–D) and the reproduction
+//! error of Table II.
+//!
+//! Pipeline per axis: every demonstration is normalized to 1 s and resampled (dt 0.01 by
+//! default); its f*(s) is computed by eq. 6 from its own start and goal; the (s, f*) points of all
+//! demonstrations are pooled and fitted by a mixture (GMM or FGMM); the regressed curve, sampled
+//! at the phases of the time grid, is turned into DMP weights by least squares (eq. 3). `Lsm`
+//! skips the mixture and fits the mean f* directly.
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::demo::{Demo, NormalizedDemo, check_same_axes};
+use crate::dmp::{Dmp, DmpParams, ForcingTargets, fit_weights, forcing_targets};
+use crate::error::MotionError;
+use crate::fgmm::{Fgmm, FgmmOptions};
+use crate::gmm::Gmm;
+use crate::mixture::{EmOptions, Point};
+
+/// How the demonstrations' f* are fused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Least squares on the mean f* (no mixture).
+    Lsm,
+    /// GMM + GMR (eq. 7–12).
+    Gmm,
+    /// FGMM + FGMM regression (eq. 13–21).
+    Fgmm,
+}
+
+impl Method {
+    /// Lower-case name as used on the command line and in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lsm => "lsm",
+            Method::Gmm => "gmm",
+            Method::Fgmm => "fgmm",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = MotionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "lsm" => Ok(Method::Lsm),
+            "gmm" => Ok(Method::Gmm),
+            "fgmm" => Ok(Method::Fgmm),
+            _ => Err(MotionError::Demos(format!(
+                "unknown method `{s}`: expected lsm, gmm or fgmm"
+            ))),
+        }
+    }
+}
+
+/// Options of [`learn`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LearnOptions {
+    /// Fusion method.
+    pub method: Method,
+    /// Mixture components n_g (ignored by `Lsm`).
+    pub components: usize,
+    /// Seed of the mixture initializations.
+    pub seed: u64,
+    /// Resampling step of the normalized (1 s) demonstrations.
+    pub dt_s: f64,
+    /// DMP constants.
+    pub dmp: DmpParams,
+    /// GMM restarts.
+    pub gmm_restarts: usize,
+    /// FGMM restarts.
+    pub fgmm_restarts: usize,
+    /// FGMM fuzziness m.
+    pub fuzziness: f64,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        Self {
+            method: Method::Fgmm,
+            components: 2,
+            seed: 1,
+            dt_s: 0.01,
+            dmp: DmpParams::default(),
+            gmm_restarts: EmOptions::default().restarts,
+            fgmm_restarts: FgmmOptions::default().em.restarts,
+            fuzziness: 2.0,
+        }
+    }
+}
+
+/// The fitted mixture of one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Mixture {
+    /// No mixture (`Lsm`).
+    None,
+    /// GMM.
+    Gmm(Gmm),
+    /// FGMM.
+    Fgmm(Fgmm),
+}
+
+/// What one axis' learning produced (kept for plots and diagnostics).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisFit {
+    /// Axis name.
+    pub name: String,
+    /// Pooled (s, f*) data of all demonstrations.
+    pub points: Vec<Point>,
+    /// The mixture.
+    pub mixture: Mixture,
+    /// Phases at which the regressed curve was sampled.
+    pub curve_s: Vec<f64>,
+    /// Regressed f̄*(s) (or the mean f* for `Lsm`).
+    pub curve_f: Vec<f64>,
+}
+
+/// One axis of a learned model.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisModel {
+    /// Axis name (`x`, `y`, `z`).
+    pub name: String,
+    /// Mean start x_0 over the demonstrations (m).
+    pub start: f64,
+    /// Mean goal x_g over the demonstrations (m).
+    pub goal: f64,
+    /// DMP weights ω_s.
+    pub weights: Vec<f64>,
+}
+
+/// A learned motion model: what the streamer needs to generate the motion.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedModel {
+    /// File format version ([`crate::model_file::FORMAT_VERSION`]).
+    pub format_version: u32,
+    /// Fusion method.
+    pub method: Method,
+    /// Mixture components (0 for `Lsm`).
+    pub components: usize,
+    /// Seed used.
+    pub seed: u64,
+    /// Source demonstration files.
+    pub source_files: Vec<String>,
+    /// DMP constants.
+    pub dmp: DmpParams,
+    /// Per-axis start, goal and weights.
+    pub axes: Vec<AxisModel>,
+}
+
+impl LearnedModel {
+    /// A fresh DMP for axis `i` positioned at the model's start with the model's goal.
+    pub fn axis_dmp(&self, i: usize) -> Result<Dmp, MotionError> {
+        let a = self.axes.get(i).ok_or(MotionError::InvalidParam {
+            field: "axis",
+            value: i as f64,
+            allowed: "an index below the number of axes",
+        })?;
+        let mut d = Dmp::new(self.dmp, &a.weights)?;
+        d.reset(a.start, a.goal)?;
+        Ok(d)
+    }
+
+    /// Reproduction x̂ per axis from the mean start to the mean goal, sampled every `dt_s` over
+    /// `duration_s` (integrated at 1 ms sub-steps, so the result does not depend on `dt_s`).
+    pub fn reproduce(&self, dt_s: f64, duration_s: f64) -> Result<Vec<Vec<f64>>, MotionError> {
+        let n = (duration_s / dt_s).round() as usize;
+        let sub = ((dt_s / 1e-3).round() as usize).max(1);
+        let h = dt_s / sub as f64;
+        (0..self.axes.len())
+            .map(|i| {
+                let mut d = self.axis_dmp(i)?;
+                let mut out = Vec::with_capacity(n + 1);
+                out.push(d.state().position);
+                for _ in 0..n {
+                    for _ in 0..sub {
+                        d.step(h)?;
+                    }
+                    out.push(d.state().position);
+                }
+                Ok(out)
+            })
+            .collect()
+    }
+}
+
+/// The result of [`learn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learning {
+    /// The model.
+    pub model: LearnedModel,
+    /// Per-axis fits.
+    pub fits: Vec<AxisFit>,
+    /// The normalized demonstrations used.
+    pub normalized: Vec<NormalizedDemo>,
+}
+
+impl Learning {
+    /// Table II reproduction error per axis (see [`mse`]).
+    pub fn mse(&self) -> Result<Vec<f64>, MotionError> {
+        mse(&self.model, &self.normalized)
+    }
+}
+
+/// Table II: per axis, the mean over demonstrations of the mean over time of (x_i(t) − x̂(t))², x̂
+/// the reproduction from the mean start to the mean goal over the normalized duration.
+pub fn mse(model: &LearnedModel, demos: &[NormalizedDemo]) -> Result<Vec<f64>, MotionError> {
+    let first = demos
+        .first()
+        .ok_or_else(|| MotionError::Demos("no demonstrations".into()))?;
+    let dt = first.dt_s;
+    let n = first.positions.first().map_or(0, Vec::len);
+    let rep = model.reproduce(dt, dt * (n.saturating_sub(1)) as f64)?;
+    Ok((0..model.axes.len())
+        .map(|a| {
+            demos
+                .iter()
+                .map(|d| {
+                    let x = &d.positions[a];
+                    x.iter()
+                        .zip(&rep[a])
+                        .map(|(xi, r)| (xi - r).powi(2))
+                        .sum::<f64>()
+                        / x.len() as f64
+                })
+                .sum::<f64>()
+                / demos.len() as f64
+        })
+        .collect())
+}
+
+/// Learns a model from demonstrations (all with the same axes).
+pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionError> {
+    opts.dmp.validate()?;
+    check_same_axes(demos)?;
+    let normalized = demos
+        .iter()
+        .map(|d| d.normalize(opts.dt_s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dt = normalized[0].dt_s;
+    let axes_names = &demos[0].axes;
+    let mut fits = Vec::with_capacity(axes_names.len());
+    let mut axes = Vec::with_capacity(axes_names.len());
+    for (a, name) in axes_names.iter().enumerate() {
+        let targets: Vec<ForcingTargets> = normalized
+            .iter()
+            .map(|d| forcing_targets(&opts.dmp, &d.positions[a], dt))
+            .collect::<Result<_, _>>()?;
+        let nd = targets.len() as f64;
+        let start = targets.iter().map(|t| t.start).sum::<f64>() / nd;
+        let goal = targets.iter().map(|t| t.goal).sum::<f64>() / nd;
+        let curve_s = targets[0].s.clone();
+        let points: Vec<Point> = targets
+            .iter()
+            .flat_map(|t| t.s.iter().zip(&t.f).map(|(s, f)| [*s, *f]))
+            .collect();
+        let em = EmOptions {
+            components: opts.components,
+            seed: opts.seed,
+            ..EmOptions::default()
+        };
+        let (mixture, curve_f): (Mixture, Vec<f64>) = match opts.method {
+            Method::Lsm => {
+                let mean: Vec<f64> = (0..curve_s.len())
+                    .map(|k| targets.iter().map(|t| t.f[k]).sum::<f64>() / nd)
+                    .collect();
+                (Mixture::None, mean)
+            }
+            Method::Gmm => {
+                let g = Gmm::fit(
+                    &points,
+                    &EmOptions {
+                        restarts: opts.gmm_restarts,
+                        ..em
+                    },
+                )?;
+                let c = curve_s.iter().map(|s| g.regress(*s)).collect();
+                (Mixture::Gmm(g), c)
+            }
+            Method::Fgmm => {
+                let fo = FgmmOptions::default();
+                let f = Fgmm::fit(
+                    &points,
+                    &FgmmOptions {
+                        em: EmOptions {
+                            restarts: opts.fgmm_restarts,
+                            max_iter: fo.em.max_iter,
+                            tol: fo.em.tol,
+                            ..em
+                        },
+                        fuzziness: opts.fuzziness,
+                    },
+                )?;
+                let c = curve_s.iter().map(|s| f.regress(*s)).collect();
+                (Mixture::Fgmm(f), c)
+            }
+        };
+        let weights = fit_weights(&opts.dmp, &curve_s, &curve_f)?;
+        axes.push(AxisModel {
+            name: name.clone(),
+            start,
+            goal,
+            weights,
+        });
+        fits.push(AxisFit {
+            name: name.clone(),
+            points,
+            mixture,
+            curve_s,
+            curve_f,
+        });
+    }
+    let model = LearnedModel {
+        format_version: crate::model_file::FORMAT_VERSION,
+        method: opts.method,
+        components: if opts.method == Method::Lsm {
+            0
+        } else {
+            opts.components
+        },
+        seed: opts.seed,
+        source_files: demos.iter().map(|d| d.source.clone()).collect(),
+        dmp: opts.dmp,
+        axes,
+    };
+    Ok(Learning {
+        model,
+        fits,
+        normalized,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::synth_demos;
+
+    #[test]
+    fn table_ii_on_synthetic_demos() {
+        let demos = synth_demos(1, 5);
+        for (m, k) in [
+            (Method::Lsm, 0),
+            (Method::Gmm, 2),
+            (Method::Fgmm, 2),
+            (Method::Gmm, 3),
+            (Method::Fgmm, 3),
+        ] {
+            let l = learn(
+                &demos,
+                &LearnOptions {
+                    method: m,
+                    components: k.max(1),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let e = l.mse().unwrap();
+            println!(
+                "{m}({k}): {:?}",
+                e.iter().map(|v| v * 1e4).collect::<Vec<_>>()
+            );
+            assert!(e.iter().all(|v| v.is_finite() && *v < 0.01));
+        }
+    }
+}
