@@ -65,6 +65,7 @@ pub(crate) struct RawDaemon {
     pub overrun_fault_streak: Option<u32>,
     pub status_rate_hz: Option<f64>,
     pub auto_reset: Option<bool>,
+    pub telemetry_every_ticks: Option<u32>,
 }
 
 #[derive(Debug, Default, Deserialize)]

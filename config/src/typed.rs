@@ -109,7 +109,7 @@ pub struct DaemonConfig {
     pub wait: WaitStrategy,
     /// Scheduling set-up.
     pub realtime: RealtimeSetup,
-    /// Where final histograms and counters go; `None`: `$STATE_DIRECTORY`, else `./lfd-state`.
+    /// Base of the state directory (see [`DaemonConfig::state_dir_for`]).
     pub state_dir: Option<PathBuf>,
     /// No fresh plant state for this long → fault `plant_lost`.
     pub plant_timeout_ns: u64,
@@ -127,6 +127,30 @@ pub struct DaemonConfig {
     pub status_rate_hz: f64,
     /// Leave SafeStop by itself once the cause has been gone for a second.
     pub auto_reset: bool,
+    /// Telemetry CSV decimation: one row every this many ticks (0: no telemetry file).
+    pub telemetry_every_ticks: u32,
+}
+
+impl DaemonConfig {
+    /// The state directory of the daemon on `prefix`: `state_dir` if configured, else
+    /// `$STATE_DIRECTORY` (systemd), else `$XDG_STATE_HOME/lfd`, else `~/.local/state/lfd`,
+    /// else the system temporary directory's `lfd` — with the prefix appended, so daemons on
+    /// different prefixes never share files. lfdd and lfdctl agree on it through this function.
+    pub fn state_dir_for(&self, prefix: &str) -> PathBuf {
+        let env = |k: &str| {
+            std::env::var_os(k)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
+        let base = self
+            .state_dir
+            .clone()
+            .or_else(|| env("STATE_DIRECTORY"))
+            .or_else(|| env("XDG_STATE_HOME").map(|p| p.join("lfd")))
+            .or_else(|| env("HOME").map(|p| p.join(".local/state/lfd")))
+            .unwrap_or_else(|| std::env::temp_dir().join("lfd"));
+        base.join(prefix)
+    }
 }
 
 /// `[plant_process]`.
@@ -413,6 +437,16 @@ impl Validator<'_> {
                 100.0,
             )?,
             auto_reset: d.auto_reset.unwrap_or(false),
+            telemetry_every_ticks: match d.telemetry_every_ticks.unwrap_or(10) {
+                n @ 0..=100_000 => n,
+                n => {
+                    return Err(self.err(
+                        "daemon.telemetry_every_ticks",
+                        n,
+                        "an integer in [0, 100000] (0: off)",
+                    ));
+                }
+            },
         })
     }
 

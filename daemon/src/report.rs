@@ -1,0 +1,129 @@
+//! Files the daemon leaves in its state directory: `stats.json`, one `.hgrm` per histogram,
+//! `telemetry.csv`. Snapshots are written to a temporary name and renamed, so a reader (or a
+//! crash) never sees a half-written file.
+
+use std::fs;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use lfd_ipc::{DaemonState, FaultReason};
+use lfd_rt::LatencySummary;
+
+use crate::N;
+use crate::telemetry::{LoopStats, TickRecord};
+
+/// JSON of one histogram summary (`lfdctl stats --json` uses the same keys).
+pub fn summary_json(s: &LatencySummary) -> serde_json::Value {
+    serde_json::json!({
+        "count": s.count, "p50": s.p50, "p90": s.p90, "p99": s.p99,
+        "p999": s.p999, "p9999": s.p9999, "max": s.max, "mean": s.mean,
+    })
+}
+
+/// The statistics as JSON: `{"ticks":…,"deadline_misses":…,"histograms":{…}}`.
+pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Value {
+    let mut hist = serde_json::Map::new();
+    for (name, h) in stats.histograms() {
+        hist.insert(name.to_owned(), summary_json(&h.summary()));
+    }
+    let c = &stats.counters;
+    serde_json::json!({
+        "state": DaemonState::try_from(state).map_or("unknown", |s| s.as_str()),
+        "fault": FaultReason::try_from(fault).ok().filter(|f| *f != FaultReason::None).map(|f| f.as_str()),
+        "ticks": c.ticks,
+        "uptime_s": c.uptime_ns as f64 * 1e-9,
+        "deadline_misses": c.deadline_misses,
+        "overruns": c.overruns,
+        "plant_late": c.plant_late,
+        "setpoints_accepted": c.setpoints_accepted,
+        "setpoints_rejected": c.setpoints_rejected,
+        "faults": c.faults,
+        "records_dropped": c.records_dropped,
+        "histograms": hist,
+    })
+}
+
+fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_data()?;
+    }
+    fs::rename(&tmp, path)
+}
+
+/// Writes `stats.json` and the `.hgrm` files into `dir`.
+pub fn write_snapshot(dir: &Path, stats: &LoopStats, state: u32, fault: u32) -> io::Result<()> {
+    fs::create_dir_all(dir)?;
+    let json = serde_json::to_vec_pretty(&stats_json(stats, state, fault))?;
+    write_atomic(&dir.join("stats.json"), &json)?;
+    for (name, h) in stats.histograms() {
+        write_atomic(&dir.join(format!("{name}.hgrm")), h.to_hgrm().as_bytes())?;
+    }
+    Ok(())
+}
+
+/// The telemetry CSV: one row per `every` ticks, flushed on exit.
+pub struct TelemetryWriter {
+    out: BufWriter<fs::File>,
+    every: u64,
+    path: PathBuf,
+}
+
+impl TelemetryWriter {
+    /// Creates (truncates) `dir/telemetry.csv` and writes its header.
+    pub fn create(dir: &Path, every: u32) -> io::Result<Self> {
+        fs::create_dir_all(dir)?;
+        let path = dir.join("telemetry.csv");
+        let mut out = BufWriter::with_capacity(1 << 16, fs::File::create(&path)?);
+        let mut header = String::from("t_s,tick,state,fault");
+        for field in ["q", "q_d", "e1", "tau", "w_norm"] {
+            for j in 0..N {
+                header.push_str(&format!(",{field}_{j}"));
+            }
+        }
+        header.push_str(",wake_error_ns,compute_ns,plant_rtt_ns\n");
+        out.write_all(header.as_bytes())?;
+        Ok(TelemetryWriter {
+            out,
+            every: u64::from(every.max(1)),
+            path,
+        })
+    }
+
+    /// Where it writes.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes `r` if its tick is on the decimation grid.
+    pub fn record(&mut self, r: &TickRecord, start_ns: u64) -> io::Result<()> {
+        if !r.tick.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let mut line = format!(
+            "{:.6},{},{},{}",
+            r.woke_ns.saturating_sub(start_ns) as f64 * 1e-9,
+            r.tick,
+            DaemonState::try_from(r.state).map_or("unknown", |s| s.as_str()),
+            FaultReason::try_from(r.fault).map_or("unknown", |s| s.as_str()),
+        );
+        for arr in [&r.q_rad, &r.q_d_rad, &r.e1_rad, &r.tau_nm, &r.weight_norms] {
+            for v in arr.iter() {
+                line.push_str(&format!(",{v:.9}"));
+            }
+        }
+        line.push_str(&format!(
+            ",{},{},{}\n",
+            r.wake_error_ns, r.compute_ns, r.plant_rtt_ns
+        ));
+        self.out.write_all(line.as_bytes())
+    }
+
+    /// Flushes to disk.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()
+    }
+}

@@ -1,0 +1,118 @@
+//! What the loop thread hands to the supervisor: per-tick records and histogram snapshots.
+//!
+//! Both cross threads through crossbeam bounded (array) channels used only with `try_send`
+//! and `try_recv`: no allocation, no lock on the loop side (the supervisor never blocks in
+//! `recv`, so the channel's waker mutex is never contended).
+
+use lfd_rt::LatencyHistogram;
+
+use crate::N;
+
+/// One tick, as recorded for telemetry and status (`Copy`, fixed size).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TickRecord {
+    /// Daemon tick.
+    pub tick: u64,
+    /// CLOCK_MONOTONIC at wake-up.
+    pub woke_ns: u64,
+    /// DaemonState code after the tick.
+    pub state: u32,
+    /// FaultReason code (current SafeStop reason, or 0).
+    pub fault: u32,
+    /// Joint positions measured.
+    pub q_rad: [f64; N],
+    /// Reference position.
+    pub q_d_rad: [f64; N],
+    /// e1 = q − q_d.
+    pub e1_rad: [f64; N],
+    /// Torque commanded.
+    pub tau_nm: [f64; N],
+    /// CMAC compensation ŴᵀB.
+    pub compensation_nm: [f64; N],
+    /// Column norms of Ŵ (refreshed every weight scan, ~10 Hz).
+    pub weight_norms: [f64; N],
+    /// Wake-up error.
+    pub wake_error_ns: u64,
+    /// Compute time (plant read → command published).
+    pub compute_ns: u64,
+    /// Plant round trip, 0 when the answer did not arrive in the window.
+    pub plant_rtt_ns: u64,
+}
+
+/// The loop's histograms and counters, copied out without allocating.
+#[derive(Debug, Clone, Default)]
+pub struct LoopStats {
+    /// Wake-up error: actual − scheduled.
+    pub wake_error_ns: LatencyHistogram,
+    /// Compute time per tick.
+    pub compute_ns: LatencyHistogram,
+    /// Command sent → state of that tick received.
+    pub plant_rtt_ns: LatencyHistogram,
+    /// Actual tick period.
+    pub period_ns: LatencyHistogram,
+    /// Setpoint used: now − client stamp.
+    pub setpoint_age_ns: LatencyHistogram,
+    /// Counters.
+    pub counters: LoopCounters,
+}
+
+/// Loop counters (plain integers).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoopCounters {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks whose command went out after the next tick's scheduled start.
+    pub deadline_misses: u64,
+    /// Ticks skipped because the loop woke a full period late or later.
+    pub overruns: u64,
+    /// Setpoints accepted.
+    pub setpoints_accepted: u64,
+    /// Setpoints rejected.
+    pub setpoints_rejected: u64,
+    /// Last rejection reason code.
+    pub last_setpoint_reject: u32,
+    /// Faults entered.
+    pub faults: u64,
+    /// Ticks the plant did not answer in time.
+    pub plant_late: u64,
+    /// Tick records dropped because the supervisor fell behind.
+    pub records_dropped: u64,
+    /// Nanoseconds since arming.
+    pub uptime_ns: u64,
+}
+
+impl LoopStats {
+    /// Copies `other` in without allocating (same histogram bounds).
+    pub fn copy_from(&mut self, other: &LoopStats) {
+        self.wake_error_ns.copy_from(&other.wake_error_ns);
+        self.compute_ns.copy_from(&other.compute_ns);
+        self.plant_rtt_ns.copy_from(&other.plant_rtt_ns);
+        self.period_ns.copy_from(&other.period_ns);
+        self.setpoint_age_ns.copy_from(&other.setpoint_age_ns);
+        self.counters = other.counters;
+    }
+
+    /// Forgets histograms and the timing counters (`lfdctl stats --reset`).
+    pub fn reset(&mut self) {
+        self.wake_error_ns.reset();
+        self.compute_ns.reset();
+        self.plant_rtt_ns.reset();
+        self.period_ns.reset();
+        self.setpoint_age_ns.reset();
+        self.counters.deadline_misses = 0;
+        self.counters.overruns = 0;
+        self.counters.plant_late = 0;
+        self.counters.records_dropped = 0;
+    }
+
+    /// The histograms with their report names, in report order.
+    pub fn histograms(&self) -> [(&'static str, &LatencyHistogram); 5] {
+        [
+            ("wake_error_ns", &self.wake_error_ns),
+            ("compute_ns", &self.compute_ns),
+            ("plant_rtt_ns", &self.plant_rtt_ns),
+            ("period_ns", &self.period_ns),
+            ("setpoint_age_ns", &self.setpoint_age_ns),
+        ]
+    }
+}

@@ -1,0 +1,188 @@
+//! The loop core on a simulated clock: state flow, fallback to hold, rejection, faults.
+
+mod common;
+
+use common::{PERIOD_NS, ToyPlant, core, neutral};
+use lfd_daemon::core::PlantSample;
+use lfd_daemon::safety::Transition;
+use lfd_daemon::{JointVector, Reference};
+use lfd_ipc::{DaemonState, FaultReason, SetpointRejectReason};
+
+fn setpoint(t_s: f64) -> Reference {
+    // w0 moves 0.2·sin(2πt/2); everything else at neutral.
+    let w = std::f64::consts::PI;
+    let mut r = Reference::at_rest(neutral());
+    r.q_rad[4] = 0.2 * (w * t_s).sin();
+    r.qdot_rad_s[4] = 0.2 * w * (w * t_s).cos();
+    r.qddot_rad_s2[4] = -0.2 * w * w * (w * t_s).sin();
+    r
+}
+
+#[test]
+fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
+    let mut core = core();
+    let mut plant = ToyPlant::new(neutral());
+    let now = |k: u64| k * PERIOD_NS;
+    // No plant yet: nothing published.
+    let out = core.tick(0, now(0), None, false);
+    assert!(!out.publish);
+    assert_eq!(out.state, DaemonState::WaitingForPlant);
+
+    let mut k = 1;
+    let run = |core: &mut lfd_daemon::core::LoopCore, plant: &mut ToyPlant, k: u64| {
+        let out = core.tick(k, now(k), Some(&plant.sample()), false);
+        plant.step(&out.tau_nm, out.brake);
+        out
+    };
+    let out = run(&mut core, &mut plant, k);
+    assert_eq!(out.transition, Transition::HoldAtMeasured);
+    for _ in 0..200 {
+        k += 1;
+        assert_eq!(run(&mut core, &mut plant, k).state, DaemonState::Holding);
+    }
+    assert!((plant.q - neutral()).abs().max() < 0.01);
+
+    // Stream 1.5 s of setpoints, 5 ticks ahead.
+    let start = k + 1;
+    let mut max_err: f64 = 0.0;
+    for i in 0..1500u64 {
+        k += 1;
+        for ahead in 0..5 {
+            let due = k + ahead;
+            let t = (due - start) as f64 * 1e-3;
+            let _ = core.offer_setpoint(due, setpoint(t), k);
+        }
+        let out = run(&mut core, &mut plant, k);
+        assert_eq!(out.state, DaemonState::Tracking, "tick {k}");
+        if i > 500 {
+            max_err = max_err.max(out.control.unwrap().e1_rad.abs().max());
+        }
+    }
+    assert!(max_err < 0.05, "tracking error {max_err}");
+
+    // Stream stops: stay Tracking (coasting) until the timeout, then Holding, with no
+    // reference velocity step at any tick.
+    let mut prev_ref_v = setpoint((k - start) as f64 * 1e-3).qdot_rad_s;
+    let mut fell_back_at = None;
+    for i in 0..400u64 {
+        k += 1;
+        let out = run(&mut core, &mut plant, k);
+        let dv = (out.reference.qdot_rad_s - prev_ref_v).abs().max();
+        assert!(
+            dv <= 4.0 * 1e-3 + 1e-9,
+            "reference velocity stepped by {dv} at {i}"
+        );
+        prev_ref_v = out.reference.qdot_rad_s;
+        if out.transition == Transition::HoldFromMotion {
+            fell_back_at = Some(i);
+        }
+    }
+    // The 4 setpoints already buffered ahead are used first (i = 0..3); then 20 ms without one.
+    assert_eq!(
+        fell_back_at,
+        Some(23),
+        "falls back 20 ms after the last setpoint"
+    );
+    assert_eq!(core.state(), DaemonState::Holding);
+    assert_eq!(core.safety().last_hold_reason(), FaultReason::SetpointLost);
+    assert!(plant.v.abs().max() < 0.05, "arm comes to rest: {}", plant.v);
+}
+
+#[test]
+fn bad_setpoints_are_counted_and_never_tracked() {
+    let mut core = core();
+    let plant = ToyPlant::new(neutral());
+    core.tick(1, PERIOD_NS, Some(&plant.sample()), false);
+    let mut bad = Reference::at_rest(neutral());
+    bad.q_rad[0] = f64::NAN;
+    assert_eq!(
+        core.offer_setpoint(5, bad, 2),
+        Err(SetpointRejectReason::NonFinite)
+    );
+    let mut far = Reference::at_rest(neutral());
+    far.q_rad[1] += 0.5;
+    assert_eq!(
+        core.offer_setpoint(5, far, 2),
+        Err(SetpointRejectReason::JumpBeyondBound)
+    );
+    let mut outside = Reference::at_rest(neutral());
+    outside.q_rad[3] = 3.0;
+    assert_eq!(
+        core.offer_setpoint(5, outside, 2),
+        Err(SetpointRejectReason::OutsideJointLimits)
+    );
+    assert_eq!(
+        core.offer_setpoint(1, Reference::at_rest(neutral()), 2),
+        Err(SetpointRejectReason::Stale)
+    );
+    assert_eq!(
+        core.offer_setpoint(1000, Reference::at_rest(neutral()), 2),
+        Err(SetpointRejectReason::Future)
+    );
+    let c = core.counters();
+    assert_eq!(c.setpoints_rejected.iter().sum::<u64>(), 5);
+    assert_eq!(c.setpoints_accepted, 0);
+    assert_eq!(c.last_reject, Some(SetpointRejectReason::Future));
+    for k in 2..50 {
+        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        assert_eq!(out.state, DaemonState::Holding);
+    }
+}
+
+#[test]
+fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
+    let mut core = core();
+    let mut plant = ToyPlant::new(neutral());
+    let mut k = 0;
+    for _ in 0..50 {
+        k += 1;
+        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        plant.step(&out.tau_nm, out.brake);
+    }
+    let mut lost_after = None;
+    for i in 0..30 {
+        k += 1;
+        let out = core.tick(k, k * PERIOD_NS, None, false);
+        assert!(!out.publish);
+        if out.transition == Transition::SafeStop(FaultReason::PlantLost) {
+            lost_after = Some(i + 1);
+        }
+    }
+    assert_eq!(
+        lost_after,
+        Some(10),
+        "plant-lost after plant_timeout (10 ms)"
+    );
+    assert_eq!(core.state(), DaemonState::SafeStop);
+    let mut back_at = None;
+    for i in 0..200 {
+        k += 1;
+        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        plant.step(&out.tau_nm, out.brake);
+        if out.transition == Transition::HoldAtMeasured {
+            back_at = Some(i + 1);
+        }
+    }
+    assert_eq!(back_at, Some(100));
+    assert_eq!(core.state(), DaemonState::Holding);
+}
+
+#[test]
+fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
+    let mut core = core();
+    let plant = ToyPlant::new(neutral());
+    core.tick(1, PERIOD_NS, Some(&plant.sample()), false);
+    core.tick(2, 2 * PERIOD_NS, Some(&plant.sample()), false);
+    let nan = PlantSample {
+        q_rad: JointVector::repeat(f64::NAN),
+        qdot_rad_s: JointVector::zeros(),
+    };
+    let out = core.tick(3, 3 * PERIOD_NS, Some(&nan), false);
+    assert_eq!(
+        out.transition,
+        Transition::SafeStop(FaultReason::PlantStateNonFinite)
+    );
+    assert!(out.brake);
+    assert_eq!(out.tau_nm, JointVector::zeros());
+    assert!(core.request_reset().is_err(), "cause still present");
+}
