@@ -1,1 +1,510 @@
-//! The Baxter plant simulation: eq. 22 plus the dynamics the controller is not told about, integrated with sub-steps; no IPC.
+//! The Baxter plant simulation: eq. 22 plus the dynamics the controller is not told about,
+//! integrated with sub-steps; no IPC.
+//!
+//! # Model
+//!
+//! The true plant is the URDF model (`lfd-model`) perturbed by [`PlantParams`]: a payload at
+//! the end frame, per-body mass scale and centre-of-mass offset. It moves by
+//!
+//! ```text
+//! M(q) q̈ + C(q, q̇) q̇ + G(q) = sat(τ) + τ_d(t) − D q̇ − F_c tanh(q̇/ε) + τ_stop(q, q̇)
+//! ```
+//!
+//! which is eq. 22 with: `sat` the clip at the effort limits (s1 at 100 N·m by default);
+//! `τ_d` a bounded sum of sinusoids ([`Disturbance`]); `D` the URDF joint damping plus extra
+//! viscous friction; smooth Coulomb friction of level `F_c` and velocity scale ε; and stiff
+//! one-sided spring-damper stops at the joint position limits (force only pushes the joint
+//! back inside; damping critical relative to the joint's own inertia `M_ii(q)`).
+//!
+//! # Integrator: linearly implicit Euler with sub-steps
+//!
+//! The stiff parts are all joint-local: the damping (`D/M_ii` ≈ 230 s⁻¹ at the wrist, whose
+//! smallest mass-matrix eigenvalue is ~0.0035 kg·m²), the Coulomb slope near zero velocity
+//! (`F_c/(ε M_ii)` ≈ 8600 s⁻¹ at the wrist with the defaults) and the stops (`sqrt(k/M_ii)` ≈
+//! 1200 rad/s, damping ≈ 2400 s⁻¹). Explicit schemes (explicit/semi-implicit Euler, RK4)
+//! would need steps below ~0.1–0.2 ms for these; RK4 at 1 ms is unstable on them. Instead
+//! each sub-step of length h linearises the velocity- and position-dependent joint torques
+//! around the current state and solves
+//!
+//! ```text
+//! (M(q) + h·(B + C_s) + h²·K_s) Δq̇ = h·(f(q, q̇) − h·K_s q̇),   q̇ ← q̇ + Δq̇,   q ← q + h·q̇
+//! ```
+//!
+//! with `f` the full right-hand side minus the bias `C q̇ + G`, `B = D + F_c/ε·sech²(q̇/ε)`
+//! the friction slope and `K_s`, `C_s` the active stops' stiffness and damping (all
+//! diagonal). This is unconditionally stable for the dissipative and stop terms (the matrix is
+//! symmetric positive definite, solved by Cholesky), and exact in the limit for the
+//! non-stiff rigid-body terms, which are smooth on the scale of a millisecond. Sub-steps (4
+//! per 1 ms step by default, `PlantParams::substeps`) then only buy accuracy of the
+//! Coriolis/gravity coupling and of the stop contact. Each sub-step costs one CRBA, one RNEA
+//! and a 7×7 Cholesky, all on the stack: stepping never allocates.
+//!
+//! # Brakes
+//!
+//! [`Plant::set_brake`] models Baxter's joint brakes (engaged when the arm is disabled or
+//! its commands stop): an ideal lock — position held where it was engaged, velocity zero,
+//! motor torque off. Simulated time still advances. Releasing resumes from rest.
+
+mod disturbance;
+mod params;
+
+pub use disturbance::Disturbance;
+pub use params::{DISTURBANCE_COMPONENTS, DisturbanceParams, ParamError, PlantParams};
+
+use core::fmt;
+use std::path::Path;
+
+use lfd_model::{ArmModel, ArmSpec, BaxterArm, ModelError};
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
+
+/// Joints of the Baxter arm.
+pub const N_JOINTS: usize = 7;
+
+/// One value per joint.
+pub type JointVector = SVector<f64, N_JOINTS>;
+
+/// Longest accepted [`Plant::step`], s.
+pub const MAX_STEP_S: f64 = 0.1;
+
+/// Conditions reported with the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SimFlags {
+    /// The brakes are engaged.
+    pub braking: bool,
+    /// At least one joint is beyond a position limit (in its stop).
+    pub at_position_limit: bool,
+    /// At least one joint torque of the last step was clipped at its effort limit.
+    pub torque_saturated: bool,
+}
+
+/// Construction failures.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// A parameter is out of range.
+    Param(ParamError),
+    /// Loading or perturbing the model failed.
+    Model(ModelError),
+    /// A joint position given as initial or reset state lies outside the joint's limits.
+    OutsideLimits {
+        /// Which input: `plant.initial_q_rad` or `reset.q_rad`.
+        field: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// The value, rad.
+        value_rad: f64,
+        /// Lower limit, rad.
+        lower_rad: f64,
+        /// Upper limit, rad.
+        upper_rad: f64,
+    },
+    /// A state value given to [`Plant::set_state`] is NaN or infinite.
+    NonFiniteState {
+        /// Joint index.
+        joint: usize,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Param(e) => write!(f, "{e}"),
+            SimError::Model(e) => write!(f, "plant model: {e}"),
+            SimError::OutsideLimits {
+                field,
+                joint,
+                value_rad,
+                lower_rad,
+                upper_rad,
+            } => write!(
+                f,
+                "{field}[{joint}] = {value_rad} rad is outside the joint's limits \
+                 [{lower_rad}, {upper_rad}]"
+            ),
+            SimError::NonFiniteState { joint } => {
+                write!(f, "state of joint {joint} is not finite")
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<ParamError> for SimError {
+    fn from(e: ParamError) -> Self {
+        SimError::Param(e)
+    }
+}
+
+impl From<ModelError> for SimError {
+    fn from(e: ModelError) -> Self {
+        SimError::Model(e)
+    }
+}
+
+/// A refused step; the state is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepError {
+    /// The commanded torque of this joint is NaN or infinite.
+    NonFiniteTorque {
+        /// Joint index.
+        joint: usize,
+    },
+    /// `dt_s` is not finite or not in (0, [`MAX_STEP_S`]].
+    InvalidDt {
+        /// The refused step length.
+        dt_s: f64,
+    },
+    /// The integration produced a non-finite state (never seen with valid parameters).
+    Diverged,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::NonFiniteTorque { joint } => {
+                write!(f, "commanded torque of joint {joint} is not finite")
+            }
+            StepError::InvalidDt { dt_s } => {
+                write!(f, "step of {dt_s} s refused: allowed (0, {MAX_STEP_S}] s")
+            }
+            StepError::Diverged => write!(f, "integration diverged; step refused"),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// The simulated arm.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The true plant: URDF model with payload, mass and COM errors applied.
+    model: BaxterArm,
+    params: PlantParams,
+    damping_nms_per_rad: [f64; N_JOINTS],
+    coulomb_nm: [f64; N_JOINTS],
+    effort_nm: [f64; N_JOINTS],
+    lower_rad: [f64; N_JOINTS],
+    upper_rad: [f64; N_JOINTS],
+    disturbance: Disturbance,
+    q: JointVector,
+    qdot: JointVector,
+    tau_applied: JointVector,
+    tau_disturbance: JointVector,
+    brake_q: JointVector,
+    sim_time_ns: u64,
+    flags: SimFlags,
+}
+
+impl Plant {
+    /// Builds the true plant from the nominal (URDF) model and `params`, at rest at
+    /// `params.initial_q_rad`, brakes released.
+    pub fn new(nominal: &BaxterArm, params: &PlantParams) -> Result<Self, SimError> {
+        params.validate()?;
+        let mut model = nominal.clone();
+        let [ix, iy, iz] = params.payload_inertia_kgm2;
+        model.add_payload(
+            params.payload_mass_kg,
+            Vector3::from(params.payload_com_m),
+            Matrix3::from_diagonal(&Vector3::new(ix, iy, iz)),
+        )?;
+        for i in 0..N_JOINTS {
+            model.scale_body_mass(i, params.mass_scale[i])?;
+            model.offset_body_com(i, Vector3::from(params.com_offset_m[i]))?;
+        }
+        let joints = nominal.joints();
+        let mut plant = Self {
+            damping_nms_per_rad: core::array::from_fn(|i| {
+                let urdf = if params.use_urdf_damping {
+                    joints[i].damping_nms_per_rad
+                } else {
+                    0.0
+                };
+                urdf + params.viscous_friction_nms_per_rad[i]
+            }),
+            coulomb_nm: params.coulomb_friction_nm,
+            effort_nm: core::array::from_fn(|i| {
+                params.effort_limit_nm[i].unwrap_or(joints[i].effort_nm)
+            }),
+            lower_rad: core::array::from_fn(|i| joints[i].lower_rad),
+            upper_rad: core::array::from_fn(|i| joints[i].upper_rad),
+            disturbance: Disturbance::new(&params.disturbance),
+            model,
+            params: *params,
+            q: JointVector::zeros(),
+            qdot: JointVector::zeros(),
+            tau_applied: JointVector::zeros(),
+            tau_disturbance: JointVector::zeros(),
+            brake_q: JointVector::zeros(),
+            sim_time_ns: 0,
+            flags: SimFlags::default(),
+        };
+        plant.check_within_limits("plant.initial_q_rad", &params.initial_q_rad)?;
+        plant.q = JointVector::from(params.initial_q_rad);
+        plant.brake_q = plant.q;
+        Ok(plant)
+    }
+
+    /// Loads the nominal model from a URDF and builds the plant.
+    pub fn from_urdf_file(
+        path: &Path,
+        spec: &ArmSpec,
+        params: &PlantParams,
+    ) -> Result<Self, SimError> {
+        let nominal = ArmModel::<N_JOINTS>::from_urdf_file(path, spec)?;
+        Self::new(&nominal, params)
+    }
+
+    fn check_within_limits(
+        &self,
+        field: &'static str,
+        q: &[f64; N_JOINTS],
+    ) -> Result<(), SimError> {
+        for (i, &value_rad) in q.iter().enumerate() {
+            let (lo, hi) = (self.lower_rad[i], self.upper_rad[i]);
+            if !(value_rad.is_finite() && value_rad >= lo && value_rad <= hi) {
+                return Err(SimError::OutsideLimits {
+                    field,
+                    joint: i,
+                    value_rad,
+                    lower_rad: lo,
+                    upper_rad: hi,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Puts the arm at rest at `q_rad` (inside the limits), time 0, brakes as they were
+    /// (engaged brakes now hold `q_rad`).
+    pub fn reset(&mut self, q_rad: &JointVector) -> Result<(), SimError> {
+        self.check_within_limits("reset.q_rad", &(*q_rad).into())?;
+        self.q = *q_rad;
+        self.qdot = JointVector::zeros();
+        self.brake_q = *q_rad;
+        self.tau_applied = JointVector::zeros();
+        self.tau_disturbance = JointVector::zeros();
+        self.sim_time_ns = 0;
+        self.flags.at_position_limit = false;
+        self.flags.torque_saturated = false;
+        Ok(())
+    }
+
+    /// Sets position and velocity (e.g. to start a test in motion or inside a stop).
+    pub fn set_state(
+        &mut self,
+        q_rad: &JointVector,
+        qdot_rad_s: &JointVector,
+    ) -> Result<(), SimError> {
+        for i in 0..N_JOINTS {
+            if !(q_rad[i].is_finite() && qdot_rad_s[i].is_finite()) {
+                return Err(SimError::NonFiniteState { joint: i });
+            }
+        }
+        self.q = *q_rad;
+        self.qdot = *qdot_rad_s;
+        self.brake_q = *q_rad;
+        self.flags.at_position_limit = self.outside_limits();
+        Ok(())
+    }
+
+    /// Engages (holding the current position, velocity to zero) or releases the brakes.
+    pub fn set_brake(&mut self, engaged: bool) {
+        if engaged && !self.flags.braking {
+            self.brake_q = self.q;
+            self.qdot = JointVector::zeros();
+            self.tau_applied = JointVector::zeros();
+        }
+        self.flags.braking = engaged;
+    }
+
+    /// Advances by `dt_s` with the commanded torque held constant (zero-order hold),
+    /// in `params.substeps` linearly implicit sub-steps. Allocation-free. On error the state
+    /// is unchanged.
+    pub fn step(&mut self, tau_cmd_nm: &JointVector, dt_s: f64) -> Result<(), StepError> {
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_STEP_S) {
+            return Err(StepError::InvalidDt { dt_s });
+        }
+        for joint in 0..N_JOINTS {
+            if !tau_cmd_nm[joint].is_finite() {
+                return Err(StepError::NonFiniteTorque { joint });
+            }
+        }
+        let t0_s = self.sim_time_s();
+        let dt_ns = (dt_s * 1e9).round() as u64;
+        if self.flags.braking {
+            self.q = self.brake_q;
+            self.qdot = JointVector::zeros();
+            self.tau_applied = JointVector::zeros();
+            self.tau_disturbance = JointVector::from(self.disturbance.torque_nm(t0_s + dt_s));
+            self.flags.torque_saturated = false;
+            self.sim_time_ns += dt_ns;
+            self.flags.at_position_limit = self.outside_limits();
+            return Ok(());
+        }
+
+        // Saturation at the effort limits.
+        let mut saturated = false;
+        let mut tau = JointVector::zeros();
+        for i in 0..N_JOINTS {
+            let e = self.effort_nm[i];
+            tau[i] = tau_cmd_nm[i].clamp(-e, e);
+            saturated |= tau[i] != tau_cmd_nm[i];
+        }
+
+        let (q0, v0) = (self.q, self.qdot);
+        let n = self.params.substeps;
+        let h = dt_s / f64::from(n);
+        for k in 0..n {
+            if self.substep(&tau, t0_s + f64::from(k) * h, h).is_err() {
+                self.q = q0;
+                self.qdot = v0;
+                return Err(StepError::Diverged);
+            }
+        }
+        if self
+            .q
+            .iter()
+            .chain(self.qdot.iter())
+            .any(|x| !x.is_finite())
+        {
+            self.q = q0;
+            self.qdot = v0;
+            return Err(StepError::Diverged);
+        }
+        self.tau_applied = tau;
+        self.tau_disturbance = JointVector::from(self.disturbance.torque_nm(t0_s + dt_s));
+        self.sim_time_ns += dt_ns;
+        self.flags.torque_saturated = saturated;
+        self.flags.at_position_limit = self.outside_limits();
+        Ok(())
+    }
+
+    /// One linearly implicit Euler sub-step (see the crate docs).
+    #[inline]
+    fn substep(&mut self, tau: &JointVector, t_s: f64, h: f64) -> Result<(), StepError> {
+        let m = self.model.mass_matrix(&self.q);
+        let bias = self.model.bias_torque(&self.q, &self.qdot);
+        let tau_d = self.disturbance.torque_nm(t_s);
+        let eps = self.params.coulomb_velocity_scale_rad_s;
+        let mut a: SMatrix<f64, N_JOINTS, N_JOINTS> = m;
+        let mut rhs = JointVector::zeros();
+        for i in 0..N_JOINTS {
+            let v = self.qdot[i];
+            let th = (v / eps).tanh();
+            let friction = self.damping_nms_per_rad[i] * v + self.coulomb_nm[i] * th;
+            let slope = self.damping_nms_per_rad[i] + self.coulomb_nm[i] / eps * (1.0 - th * th);
+            let stop = self.stop(i, self.q[i], v, m[(i, i)]);
+            let f = tau[i] + tau_d[i] - bias[i] - friction + stop.torque_nm;
+            a[(i, i)] += h * (slope + stop.damping) + h * h * stop.stiffness;
+            rhs[i] = h * (f - h * stop.stiffness * v);
+        }
+        let chol = Cholesky::new(a).ok_or(StepError::Diverged)?;
+        let dv = chol.solve(&rhs);
+        self.qdot += dv;
+        self.q += self.qdot * h;
+        Ok(())
+    }
+
+    /// The one-sided spring-damper stop of joint `i`: it only ever pushes back inside.
+    #[inline]
+    fn stop(&self, i: usize, q: f64, v: f64, m_ii: f64) -> Stop {
+        let k = self.params.stop_stiffness_nm_per_rad;
+        let (penetration, pushes_positive) = if q > self.upper_rad[i] {
+            (q - self.upper_rad[i], false)
+        } else if q < self.lower_rad[i] {
+            (q - self.lower_rad[i], true)
+        } else {
+            return Stop::NONE;
+        };
+        let c = self.params.stop_damping_ratio * 2.0 * (k * m_ii.max(0.0)).sqrt();
+        let torque_nm = -k * penetration - c * v;
+        if (torque_nm > 0.0) == pushes_positive {
+            Stop {
+                torque_nm,
+                stiffness: k,
+                damping: c,
+            }
+        } else {
+            Stop::NONE
+        }
+    }
+
+    fn outside_limits(&self) -> bool {
+        (0..N_JOINTS).any(|i| self.q[i] > self.upper_rad[i] || self.q[i] < self.lower_rad[i])
+    }
+
+    /// Joint positions, rad.
+    pub fn q(&self) -> &JointVector {
+        &self.q
+    }
+
+    /// Joint velocities, rad/s.
+    pub fn qdot(&self) -> &JointVector {
+        &self.qdot
+    }
+
+    /// Torque the motors applied in the last step (after saturation; zero when braked), N·m.
+    pub fn applied_torque_nm(&self) -> &JointVector {
+        &self.tau_applied
+    }
+
+    /// The disturbance τ_d at the end of the last step, N·m.
+    pub fn disturbance_torque_nm(&self) -> &JointVector {
+        &self.tau_disturbance
+    }
+
+    /// Simulated time, ns.
+    pub fn sim_time_ns(&self) -> u64 {
+        self.sim_time_ns
+    }
+
+    /// Simulated time, s.
+    pub fn sim_time_s(&self) -> f64 {
+        self.sim_time_ns as f64 * 1e-9
+    }
+
+    /// Braking, stop contact and saturation flags.
+    pub fn flags(&self) -> SimFlags {
+        self.flags
+    }
+
+    /// Effort limits in force (URDF values with the overrides applied), N·m.
+    pub fn effort_limits_nm(&self) -> &[f64; N_JOINTS] {
+        &self.effort_nm
+    }
+
+    /// Viscous damping per joint in force (URDF damping + extra viscous friction), N·m·s/rad.
+    pub fn damping_nms_per_rad(&self) -> &[f64; N_JOINTS] {
+        &self.damping_nms_per_rad
+    }
+
+    /// The true plant's rigid-body model (payload, mass and COM errors applied).
+    pub fn true_model(&self) -> &BaxterArm {
+        &self.model
+    }
+
+    /// The parameters the plant was built with.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// Kinetic plus gravitational potential energy of the true plant, J (stops excluded).
+    pub fn mechanical_energy_j(&self) -> f64 {
+        self.model.kinetic_energy(&self.q, &self.qdot) + self.model.potential_energy(&self.q)
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Stop {
+    torque_nm: f64,
+    stiffness: f64,
+    damping: f64,
+}
+
+impl Stop {
+    const NONE: Stop = Stop {
+        torque_nm: 0.0,
+        stiffness: 0.0,
+        damping: 0.0,
+    };
+}

@@ -1,0 +1,126 @@
+//! The bounded disturbance torque τ_d(t) of eq. 22, deterministic by seed.
+
+use core::f64::consts::TAU;
+
+use crate::N_JOINTS;
+use crate::params::{DISTURBANCE_COMPONENTS, DisturbanceParams};
+
+/// splitmix64: a small deterministic PRNG (no external crate), used to draw the sinusoids.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SplitMix64(pub(crate) u64);
+
+impl SplitMix64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// τ_d,i(t) = Σ_k a_ik · sin(ω_ik t + φ_ik) with Σ_k a_ik = amplitude_i, hence
+/// |τ_d,i(t)| ≤ amplitude_i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    amplitude_nm: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
+    omega_rad_s: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
+    phase_rad: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
+}
+
+impl Disturbance {
+    /// Draws the sinusoids from `params.seed` (validated params assumed).
+    pub fn new(params: &DisturbanceParams) -> Self {
+        let mut rng = SplitMix64(params.seed);
+        let mut d = Self {
+            amplitude_nm: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
+            omega_rad_s: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
+            phase_rad: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
+        };
+        let span_hz = params.max_frequency_hz - params.min_frequency_hz;
+        for i in 0..N_JOINTS {
+            // Split the bound into positive weights that sum to 1.
+            let mut w = [0.0; DISTURBANCE_COMPONENTS];
+            for wk in &mut w {
+                *wk = 0.2 + rng.unit();
+            }
+            let total: f64 = w.iter().sum();
+            for k in 0..DISTURBANCE_COMPONENTS {
+                d.amplitude_nm[i][k] = params.amplitude_nm[i] * w[k] / total;
+                d.omega_rad_s[i][k] = TAU * (params.min_frequency_hz + span_hz * rng.unit());
+                d.phase_rad[i][k] = TAU * rng.unit();
+            }
+        }
+        d
+    }
+
+    /// τ_d at time `t_s`.
+    #[inline]
+    pub fn torque_nm(&self, t_s: f64) -> [f64; N_JOINTS] {
+        let mut tau = [0.0; N_JOINTS];
+        for i in 0..N_JOINTS {
+            let mut sum = 0.0;
+            for k in 0..DISTURBANCE_COMPONENTS {
+                let a = self.amplitude_nm[i][k];
+                if a != 0.0 {
+                    sum += a * (self.omega_rad_s[i][k] * t_s + self.phase_rad[i][k]).sin();
+                }
+            }
+            tau[i] = sum;
+        }
+        tau
+    }
+
+    /// The per-joint bound, Σ_k a_ik.
+    pub fn bound_nm(&self) -> [f64; N_JOINTS] {
+        let mut b = [0.0; N_JOINTS];
+        for i in 0..N_JOINTS {
+            b[i] = self.amplitude_nm[i].iter().sum();
+        }
+        b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounded_by_the_amplitude_and_not_trivial() {
+        let params = DisturbanceParams::default();
+        let d = Disturbance::new(&params);
+        for i in 0..N_JOINTS {
+            assert!((d.bound_nm()[i] - params.amplitude_nm[i]).abs() < 1e-12);
+        }
+        let mut peak = [0.0f64; N_JOINTS];
+        for n in 0..20_000 {
+            let t = n as f64 * 1e-3;
+            let tau = d.torque_nm(t);
+            for i in 0..N_JOINTS {
+                assert!(tau[i].abs() <= params.amplitude_nm[i] + 1e-12);
+                peak[i] = peak[i].max(tau[i].abs());
+            }
+        }
+        for i in 0..N_JOINTS {
+            // Over 20 s of 0.1–2 Hz sinusoids the sum reaches a good part of its bound.
+            assert!(
+                peak[i] > 0.3 * params.amplitude_nm[i],
+                "joint {i}: {}",
+                peak[i]
+            );
+        }
+    }
+
+    #[test]
+    fn deterministic_by_seed() {
+        let p = DisturbanceParams::default();
+        assert_eq!(Disturbance::new(&p), Disturbance::new(&p));
+        let q = DisturbanceParams { seed: 7, ..p };
+        assert_ne!(Disturbance::new(&p), Disturbance::new(&q));
+    }
+}
