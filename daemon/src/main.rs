@@ -203,6 +203,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 fn main() -> ExitCode {
+    // iceoryx2 reports missing optional config files as warnings; only errors matter here.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,

@@ -1,18 +1,108 @@
-//! lfdctl: the one command-line tool of lfd (model, learn, sim, goal, status, stats, demo).
+//! lfdctl: the one command-line tool of lfd.
+//!
+//! Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
+//! model), `sim` (the closed loop on a simulated clock). Against a running stack on
+//! `--prefix`: `status`, `stats`, `reset`, `stop`.
+
+mod daemon_cmds;
+mod demos;
+mod ipc_client;
+mod learn;
+mod svg;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use lfd_config::Config;
+use lfd_ipc::ControlCommand;
 
 #[derive(Parser)]
-#[command(name = "lfdctl", version, about = "Learning from demonstration on a hard real-time loop")]
+#[command(
+    name = "lfdctl",
+    version,
+    about = "Learning from demonstration on a hard real-time loop"
+)]
 struct Cli {
+    /// TOML configuration file (embedded defaults when absent).
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// iceoryx2 service-name prefix of the stack (default `lfd`, or $LFD_PREFIX).
+    #[arg(long, global = true, value_name = "NAME")]
+    prefix: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Learn a motion model from demonstrations (GMM/GMR, FGMM, LSM) and report Table II.
+    Learn(learn::LearnArgs),
+    /// Demonstration files: synthesize human-like pick-and-place demonstrations.
+    Demos(demos::DemosArgs),
+    /// The daemon's state, counters and latency percentiles.
+    Status(daemon_cmds::StatusArgs),
+    /// Latency histograms of the running daemon (JSON, .hgrm files, SVG plot).
+    Stats(daemon_cmds::StatsArgs),
+    /// Leave SafeStop once the fault's cause is gone.
+    Reset {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Ask the daemon for a controlled stop (hold, write reports, exit).
+    Stop {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    match cli.command {}
+fn load_config(path: Option<&std::path::Path>) -> Result<Config, ExitCode> {
+    Config::load(path).map_err(|e| {
+        eprintln!("lfdctl: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn prefix(flag: Option<&str>) -> Result<String, ExitCode> {
+    lfd_ipc::resolve_prefix(flag).map_err(|e| {
+        eprintln!("lfdctl: --prefix: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
+    let config_path = cli.config.as_deref();
+    let prefix_flag = cli.prefix.as_deref();
+    let result = match &cli.command {
+        Command::Learn(a) => learn::run(a).map(|()| true),
+        Command::Demos(a) => demos::run(a).map(|()| true),
+        Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
+        Command::Stats(a) => {
+            let config = load_config(config_path)?;
+            let p = prefix(prefix_flag)?;
+            daemon_cmds::stats(a, &p, &config.daemon.state_dir_for(&p)).map(|()| true)
+        }
+        Command::Reset { json } => {
+            daemon_cmds::control(ControlCommand::Reset, *json, &prefix(prefix_flag)?)
+        }
+        Command::Stop { json } => {
+            daemon_cmds::control(ControlCommand::Stop, *json, &prefix(prefix_flag)?)
+        }
+    };
+    match result {
+        Ok(true) => Ok(ExitCode::SUCCESS),
+        Ok(false) => Ok(ExitCode::FAILURE),
+        Err(e) => {
+            eprintln!("lfdctl: {e:#}");
+            Err(ExitCode::FAILURE)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    // iceoryx2 reports missing optional config files as warnings; only errors matter here.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    run(Cli::parse()).unwrap_or_else(|code| code)
 }

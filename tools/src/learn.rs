@@ -1,0 +1,275 @@
+//! `lfdctl learn`: learn the DMP motion model from demonstrations (GMM/GMR, FGMM or LSM), print
+//! the Table II reproduction errors, save the model, plot Fig. 9 and Fig. 3/5.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use lfd_motion::demo::{Demo, check_same_axes, read_dir};
+use lfd_motion::learning::{LearnOptions, Learning, Method, Mixture, learn};
+
+use crate::svg::{Figure, Panel};
+
+/// The shipped demonstrations, embedded so the command works from any directory.
+const SHIPPED_DEMOS: [(&str, &str); 5] = [
+    (
+        "config/demos/pick-and-place/demo_1.csv",
+        include_str!("../../config/demos/pick-and-place/demo_1.csv"),
+    ),
+    (
+        "config/demos/pick-and-place/demo_2.csv",
+        include_str!("../../config/demos/pick-and-place/demo_2.csv"),
+    ),
+    (
+        "config/demos/pick-and-place/demo_3.csv",
+        include_str!("../../config/demos/pick-and-place/demo_3.csv"),
+    ),
+    (
+        "config/demos/pick-and-place/demo_4.csv",
+        include_str!("../../config/demos/pick-and-place/demo_4.csv"),
+    ),
+    (
+        "config/demos/pick-and-place/demo_5.csv",
+        include_str!("../../config/demos/pick-and-place/demo_5.csv"),
+    ),
+];
+
+/// The Table II rows of `--compare`.
+const COMPARE_ROWS: [(Method, usize); 3] = [(Method::Gmm, 2), (Method::Fgmm, 2), (Method::Gmm, 3)];
+
+/// Arguments of `lfdctl learn`.
+#[derive(clap::Args, Debug)]
+pub struct LearnArgs {
+    /// Directory of demonstration CSV files (`t,x,y,z`); default: the shipped pick-and-place set.
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
+    /// Fusion method.
+    #[arg(long, default_value = "fgmm", value_parser = ["fgmm", "gmm", "lsm"])]
+    pub method: String,
+    /// Mixture components.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=64))]
+    pub components: u64,
+    /// Seed of the mixture initialization.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the learned model (TOML) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write an SVG plot of demonstrations, reproductions and the (s, f*) fits here.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Table II comparison: GMM(2), FGMM(2), GMM(3).
+    #[arg(long)]
+    pub compare: bool,
+}
+
+/// Loads `--demos` or the embedded set.
+pub fn load_demos(dir: Option<&PathBuf>) -> anyhow::Result<Vec<Demo>> {
+    match dir {
+        Some(d) => Ok(read_dir(d)?),
+        None => {
+            let demos = SHIPPED_DEMOS
+                .iter()
+                .map(|(n, t)| Demo::parse_csv(n, t))
+                .collect::<Result<Vec<_>, _>>()?;
+            check_same_axes(&demos)?;
+            Ok(demos)
+        }
+    }
+}
+
+/// Runs `lfdctl learn`.
+pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
+    let demos = load_demos(args.demos.as_ref())?;
+    let base = LearnOptions {
+        seed: args.seed,
+        ..Default::default()
+    };
+    let runs: Vec<(Method, usize)> = if args.compare {
+        COMPARE_ROWS.to_vec()
+    } else {
+        vec![(args.method.parse::<Method>()?, args.components as usize)]
+    };
+    let mut learned = Vec::with_capacity(runs.len());
+    for (method, components) in &runs {
+        let l = learn(
+            &demos,
+            &LearnOptions {
+                method: *method,
+                components: *components,
+                ..base
+            },
+        )
+        .with_context(|| format!("learning with {method}({components})"))?;
+        let mse = l.mse()?;
+        learned.push((l, mse));
+    }
+    let axes = &demos[0].axes;
+    let mse_json = |mse: &[f64]| {
+        serde_json::Value::Object(
+            axes.iter()
+                .cloned()
+                .zip(mse.iter().map(|v| serde_json::json!(v)))
+                .collect(),
+        )
+    };
+    if args.json {
+        let rows: Vec<serde_json::Value> = learned
+            .iter()
+            .map(|(l, mse)| serde_json::json!({"method": l.model.method.name(), "components": l.model.components, "mse": mse_json(mse)}))
+            .collect();
+        let out = if args.compare {
+            serde_json::json!({ "rows": rows })
+        } else {
+            rows[0].clone()
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{} demonstrations from {}",
+            demos.len(),
+            args.demos
+                .as_ref()
+                .map_or("the shipped set".to_string(), |d| d.display().to_string())
+        );
+        print!("{:<10}", "method");
+        for a in axes {
+            print!(" {:>14}", format!("MSE {a} (m²)"));
+        }
+        println!();
+        for (l, mse) in &learned {
+            print!(
+                "{:<10}",
+                format!("{}({})", l.model.method, l.model.components)
+            );
+            for v in mse {
+                print!(" {v:>14.4e}");
+            }
+            println!();
+        }
+    }
+    if let Some(out) = &args.out {
+        let (l, _) = learned
+            .iter()
+            .find(|(l, _)| l.model.method == Method::Fgmm)
+            .unwrap_or(&learned[0]);
+        l.model.save(out)?;
+        if !args.json {
+            println!("model ({}) written to {}", l.model.method, out.display());
+        }
+    }
+    if let Some(path) = &args.plot {
+        plot(&learned.iter().map(|(l, _)| l).collect::<Vec<_>>(), path)?;
+        if !args.json {
+            println!("plot written to {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Fig. 9 (demonstrations and reproductions per axis) over Fig. 3/5 (the (s, f*) data, each
+/// component's axis and the regressed curves) for one or more learned models.
+pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()> {
+    let first = learned.first().context("nothing to plot")?;
+    let n_axes = first.model.axes.len();
+    let mut fig = Figure::new(
+        "Demonstrations, reproductions and forcing-term fits",
+        n_axes,
+    );
+    let dt = first.normalized[0].dt_s;
+    let grey = 7;
+    for a in 0..n_axes {
+        let name = &first.model.axes[a].name;
+        let mut p = Panel::new(
+            &format!("{name}: demonstrations and reproductions"),
+            "normalized time (s)",
+            &format!("{name} (m)"),
+        );
+        for (i, d) in first.normalized.iter().enumerate() {
+            let pts = d.positions[a]
+                .iter()
+                .enumerate()
+                .map(|(k, x)| (k as f64 * dt, *x))
+                .collect();
+            let s = p.line(if i == 0 { "demonstrations" } else { "" }, pts, grey);
+            s.opacity = 0.35;
+            s.width = 1.0;
+        }
+        for (j, l) in learned.iter().enumerate() {
+            let n = l.normalized[0].positions[a].len();
+            let rep = l.model.reproduce(dt, dt * (n - 1) as f64)?;
+            let pts = rep[a]
+                .iter()
+                .enumerate()
+                .map(|(k, x)| (k as f64 * dt, *x))
+                .collect();
+            p.line(
+                &format!("{}({})", l.model.method, l.model.components),
+                pts,
+                j,
+            )
+            .width = 2.0;
+        }
+        fig.panels.push(p);
+    }
+    for a in 0..n_axes {
+        let name = &first.model.axes[a].name;
+        let fit = &first.fits[a];
+        let mut p = Panel::new(
+            &format!("{name}: (s, f*) and regression"),
+            "phase s",
+            "f*(s) (m)",
+        );
+        let (lo, hi) = fit
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| {
+                (l.min(q[1]), h.max(q[1]))
+            });
+        let m = 0.1 * (hi - lo).max(1e-6);
+        p.y_range = Some((lo - m, hi + m));
+        p.x_range = Some((0.0, 1.0));
+        let s = p.scatter(
+            "data",
+            fit.points.iter().map(|q| (q[0], q[1])).collect(),
+            grey,
+        );
+        s.opacity = 0.4;
+        s.width = 1.2;
+        for (j, l) in learned.iter().enumerate() {
+            let f = &l.fits[a];
+            let label = format!("{}({})", l.model.method, l.model.components);
+            let axes_label = format!("{label} axes");
+            match &f.mixture {
+                Mixture::Gmm(g) => {
+                    for (i, (c, (ar, br))) in g.components.iter().zip(g.axes()).enumerate() {
+                        let sd = 2.0 * c.cov[(0, 0)].sqrt();
+                        let pts = (0..=20)
+                            .map(|k| c.mean[0] - sd + 2.0 * sd * k as f64 / 20.0)
+                            .map(|s| (s, ar * s + br))
+                            .collect();
+                        p.dashed(if i == 0 { &axes_label } else { "" }, pts, j);
+                    }
+                }
+                Mixture::Fgmm(g) => {
+                    for i in 0..g.components.len() {
+                        let pts = g.axis_curve(i, 60).iter().map(|q| (q[0], q[1])).collect();
+                        p.dashed(if i == 0 { &axes_label } else { "" }, pts, j);
+                    }
+                }
+                Mixture::None => {}
+            }
+            let curve = f
+                .curve_s
+                .iter()
+                .zip(&f.curve_f)
+                .map(|(s, v)| (*s, *v))
+                .collect();
+            p.line(&format!("{label} regression"), curve, j).width = 2.0;
+        }
+        fig.panels.push(p);
+    }
+    fig.save(path)
+}
