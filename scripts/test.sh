@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# The project's test command (README, second line): installs what the tests need, runs them all.
+# The project's test command (README, second line). On a fresh machine it needs only the
+# Rust toolchain: every dependency comes from crates.io through Cargo.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --workspace --all-targets
+# The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
+cargo build --workspace --bins
+cargo test --workspace
