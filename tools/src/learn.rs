@@ -63,6 +63,10 @@ pub struct LearnArgs {
     /// Table II comparison: GMM(2), FGMM(2), GMM(3).
     #[arg(long)]
     pub compare: bool,
+    /// FGMM regression: `axis` is the paper's eq. 18–21, `conditional` the exact E[f|s] under the
+    /// FGMM density (equal to GMR for straight components).
+    #[arg(long, default_value = "axis", value_parser = ["axis", "conditional"])]
+    pub regression: String,
 }
 
 /// Loads `--demos` or the embedded set.
@@ -85,6 +89,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     let demos = load_demos(args.demos.as_ref())?;
     let base = LearnOptions {
         seed: args.seed,
+        fgmm_regression: args.regression.parse()?,
         ..Default::default()
     };
     let runs: Vec<(Method, usize)> = if args.compare {

@@ -1,6 +1,10 @@
-//! Criterion benches of the motion model: one DMP step per axis and the whole FGMM(2) learning.
+//! Criterion benches of the motion model: one DMP step per axis, and the whole learning from the
+//! five shipped-like demonstrations × 3 axes (FGMM(2), the issue's ≤ 5 ms target; GMM(2) and
+//! FGMM(2) with the conditional-mean regression for reference).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use lfd_motion::learning::{FgmmRegression, LearnOptions, Method, learn};
+use lfd_motion::synth::synth_demos;
 use lfd_motion::{Dmp, DmpParams};
 use std::hint::black_box;
 
@@ -20,5 +24,43 @@ fn dmp_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dmp_step);
+fn learning(c: &mut Criterion) {
+    let demos = synth_demos(1, 5);
+    let mut g = c.benchmark_group("learn_5_demos_3_axes");
+    g.sample_size(20);
+    for (name, opts) in [
+        (
+            "fgmm2",
+            LearnOptions {
+                method: Method::Fgmm,
+                components: 2,
+                ..Default::default()
+            },
+        ),
+        (
+            "fgmm2_conditional",
+            LearnOptions {
+                method: Method::Fgmm,
+                components: 2,
+                fgmm_regression: FgmmRegression::ConditionalMean,
+                ..Default::default()
+            },
+        ),
+        (
+            "gmm2",
+            LearnOptions {
+                method: Method::Gmm,
+                components: 2,
+                ..Default::default()
+            },
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(learn(black_box(&demos), &opts).expect("learns")))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, dmp_step, learning);
 criterion_main!(benches);

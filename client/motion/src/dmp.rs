@@ -175,12 +175,29 @@ impl Basis {
         }
     }
 
-    /// f(s) = Σ ω_i ψ_i(s) s (eq. 3). `weights` must have length n.
+    /// f(s) = Σ ω_i ψ_i(s) s (eq. 3). `weights` must have length n. Fused with the basis
+    /// recursion (no buffer): one `exp`, 2n multiply-adds and one division.
     pub fn forcing(&self, weights: &[f64], s: f64) -> f64 {
-        let mut buf = [0.0; MAX_BASIS];
-        let sum = self.raw(s, &mut buf);
-        let mut acc = 0.0;
-        for (w, g) in weights.iter().zip(buf.iter()).take(self.n) {
+        let n = self.n.min(weights.len());
+        if n == 0 {
+            return 0.0;
+        }
+        let k = ((s / self.h).round().max(0.0) as usize).min(n - 1);
+        let d = s - self.centre(k);
+        let e = (d * self.h_over_a).exp();
+        let (mut sum, mut acc) = (1.0, weights[k]);
+        let (mut q, mut g) = (e * self.exp_neg_c, 1.0);
+        for w in &weights[k + 1..n] {
+            g *= q;
+            q *= self.rho;
+            sum += g;
+            acc += w * g;
+        }
+        let (mut q, mut g) = (self.exp_neg_c / e, 1.0);
+        for w in weights[..k].iter().rev() {
+            g *= q;
+            q *= self.rho;
+            sum += g;
             acc += w * g;
         }
         acc / sum * s
@@ -710,6 +727,19 @@ mod tests {
                 }
                 assert!((psi.iter().sum::<f64>() - 1.0).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn fused_forcing_matches_basis() {
+        let b = Basis::new(10);
+        let w = random_weights(5, 10, 1.0);
+        let mut psi = vec![0.0; 10];
+        for k in 0..=200 {
+            let s = k as f64 / 200.0;
+            b.psi(s, &mut psi);
+            let direct: f64 = w.iter().zip(&psi).map(|(w, p)| w * p).sum::<f64>() * s;
+            assert!((b.forcing(&w, s) - direct).abs() < 1e-12, "s {s}");
         }
     }
 

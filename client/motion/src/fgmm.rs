@@ -10,6 +10,7 @@
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::MotionError;
+use crate::gmm::Gmm;
 use crate::mixture::{
     EmOptions, Point, Standardizer, check_data, eigen_sym2, kmeans_pp, log_sum_exp,
     weighted_moments,
@@ -94,7 +95,10 @@ pub fn arc_length(a: f64, z: f64) -> f64 {
         return z;
     }
     let u = 2.0 * a * z;
-    0.5 * z * (1.0 + u * u).sqrt() + u.asinh() / (4.0 * a)
+    let root = (1.0 + u * u).sqrt();
+    // asinh(u) = sign(u)·ln(1 + |u| + u²/(1 + √(1+u²))): one log1p, no hypot.
+    let asinh = (u.abs() + u * u / (1.0 + root)).ln_1p().copysign(u);
+    0.5 * z * root + asinh / (4.0 * a)
 }
 
 impl Sgm {
@@ -170,18 +174,34 @@ pub struct FgmmOptions {
     pub em: EmOptions,
     /// Fuzziness exponent m > 1 of the memberships (2 makes them the usual posteriors).
     pub fuzziness: f64,
+    /// How the fuzzy EM starts.
+    pub init: FgmmInit,
+    /// Convergence tolerance of the initializing GMM (per point).
+    pub gmm_tol: f64,
+}
+
+/// Initialization of the FGMM's fuzzy EM.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FgmmInit {
+    /// From the best of `restarts` GMM fits (the default: the FGMM likelihood is then never
+    /// below the GMM's, since the safeguarded iterations only accept improvements).
+    Gmm,
+    /// From `restarts` k-means++ hard assignments, keeping the best likelihood.
+    KMeans,
 }
 
 impl Default for FgmmOptions {
     fn default() -> Self {
         Self {
             em: EmOptions {
-                restarts: 3,
-                max_iter: 100,
-                tol: 1e-7,
+                restarts: 2,
+                max_iter: 50,
+                tol: 1e-5,
                 ..EmOptions::default()
             },
             fuzziness: 2.0,
+            init: FgmmInit::Gmm,
+            gmm_tol: 1e-5,
         }
     }
 }
@@ -229,14 +249,19 @@ impl Fgmm {
             });
         }
         check_data(points, opts.em.components)?;
-        let st = Standardizer::fit(points);
+        let st = Standardizer::fit_isotropic(points);
         let z: Vec<Vector2<f64>> = points.iter().map(|p| st.forward(p)).collect();
         let mut rng = SplitMix64::new(opts.em.seed);
         let mut best: Option<(Vec<Sgm>, Vec<f64>, usize)> = None;
         let mut ws = Workspace::new(z.len(), opts.em.components);
-        for _ in 0..opts.em.restarts {
-            let assign = kmeans_pp(&z, opts.em.components, &mut rng);
-            let run = fuzzy_em(&z, &assign, opts, &mut ws);
+        let starts: Vec<Start> = match opts.init {
+            FgmmInit::KMeans => (0..opts.em.restarts)
+                .map(|_| Start::Assign(kmeans_pp(&z, opts.em.components, &mut rng)))
+                .collect(),
+            FgmmInit::Gmm => vec![Start::Components(gmm_start(points, &st, opts)?)],
+        };
+        for start in starts {
+            let run = fuzzy_em(&z, start, opts, &mut ws);
             if best.as_ref().is_none_or(|b| run.1.last() > b.1.last()) {
                 best = Some(run);
             }
@@ -327,6 +352,59 @@ impl Fgmm {
         st.mean[1] + st.scale[1] * y
     }
 
+    /// Conditional mean E[f | s] under the fitted mixture density (eq. 17), by quadrature along
+    /// the vertical line at s: Σ_i α_i ∫ f p_i(s, f) df / Σ_i α_i ∫ p_i(s, f) df. For straight
+    /// components this is exactly GMR (eq. 10–12); eq. 18–21 approximate it by the curved axes.
+    pub fn regress_conditional_mean(&self, s: f64) -> f64 {
+        let st = &self.standardizer;
+        let x = (s - st.mean[0]) / st.scale[0];
+        let mut ys: Vec<f64> = Vec::with_capacity(160);
+        let mut hits = [(0.0, 0.0); 2];
+        for c in &self.components {
+            let (sa, sn) = (c.var_arc.sqrt(), c.var_normal.sqrt());
+            let r = 5.0 * (sa + sn) + c.a.abs() * 25.0 * c.var_arc;
+            for k in 0..=32 {
+                ys.push(c.t[1] - r + 2.0 * r * k as f64 / 32.0);
+            }
+            // Fine grid around the axis crossings, where a thin component's mass sits.
+            let m = c.axis_at(x, &mut hits);
+            for &(y, _) in &hits[..m] {
+                let w = 6.0 * sn;
+                for k in 0..=24 {
+                    ys.push(y - w + 2.0 * w * k as f64 / 24.0);
+                }
+            }
+        }
+        ys.sort_by(f64::total_cmp);
+        ys.dedup();
+        let mut lp = vec![0.0; self.components.len()];
+        let logp: Vec<f64> = ys
+            .iter()
+            .map(|y| {
+                let o = Vector2::new(x, *y);
+                for (l, c) in lp.iter_mut().zip(&self.components) {
+                    *l = c.log_weighted_density(&o);
+                }
+                log_sum_exp(&lp)
+            })
+            .collect();
+        let mx = logp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !mx.is_finite() {
+            return self.regress(s);
+        }
+        let (mut mass, mut first) = (0.0, 0.0);
+        for k in 1..ys.len() {
+            let dy = ys[k] - ys[k - 1];
+            let (p0, p1) = ((logp[k - 1] - mx).exp(), (logp[k] - mx).exp());
+            mass += 0.5 * dy * (p0 + p1);
+            first += 0.5 * dy * (p0 * ys[k - 1] + p1 * ys[k]);
+        }
+        if mass <= 0.0 {
+            return self.regress(s);
+        }
+        st.mean[1] + st.scale[1] * first / mass
+    }
+
     /// Points of component `i`'s curved axis in the data space (eq. 19), for plotting: `n` points
     /// with arc-length parameter spanning ±3 σ̄_1.
     pub fn axis_curve(&self, i: usize, n: usize) -> Vec<Point> {
@@ -353,6 +431,40 @@ impl Fgmm {
             })
             .collect()
     }
+}
+
+/// The best GMM (EM with `opts.em.restarts` k-means++ starts) as straight generalized SGMs in the
+/// FGMM's coordinates: T = μ, Q its eigenvectors, a = b = 0, σ̄ the eigenvalues — eq. 17 then
+/// equals eq. 8, so the FGMM starts at the GMM's likelihood and only curves where that helps.
+fn gmm_start(
+    points: &[Point],
+    st: &Standardizer,
+    opts: &FgmmOptions,
+) -> Result<Vec<Sgm>, MotionError> {
+    let g = Gmm::fit(
+        points,
+        &EmOptions {
+            tol: opts.gmm_tol,
+            ..opts.em
+        },
+    )?;
+    Ok(g.components
+        .iter()
+        .map(|c| {
+            let t = st.forward(&[c.mean[0], c.mean[1]]);
+            let cov = c.cov / (st.scale[0] * st.scale[1]);
+            let ([l1, l2], q) = eigen_sym2(&cov);
+            Sgm {
+                weight: c.weight,
+                t,
+                q,
+                a: 0.0,
+                b: 0.0,
+                var_arc: l1.max(opts.em.var_floor),
+                var_normal: l2.max(opts.em.var_floor),
+            }
+        })
+        .collect())
 }
 
 /// Preallocated buffers of one fit.
@@ -448,6 +560,7 @@ fn m_step_component(
     z: &[Vector2<f64>],
     ws: &mut Workspace,
     prev: Option<&Sgm>,
+    full_search: bool,
     floor: f64,
 ) -> Option<Sgm> {
     let sw: f64 = ws.w.iter().sum();
@@ -467,7 +580,15 @@ fn m_step_component(
         let (sn, cs) = th.sin_cos();
         Matrix2::new(cs, sn, -sn, cs)
     });
-    for q in [q_pca, swapped].into_iter().chain(grid) {
+    // After the first iteration the orientation only needs tracking: the principal directions and
+    // the previous rotation are candidates, the full grid is searched once.
+    let previous = prev.map(|p| p.q);
+    let candidates: Vec<Matrix2<f64>> = match previous {
+        Some(pq) if !full_search => vec![q_pca, swapped, pq],
+        Some(pq) => [q_pca, swapped, pq].into_iter().chain(grid).collect(),
+        None => [q_pca, swapped].into_iter().chain(grid).collect(),
+    };
+    for q in candidates {
         let (a, b, resid) = fit_parabola(z, &ws.w, &t, &q);
         if best.is_none_or(|bst| resid < bst.0 * (1.0 - 1e-9)) {
             best = Some((resid, q, a, b));
@@ -519,21 +640,73 @@ fn m_step_component(
     Some(c)
 }
 
+/// (θ, a, b) with Q = rotation by θ: a reflected Q (det −1) is turned into a rotation by
+/// negating its second row, which negates r2 and therefore a and b.
+fn canonical(c: &Sgm) -> (f64, f64, f64) {
+    let det = c.q.determinant();
+    let (a, b) = if det < 0.0 { (-c.a, -c.b) } else { (c.a, c.b) };
+    (c.q[(0, 1)].atan2(c.q[(0, 0)]), a, b)
+}
+
+/// The component a fraction `h` of the way from `o` to `n` (angle, curvature, offset, centre,
+/// variances and weight interpolated; the angle along the shorter way modulo π).
+fn blend(o: &Sgm, n: &Sgm, h: f64) -> Sgm {
+    let (t0, a0, b0) = canonical(o);
+    let (mut t1, mut a1, mut b1) = canonical(n);
+    // Rotating by π negates r1 (harmless) and r2 (negates a, b).
+    while t1 - t0 > std::f64::consts::FRAC_PI_2 {
+        t1 -= std::f64::consts::PI;
+        (a1, b1) = (-a1, -b1);
+    }
+    while t1 - t0 < -std::f64::consts::FRAC_PI_2 {
+        t1 += std::f64::consts::PI;
+        (a1, b1) = (-a1, -b1);
+    }
+    let lerp = |x: f64, y: f64| x + h * (y - x);
+    let th = lerp(t0, t1);
+    let (sn, cs) = th.sin_cos();
+    Sgm {
+        weight: lerp(o.weight, n.weight),
+        t: o.t + (n.t - o.t) * h,
+        q: Matrix2::new(cs, sn, -sn, cs),
+        a: lerp(a0, a1),
+        b: lerp(b0, b1),
+        var_arc: lerp(o.var_arc, n.var_arc),
+        var_normal: lerp(o.var_normal, n.var_normal),
+    }
+}
+
+/// Where a fuzzy EM run starts.
+enum Start {
+    /// Hard memberships (k-means++).
+    Assign(Vec<usize>),
+    /// Components (e.g. a converted GMM); their likelihood is the first trace entry.
+    Components(Vec<Sgm>),
+}
+
 /// One fuzzy EM run from a hard assignment: (components, likelihood trace in standardized space,
 /// rejected steps).
 fn fuzzy_em(
     z: &[Vector2<f64>],
-    assign: &[usize],
+    start: Start,
     opts: &FgmmOptions,
     ws: &mut Workspace,
 ) -> (Vec<Sgm>, Vec<f64>, usize) {
     let (n, k, m) = (z.len(), opts.em.components, opts.fuzziness);
-    ws.u.iter_mut().for_each(|u| *u = 0.0);
-    for (t, a) in assign.iter().enumerate() {
-        ws.u[t * k + a] = 1.0;
-    }
     let mut comps: Vec<Sgm> = Vec::new();
     let mut trace = Vec::new();
+    match start {
+        Start::Assign(assign) => {
+            ws.u.iter_mut().for_each(|u| *u = 0.0);
+            for (t, a) in assign.iter().enumerate() {
+                ws.u[t * k + a] = 1.0;
+            }
+        }
+        Start::Components(c) => {
+            trace.push(e_step(z, &c, m, ws));
+            comps = c;
+        }
+    }
     let mut rejected = 0;
     for it in 0..opts.em.max_iter {
         let mut next = Vec::with_capacity(k);
@@ -545,7 +718,7 @@ fn fuzzy_em(
                 ws.w[t] = u.powf(m);
             }
             let prev = comps.get(i);
-            match m_step_component(z, ws, prev, opts.em.var_floor) {
+            match m_step_component(z, ws, prev, it == 0, opts.em.var_floor) {
                 Some(mut c) => {
                     c.weight = (su / n as f64).max(1e-300);
                     next.push(c);
@@ -570,8 +743,21 @@ fn fuzzy_em(
         let wsum: f64 = next.iter().map(|c| c.weight).sum();
         next.iter_mut().for_each(|c| c.weight /= wsum);
         let saved_u = if it > 0 { Some(ws.u.clone()) } else { None };
-        let ll = e_step(z, &next, m, ws);
+        let mut ll = e_step(z, &next, m, ws);
         if let Some(&prev) = trace.last() {
+            // The heuristic M-step overshot: halve the step in parameter space (a generalized-EM
+            // line search) before giving up.
+            let mut h = 0.5;
+            while ll < prev && h > 0.1 && comps.len() == next.len() {
+                let cand: Vec<Sgm> = comps
+                    .iter()
+                    .zip(&next)
+                    .map(|(o, nw)| blend(o, nw, h))
+                    .collect();
+                ll = e_step(z, &cand, m, ws);
+                next = cand;
+                h *= 0.5;
+            }
             if ll < prev {
                 rejected += 1;
                 if let Some(u) = saved_u {
@@ -595,7 +781,6 @@ fn fuzzy_em(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gmm::Gmm;
 
     #[test]
     fn feet_are_the_nearest_points() {

@@ -25,15 +25,39 @@ pub struct GmmComponent {
 impl GmmComponent {
     /// log(α_i p(o|θ_i)) with eq. 8.
     pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
-        let d = o - self.mean;
-        let det = self.cov.determinant();
-        let inv = Matrix2::new(
-            self.cov[(1, 1)],
-            -self.cov[(0, 1)],
-            -self.cov[(1, 0)],
-            self.cov[(0, 0)],
-        ) / det;
-        self.weight.ln() - 0.5 * (d.transpose() * inv * d)[0] - LN_2PI - 0.5 * det.ln()
+        Prepared::new(self).eval(o)
+    }
+}
+
+/// A component with its inverse covariance and log normalization precomputed for the E-step.
+#[derive(Debug, Clone, Copy)]
+struct Prepared {
+    mean: Vector2<f64>,
+    /// Upper triangle of σ⁻¹: (xx, xy, yy).
+    inv: [f64; 3],
+    /// log α − log 2π − ½ log|σ|.
+    log_norm: f64,
+}
+
+impl Prepared {
+    fn new(c: &GmmComponent) -> Self {
+        let det = c.cov.determinant();
+        let inv = [
+            c.cov[(1, 1)] / det,
+            -c.cov[(0, 1)] / det,
+            c.cov[(0, 0)] / det,
+        ];
+        Self {
+            mean: c.mean,
+            inv,
+            log_norm: c.weight.ln() - LN_2PI - 0.5 * det.ln(),
+        }
+    }
+
+    fn eval(&self, o: &Vector2<f64>) -> f64 {
+        let (dx, dy) = (o[0] - self.mean[0], o[1] - self.mean[1]);
+        self.log_norm
+            - 0.5 * (self.inv[0] * dx * dx + 2.0 * self.inv[1] * dx * dy + self.inv[2] * dy * dy)
     }
 }
 
@@ -184,15 +208,23 @@ fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmCom
             };
         }
         // E-step in the log domain.
+        let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
         let mut ll = 0.0;
         for (t, p) in z.iter().enumerate() {
-            for (l, c) in lp.iter_mut().zip(&comps) {
-                *l = c.log_weighted_density(p);
+            for (l, c) in lp.iter_mut().zip(&prepared) {
+                *l = c.eval(p);
             }
-            let lse = log_sum_exp(&lp);
-            ll += lse;
+            // log-sum-exp whose exponentials are reused as the responsibilities.
+            let mx = lp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut sum = 0.0;
             for i in 0..k {
-                resp[t * k + i] = (lp[i] - lse).exp();
+                let e = (lp[i] - mx).exp();
+                resp[t * k + i] = e;
+                sum += e;
+            }
+            ll += mx + sum.ln();
+            for r in &mut resp[t * k..(t + 1) * k] {
+                *r /= sum;
             }
         }
         let done = trace

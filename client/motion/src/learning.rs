@@ -79,6 +79,34 @@ pub struct LearnOptions {
     pub fgmm_restarts: usize,
     /// FGMM fuzziness m.
     pub fuzziness: f64,
+    /// Which FGMM regression turns the mixture into the f̄*(s) curve.
+    pub fgmm_regression: FgmmRegression,
+}
+
+/// The regression used with `Method::Fgmm`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FgmmRegression {
+    /// The paper's eq. 18–21: the components' curved axes weighted by arc-length Gaussians.
+    #[default]
+    Axis,
+    /// E[f | s] under the FGMM density by quadrature ([`Fgmm::regress_conditional_mean`]);
+    /// identical to GMR for straight components.
+    #[serde(rename = "conditional")]
+    ConditionalMean,
+}
+
+impl FromStr for FgmmRegression {
+    type Err = MotionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "axis" => Ok(FgmmRegression::Axis),
+            "conditional" => Ok(FgmmRegression::ConditionalMean),
+            _ => Err(MotionError::Demos(format!(
+                "unknown FGMM regression `{s}`: expected axis or conditional"
+            ))),
+        }
+    }
 }
 
 impl Default for LearnOptions {
@@ -92,6 +120,7 @@ impl Default for LearnOptions {
             gmm_restarts: EmOptions::default().restarts,
             fgmm_restarts: FgmmOptions::default().em.restarts,
             fuzziness: 2.0,
+            fgmm_regression: FgmmRegression::Axis,
         }
     }
 }
@@ -297,9 +326,16 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
                             ..em
                         },
                         fuzziness: opts.fuzziness,
+                        ..fo
                     },
                 )?;
-                let c = curve_s.iter().map(|s| f.regress(*s)).collect();
+                let c = match opts.fgmm_regression {
+                    FgmmRegression::Axis => curve_s.iter().map(|s| f.regress(*s)).collect(),
+                    FgmmRegression::ConditionalMean => curve_s
+                        .iter()
+                        .map(|s| f.regress_conditional_mean(*s))
+                        .collect(),
+                };
                 (Mixture::Fgmm(f), c)
             }
         };

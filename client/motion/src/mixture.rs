@@ -107,6 +107,18 @@ impl Standardizer {
         }
     }
 
+    /// One common scale for both coordinates (the root of the larger variance), so rotations,
+    /// PCA and the curved axes of the FGMM keep the data's geometry (the principal axis of a wide,
+    /// flat cloud stays along s instead of being turned towards 45° by per-axis scaling).
+    pub fn fit_isotropic(points: &[Point]) -> Self {
+        let st = Self::fit(points);
+        let s = st.scale[0].max(st.scale[1]);
+        Self {
+            mean: st.mean,
+            scale: [s, s],
+        }
+    }
+
     /// Data point → standardized.
     pub fn forward(&self, p: &Point) -> Vector2<f64> {
         Vector2::new(
