@@ -21,6 +21,31 @@ use std::path::{Path, PathBuf};
 /// binary runs from any directory without a config file.
 pub const BAXTER_URDF: &str = include_str!("../robots/baxter/baxter.urdf");
 
+/// The five pick-and-place demonstrations shipped in `config/demos/pick-and-place/` (file
+/// name, CSV text), embedded so learning works from any directory.
+pub const SHIPPED_DEMOS: [(&str, &str); 5] = [
+    (
+        "demo_1.csv",
+        include_str!("../demos/pick-and-place/demo_1.csv"),
+    ),
+    (
+        "demo_2.csv",
+        include_str!("../demos/pick-and-place/demo_2.csv"),
+    ),
+    (
+        "demo_3.csv",
+        include_str!("../demos/pick-and-place/demo_3.csv"),
+    ),
+    (
+        "demo_4.csv",
+        include_str!("../demos/pick-and-place/demo_4.csv"),
+    ),
+    (
+        "demo_5.csv",
+        include_str!("../demos/pick-and-place/demo_5.csv"),
+    ),
+];
+
 /// The documented default configuration, identical to what [`Config::default`] yields.
 pub const DEFAULT_TOML: &str = include_str!("../presets/default.toml");
 

@@ -84,6 +84,8 @@ pub(crate) struct RawClient {
     pub tau_s: Option<f64>,
     pub orientation_rpy_rad: Option<[f64; 3]>,
     pub arrival_tolerance_m: Option<f64>,
+    pub workspace_min_m: Option<[f64; 3]>,
+    pub workspace_max_m: Option<[f64; 3]>,
 }
 
 /// Parses TOML text into the raw structs, reporting the key path of the first problem.

@@ -171,12 +171,17 @@ pub struct ClientConfig {
     pub model: Option<PathBuf>,
     /// How many ticks ahead setpoints are streamed.
     pub lead_ticks: u32,
-    /// Motion duration scale τ_s (eq. 1–2).
+    /// Motion duration scale τ_s (eq. 1–2). Default 4 s: the shipped demonstrations' mean
+    /// duration (learning normalizes them to 1 s, the paper's τ_s = 1).
     pub tau_s: f64,
     /// Fixed gripper orientation (the paper keeps [−π, 0, 0]).
     pub orientation_rpy_rad: [f64; 3],
     /// End-frame distance to the goal counted as arrival.
     pub arrival_tolerance_m: f64,
+    /// Goals outside this box (URDF root frame) are refused.
+    pub workspace_min_m: [f64; 3],
+    /// Goals outside this box (URDF root frame) are refused.
+    pub workspace_max_m: [f64; 3],
 }
 
 /// Turns the raw file into typed values, filling defaults and checking ranges.
@@ -455,7 +460,9 @@ impl Validator<'_> {
         p: crate::raw::RawPlantProcess,
     ) -> Result<PlantProcessConfig, ConfigError> {
         Ok(PlantProcessConfig {
-            wait: self.wait("plant_process", p.wait, "spin")?,
+            // Not `spin`: a SCHED_FIFO thread that never sleeps is throttled by the kernel for
+            // 50 ms every second (sched_rt_runtime_us), which stalls the lockstep.
+            wait: self.wait("plant_process", p.wait, "hybrid")?,
             realtime: self.realtime("plant_process", p.realtime, Some(0))?,
             command_timeout_ns: self.ms_to_ns(
                 "plant_process.command_timeout_ms",
@@ -477,10 +484,38 @@ impl Validator<'_> {
         for (i, a) in orientation_rpy_rad.iter().enumerate() {
             self.finite_in(&format!("client.orientation_rpy_rad[{i}]"), *a, -7.0, 7.0)?;
         }
+        let workspace_min_m = c.workspace_min_m.unwrap_or([0.3, -0.3, -0.3]);
+        let workspace_max_m = c.workspace_max_m.unwrap_or([1.2, 1.2, 0.8]);
+        for i in 0..3 {
+            self.finite_in(
+                &format!("client.workspace_min_m[{i}]"),
+                workspace_min_m[i],
+                -5.0,
+                5.0,
+            )?;
+            self.finite_in(
+                &format!("client.workspace_max_m[{i}]"),
+                workspace_max_m[i],
+                -5.0,
+                5.0,
+            )?;
+            if workspace_min_m[i] >= workspace_max_m[i] {
+                return Err(self.err(
+                    &format!("client.workspace_max_m[{i}]"),
+                    workspace_max_m[i],
+                    &format!(
+                        "greater than client.workspace_min_m[{i}] = {}",
+                        workspace_min_m[i]
+                    ),
+                ));
+            }
+        }
         Ok(ClientConfig {
+            workspace_min_m,
+            workspace_max_m,
             model: c.model.as_deref().map(|p| self.path(p)),
             lead_ticks,
-            tau_s: self.finite_in("client.tau_s", c.tau_s.unwrap_or(1.0), 0.05, 100.0)?,
+            tau_s: self.finite_in("client.tau_s", c.tau_s.unwrap_or(4.0), 0.05, 100.0)?,
             orientation_rpy_rad,
             arrival_tolerance_m: self.finite_in(
                 "client.arrival_tolerance_m",

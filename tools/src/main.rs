@@ -2,10 +2,11 @@
 //!
 //! Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
 //! model), `sim` (the closed loop on a simulated clock). Against a running stack on
-//! `--prefix`: `status`, `stats`, `reset`, `stop`.
+//! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`.
 
 mod daemon_cmds;
 mod demos;
+mod goal;
 mod ipc_client;
 mod learn;
 mod svg;
@@ -40,6 +41,8 @@ enum Command {
     Learn(learn::LearnArgs),
     /// Demonstration files: synthesize human-like pick-and-place demonstrations.
     Demos(demos::DemosArgs),
+    /// Send a Cartesian goal to the running motion (or start one) through lfd-client.
+    Goal(goal::GoalArgs),
     /// The daemon's state, counters and latency percentiles.
     Status(daemon_cmds::StatusArgs),
     /// Latency histograms of the running daemon (JSON, .hgrm files, SVG plot).
@@ -78,6 +81,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
     let result = match &cli.command {
         Command::Learn(a) => learn::run(a).map(|()| true),
         Command::Demos(a) => demos::run(a).map(|()| true),
+        Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
             let config = load_config(config_path)?;

@@ -1,0 +1,105 @@
+//! `lfdctl goal X Y Z`: send a Cartesian goal to lfd-client and print its answer.
+
+use std::time::{Duration, Instant};
+
+use anyhow::bail;
+use lfd_ipc::{
+    GoalFlags, GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION,
+    monotonic_now_ns,
+};
+
+use crate::ipc_client::Connection;
+
+/// `lfdctl goal`.
+#[derive(clap::Args, Debug)]
+pub struct GoalArgs {
+    /// Goal x of the end frame in the base frame, m.
+    #[arg(allow_hyphen_values = true)]
+    pub x: f64,
+    /// Goal y, m.
+    #[arg(allow_hyphen_values = true)]
+    pub y: f64,
+    /// Goal z, m.
+    #[arg(allow_hyphen_values = true)]
+    pub z: f64,
+    /// Motion duration τ_s (default: the client's configured one).
+    #[arg(long, value_name = "S")]
+    pub tau_s: Option<f64>,
+    /// Start a new motion from where the arm is, instead of moving the running motion's goal.
+    #[arg(long)]
+    pub restart: bool,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Sends `xyz` and waits for the client's answer.
+pub fn send_goal(
+    conn: &Connection,
+    xyz: [f64; 3],
+    tau_s: Option<f64>,
+    retarget: bool,
+) -> anyhow::Result<GoalReply> {
+    let replies = lfd_ipc::open_subscriber::<IpcService, GoalReply>(&conn.node, &conn.names)?;
+    let requests = lfd_ipc::open_publisher::<IpcService, GoalRequest>(&conn.node, &conn.names)?;
+    let end = Instant::now() + Duration::from_millis(1500);
+    while requests.subscriber_count() == 0 {
+        if Instant::now() >= end {
+            bail!(
+                "no lfd-client listens for goals on prefix '{}'; is it running?",
+                conn.prefix
+            );
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let id = monotonic_now_ns() ^ (u64::from(std::process::id()) << 40);
+    let mut flags = GoalFlags::EMPTY;
+    flags.set(GoalFlags::HAS_TAU, tau_s.is_some());
+    flags.set(GoalFlags::RETARGET, retarget);
+    requests.publish(&GoalRequest {
+        version: MESSAGE_VERSION,
+        flags: flags.0,
+        request_id: id,
+        stamp_ns: monotonic_now_ns(),
+        xyz_m: xyz,
+        tau_s: tau_s.unwrap_or(0.0),
+    })?;
+    let end = Instant::now() + Duration::from_secs(3);
+    while Instant::now() < end {
+        while let Some(r) = replies.receive()? {
+            if r.request_id == id {
+                return Ok(r);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    bail!("lfd-client did not answer the goal within 3 s")
+}
+
+/// Runs `lfdctl goal`; returns whether the goal was accepted.
+pub fn run(args: &GoalArgs, prefix: &str) -> anyhow::Result<bool> {
+    let conn = Connection::open(prefix, "goal")?;
+    let r = send_goal(&conn, [args.x, args.y, args.z], args.tau_s, !args.restart)?;
+    let reason = r.reason().unwrap_or(GoalReplyReason::NotReady);
+    let accepted = r.accepted == 1;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "accepted": accepted,
+                "reason": if accepted { serde_json::Value::Null } else { reason.as_str().into() },
+            })
+        );
+    } else if accepted {
+        println!("goal {} {} {} accepted", args.x, args.y, args.z);
+    } else {
+        println!(
+            "goal {} {} {} refused: {}",
+            args.x,
+            args.y,
+            args.z,
+            reason.as_str()
+        );
+    }
+    Ok(accepted)
+}
