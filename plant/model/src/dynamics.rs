@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 use crate::ArmModel;
-use crate::spatial::{Force, Motion, RigidInertia, Xform};
+use crate::spatial::{Force, Motion, RigidInertia, Xform, mat_mul, mat_vec};
 
 /// Joint motion subspace `S` of one joint in its child frame.
 #[inline(always)]
@@ -19,6 +19,25 @@ fn subspace(axis: &Vector3<f64>, prismatic: bool) -> Motion {
         Motion {
             w: *axis,
             v: Vector3::zeros(),
+        }
+    }
+}
+
+/// Joint motion subspace of a joint whose frame has pose `pose` in some reference frame,
+/// in that frame's Plücker coordinates.
+#[inline(always)]
+fn subspace_in(pose: &Xform, axis: &Vector3<f64>, prismatic: bool) -> Motion {
+    let z = mat_vec(&pose.e, axis);
+    if prismatic {
+        Motion {
+            w: Vector3::zeros(),
+            v: z,
+        }
+    } else {
+        // A rotation about an axis through r moves the reference origin with r × z.
+        Motion {
+            w: z,
+            v: pose.r.cross(&z),
         }
     }
 }
@@ -71,7 +90,18 @@ impl<const N: usize> ArmModel<N> {
         a: Option<&SVector<f64, N>>,
         gravity_scale: f64,
     ) -> SVector<f64, N> {
-        let x = self.xforms(q);
+        self.rnea_with(&self.xforms(q), v, a, gravity_scale)
+    }
+
+    /// RNEA on precomputed joint transforms.
+    #[inline(always)]
+    fn rnea_with(
+        &self,
+        x: &[Xform; N],
+        v: &SVector<f64, N>,
+        a: Option<&SVector<f64, N>>,
+        gravity_scale: f64,
+    ) -> SVector<f64, N> {
         let mut forces = [Force::ZERO; N];
         let mut vel = Motion::ZERO;
         // A fictitious upward base acceleration stands in for gravity.
@@ -131,21 +161,43 @@ impl<const N: usize> ArmModel<N> {
     /// Joint-space mass matrix `M(q)` by the composite-rigid-body algorithm
     /// (Featherstone table 6.2).
     pub fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        let x = self.xforms(q);
+        self.mass_matrix_with(&self.xforms(q))
+    }
+
+    /// CRBA on precomputed joint transforms.
+    #[inline(always)]
+    fn mass_matrix_with(&self, x: &[Xform; N]) -> SMatrix<f64, N, N> {
+        // M is frame-invariant, so everything is expressed in body 0's frame: the
+        // composite inertias then come from independent per-body transforms and suffix
+        // sums, and M_ij = S_iᵀ (I^c_j S_j) are independent dot products. Far shorter
+        // dependency chains than the textbook local-frame force propagation.
+        let mut pose = [Xform::IDENTITY; N];
+        for i in 1..N {
+            let prev = pose[i - 1];
+            pose[i] = Xform {
+                e: mat_mul(&prev.e, &x[i].e),
+                r: prev.r + mat_vec(&prev.e, &x[i].r),
+            };
+        }
         let mut composite = self.bodies;
+        let mut s = [Motion::ZERO; N];
+        for i in 0..N {
+            let f = &self.frames[i];
+            if i > 0 {
+                composite[i] = self.bodies[i].expressed_in_parent(&pose[i].e, &pose[i].r);
+            }
+            s[i] = subspace_in(&pose[i], &f.axis, f.prismatic);
+        }
         for i in (1..N).rev() {
-            let c = composite[i].expressed_in_parent(&x[i].e, &x[i].r);
+            let c = composite[i];
             composite[i - 1] += c;
         }
         let mut m = SMatrix::<f64, N, N>::zeros();
-        for i in 0..N {
-            let fi = &self.frames[i];
-            let mut force = composite[i].apply(&subspace(&fi.axis, fi.prismatic));
-            m[(i, i)] = subspace(&fi.axis, fi.prismatic).dot(&force);
-            for j in (0..i).rev() {
-                force = x[j + 1].force_to_parent(&force);
-                let fj = &self.frames[j];
-                let mij = subspace(&fj.axis, fj.prismatic).dot(&force);
+        for j in 0..N {
+            let force = composite[j].apply(&s[j]);
+            m[(j, j)] = s[j].dot(&force);
+            for i in 0..j {
+                let mij = s[i].dot(&force);
                 m[(i, j)] = mij;
                 m[(j, i)] = mij;
             }
@@ -160,8 +212,9 @@ impl<const N: usize> ArmModel<N> {
         v: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        let rhs = tau - self.bias_torque(q, v);
-        self.solve_mass_matrix(q, &rhs)
+        let x = self.xforms(q);
+        let rhs = tau - self.rnea_with(&x, v, None, 1.0);
+        cholesky_solve(self.mass_matrix_with(&x), rhs)
     }
 
     /// Forward dynamics with an additional external joint-space torque `τ_ext` (e.g. the
@@ -173,8 +226,9 @@ impl<const N: usize> ArmModel<N> {
         tau: &SVector<f64, N>,
         tau_ext: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        let rhs = tau + tau_ext - self.bias_torque(q, v);
-        self.solve_mass_matrix(q, &rhs)
+        let x = self.xforms(q);
+        let rhs = tau + tau_ext - self.rnea_with(&x, v, None, 1.0);
+        cholesky_solve(self.mass_matrix_with(&x), rhs)
     }
 
     /// Solves `M(q) x = rhs`.
@@ -195,8 +249,8 @@ impl<const N: usize> ArmModel<N> {
         let mut energy = 0.0;
         for i in 0..N {
             let x = self.frames[i].xform(q[i]);
-            p += r * x.r;
-            r *= x.e;
+            p += mat_vec(&r, &x.r);
+            r = mat_mul(&r, &x.e);
             let b = &self.bodies[i];
             // m·c_world = m·p + R·h
             energy -= self.gravity_mps2.dot(&(p * b.m + r * b.h));
@@ -223,23 +277,10 @@ impl<const N: usize> ArmModel<N> {
             let f = &self.frames[i];
             let x = f.xform(q[i]);
             world = Xform {
-                e: world.e * x.e,
-                r: world.r + world.e * x.r,
+                e: mat_mul(&world.e, &x.e),
+                r: world.r + mat_vec(&world.e, &x.r),
             };
-            let z = world.e * f.axis;
-            // Plücker coordinates at the root origin: a rotation about an axis through p
-            // moves the root-origin point with p × z.
-            let s = if f.prismatic {
-                Motion {
-                    w: Vector3::zeros(),
-                    v: z,
-                }
-            } else {
-                Motion {
-                    w: z,
-                    v: world.r.cross(&z),
-                }
-            };
+            let s = subspace_in(&world, &f.axis, f.prismatic);
             vel = vel + s.scale(v[i]);
             s_world[i] = to_vec6(&s);
             sdot_world[i] = to_vec6(&vel.cross_motion(&s));

@@ -5,6 +5,7 @@ use nalgebra::{
 };
 
 use crate::ArmModel;
+use crate::spatial::{mat_mul, mat_vec};
 
 /// Converts an orthonormal rotation matrix built by the recursions into an isometry.
 #[inline(always)]
@@ -18,15 +19,17 @@ fn to_isometry(r: &Matrix3<f64>, p: &Vector3<f64>) -> Isometry3<f64> {
 impl<const N: usize> ArmModel<N> {
     /// Pose of the end frame in the root frame at configuration `q`.
     pub fn fk(&self, q: &SVector<f64, N>) -> Isometry3<f64> {
+        // All joint transforms first: independent work the CPU overlaps, before the
+        // serial product chain.
+        let xs = self.xforms(q);
         let mut r = Matrix3::identity();
         let mut p = Vector3::zeros();
-        for i in 0..N {
-            let x = self.frames[i].xform(q[i]);
-            p += r * x.r;
-            r *= x.e;
+        for x in &xs {
+            p += mat_vec(&r, &x.r);
+            r = mat_mul(&r, &x.e);
         }
-        p += r * self.end.r;
-        r *= self.end.e;
+        p += mat_vec(&r, &self.end.r);
+        r = mat_mul(&r, &self.end.e);
         to_isometry(&r, &p)
     }
 
@@ -42,16 +45,17 @@ impl<const N: usize> ArmModel<N> {
         let mut p = Vector3::zeros();
         let mut axes = [Vector3::zeros(); N];
         let mut origins = [Vector3::zeros(); N];
+        let xs = self.xforms(q);
         for i in 0..N {
             let f = &self.frames[i];
-            let x = f.xform(q[i]);
-            p += r * x.r;
-            r *= x.e;
-            axes[i] = r * f.axis;
+            let x = &xs[i];
+            p += mat_vec(&r, &x.r);
+            r = mat_mul(&r, &x.e);
+            axes[i] = mat_vec(&r, &f.axis);
             origins[i] = p;
         }
-        let p_end = p + r * self.end.r;
-        let r_end = r * self.end.e;
+        let p_end = p + mat_vec(&r, &self.end.r);
+        let r_end = mat_mul(&r, &self.end.e);
         let mut jac = SMatrix::<f64, 6, N>::zeros();
         for i in 0..N {
             let z = axes[i];
@@ -74,14 +78,15 @@ impl<const N: usize> ArmModel<N> {
         let mut w = Vector3::zeros(); // angular velocity of the current body
         let mut alpha = Vector3::zeros(); // its angular acceleration
         let mut acc = Vector3::zeros(); // classical acceleration of its frame origin
+        let xs = self.xforms(q);
         for i in 0..N {
             let f = &self.frames[i];
-            let x = f.xform(q[i]);
-            let d = r * x.r; // this joint's origin relative to the previous body origin
+            let x = &xs[i];
+            let d = mat_vec(&r, &x.r); // this joint's origin relative to the previous body origin
             // The joint origin is a point of the previous body (prismatic terms added below).
             acc += alpha.cross(&d) + w.cross(&w.cross(&d));
-            r *= x.e;
-            let z = r * f.axis;
+            r = mat_mul(&r, &x.e);
+            let z = mat_vec(&r, &f.axis);
             if f.prismatic {
                 // Relative velocity z·q̇ along a direction fixed in the previous body: Coriolis 2ω×v_rel.
                 acc += w.cross(&z) * (2.0 * v[i]);
@@ -90,7 +95,7 @@ impl<const N: usize> ArmModel<N> {
                 w += z * v[i];
             }
         }
-        let d = r * self.end.r;
+        let d = mat_vec(&r, &self.end.r);
         acc += alpha.cross(&d) + w.cross(&w.cross(&d));
         Vector6::new(acc.x, acc.y, acc.z, alpha.x, alpha.y, alpha.z)
     }

@@ -19,6 +19,7 @@ mod kinematics;
 mod mutate;
 mod spatial;
 mod spec;
+mod trig;
 
 pub use error::ModelError;
 pub use spec::ArmSpec;
@@ -103,7 +104,7 @@ impl JointFrame {
                 r: self.origin_r + self.e_axis * q,
             };
         }
-        let (s, c) = q.sin_cos();
+        let (s, c) = trig::sin_cos(q);
         let r0 = &self.origin_e;
         let e = match self.axis_kind {
             AxisKind::PosZ => {
