@@ -63,6 +63,10 @@ pub struct ControllerParams<const N: usize> {
     pub gamma: [f64; N],
     /// κ of eq. 44 (σ-modification), per joint column.
     pub kappa: [f64; N],
+    /// Dead zone of the update law, rad/s: eq. 44 is driven by e2 shrunk towards zero by this
+    /// much (sign(e2)·max(|e2| - δ, 0)), so Ŵ does not chase errors the bounded disturbance
+    /// alone causes (the paper assumes a known bound τ̄_d); 0 turns it off.
+    pub dead_zone_rad_s: [f64; N],
     /// The robust term of eq. 38.
     pub switching: SwitchingTerm,
     /// Torque saturation per joint, N·m.
@@ -89,8 +93,13 @@ pub struct JointLimits {
 }
 
 /// Design constants of [`ControllerParams::for_arm`]: every per-joint gain is the joint's nominal
-/// inertia m_j times a rate, so all joints get the same closed-loop time constants although
-/// their inertias differ by three orders of magnitude (s1 ≈ 100× w2).
+/// inertia m_j times a rate, so all joints get similar closed-loop time constants although
+/// their inertias differ by a factor of 25 (s1 vs w2).
+///
+/// m_j is the *effective* inertia 1/(M⁻¹)_jj (what joint j feels with the others free), not
+/// M_jj: the diagonal counts inertia that coupled joints share, and with K ∝ diag(M) the
+/// e2-loop matrix M⁻¹K of Baxter at the neutral pose has an eigenvalue 12.9× the design rate
+/// (unstable at 1 kHz for any useful rate); with 1/(M⁻¹)_jj its eigenvalues span 0.08–2.6×.
 pub mod design {
     /// Bandwidth of the e2 loop, 1/s: K_p1 + K_p2 = m_j · this. Kept well below 1/Δt = 1000/s
     /// and below the wrist's passive damping pole so explicit 1 kHz control stays stable.
@@ -104,9 +113,12 @@ pub mod design {
     /// Boundary layer width ε, rad/s.
     pub const BOUNDARY_LAYER_RAD_S: f64 = 0.02;
     /// Γ_j = (K_p1 + K_p2)_j · this: the CMAC's learning speed relative to the e2 gain.
-    pub const GAMMA_PER_E2_GAIN: f64 = 20.0;
+    pub const GAMMA_PER_E2_GAIN: f64 = 2.0;
     /// σ-decay rate Γκ, 1/s (κ = this / Γ): slow, so learned compensation persists for minutes.
     pub const LEAK_RATE_PER_S: f64 = 0.002;
+    /// The disturbance bound τ̄_d assumed per joint, as a fraction of its effort limit; the
+    /// update law's dead zone is the e2 this torque causes against the e2 gain, τ̄_d / (K_p1 + K_p2).
+    pub const DISTURBANCE_BOUND_FRACTION_OF_EFFORT: f64 = 0.015;
     /// Output constraint k_b, rad.
     pub const K_B_RAD: f64 = 0.2;
     /// Acceleration range of the CMAC's q̈_d axes, rad/s².
@@ -114,8 +126,8 @@ pub mod design {
 }
 
 impl<const N: usize> ControllerParams<N> {
-    /// Defaults for an arm: gains scaled by each joint's nominal inertia (a diagonal element of
-    /// M at a typical pose, kg·m², see [`design`]), CMAC axes from the joint limits.
+    /// Defaults for an arm: gains scaled by each joint's nominal effective inertia 1/(M⁻¹)_jj at
+    /// a typical pose, kg·m² (see [`design`]), CMAC axes from the joint limits.
     pub fn for_arm(limits: &[JointLimits; N], nominal_inertia_kgm2: &[f64; N]) -> Self {
         use design::*;
         let k = nominal_inertia_kgm2.map(|m| m * E2_BANDWIDTH_PER_S);
@@ -128,6 +140,9 @@ impl<const N: usize> ControllerParams<N> {
             k_b_rad: [K_B_RAD; N],
             gamma,
             kappa: gamma.map(|g| LEAK_RATE_PER_S / g),
+            dead_zone_rad_s: std::array::from_fn(|j| {
+                DISTURBANCE_BOUND_FRACTION_OF_EFFORT * limits[j].effort_nm / k[j]
+            }),
             switching: SwitchingTerm::BoundaryLayer {
                 width_rad_s: BOUNDARY_LAYER_RAD_S,
             },
@@ -158,6 +173,13 @@ impl<const N: usize> ControllerParams<N> {
             check("gamma", Some(j), self.gamma[j], POS, positive)?;
             check("kappa", Some(j), self.kappa[j], POS, positive)?;
             check(
+                "dead_zone_rad_s",
+                Some(j),
+                self.dead_zone_rad_s[j],
+                "finite and >= 0",
+                non_negative,
+            )?;
+            check(
                 "effort_limit_nm",
                 Some(j),
                 self.effort_limit_nm[j],
@@ -184,6 +206,15 @@ impl<const N: usize> ControllerParams<N> {
         )?;
         self.cmac.validate()
     }
+}
+
+/// The effective inertia 1/(M⁻¹)_jj of each joint from a mass matrix M(q), kg·m²: what
+/// [`ControllerParams::for_arm`] expects (not the diagonal M_jj, see [`design`]). `None` if M is
+/// not invertible or a result is not finite and positive.
+pub fn effective_inertia<const N: usize>(mass_matrix: &SMatrix<f64, N, N>) -> Option<[f64; N]> {
+    let inv = mass_matrix.try_inverse()?;
+    let out: [f64; N] = std::array::from_fn(|j| 1.0 / inv[(j, j)]);
+    out.iter().all(|m| positive(*m)).then_some(out)
 }
 
 impl ControllerParams<7> {
@@ -217,8 +248,10 @@ pub const BAXTER_LEFT_LIMITS: [JointLimits; 7] = {
     ]
 };
 
-/// Diagonal of Baxter's left-arm mass matrix at the neutral pose, kg·m² (gains are scaled by it).
-pub const BAXTER_LEFT_NOMINAL_INERTIA_KGM2: [f64; 7] = [1.9, 2.0, 0.25, 0.65, 0.05, 0.06, 0.01];
+/// Effective inertias 1/(M⁻¹)_jj of Baxter's left arm (URDF, no payload) at the neutral pose,
+/// kg·m² (gains are scaled by them).
+pub const BAXTER_LEFT_NOMINAL_INERTIA_KGM2: [f64; 7] =
+    [0.786, 0.864, 0.0912, 0.154, 0.0356, 0.0578, 0.034];
 
 /// Why the controller wants the loop stopped. `Copy`, so the tick can hand it to a state machine.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -417,8 +450,13 @@ impl<const N: usize> BarrierLyapunov<N> {
                 .map(|joint| Fault::SustainedSaturation { joint });
         }
         if p.learning {
-            // eq. 44, after the torque used this period's Ŵ.
-            self.cmac.adapt(&e2, &p.gamma, &p.kappa, dt_s);
+            // eq. 44, after the torque used this period's Ŵ, with the dead zone.
+            let e2_adapt = SVector::<f64, N>::from_fn(|i, _| {
+                (e2[i].abs() - p.dead_zone_rad_s[i])
+                    .max(0.0)
+                    .copysign(e2[i])
+            });
+            self.cmac.adapt(&e2_adapt, &p.gamma, &p.kappa, dt_s);
         }
         ControllerOutput {
             tau_nm: tau,
@@ -534,8 +572,9 @@ mod tests {
     fn lyapunov_function_decreases_in_nominal_case() {
         let mut p = params2();
         p.k_e = [20.0; 2];
-        // The proof assumes no saturation: keep the torque inside the limits.
+        // The proof is for eq. 44 as printed (no dead zone) and without saturation.
         p.effort_limit_nm = [1e4; 2];
+        p.dead_zone_rad_s = [0.0; 2];
         let mut c = BarrierLyapunov::new(p).unwrap();
         let mut plant = Decoupled {
             m: [0.5, 0.05],
@@ -673,6 +712,18 @@ mod tests {
     }
 
     #[test]
+    fn effective_inertia_of_coupled_and_diagonal_matrices() {
+        let diag = SMatrix::<f64, 2, 2>::from_diagonal(&V2::new(2.0, 0.5));
+        assert_eq!(effective_inertia(&diag), Some([2.0, 0.5]));
+        // Coupled: 1/(M⁻¹)_00 = m00 - m01²/m11 (the Schur complement).
+        let m = SMatrix::<f64, 2, 2>::new(2.0, 0.9, 0.9, 0.5);
+        let e = effective_inertia(&m).unwrap();
+        assert!((e[0] - (2.0 - 0.81 / 0.5)).abs() < 1e-12);
+        assert!((e[1] - (0.5 - 0.81 / 2.0)).abs() < 1e-12);
+        assert_eq!(effective_inertia(&SMatrix::<f64, 2, 2>::zeros()), None);
+    }
+
+    #[test]
     fn sign_and_boundary_layer_switching() {
         assert_eq!(SwitchingTerm::Sign.value(0.3), 1.0);
         assert_eq!(SwitchingTerm::Sign.value(-1e-9), -1.0);
@@ -688,7 +739,8 @@ mod tests {
         assert_eq!(ok.validate(), Ok(()));
         assert_eq!(ControllerParams::baxter_left().validate(), Ok(()));
         type Spoil = fn(&mut ControllerParams<2>);
-        let cases: [(&str, Option<usize>, Spoil); 12] = [
+        let cases: [(&str, Option<usize>, Spoil); 13] = [
+            ("dead_zone_rad_s", Some(1), |p| p.dead_zone_rad_s[1] = -1.0),
             ("k_e", Some(1), |p| p.k_e[1] = 0.0),
             ("k_p1", Some(0), |p| p.k_p1[0] = -1.0),
             ("k_p2", Some(1), |p| p.k_p2[1] = f64::NAN),

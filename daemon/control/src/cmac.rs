@@ -180,6 +180,9 @@ pub struct Cmac<const N: usize> {
     decay_key: ([f64; N], [f64; N], f64),
     /// Whether `active` belongs to the current step (set by `evaluate`, cleared by `adapt`).
     evaluated: bool,
+    /// Σ over rows of Ŵ_sj², per column, kept up to date by `adapt` in O(active cells): the
+    /// eager decay scales every row, so the sum scales by d_j²; active rows add new² - old².
+    sq_norms: [f64; N],
 }
 
 /// splitmix64's finalizer: a strong 64-bit mix for the cell hash.
@@ -226,6 +229,7 @@ impl<const N: usize> Cmac<N> {
             decay: [1.0; N],
             decay_key: ([f64::NAN; N], [f64::NAN; N], f64::NAN),
             evaluated: false,
+            sq_norms: [0.0; N],
         })
     }
 
@@ -347,6 +351,9 @@ impl<const N: usize> Cmac<N> {
             self.decay_key = (*gamma, *kappa, dt_s);
         }
         let next = self.step + 1;
+        for j in 0..N {
+            self.sq_norms[j] *= self.decay[j] * self.decay[j];
+        }
         for k in 0..self.active.len() {
             let ActiveCell { slot, b } = self.active[k];
             // A slot hit by two layers in one step decays once, like the eager law.
@@ -359,7 +366,9 @@ impl<const N: usize> Cmac<N> {
             }
             let row = &mut self.weights[slot];
             for j in 0..N {
-                row[j] -= gamma[j] * dt_s * b * e2[j];
+                let old = row[j];
+                row[j] = old - gamma[j] * dt_s * b * e2[j];
+                self.sq_norms[j] += (row[j] - old) * (row[j] + old);
             }
         }
         self.step = next;
@@ -390,10 +399,17 @@ impl<const N: usize> Cmac<N> {
         sq.map(f64::sqrt)
     }
 
+    /// The column norms of Ŵ from a running sum of squares: O(N), allocation-free, so cheap
+    /// enough to sample every tick; equal to [`column_norms`](Self::column_norms) up to rounding.
+    pub fn column_norms_tracked(&self) -> SVector<f64, N> {
+        SVector::from_fn(|j, _| self.sq_norms[j].max(0.0).sqrt())
+    }
+
     /// Sets every weight to zero (keeps the allocation).
     pub fn clear(&mut self) {
         self.weights.fill([0.0; N]);
         self.stamps.fill(self.step);
+        self.sq_norms = [0.0; N];
     }
 }
 
@@ -553,8 +569,10 @@ mod tests {
             }
         }
         let n = c.column_norms();
+        let tracked = c.column_norms_tracked();
         for j in 0..2 {
             assert!((n[j] - norms[j].sqrt()).abs() <= 1e-9);
+            assert!((tracked[j] - n[j]).abs() <= 1e-9 * n[j]);
             assert!(n[j] > 0.0);
         }
     }

@@ -16,7 +16,7 @@ mod prng;
 pub use blf::{
     BAXTER_LEFT_LIMITS, BAXTER_LEFT_NOMINAL_INERTIA_KGM2, BarrierLyapunov, ControllerOutput,
     ControllerParams, Fault, FaultThresholds, JointLimits, SwitchingTerm, blf_barrier_torque,
-    blf_gamma_term, design, lyapunov_v1, sinc,
+    blf_gamma_term, design, effective_inertia, lyapunov_v1, sinc,
 };
 pub use cmac::{ActiveCell, Cmac, CmacAxis, CmacParams, MAX_LAYERS, MAX_TABLE_SIZE};
 pub use error::ParamError;

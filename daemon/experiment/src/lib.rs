@@ -1,1 +1,20 @@
-//! In-process closed loop on a simulated clock: CMAC-BLF controller, plant simulation and setpoint generators.
+//! In-process closed loop on a simulated clock: the CMAC-BLF controller (`lfd-control`), the
+//! Baxter plant simulation with its unknown dynamics (`lfd-sim`) and setpoint generators,
+//! lockstep at 1 kHz and much faster than real time — for tests and the paper's controller
+//! experiment (section IV-C, Fig. 11).
+//!
+//! [`run_tracking`] runs one [`TrackingConfig`] and returns a [`TrackingReport`]: per-joint
+//! max |e1| over the last 10 s and RMS error, when Ŵ's column norms converged, constraint
+//! violations, faults, and decimated time series for plots.
+
+mod closed_loop;
+mod setpoint;
+
+pub use closed_loop::{
+    CONVERGENCE_BAND, ExperimentError, JointReport, TimeSeries, TrackingConfig, TrackingReport,
+    converged_time_s, run_tracking,
+};
+pub use setpoint::{
+    ALL_JOINTS_AMPLITUDE_RAD, ALL_JOINTS_PERIOD_S, ALL_JOINTS_PHASE_RAD, Experiment, Joints,
+    NEUTRAL_POSE_RAD, Setpoint, SetpointGenerator,
+};
