@@ -1,0 +1,326 @@
+//! `lfdctl sim track`: the paper's controller experiment (section IV-C, Fig. 11) in one process
+//! on a simulated clock — CMAC-BLF controller, Baxter plant with its unknown dynamics, setpoint
+//! generator, lockstep at 1 kHz, far faster than real time.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use lfd_control::ControllerParams;
+use lfd_experiment::{Experiment, TrackingConfig, TrackingReport, run_tracking};
+use lfd_model::BaxterArm;
+use lfd_sim::PlantParams;
+use serde_json::{Map, Value, json};
+
+use crate::svg::{Figure, Panel};
+
+/// `lfdctl sim …`
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    #[command(subcommand)]
+    command: SimCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum SimCommand {
+    /// Track the experiment's trajectory with the CMAC-BLF controller and report the errors.
+    Track(TrackArgs),
+}
+
+/// The experiments by command-line name.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ExperimentArg {
+    /// w0 = 0.5·sin(2πt/3) + 1.0, w1 = 0.5·cos(2πt/3) + 0.2 rad, others hold the neutral pose.
+    PaperJoints,
+    /// All seven joints follow sinusoids inside their limits at once.
+    AllJoints,
+}
+
+#[derive(clap::Args, Debug)]
+struct TrackArgs {
+    /// Which trajectory to track.
+    #[arg(long, value_enum, default_value = "paper-joints")]
+    experiment: ExperimentArg,
+    /// Run with the update law (eq. 44) off: Ŵ stays zero (Fig. 11 a/c).
+    #[arg(long)]
+    no_learning: bool,
+    /// Simulated duration, s.
+    #[arg(long, default_value_t = 40.0, value_name = "S")]
+    duration_s: f64,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write Fig. 11 (a)–(f) as SVG files into DIR (runs with and without learning).
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+/// Runs `lfdctl sim` with the built-in plant and controller defaults.
+pub fn run(args: &SimArgs, model: &BaxterArm) -> anyhow::Result<()> {
+    run_with(
+        args,
+        model,
+        &PlantParams::default(),
+        &ControllerParams::baxter_left(),
+    )
+}
+
+/// Runs `lfdctl sim` with the given plant and controller parameters (e.g. from the config;
+/// the plant's initial pose is replaced by the neutral pose the experiment starts from).
+pub fn run_with(
+    args: &SimArgs,
+    model: &BaxterArm,
+    plant: &PlantParams,
+    controller: &ControllerParams<7>,
+) -> anyhow::Result<()> {
+    let SimCommand::Track(t) = &args.command;
+    let experiment = match t.experiment {
+        ExperimentArg::PaperJoints => Experiment::PaperJoints,
+        ExperimentArg::AllJoints => Experiment::AllJoints,
+    };
+    let config = |learning: bool| {
+        let mut c = TrackingConfig::new(experiment, learning);
+        let initial = c.plant.initial_q_rad;
+        c.plant = *plant;
+        c.plant.initial_q_rad = initial;
+        c.controller = *controller;
+        c.controller.learning = learning;
+        c.duration_s = t.duration_s;
+        c
+    };
+    let learning = !t.no_learning;
+    let started = Instant::now();
+    let report = run_tracking(model, &config(learning)).context("sim track")?;
+    let wall_s = started.elapsed().as_secs_f64();
+
+    let mut written = Vec::new();
+    if let Some(dir) = &t.plot {
+        // Fig. 11 compares both runs; do the one not asked for as well.
+        let other = run_tracking(model, &config(!learning)).context("sim track")?;
+        let (on, off) = if learning {
+            (&report, &other)
+        } else {
+            (&other, &report)
+        };
+        written = write_fig11(dir, on, off)?;
+    }
+
+    if t.json {
+        let mut out = report_json(&report);
+        out["wall_s"] = json!(wall_s);
+        out["plots"] = json!(
+            written
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+        );
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print_report(&report, wall_s);
+        for p in &written {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// The report as the JSON object of the issue, plus diagnostics.
+fn report_json(r: &TrackingReport) -> Value {
+    let mut joints = Map::new();
+    for j in &r.joints {
+        joints.insert(
+            j.name.clone(),
+            json!({
+                "max_abs_error_rad_last_10s": j.max_abs_error_rad_last_10s,
+                "rms_error_rad": j.rms_error_rad,
+                "rms_error_rad_last_10s": j.rms_error_rad_last_10s,
+                "max_abs_error_rad": j.max_abs_error_rad,
+            }),
+        );
+    }
+    let column_converged: Option<Map<String, Value>> = r.column_converged_s.map(|c| {
+        r.joints
+            .iter()
+            .zip(c)
+            .map(|(j, s)| (j.name.clone(), json!(s)))
+            .collect()
+    });
+    json!({
+        "experiment": r.experiment.name(),
+        "learning": r.learning,
+        "duration_s": r.duration_s,
+        "joints": joints,
+        "weights_converged_s": r.weights_converged_s,
+        "column_converged_s": column_converged,
+        "constraint_violations": r.constraint_violations,
+        "faults": r.faults,
+        "first_fault": r.first_fault.map(|(t, f)| json!({"t_s": t, "fault": format!("{f:?}")})),
+        "saturated_ticks": r.saturated_ticks,
+    })
+}
+
+fn print_report(r: &TrackingReport, wall_s: f64) {
+    println!(
+        "{} ({} learning): {:.1} s simulated in {:.3} s wall ({:.0}× real time)",
+        r.experiment.name(),
+        if r.learning { "with" } else { "without" },
+        r.duration_s,
+        wall_s,
+        r.duration_s / wall_s.max(1e-9)
+    );
+    println!(
+        "{:<10} {:>22} {:>16}",
+        "joint", "max |e1| last 10 s rad", "RMS e1 rad"
+    );
+    for j in &r.joints {
+        println!(
+            "{:<10} {:>22.5} {:>16.5}",
+            j.name, j.max_abs_error_rad_last_10s, j.rms_error_rad
+        );
+    }
+    match r.weights_converged_s {
+        Some(s) => println!("weights converged (all column norms within 5 %) after {s:.2} s"),
+        None => println!("weights: learning off"),
+    }
+    println!(
+        "constraint violations (|e1| ≥ k_b): {}   fault ticks: {}{}",
+        r.constraint_violations,
+        r.faults,
+        r.first_fault
+            .map(|(t, f)| format!(" (first at {t:.3} s: {f:?})"))
+            .unwrap_or_default()
+    );
+}
+
+/// (t, value) points of column `j` of a series.
+fn column(t_s: &[f64], rows: &[[f64; 7]], j: usize) -> Vec<(f64, f64)> {
+    t_s.iter().zip(rows).map(|(&t, r)| (t, r[j])).collect()
+}
+
+/// Writes Fig. 11 (a)–(f) and returns the files written.
+fn write_fig11(
+    dir: &Path,
+    on: &TrackingReport,
+    off: &TrackingReport,
+) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let joints = on.experiment.tracked_joints();
+    let name = |j: usize| on.joints[j].name.as_str();
+    let mut files = Vec::new();
+    let mut save = |file: &str, title: &str, panels: Vec<Panel>| -> anyhow::Result<()> {
+        let mut fig = Figure::new(title, panels.len().min(2));
+        fig.panels = panels;
+        let path = dir.join(file);
+        fig.save(&path)?;
+        files.push(path);
+        Ok(())
+    };
+    for (file, title, r) in [
+        (
+            "fig11a_tracking_no_learning.svg",
+            "Fig. 11(a) without NN learning",
+            off,
+        ),
+        (
+            "fig11b_tracking_learning.svg",
+            "Fig. 11(b) with NN learning",
+            on,
+        ),
+    ] {
+        let s = &r.series;
+        let panels = joints
+            .iter()
+            .map(|&j| {
+                let mut p = Panel::new(name(j), "t (s)", "q (rad)");
+                p.dashed("desired", column(&s.t_s, &s.q_d_rad, j), 0);
+                p.line("actual", column(&s.t_s, &s.q_rad, j), 1);
+                p
+            })
+            .collect();
+        save(file, title, panels)?;
+    }
+    for (file, title, r) in [
+        (
+            "fig11c_errors_no_learning.svg",
+            "Fig. 11(c) tracking errors without NN learning",
+            off,
+        ),
+        (
+            "fig11d_errors_learning.svg",
+            "Fig. 11(d) tracking errors with NN learning",
+            on,
+        ),
+    ] {
+        let s = &r.series;
+        let mut p = Panel::new("e1 = q − q_d", "t (s)", "e1 (rad)");
+        for (c, &j) in joints.iter().enumerate() {
+            p.line(name(j), column(&s.t_s, &s.e1_rad, j), c);
+        }
+        save(file, title, vec![p])?;
+    }
+    let s = &on.series;
+    let mut p = Panel::new("compensation ŴᵀB", "t (s)", "torque (N·m)");
+    for (c, &j) in joints.iter().enumerate() {
+        p.line(name(j), column(&s.t_s, &s.compensation_nm, j), c);
+    }
+    save(
+        "fig11e_compensation.svg",
+        "Fig. 11(e) compensation torques of the NN",
+        vec![p],
+    )?;
+    let mut all = Panel::new("‖Ŵ_j‖, every column (joint)", "t (s)", "norm");
+    for j in 0..7 {
+        all.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
+    }
+    // The shoulder's gravity columns dwarf the wrist's: show the tracked joints on their own.
+    let mut tracked = Panel::new("‖Ŵ_j‖, tracked joints", "t (s)", "norm");
+    for &j in joints {
+        tracked.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
+    }
+    save(
+        "fig11f_weight_norms.svg",
+        "Fig. 11(f) norm of each column of Ŵ",
+        vec![all, tracked],
+    )?;
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        sim: SimArgs,
+    }
+
+    #[test]
+    fn parses_track_flags() {
+        let cli = Cli::try_parse_from([
+            "x",
+            "track",
+            "--experiment",
+            "all-joints",
+            "--no-learning",
+            "--duration-s",
+            "12.5",
+            "--json",
+            "--plot",
+            "out",
+        ])
+        .unwrap();
+        let SimCommand::Track(t) = cli.sim.command;
+        assert_eq!(t.experiment, ExperimentArg::AllJoints);
+        assert!(t.no_learning && t.json);
+        assert_eq!(t.duration_s, 12.5);
+        assert_eq!(t.plot, Some(PathBuf::from("out")));
+        let cli = Cli::try_parse_from(["x", "track"]).unwrap();
+        let SimCommand::Track(t) = cli.sim.command;
+        assert_eq!(t.experiment, ExperimentArg::PaperJoints);
+        assert!(!t.no_learning && !t.json);
+        assert_eq!(t.duration_s, 40.0);
+        assert!(Cli::try_parse_from(["x", "track", "--experiment", "paper"]).is_err());
+    }
+}
