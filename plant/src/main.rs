@@ -1,3 +1,218 @@
-//! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over iceoryx2.
+//! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over
+//! iceoryx2.
+//!
+//! `lfd-plant [--config FILE] [--prefix NAME] [--wait spin|hybrid|event] [--free-running]`.
+//! Exit codes: 0 after SIGTERM/SIGINT (iceoryx2 resources released), 1 on an IPC failure
+//! (e.g. another plant already serves the prefix), 2 on bad configuration or arguments.
 
-fn main() {}
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, ValueEnum};
+use lfd_config::Config;
+use lfd_ipc::{IpcService, ServiceNames};
+use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
+use lfd_rt::clock::monotonic_ns;
+use lfd_sim::{Plant, PlantParams};
+
+/// Command-line flags (everything else comes from the config file).
+#[derive(Parser, Debug)]
+#[command(
+    name = "lfd-plant",
+    version,
+    about = "The lfd Baxter arm simulator process"
+)]
+struct Cli {
+    /// TOML configuration file (embedded defaults when absent).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// iceoryx2 service-name prefix (default `lfd`, or $LFD_PREFIX).
+    #[arg(long, value_name = "NAME")]
+    prefix: Option<String>,
+    /// Override `[plant_process.wait]`: how the lockstep plant waits for commands.
+    #[arg(long, value_enum)]
+    wait: Option<WaitArg>,
+    /// Spin window for `--wait hybrid`, µs (default: the config's `spin_window_us`).
+    #[arg(long, value_name = "US")]
+    spin_window_us: Option<u64>,
+    /// Override `[timing] coupling`: run on the plant's own 1 kHz clock.
+    #[arg(long)]
+    free_running: bool,
+    /// Skip mlockall / SCHED_FIFO / CPU pinning (tests, several plants on one machine).
+    #[arg(long)]
+    no_realtime: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum WaitArg {
+    Spin,
+    Hybrid,
+    Event,
+}
+
+/// The simulation parameters. The config has no `[plant]` section yet: the defaults are
+/// used, with the effort limits taken from the config's robot model (its overrides are
+/// already applied there). This is the one line to swap when `[plant]` lands.
+fn plant_params(_config: &Config) -> PlantParams {
+    PlantParams {
+        effort_limit_nm: [None; lfd_sim::N_JOINTS],
+        ..PlantParams::default()
+    }
+}
+
+/// Everything needed to serve, built from flags and configuration (exit 2 on failure).
+struct Setup {
+    names: ServiceNames,
+    plant: Plant,
+    coupling: Coupling,
+    period_ns: u64,
+    timeout_ns: u64,
+    opts: ServeOptions,
+    realtime: lfd_rt::RealtimeSetup,
+}
+
+fn setup(cli: &Cli) -> anyhow::Result<Setup> {
+    let config = Config::load(cli.config.as_deref())?;
+    let prefix = lfd_ipc::resolve_prefix(cli.prefix.as_deref())?;
+    let names = ServiceNames::new(&prefix)?;
+    let nominal = config.robot.load_model(&config.source)?;
+    let plant = Plant::new(&nominal, &plant_params(&config))
+        .with_context(|| format!("{}: plant", config.source))?;
+    let pp = &config.plant_process;
+    let mut wait = CommandWait::from_config(pp.wait);
+    let config_window_ns = match pp.wait {
+        lfd_rt::WaitStrategy::Hybrid { spin_window_ns } => spin_window_ns,
+        _ => 100_000,
+    };
+    let window_ns = cli
+        .spin_window_us
+        .map_or(config_window_ns, |us| us.saturating_mul(1000));
+    match cli.wait {
+        Some(WaitArg::Spin) => wait = CommandWait::Spin,
+        Some(WaitArg::Hybrid) => {
+            wait = CommandWait::Hybrid {
+                spin_window_ns: window_ns,
+            }
+        }
+        Some(WaitArg::Event) => wait = CommandWait::Event,
+        None => {
+            if let CommandWait::Hybrid { .. } = wait {
+                wait = CommandWait::Hybrid {
+                    spin_window_ns: window_ns,
+                };
+            }
+        }
+    }
+    let coupling = if cli.free_running {
+        Coupling::FreeRunning
+    } else {
+        match config.timing.coupling {
+            lfd_config::Coupling::Lockstep => Coupling::Lockstep,
+            lfd_config::Coupling::FreeRunning => Coupling::FreeRunning,
+        }
+    };
+    Ok(Setup {
+        names,
+        plant,
+        coupling,
+        period_ns: config.timing.period_ns,
+        timeout_ns: pp.command_timeout_ns,
+        opts: ServeOptions {
+            wait,
+            ..ServeOptions::default()
+        },
+        realtime: if cli.no_realtime {
+            lfd_rt::RealtimeSetup::NONE
+        } else {
+            pp.realtime
+        },
+    })
+}
+
+fn run(s: Setup) -> anyhow::Result<()> {
+    lfd_rt::signals::install_stop_handler().context("installing the SIGTERM/SIGINT handler")?;
+    let node = lfd_ipc::create_node::<IpcService>("lfd-plant")?;
+    let cleaned = lfd_ipc::cleanup_dead_nodes(&node);
+    let ports = lfd_plant::open_ports(&node, &s.names, s.opts.wait)?;
+    let report = s.realtime.apply();
+    for w in &report.warnings {
+        eprintln!("lfd-plant: warning: {w}");
+    }
+    let mut core = PlantCore::new(
+        s.plant,
+        s.coupling,
+        s.period_ns,
+        s.timeout_ns,
+        monotonic_ns(),
+    );
+    let mut stats = RunStats::default();
+    eprintln!(
+        "lfd-plant: serving '{}' ({:?}, {} µs period, wait {}, command timeout {} ms, {} dead \
+         node(s) cleaned)",
+        s.names.prefix(),
+        s.coupling,
+        s.period_ns / 1000,
+        s.opts.wait.name(),
+        s.timeout_ns / 1_000_000,
+        cleaned.cleaned
+    );
+    let stop = || lfd_rt::signals::stop_requested().is_some();
+    let result = lfd_plant::serve(&mut core, &ports, &s.opts, &stop, &mut stats);
+    let c = core.counters();
+    let l = stats.latency_ns.summary();
+    eprintln!(
+        "lfd-plant: stopped at tick {} after {} steps: {} commands accepted, {} rejected, {} \
+         wrong version, {} timeouts, {} states published ({} heartbeats), {} overruns; {} p50 {} \
+         p99 {} p99.9 {} max {} ns",
+        core.tick(),
+        c.steps,
+        c.commands_accepted,
+        c.commands_rejected,
+        stats.wrong_version,
+        c.timeouts,
+        stats.published,
+        stats.heartbeats,
+        stats.overruns,
+        match s.coupling {
+            Coupling::Lockstep => "command sent → state published:",
+            Coupling::FreeRunning => "clock wake-up error:",
+        },
+        l.p50,
+        l.p99,
+        l.p999,
+        l.max
+    );
+    // Ports, then the node, are dropped here: iceoryx2 removes this process's resources.
+    drop(ports);
+    drop(node);
+    result.map_err(Into::into)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let s = match setup(&cli) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("lfd-plant: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(s) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("lfd-plant: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

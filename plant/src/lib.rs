@@ -1,0 +1,19 @@
+//! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over
+//! iceoryx2.
+//!
+//! The binary is thin; this library holds its two parts so they can be tested:
+//!
+//! * [`protocol`]: the protocol logic without IPC — [`PlantCore`] applies a command only for the
+//!   current tick (lockstep) or holds the newest (free-running), engages the brakes after the
+//!   command timeout, and builds the [`lfd_ipc::PlantState`] messages.
+//! * [`server`]: the loops over iceoryx2 with the configurable command wait
+//!   ([`CommandWait`]: spin, hybrid, event), allocation-free once the ports are open.
+//!
+//! The protocol itself (who publishes first, how ticks and sequence numbers match) is
+//! documented in `lfd_ipc`'s crate docs.
+
+pub mod protocol;
+pub mod server;
+
+pub use crate::protocol::{CommandOutcome, CoreCounters, Coupling, PlantCore};
+pub use crate::server::{CommandWait, PlantPorts, RunStats, ServeOptions, open_ports, serve};

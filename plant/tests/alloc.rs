@@ -1,0 +1,173 @@
+//! The plant's serving loop allocates nothing of its own once its ports are open: the loop
+//! runs on its own thread under a counting allocator that counts that thread only, while this
+//! thread drives it through lockstep exchanges, a tick mismatch, a timeout with heartbeats and
+//! the resume.
+//!
+//! iceoryx2 0.10 itself makes exactly one small heap allocation per published sample:
+//! `Publisher::loan_uninit` wraps each loaned chunk's bookkeeping in an `Rc`
+//! (`ChunkMutSharedState::new` → `SingleThreaded::new` → `Rc::new`), freed again by `send`.
+//! There is no public API around it, so the test pins the count to exactly one allocation per
+//! published state: stepping, receiving, waiting and everything else add none.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use lfd_ipc::{IpcService, PlantFlags, PlantState, ServiceNames, TorqueCommand, unique_prefix};
+use lfd_model::{ArmSpec, BaxterArm};
+use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
+use lfd_rt::clock::monotonic_ns;
+use lfd_sim::{JointVector, Plant, PlantParams};
+
+thread_local! {
+    static TRACKING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+fn note() {
+    // try_with: thread-locals may be gone while a thread is being torn down.
+    let _ = TRACKING.try_with(|t| {
+        if t.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn nominal() -> BaxterArm {
+    let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../config/robots/baxter/baxter.urdf");
+    BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap()
+}
+
+fn serve_counting(wait: CommandWait) {
+    let prefix = unique_prefix("plant_alloc");
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop_plant = stop.clone();
+    let names = ServiceNames::new(&prefix).unwrap();
+    let plant_names = names.clone();
+    let node = lfd_ipc::create_node::<IpcService>("plant_alloc_driver").unwrap();
+    let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &names).unwrap();
+    let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
+    let server = std::thread::spawn(move || {
+        let node = lfd_ipc::create_node::<IpcService>("plant_alloc").unwrap();
+        let ports = lfd_plant::open_ports(&node, &plant_names, wait).unwrap();
+        let plant = Plant::new(&nominal(), &PlantParams::default()).unwrap();
+        let mut core = PlantCore::new(
+            plant,
+            Coupling::Lockstep,
+            1_000_000,
+            20_000_000,
+            monotonic_ns(),
+        );
+        let mut stats = RunStats::default();
+        let opts = ServeOptions {
+            wait,
+            heartbeat_ns: 2_000_000,
+        };
+        let should_stop = || stop_plant.load(Ordering::Relaxed);
+        // Connect to the (already open) driver subscriber outside the counted region: the
+        // first send after a subscriber appears builds the connection (allocates). The
+        // driver ignores this seq-0 message.
+        ports.state.publish(&PlantState::default()).unwrap();
+        TRACKING.with(|t| t.set(true));
+        lfd_plant::serve(&mut core, &ports, &opts, &should_stop, &mut stats).unwrap();
+        TRACKING.with(|t| t.set(false));
+        (COUNT.with(|c| c.get()), stats.published, stats.heartbeats)
+    });
+
+    let model = nominal();
+    let wait_state = |pred: &dyn Fn(&PlantState) -> bool| -> PlantState {
+        let start = Instant::now();
+        loop {
+            while let Some(s) = state.receive().unwrap() {
+                if s.seq > 0 && pred(&s) {
+                    return s;
+                }
+            }
+            assert!(start.elapsed() < Duration::from_secs(10), "no state");
+            std::hint::spin_loop();
+        }
+    };
+    let mut s = wait_state(&|s| s.tick == 0);
+    let mut seq = 0;
+    let mut send = |tick: u64, tau: JointVector| {
+        seq += 1;
+        command
+            .publish(&TorqueCommand {
+                seq,
+                tick,
+                sent_at_ns: monotonic_ns(),
+                tau_nm: tau.into(),
+                ..TorqueCommand::default()
+            })
+            .unwrap();
+        seq
+    };
+    for round in 0..2 {
+        for _ in 0..500 {
+            let g = model.gravity(&JointVector::from(s.q_rad));
+            let sent = send(s.tick, g);
+            let tick = s.tick;
+            s = wait_state(&|r| r.command_seq == sent && r.tick == tick + 1);
+        }
+        send(0, JointVector::zeros()); // a stale tick
+        s = wait_state(&|r| r.plant_flags().contains(PlantFlags::TICK_MISMATCH));
+        if round == 0 {
+            // Silence until the timeout brakes, a few heartbeats, then resume.
+            s = wait_state(&|r| r.plant_flags().contains(PlantFlags::COMMAND_TIMEOUT));
+            let braked_seq = s.seq;
+            s = wait_state(&|r| r.seq >= braked_seq + 3);
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    let (allocations, published, heartbeats) = server.join().unwrap();
+    assert!(
+        published > 1000 && heartbeats >= 3,
+        "{published} {heartbeats}"
+    );
+    assert_eq!(
+        allocations,
+        published,
+        "allocations in the serving loop ({}) beyond iceoryx2's one per loaned sample",
+        wait.name()
+    );
+}
+
+#[test]
+fn serving_allocates_nothing_of_its_own_spin() {
+    serve_counting(CommandWait::Spin);
+}
+
+#[test]
+fn serving_allocates_nothing_of_its_own_hybrid() {
+    serve_counting(CommandWait::Hybrid {
+        spin_window_ns: 100_000,
+    });
+}
