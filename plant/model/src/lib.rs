@@ -22,6 +22,8 @@ mod spec;
 mod trig;
 
 pub use error::ModelError;
+/// The nalgebra this crate's API is written in (so users need not pin the same version).
+pub use nalgebra;
 pub use spec::ArmSpec;
 
 use nalgebra::{Matrix3, Vector3};
