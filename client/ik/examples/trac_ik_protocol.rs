@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use lfd_ik::{IkParams, IkSolver, SplitMix64};
 use lfd_model::{ArmSpec, BaxterArm};
-use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3};
 
 const URDF: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -109,44 +109,65 @@ fn main() {
     println!("| TRAC-IK (published, Baxter) | 99.62 % | 430 µs | | | | |");
     println!("| KDL (published, Baxter) | 61 % | 2200 µs | | | | |");
 
-    // Streaming: from a solved configuration, the target moves ~1 mm (random direction)
-    // with the orientation kept; solve_warm from the previous solution.
-    let mut stream = IkSolver::new(model.clone(), IkParams::streaming()).expect("params valid");
-    let mut times = Vec::new();
-    let mut iterations = 0usize;
-    let mut failures = 0usize;
-    for _ in 0..poses.min(10_000) {
-        let q0 = ik.random_configuration(&mut rng);
-        let pose = model.fk(&q0);
-        let dir = Vector3::new(
-            rng.uniform(-1.0, 1.0),
-            rng.uniform(-1.0, 1.0),
-            rng.uniform(-1.0, 1.0),
+    // Streaming: from a configuration, the target moves 1 mm in a random direction with the
+    // orientation kept; solve_warm from that configuration (the previous solution).
+    let cases: Vec<_> = (0..poses)
+        .map(|_| {
+            let q0 = ik.random_configuration(&mut rng);
+            let pose = model.fk(&q0);
+            let target = Isometry3::from_parts(
+                Translation3::from(pose.translation.vector + rng.unit_vector() * 1e-3),
+                pose.rotation,
+            );
+            let sigma_min = model.jacobian(&q0).svd(false, false).singular_values.min();
+            (q0, target, sigma_min)
+        })
+        .collect();
+    println!("\nWarm-started streaming solve, target 1 mm from the seed's pose, solve_warm");
+    println!(
+        "| parameters | configurations | solved | mean | p50 | p99 | max | mean iterations |\n|---|---|---|---|---|---|---|---|"
+    );
+    for (label, tol) in [
+        ("streaming(), tol 1e-9", 1e-9),
+        ("streaming(), tol 1e-5", 1e-5),
+    ] {
+        let mut warm = IkSolver::new(
+            model.clone(),
+            IkParams {
+                tolerance_m: tol,
+                tolerance_rad: tol,
+                ..IkParams::streaming()
+            },
         )
-        .normalize();
-        let target = Isometry3::from_parts(
-            Translation3::from(pose.translation.vector + dir * 1e-3),
-            UnitQuaternion::from(pose.rotation),
-        );
-        let start = Instant::now();
-        let r = stream.solve_warm(&target, &q0);
-        times.push(start.elapsed().as_secs_f64());
-        match r {
-            Ok(s) => iterations += s.iterations,
-            Err(_) => failures += 1,
+        .expect("params valid");
+        for (set, min_sigma) in [("all", 0.0), ("σ_min(J) ≥ 0.02", 0.02)] {
+            let mut times = Vec::new();
+            let mut iterations = 0usize;
+            let mut solved = 0usize;
+            for (q0, target, sigma) in &cases {
+                if *sigma < min_sigma {
+                    continue;
+                }
+                let start = Instant::now();
+                let r = warm.solve_warm(target, q0);
+                times.push(start.elapsed().as_secs_f64());
+                if let Ok(s) = r {
+                    solved += 1;
+                    iterations += s.iterations;
+                }
+            }
+            let n = times.len();
+            let mean = times.iter().sum::<f64>() / n as f64;
+            times.sort_by(f64::total_cmp);
+            println!(
+                "| {label} | {set} ({n}) | {:.2} % | {:.2} µs | {:.2} µs | {:.2} µs | {:.1} µs | {:.2} |",
+                100.0 * solved as f64 / n as f64,
+                mean * 1e6,
+                times[n / 2] * 1e6,
+                times[(n - 1) * 99 / 100] * 1e6,
+                times[n - 1] * 1e6,
+                iterations as f64 / solved.max(1) as f64
+            );
         }
     }
-    let n = times.len();
-    let mean = times.iter().sum::<f64>() / n as f64;
-    times.sort_by(f64::total_cmp);
-    println!(
-        "\nwarm-started streaming solve (1 mm step, IkParams::streaming, tol {:.0e}): mean {:.2} µs, p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs, mean iterations {:.2}, failures {failures}/{n}",
-        stream.params().tolerance_m,
-        mean * 1e6,
-        times[n / 2] * 1e6,
-        times[(n - 1) * 99 / 100] * 1e6,
-        times[n - 1] * 1e6,
-        iterations as f64 / (n - failures).max(1) as f64
-    );
-    let _ = SVector::<f64, 7>::zeros();
 }

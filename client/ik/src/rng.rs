@@ -1,6 +1,8 @@
 //! A small deterministic PRNG (splitmix64) for restart seeds: reproducible runs without a
 //! dependency on `rand`.
 
+use nalgebra::Vector3;
+
 /// splitmix64 (Steele, Lea, Flood 2014): 64-bit state, passes BigCrush, one add and three
 /// xor-shift-multiplies per draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,6 +34,15 @@ impl SplitMix64 {
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next_f64()
     }
+
+    /// A direction uniformly distributed on the unit sphere (Archimedes: z uniform in
+    /// [−1, 1], azimuth uniform).
+    pub fn unit_vector(&mut self) -> Vector3<f64> {
+        let z = self.uniform(-1.0, 1.0);
+        let (s, c) = self.uniform(0.0, std::f64::consts::TAU).sin_cos();
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vector3::new(r * c, r * s, z)
+    }
 }
 
 #[cfg(test)]
@@ -53,5 +64,12 @@ mod tests {
         }
         // Mean of U(-2, 3) is 0.5; the standard error over 10 000 draws is ~0.014.
         assert!((sum / 10_000.0 - 0.5).abs() < 0.06);
+        let mut mean = Vector3::zeros();
+        for _ in 0..10_000 {
+            let u = r.unit_vector();
+            assert!((u.norm() - 1.0).abs() < 1e-12);
+            mean += u / 10_000.0;
+        }
+        assert!(mean.norm() < 0.05, "{mean}");
     }
 }

@@ -76,12 +76,7 @@ fn warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch(
         }
         tested += 1;
         let pose = m.fk(&q0);
-        let dir = Vector3::new(
-            rng.uniform(-1.0, 1.0),
-            rng.uniform(-1.0, 1.0),
-            rng.uniform(-1.0, 1.0),
-        )
-        .normalize();
+        let dir = rng.unit_vector();
         let target = Isometry3::from_parts(
             Translation3::from(pose.translation.vector + dir * 1e-3),
             pose.rotation,

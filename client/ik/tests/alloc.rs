@@ -1,0 +1,74 @@
+//! The per-solve paths allocate nothing after construction: a counting global allocator
+//! watches this thread while it solves (cold, warm, unreachable) and differentiates.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use lfd_ik::{IkParams, IkSolver, SplitMix64};
+use lfd_model::{ArmSpec, BaxterArm};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static WATCHING: Cell<bool> = const { Cell::new(false) };
+}
+
+// SAFETY: forwards to the system allocator; the counter has no effect on the memory.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if WATCHING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn solving_and_differentiating_do_not_allocate() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/robots/baxter/baxter.urdf"
+    );
+    let model = BaxterArm::from_urdf_file(Path::new(urdf), &ArmSpec::baxter_left()).unwrap();
+    let mut cold = IkSolver::new(model.clone(), IkParams::cold_start()).unwrap();
+    let mut warm = IkSolver::new(model.clone(), IkParams::streaming()).unwrap();
+    let mut rng = SplitMix64::new(3);
+    let targets: Vec<_> = (0..50)
+        .map(|_| model.fk(&cold.random_configuration(&mut rng)))
+        .collect();
+    let far = Isometry3::from_parts(Translation3::new(3.0, 0.0, 0.0), UnitQuaternion::identity());
+    let seed = cold.mid_range_rad();
+    let xdot = Vector6::new(0.1, -0.2, 0.05, 0.3, 0.0, -0.1);
+    let xddot = Vector6::new(0.5, 0.2, -0.3, 0.1, 0.4, 0.0);
+
+    WATCHING.with(|w| w.set(true));
+    let mut solved = 0;
+    for t in &targets {
+        if let Ok(s) = cold.solve(t, &seed) {
+            solved += 1;
+            let _ = warm.solve_warm(t, &s.q_rad);
+            let qd = warm.joint_velocity(&s.q_rad, &xdot);
+            let _ = warm.joint_acceleration(&s.q_rad, &qd, &xddot);
+        }
+    }
+    let unreachable = cold.solve(&far, &seed).is_err();
+    WATCHING.with(|w| w.set(false));
+
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
+    assert_eq!(solved, targets.len());
+    assert!(unreachable);
+}
