@@ -43,10 +43,31 @@ pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Valu
     })
 }
 
+/// Creates `dir` (and parents) owner-only (0700): nothing lfd writes is world-readable.
+pub fn create_private_dir(dir: &Path) -> io::Result<()> {
+    use std::os::unix::fs::{DirBuilderExt, PermissionsExt};
+    fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)?;
+    fs::set_permissions(dir, fs::Permissions::from_mode(0o700))
+}
+
+/// Creates (truncates) an owner-only (0600) file.
+fn create_private_file(path: &Path) -> io::Result<fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o600)
+        .open(path)
+}
+
 fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
     let tmp = path.with_extension("tmp");
     {
-        let mut f = fs::File::create(&tmp)?;
+        let mut f = create_private_file(&tmp)?;
         f.write_all(contents)?;
         f.sync_data()?;
     }
@@ -55,7 +76,7 @@ fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
 
 /// Writes `stats.json` and the `.hgrm` files into `dir`.
 pub fn write_snapshot(dir: &Path, stats: &LoopStats, state: u32, fault: u32) -> io::Result<()> {
-    fs::create_dir_all(dir)?;
+    create_private_dir(dir)?;
     let json = serde_json::to_vec_pretty(&stats_json(stats, state, fault))?;
     write_atomic(&dir.join("stats.json"), &json)?;
     for (name, h) in stats.histograms() {
@@ -74,9 +95,9 @@ pub struct TelemetryWriter {
 impl TelemetryWriter {
     /// Creates (truncates) `dir/telemetry.csv` and writes its header.
     pub fn create(dir: &Path, every: u32) -> io::Result<Self> {
-        fs::create_dir_all(dir)?;
+        create_private_dir(dir)?;
         let path = dir.join("telemetry.csv");
-        let mut out = BufWriter::with_capacity(1 << 16, fs::File::create(&path)?);
+        let mut out = BufWriter::with_capacity(1 << 16, create_private_file(&path)?);
         let mut header = String::from("t_s,tick,state,fault");
         for field in ["q", "q_d", "e1", "tau", "w_norm"] {
             for j in 0..N {

@@ -1,14 +1,17 @@
 //! lfdctl: the one command-line tool of lfd.
 //!
-//! Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
+//! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
 //! model), `sim` (the closed loop on a simulated clock). Against a running stack on
 //! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`.
 
 mod daemon_cmds;
+mod demo;
 mod demos;
 mod goal;
 mod ipc_client;
 mod learn;
+mod model;
+mod sim;
 mod svg;
 
 use std::path::PathBuf;
@@ -37,12 +40,19 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job: learn, start plant, daemon and client, run the pick-and-place with goal
+    /// changes, stop gracefully, write a report.
+    Demo(demo::DemoArgs),
     /// Learn a motion model from demonstrations (GMM/GMR, FGMM, LSM) and report Table II.
     Learn(learn::LearnArgs),
     /// Demonstration files: synthesize human-like pick-and-place demonstrations.
     Demos(demos::DemosArgs),
     /// Send a Cartesian goal to the running motion (or start one) through lfd-client.
     Goal(goal::GoalArgs),
+    /// The arm model: joints, limits, masses; rigid-body dynamics at a configuration.
+    Model(model::ModelArgs),
+    /// The controller on a simulated clock: the paper's Fig. 11 experiment and more.
+    Sim(sim::SimArgs),
     /// The daemon's state, counters and latency percentiles.
     Status(daemon_cmds::StatusArgs),
     /// Latency histograms of the running daemon (JSON, .hgrm files, SVG plot).
@@ -79,9 +89,28 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
     let config_path = cli.config.as_deref();
     let prefix_flag = cli.prefix.as_deref();
     let result = match &cli.command {
+        Command::Demo(a) => demo::run(a, config_path),
         Command::Learn(a) => learn::run(a).map(|()| true),
         Command::Demos(a) => demos::run(a).map(|()| true),
         Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
+        Command::Model(a) => {
+            let config = load_config(config_path)?;
+            config
+                .robot
+                .load_model(&config.source)
+                .map_err(anyhow::Error::from)
+                .and_then(|m| model::run(a, &m))
+                .map(|()| true)
+        }
+        Command::Sim(a) => {
+            let config = load_config(config_path)?;
+            config
+                .robot
+                .load_model(&config.source)
+                .map_err(anyhow::Error::from)
+                .and_then(|m| sim::run(a, &m))
+                .map(|()| true)
+        }
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
             let config = load_config(config_path)?;

@@ -1,0 +1,570 @@
+//! `lfdctl demo`: the paper's pick-and-place (section IV-B) end to end across three processes.
+//!
+//! Learns FGMM(2) from the shipped demonstrations, starts `lfd-plant`, `lfdd` and
+//! `lfd-client` on a unique prefix, sends the goal at the start and moves it halfway through
+//! the motion over the same path `lfdctl goal` uses (Fig. 10), waits for arrival, stops every
+//! process with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the
+//! daemon's `.hgrm` latency files and telemetry, and `summary.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use lfd_config::Config;
+use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService};
+use lfd_motion::learning::{LearnOptions, learn};
+use nalgebra::{SVector, Vector3};
+
+use crate::ipc_client::Connection;
+use crate::svg::{Figure, Panel};
+
+/// `lfdctl demo`.
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// Goal sent at the start (the canister's new place), m in the base frame: X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", default_value = "0.70,0.25,0.12", value_parser = parse_xyz)]
+    pub goal: [f64; 3],
+    /// Goal the motion is moved to halfway through, X,Y,Z.
+    #[arg(long, value_name = "X,Y,Z", default_value = "0.78,0.10,0.10", value_parser = parse_xyz)]
+    pub goal2: [f64; 3],
+    /// Motion duration τ_s (default: the client's configured one).
+    #[arg(long, value_name = "S")]
+    pub tau_s: Option<f64>,
+    /// Report folder (default: ./lfd-demo-<unix seconds>).
+    #[arg(long, value_name = "DIR")]
+    pub report_dir: Option<PathBuf>,
+    /// Give up waiting for arrival after this long past the motion's duration, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub timeout_s: f64,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_xyz(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("{p:?} is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
+    }
+}
+
+struct Proc {
+    name: &'static str,
+    child: Child,
+}
+
+impl Proc {
+    fn spawn(
+        bin_dir: &Path,
+        name: &'static str,
+        args: &[&str],
+        env: &[(&str, &Path)],
+        log: &Path,
+    ) -> anyhow::Result<Proc> {
+        let exe = bin_dir.join(name);
+        if !exe.exists() {
+            bail!(
+                "{} not found next to lfdctl; build everything with `cargo build --release --workspace --bins`",
+                exe.display()
+            );
+        }
+        let log =
+            std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
+        let mut cmd = Command::new(&exe);
+        cmd.args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(log.try_clone()?))
+            .stderr(Stdio::from(log));
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        let child = cmd.spawn().with_context(|| format!("starting {name}"))?;
+        Ok(Proc { name, child })
+    }
+
+    fn exited(&mut self) -> Option<std::process::ExitStatus> {
+        self.child.try_wait().ok().flatten()
+    }
+
+    /// SIGTERM, then wait up to `timeout`; SIGKILL after that.
+    fn stop(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+        if let Some(s) = self.exited() {
+            return Some(s);
+        }
+        // SAFETY: kill(2) on the pid of a child we own and have not reaped.
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        let end = Instant::now() + timeout;
+        while Instant::now() < end {
+            if let Some(s) = self.exited() {
+                return Some(s);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        None
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.exited().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// Parsed telemetry rows (t, state, q, q_d, e1).
+struct Telemetry {
+    t_s: Vec<f64>,
+    tick: Vec<u64>,
+    tracking: Vec<bool>,
+    q: Vec<[f64; 7]>,
+    q_d: Vec<[f64; 7]>,
+    e1: Vec<[f64; 7]>,
+}
+
+fn read_telemetry(path: &Path) -> anyhow::Result<Telemetry> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .context("empty telemetry")?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let (t_i, tick_i, state_i, q_i, qd_i, e1_i) = (
+        col("t_s")?,
+        col("tick")?,
+        col("state")?,
+        col("q_0")?,
+        col("q_d_0")?,
+        col("e1_0")?,
+    );
+    let mut t = Telemetry {
+        t_s: Vec::new(),
+        tick: Vec::new(),
+        tracking: Vec::new(),
+        q: Vec::new(),
+        q_d: Vec::new(),
+        e1: Vec::new(),
+    };
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != header.len() {
+            bail!(
+                "{}: line {} has {} fields, header {}",
+                path.display(),
+                n + 2,
+                f.len(),
+                header.len()
+            );
+        }
+        let num = |i: usize| -> anyhow::Result<f64> {
+            f[i].parse::<f64>()
+                .with_context(|| format!("{}: line {}: {:?}", path.display(), n + 2, f[i]))
+        };
+        let arr = |start: usize| -> anyhow::Result<[f64; 7]> {
+            let mut a = [0.0; 7];
+            for (j, v) in a.iter_mut().enumerate() {
+                *v = num(start + j)?;
+            }
+            Ok(a)
+        };
+        t.t_s.push(num(t_i)?);
+        t.tick.push(num(tick_i)? as u64);
+        t.tracking.push(f[state_i] == "tracking");
+        t.q.push(arr(q_i)?);
+        t.q_d.push(arr(qd_i)?);
+        t.e1.push(arr(e1_i)?);
+    }
+    Ok(t)
+}
+
+fn wait_until<T>(
+    timeout: Duration,
+    mut f: impl FnMut() -> anyhow::Result<Option<T>>,
+) -> anyhow::Result<Option<T>> {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if let Some(v) = f()? {
+            return Ok(Some(v));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    Ok(None)
+}
+
+/// Runs `lfdctl demo`; returns whether the goal was reached with every process healthy.
+pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
+    let config = Config::load(config_path)?;
+    let model = config.robot.load_model(&config.source)?;
+    let bin_dir = std::env::current_exe()?
+        .parent()
+        .context("lfdctl's directory")?
+        .to_path_buf();
+    let report = match &args.report_dir {
+        Some(d) => d.clone(),
+        None => PathBuf::from(format!(
+            "lfd-demo-{}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs())
+        )),
+    };
+    std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+    let report = report.canonicalize()?;
+    let prefix = lfd_ipc::unique_prefix("demo");
+    let state_base = report.join("state");
+    let state_dir = state_base.join(&prefix);
+
+    // 1. Learn FGMM(2) from the shipped demonstrations (Fig. 9).
+    let demos = crate::learn::load_demos(None)?;
+    let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
+    let model_path = report.join("model.toml");
+    learning.model.save(&model_path)?;
+    crate::learn::plot(&[&learning], &report.join("fig9_reproduction.svg"))?;
+    let mse = learning.mse()?;
+    if !args.json {
+        println!(
+            "learned FGMM(2) from {} demonstrations: MSE x {:.3e}, y {:.3e}, z {:.3e}",
+            demos.len(),
+            mse[0],
+            mse[1],
+            mse[2]
+        );
+    }
+
+    // 2. The stack: a config of the user's (or the embedded defaults) with telemetry every
+    // tick, so the report sees each setpoint.
+    let stack_config = report.join("lfd.toml");
+    let base = match config_path {
+        Some(p) => std::fs::read_to_string(p)?,
+        None => String::new(),
+    };
+    if base.contains("[daemon]") {
+        std::fs::write(&stack_config, &base)?;
+    } else {
+        std::fs::write(
+            &stack_config,
+            format!("{base}\n[daemon]\ntelemetry_every_ticks = 1\n"),
+        )?;
+    }
+    let cfg_arg = stack_config.to_str().context("config path")?.to_owned();
+    let model_arg = model_path.to_str().context("model path")?.to_owned();
+    let common = ["--config", cfg_arg.as_str(), "--prefix", prefix.as_str()];
+    let env = [("STATE_DIRECTORY", state_base.as_path())];
+    let mut plant = Proc::spawn(
+        &bin_dir,
+        "lfd-plant",
+        &common,
+        &env,
+        &report.join("lfd-plant.log"),
+    )?;
+    let mut daemon = Proc::spawn(&bin_dir, "lfdd", &common, &env, &report.join("lfdd.log"))?;
+    let mut client_args = common.to_vec();
+    client_args.extend(["--model", model_arg.as_str()]);
+    let mut client = Proc::spawn(
+        &bin_dir,
+        "lfd-client",
+        &client_args,
+        &env,
+        &report.join("lfd-client.log"),
+    )?;
+
+    let conn = Connection::open(&prefix, "demo")?;
+    let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
+    let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&conn.node, &conn.names)?;
+    let holding = wait_until(Duration::from_secs(20), || {
+        for p in [&mut plant, &mut daemon, &mut client] {
+            if let Some(s) = p.exited() {
+                bail!(
+                    "{} exited early ({s}); see {}",
+                    p.name,
+                    report.join(format!("{}.log", p.name)).display()
+                );
+            }
+        }
+        Ok(status_sub
+            .receive_latest()?
+            .filter(|s| s.state() == Ok(DaemonState::Holding)))
+    })?;
+    if holding.is_none() {
+        bail!(
+            "lfdd did not reach holding within 20 s; see {}",
+            report.join("lfdd.log").display()
+        );
+    }
+
+    // 3. Goal at the start, moved halfway (Fig. 10).
+    let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
+    let accepted = wait_until(Duration::from_secs(20), || {
+        match crate::goal::send_goal(&conn, args.goal, args.tau_s, false) {
+            Ok(r) if r.accepted == 1 => Ok(Some(())),
+            Ok(r) => bail!("the first goal was refused: {:?}", r.reason()),
+            Err(_) => Ok(None), // the client is still starting
+        }
+    })?;
+    if accepted.is_none() {
+        bail!(
+            "lfd-client did not take the goal; see {}",
+            report.join("lfd-client.log").display()
+        );
+    }
+    let t0 = Instant::now();
+    let mut arm_log: Vec<(f64, [f64; 7], u64)> = Vec::new();
+    let mut retarget_tick = None;
+    let goal2 = Vector3::from(args.goal2);
+    let mut last_progress = Instant::now();
+    let mut reached = false;
+    let deadline = Duration::from_secs_f64(tau_s + args.timeout_s);
+    let mut settled_since: Option<Instant> = None;
+    while t0.elapsed() < deadline {
+        while let Some(a) = arm_sub.receive()? {
+            arm_log.push((t0.elapsed().as_secs_f64(), a.q_rad, a.tick));
+        }
+        if retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * tau_s {
+            let r = crate::goal::send_goal(&conn, args.goal2, None, true)?;
+            if r.accepted != 1 {
+                bail!("the halfway goal was refused: {:?}", r.reason());
+            }
+            retarget_tick = Some(arm_log.last().map_or(0, |a| a.2));
+        }
+        for p in [&mut plant, &mut daemon, &mut client] {
+            if let Some(s) = p.exited() {
+                bail!("{} exited during the motion ({s})", p.name);
+            }
+        }
+        if let Some((_, q, _)) = arm_log.last() {
+            let x = model
+                .fk(&SVector::<f64, 7>::from_column_slice(q))
+                .translation
+                .vector;
+            let err = (x - goal2).norm();
+            if retarget_tick.is_some() && err <= config.client.arrival_tolerance_m {
+                let since = *settled_since.get_or_insert_with(Instant::now);
+                if since.elapsed() >= Duration::from_millis(300) {
+                    reached = true;
+                    break;
+                }
+            } else {
+                settled_since = None;
+            }
+            if !args.json && last_progress.elapsed() >= Duration::from_millis(200) {
+                last_progress = Instant::now();
+                eprint!(
+                    "\r[demo] t {:5.2} s  distance to goal {:7.2} mm   ",
+                    t0.elapsed().as_secs_f64(),
+                    err * 1000.0
+                );
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    if !args.json {
+        eprintln!();
+    }
+    let final_status = status_sub.receive_latest()?;
+
+    // 4. Stop everything gracefully; lfdd writes its final statistics on SIGTERM.
+    let client_exit = client.stop(Duration::from_secs(5));
+    let daemon_exit = daemon.stop(Duration::from_secs(10));
+    let plant_exit = plant.stop(Duration::from_secs(5));
+    let healthy = [client_exit, daemon_exit, plant_exit]
+        .iter()
+        .all(|s| s.is_some_and(|s| s.success()));
+
+    // 5. The report.
+    let final_q = arm_log.last().map(|a| a.1).unwrap_or([0.0; 7]);
+    let final_x = model
+        .fk(&SVector::<f64, 7>::from_column_slice(&final_q))
+        .translation
+        .vector;
+    let final_error_m = (final_x - goal2).norm();
+    let telemetry = read_telemetry(&state_dir.join("telemetry.csv"))?;
+    let mut max_err: f64 = 0.0;
+    let mut max_step: f64 = 0.0;
+    let mut step_at_change: f64 = 0.0;
+    for k in 1..telemetry.t_s.len() {
+        if telemetry.tracking[k] {
+            max_err = max_err.max(telemetry.e1[k].iter().fold(0.0, |m, v| m.max(v.abs())));
+        }
+        if telemetry.tracking[k]
+            && telemetry.tracking[k - 1]
+            && telemetry.tick[k] == telemetry.tick[k - 1] + 1
+        {
+            let step = (0..7)
+                .map(|j| (telemetry.q_d[k][j] - telemetry.q_d[k - 1][j]).abs())
+                .fold(0.0, f64::max);
+            max_step = max_step.max(step);
+            if let Some(rt) = retarget_tick
+                && telemetry.tick[k] + 5 >= rt
+                && telemetry.tick[k] <= rt + 50
+            {
+                step_at_change = step_at_change.max(step);
+            }
+        }
+    }
+    let stats: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(state_dir.join("stats.json")).context("the daemon's stats.json")?,
+    )?;
+    plot_generalization(
+        &report.join("fig10_generalization.svg"),
+        &arm_log,
+        &model,
+        args,
+        tau_s,
+    )?;
+    plot_tracking(&report.join("fig11_joint_tracking.svg"), &telemetry)?;
+    crate::daemon_cmds::plot_hgrm_dir(
+        &state_dir,
+        &report.join("latency.svg"),
+        "lfdd latency (demo)",
+    )?;
+    for name in [
+        "wake_error_ns",
+        "compute_ns",
+        "plant_rtt_ns",
+        "period_ns",
+        "setpoint_age_ns",
+    ] {
+        let src = state_dir.join(format!("{name}.hgrm"));
+        if src.exists() {
+            std::fs::copy(&src, report.join(format!("{name}.hgrm")))?;
+        }
+    }
+    std::fs::copy(
+        state_dir.join("telemetry.csv"),
+        report.join("telemetry.csv"),
+    )?;
+    let summary = serde_json::json!({
+        "goal_reached": reached,
+        "final_error_m": final_error_m,
+        "max_tracking_error_rad": max_err,
+        "max_setpoint_step_rad": max_step,
+        "setpoint_step_at_goal_change_rad": step_at_change,
+        "deadline_misses": stats["deadline_misses"],
+        "wake_error_p99_ns": stats["histograms"]["wake_error_ns"]["p99"],
+        "plant_rtt_p99_ns": stats["histograms"]["plant_rtt_ns"]["p99"],
+        "compute_p99_ns": stats["histograms"]["compute_ns"]["p99"],
+        "faults": final_status.map(|s| s.faults),
+        "processes_exited_cleanly": healthy,
+        "report_dir": report.display().to_string(),
+    });
+    std::fs::write(
+        report.join("summary.json"),
+        serde_json::to_vec_pretty(&summary)?,
+    )?;
+    if args.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "goal {} (final error {:.3} mm); max tracking error {:.4} rad; deadline misses {}; wake-up p99 {} ns",
+            if reached { "reached" } else { "NOT reached" },
+            final_error_m * 1000.0,
+            max_err,
+            stats["deadline_misses"],
+            stats["histograms"]["wake_error_ns"]["p99"],
+        );
+        println!("report: {}", report.display());
+    }
+    Ok(reached && healthy)
+}
+
+fn plot_generalization(
+    path: &Path,
+    arm_log: &[(f64, [f64; 7], u64)],
+    model: &lfd_model::BaxterArm,
+    args: &DemoArgs,
+    tau_s: f64,
+) -> anyhow::Result<()> {
+    let xs: Vec<Vector3<f64>> = arm_log
+        .iter()
+        .map(|(_, q, _)| {
+            model
+                .fk(&SVector::<f64, 7>::from_column_slice(q))
+                .translation
+                .vector
+        })
+        .collect();
+    let mut fig = Figure::new(
+        "Generalization: goal moved at the start and halfway (Fig. 10)",
+        2,
+    );
+    for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+        let mut p = Panel::new(&format!("{axis} axis"), "t (s)", &format!("{axis} (m)"));
+        p.line(
+            "end frame",
+            arm_log
+                .iter()
+                .zip(&xs)
+                .map(|((t, _, _), x)| (*t, x[i]))
+                .collect(),
+            0,
+        );
+        p.dashed(
+            "goal 1",
+            vec![(0.0, args.goal[i]), (0.5 * tau_s, args.goal[i])],
+            1,
+        );
+        let end = arm_log.last().map_or(tau_s, |a| a.0);
+        p.dashed(
+            "goal 2 (halfway)",
+            vec![(0.5 * tau_s, args.goal2[i]), (end, args.goal2[i])],
+            2,
+        );
+        fig.panels.push(p);
+    }
+    let mut p = Panel::new("path, top view", "x (m)", "y (m)");
+    p.line("end frame", xs.iter().map(|x| (x[0], x[1])).collect(), 0);
+    p.scatter("goal 1", vec![(args.goal[0], args.goal[1])], 1);
+    p.scatter("goal 2", vec![(args.goal2[0], args.goal2[1])], 2);
+    fig.panels.push(p);
+    fig.save(path)
+}
+
+fn plot_tracking(path: &Path, t: &Telemetry) -> anyhow::Result<()> {
+    const NAMES: [&str; 7] = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"];
+    let mut fig = Figure::new("Joint tracking during the demo (Fig. 11 style)", 2);
+    let rows: Vec<usize> = (0..t.t_s.len()).filter(|&k| t.tracking[k]).collect();
+    for j in 0..7 {
+        let mut p = Panel::new(NAMES[j], "t (s)", "rad");
+        p.line(
+            "q_d",
+            rows.iter().map(|&k| (t.t_s[k], t.q_d[k][j])).collect(),
+            1,
+        );
+        p.dashed(
+            "q",
+            rows.iter().map(|&k| (t.t_s[k], t.q[k][j])).collect(),
+            0,
+        );
+        fig.panels.push(p);
+    }
+    let mut p = Panel::new("tracking errors e1", "t (s)", "rad");
+    for j in 0..7 {
+        p.line(
+            NAMES[j],
+            rows.iter().map(|&k| (t.t_s[k], t.e1[k][j])).collect(),
+            j,
+        );
+    }
+    fig.panels.push(p);
+    fig.save(path)
+}
