@@ -13,6 +13,37 @@
 //! null-space posture term as the solver, so `q_d`, `q̇_d`, `q̈_d` are mutually consistent.
 //!
 //! Everything after [`IkSolver::new`] is allocation-free (fixed-size nalgebra types).
+//!
+//! Use [`IkParams::cold_start`] (restarts, 5 ms budget, 1e-5 m/rad) for goal checks and
+//! the first solve of a motion, and [`IkParams::streaming`] with [`IkSolver::solve_warm`]
+//! (no restarts, 1e-9 m/rad) for the per-tick solve, so a hard tick fails loudly instead
+//! of jumping to another arm configuration.
+//!
+//! ```no_run
+//! use lfd_ik::{IkParams, IkSolver};
+//! use lfd_model::{ArmSpec, BaxterArm};
+//! use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
+//!
+//! let model = BaxterArm::from_urdf_file(
+//!     std::path::Path::new("config/robots/baxter/baxter.urdf"),
+//!     &ArmSpec::baxter_left(),
+//! )?;
+//! let mut goal_check = IkSolver::new(model.clone(), IkParams::cold_start())?;
+//! let mut stream = IkSolver::new(model, IkParams::streaming())?;
+//! // Gripper pointing down (rpy [−π, 0, 0]), as in the paper.
+//! let down = UnitQuaternion::from_euler_angles(-std::f64::consts::PI, 0.0, 0.0);
+//! let target = Isometry3::from_parts(Translation3::new(0.7, 0.3, 0.1), down);
+//! let q = goal_check.solve(&target, &goal_check.mid_range_rad())?.q_rad;
+//! // Per tick: warm start from the previous solution, then the derivatives.
+//! let q = stream.solve_warm(&target, &q)?.q_rad;
+//! let xdot = Vector6::new(0.05, 0.0, 0.0, 0.0, 0.0, 0.0);
+//! let qdot = stream.joint_velocity(&q, &xdot);
+//! let qddot = stream.joint_acceleration(&q, &qdot, &Vector6::zeros());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Benchmarks: `cargo run --release -p lfd-ik --example trac_ik_protocol` prints TRAC-IK's
+//! success-rate table; `cargo bench -p lfd-ik --bench ik` times the solves.
 
 mod error;
 mod linalg;
