@@ -5,7 +5,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_motion::learning::{FgmmRegression, LearnOptions, Method, learn};
 use lfd_motion::synth::synth_demos;
-use lfd_motion::{Dmp, DmpParams};
+use lfd_motion::{CartesianDmp, Dmp, DmpParams};
+use nalgebra::SVector;
 use std::hint::black_box;
 
 fn dmp_step(c: &mut Criterion) {
@@ -62,5 +63,26 @@ fn learning(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, dmp_step, learning);
+fn cartesian_step(c: &mut Criterion) {
+    let w: Vec<f64> = (0..10).map(|i| (i as f64 * 0.7).sin() * 0.3).collect();
+    let mut d =
+        CartesianDmp::<3>::new(DmpParams::default(), &[w.clone(), w.clone(), w]).expect("valid");
+    let (a, b) = (
+        SVector::from([0.6, 0.4, 0.1]),
+        SVector::from([0.7, 0.2, 0.15]),
+    );
+    d.reset(&a, &b).expect("finite");
+    let mut k = 0u32;
+    c.bench_function("cartesian_dmp3_step_1khz", |bch| {
+        bch.iter(|| {
+            k += 1;
+            if k.is_multiple_of(3000) {
+                d.reset(&a, &b).expect("finite");
+            }
+            black_box(d.step(black_box(0.001)).expect("dt > 0"))
+        })
+    });
+}
+
+criterion_group!(benches, dmp_step, cartesian_step, learning);
 criterion_main!(benches);

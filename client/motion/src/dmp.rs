@@ -126,6 +126,12 @@ impl Basis {
         false
     }
 
+    /// Index of the centre nearest to s (s ≥ 0 rounds half up; the cast floors and saturates, and
+    /// avoids `f64::round`, a libm call on baseline x86-64).
+    fn nearest(&self, s: f64, n: usize) -> usize {
+        ((s * (self.n - 1) as f64 + 0.5).max(0.0) as usize).min(n - 1)
+    }
+
     /// Centre b_i of function `i`.
     pub fn centre(&self, i: usize) -> f64 {
         i as f64 * self.h
@@ -138,9 +144,12 @@ impl Basis {
 
     /// Writes ψ_i(s) of eq. 4 into `out[..n]` (unnormalized, relative to the nearest centre) and
     /// returns their sum; ψ_i = out[i] / sum.
-    fn raw(&self, s: f64, out: &mut [f64; MAX_BASIS]) -> f64 {
-        let n = self.n;
-        let k = ((s / self.h).round().max(0.0) as usize).min(n - 1);
+    fn raw(&self, s: f64, out: &mut [f64]) -> f64 {
+        let n = self.n.min(out.len());
+        if n == 0 {
+            return 1.0;
+        }
+        let k = self.nearest(s, n);
         let d = s - self.centre(k);
         let e = (d * self.h_over_a).exp();
         out[k] = 1.0;
@@ -169,7 +178,7 @@ impl Basis {
     /// Normalized basis values ψ_i(s) (eq. 4) written into `out` (length n).
     pub fn psi(&self, s: f64, out: &mut [f64]) {
         let mut buf = [0.0; MAX_BASIS];
-        let sum = self.raw(s, &mut buf);
+        let sum = self.raw(s, &mut buf[..self.n]);
         for (o, g) in out.iter_mut().zip(buf.iter()).take(self.n) {
             *o = g / sum;
         }
@@ -182,7 +191,7 @@ impl Basis {
         if n == 0 {
             return 0.0;
         }
-        let k = ((s / self.h).round().max(0.0) as usize).min(n - 1);
+        let k = self.nearest(s, n);
         let d = s - self.centre(k);
         let e = (d * self.h_over_a).exp();
         let (mut sum, mut acc) = (1.0, weights[k]);
@@ -396,6 +405,15 @@ impl Dmp {
 
     /// Advances the motion by `dt_s` seconds (allocation-free; any dt > 0).
     pub fn step(&mut self, dt_s: f64) -> Result<AxisState, MotionError> {
+        let s1 = self.prepare(dt_s)?;
+        let f1 = self.basis.forcing(&self.weights[..self.params.n_basis], s1);
+        self.advance(s1, f1);
+        Ok(self.state())
+    }
+
+    /// Checks dt, refreshes the discretization for (dt, τ_s) and returns the phase at the end of
+    /// the step.
+    fn prepare(&mut self, dt_s: f64) -> Result<f64, MotionError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(MotionError::InvalidParam {
                 field: "dt_s",
@@ -406,9 +424,11 @@ impl Dmp {
         if self.cache.dt_s != dt_s || self.cache.tau_s != self.params.tau_s {
             self.cache = StepCache::new(&self.params, dt_s, self.params.tau_s);
         }
-        let p = &self.params;
-        let s1 = self.s * self.cache.decay;
-        let f1 = self.basis.forcing(&self.weights[..p.n_basis], s1);
+        Ok(self.s * self.cache.decay)
+    }
+
+    /// Advances the state over the prepared step to phase `s1`, where the force term is `f1`.
+    fn advance(&mut self, s1: f64, f1: f64) {
         // Input u/d1 of τ v̇ = −d1 x − d2 v + u, averaged over the step (trapezoid): the
         // equilibrium x* = u/d1 about which the linear part is propagated exactly.
         let span = self.goal - self.x0;
@@ -419,7 +439,6 @@ impl Dmp {
         self.v = phi[1][0] * e + phi[1][1] * self.v;
         self.s = s1;
         self.f_now = f1;
-        Ok(self.state())
     }
 
     /// Rolls out `n` steps of `dt_s` from the current state; element 0 is the current state.
@@ -578,10 +597,13 @@ pub struct CartesianState<const D: usize> {
     pub acceleration: SVector<f64, D>,
 }
 
-/// One [`Dmp`] per Cartesian axis sharing parameters and timing (D = 3 for positions).
+/// One [`Dmp`] per Cartesian axis sharing parameters and timing (D = 3 for positions). All
+/// axes run on the same phase s, so the basis of eq. 4 is evaluated once per step for all of them.
 #[derive(Debug, Clone)]
 pub struct CartesianDmp<const D: usize> {
     axes: [Dmp; D],
+    /// Unnormalized basis values of the current step (kept here so a step initializes nothing).
+    basis_buf: [f64; MAX_BASIS],
 }
 
 impl<const D: usize> CartesianDmp<D> {
@@ -593,7 +615,8 @@ impl<const D: usize> CartesianDmp<D> {
             *slot = Some(Dmp::new(params, w)?);
         }
         Ok(Self {
-            axes: axes.map(|a| a.expect("filled above")),
+            axes: axes.map(|a| a.expect("every slot was filled above")),
+            basis_buf: [0.0; MAX_BASIS],
         })
     }
 
@@ -662,9 +685,24 @@ impl<const D: usize> CartesianDmp<D> {
 
     /// Advances every axis by `dt_s` (allocation-free).
     pub fn step(&mut self, dt_s: f64) -> Result<CartesianState<D>, MotionError> {
+        let Some(first) = self.axes.first_mut() else {
+            return Ok(self.state());
+        };
+        // Every axis shares τ_s and was reset together, so all phases are equal.
+        let s1 = first.prepare(dt_s)?;
+        let n = first.params.n_basis;
+        let sum = first.basis.raw(s1, &mut self.basis_buf[..n]);
+        let scale = s1 / sum;
         let mut st = [AxisState::default(); D];
         for (o, a) in st.iter_mut().zip(self.axes.iter_mut()) {
-            *o = a.step(dt_s)?;
+            a.prepare(dt_s)?;
+            let acc: f64 = a.weights[..n]
+                .iter()
+                .zip(&self.basis_buf[..n])
+                .map(|(w, g)| w * g)
+                .sum();
+            a.advance(s1, acc * scale);
+            *o = a.state();
         }
         Ok(pack(&st))
     }
@@ -859,6 +897,34 @@ mod tests {
             prev = st;
         }
         assert!((prev.position - SVector::from([0.65, 0.1, 0.2])).norm() < 1e-5);
+    }
+
+    #[test]
+    fn cartesian_step_equals_per_axis_steps() {
+        let p = DmpParams::default();
+        let w = [
+            random_weights(6, 10, 0.4),
+            random_weights(7, 10, 0.4),
+            random_weights(8, 10, 0.4),
+        ];
+        let mut c = CartesianDmp::<3>::new(p, &w).unwrap();
+        let (a, b) = (
+            SVector::from([0.6, 0.4, 0.1]),
+            SVector::from([0.7, 0.2, 0.15]),
+        );
+        c.reset(&a, &b).unwrap();
+        let mut single: Vec<Dmp> = (0..3).map(|i| Dmp::new(p, &w[i]).unwrap()).collect();
+        for (i, d) in single.iter_mut().enumerate() {
+            d.reset(a[i], b[i]).unwrap();
+        }
+        for _ in 0..1500 {
+            let st = c.step(0.001).unwrap();
+            for (i, d) in single.iter_mut().enumerate() {
+                let s = d.step(0.001).unwrap();
+                assert!((s.position - st.position[i]).abs() < 1e-12);
+                assert!((s.acceleration - st.acceleration[i]).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]

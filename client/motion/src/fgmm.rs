@@ -104,17 +104,30 @@ pub fn arc_length(a: f64, z: f64) -> f64 {
 impl Sgm {
     /// log(α_i p(o|θ_i)) by eq. 17 for a standardized point `o`.
     pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
+        self.log_kernel(o) + self.log_norm()
+    }
+
+    /// log α_i − log 2π − ½ log(σ̄_1 σ̄_2): the constant part of log(α_i p) (eq. 17).
+    fn log_norm(&self) -> f64 {
+        self.weight.ln() - LN_2PI - 0.5 * (self.var_arc * self.var_normal).ln()
+    }
+
+    /// log Σ_j exp(−½ l_aj²/σ̄_1 − ½ l_bj²/σ̄_2): the point-dependent part of eq. 17.
+    fn log_kernel(&self, o: &Vector2<f64>) -> f64 {
         let r = self.q * (o - self.t);
         let mut z = [0.0; 3];
         let n = feet(self.a, self.b, r[0], r[1], &mut z);
+        let (ia, inn) = (0.5 / self.var_arc, 0.5 / self.var_normal);
         let mut terms = [f64::NEG_INFINITY; 3];
         for j in 0..n {
             let (la, lb2) = self.arc_and_normal2(z[j], r);
-            terms[j] = -0.5 * la * la / self.var_arc - 0.5 * lb2 / self.var_normal;
+            terms[j] = -la * la * ia - lb2 * inn;
         }
-        self.weight.ln() + log_sum_exp(&terms[..n])
-            - LN_2PI
-            - 0.5 * (self.var_arc * self.var_normal).ln()
+        if n == 1 {
+            terms[0]
+        } else {
+            log_sum_exp(&terms[..n])
+        }
     }
 
     /// (l_a, l_b²) for foot z and principal-plane point r.
@@ -194,14 +207,14 @@ impl Default for FgmmOptions {
     fn default() -> Self {
         Self {
             em: EmOptions {
-                restarts: 2,
+                restarts: 1,
                 max_iter: 50,
                 tol: 1e-5,
                 ..EmOptions::default()
             },
             fuzziness: 2.0,
             init: FgmmInit::Gmm,
-            gmm_tol: 1e-5,
+            gmm_tol: 1e-4,
         }
     }
 }
@@ -475,6 +488,33 @@ struct Workspace {
     u: Vec<f64>,
     w: Vec<f64>,
     r: Vec<Vector2<f64>>,
+    /// Feet of every point on every component's parabola from the latest M-step (per point and
+    /// component), so the following E-step need not solve the cubics again.
+    feet: Vec<Feet>,
+}
+
+/// (l_a, l_b²) of a point's feet on one parabola.
+#[derive(Debug, Clone, Copy, Default)]
+struct Feet {
+    n: usize,
+    la: [f64; 3],
+    lb2: [f64; 3],
+}
+
+impl Feet {
+    /// The point-dependent part of eq. 17 (see [`Sgm::log_kernel`]).
+    fn log_kernel(&self, c: &Sgm) -> f64 {
+        let (ia, inn) = (0.5 / c.var_arc, 0.5 / c.var_normal);
+        let mut terms = [f64::NEG_INFINITY; 3];
+        for j in 0..self.n {
+            terms[j] = -self.la[j] * self.la[j] * ia - self.lb2[j] * inn;
+        }
+        if self.n == 1 {
+            terms[0]
+        } else {
+            log_sum_exp(&terms[..self.n])
+        }
+    }
 }
 
 impl Workspace {
@@ -484,26 +524,47 @@ impl Workspace {
             u: vec![0.0; n * k],
             w: vec![0.0; n],
             r: vec![Vector2::zeros(); n],
+            feet: vec![Feet::default(); n * k],
         }
     }
 }
 
 /// E-step: fills `ws.lp`, `ws.u` and returns the log-likelihood.
 fn e_step(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace) -> f64 {
+    e_step_with(z, comps, m, ws, false)
+}
+
+/// E-step; with `cached` the feet stored by the M-step of these very components are reused.
+fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, cached: bool) -> f64 {
     let k = comps.len();
     let mut ll = 0.0;
+    let mut norms = [0.0; 64];
+    for (nm, c) in norms.iter_mut().zip(comps) {
+        *nm = c.log_norm();
+    }
     for (t, o) in z.iter().enumerate() {
         let lp = &mut ws.lp[t * k..(t + 1) * k];
-        for (l, c) in lp.iter_mut().zip(comps) {
-            *l = c.log_weighted_density(o);
+        for (i, ((l, c), nm)) in lp.iter_mut().zip(comps).zip(&norms).enumerate() {
+            *l = nm
+                + if cached {
+                    ws.feet[t * k + i].log_kernel(c)
+                } else {
+                    c.log_kernel(o)
+                };
         }
-        ll += log_sum_exp(lp);
-        // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1).
+        let lse = log_sum_exp(lp);
+        ll += lse;
+        // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1)
+        // (for m = 2 the posterior, whose normalizer is the lse above).
         let mut scaled = [0.0; 64];
         for i in 0..k {
             scaled[i] = lp[i] / (m - 1.0);
         }
-        let norm = log_sum_exp(&scaled[..k]);
+        let norm = if m == 2.0 {
+            lse
+        } else {
+            log_sum_exp(&scaled[..k])
+        };
         for i in 0..k {
             ws.u[t * k + i] = if norm.is_finite() {
                 (scaled[i] - norm).exp()
@@ -559,6 +620,7 @@ fn fit_parabola(
 fn m_step_component(
     z: &[Vector2<f64>],
     ws: &mut Workspace,
+    (index, k): (usize, usize),
     prev: Option<&Sgm>,
     full_search: bool,
     floor: f64,
@@ -610,7 +672,7 @@ fn m_step_component(
     let (va, vn) = prev.map_or((f64::NAN, f64::NAN), |p| (p.var_arc, p.var_normal));
     let (mut sa, mut sn) = (0.0, 0.0);
     let mut zf = [0.0; 3];
-    for (r, w) in ws.r.iter().zip(&ws.w) {
+    for (t, (r, w)) in ws.r.iter().zip(&ws.w).enumerate() {
         let n = feet(a, b, r[0], r[1], &mut zf);
         let mut la = [0.0; 3];
         let mut lb2 = [0.0; 3];
@@ -618,6 +680,7 @@ fn m_step_component(
         for j in 0..n {
             (la[j], lb2[j]) = c.arc_and_normal2(zf[j], *r);
         }
+        ws.feet[t * k + index] = Feet { n, la, lb2 };
         if va.is_finite() {
             for j in 0..n {
                 lw[j] = -0.5 * la[j] * la[j] / va - 0.5 * lb2[j] / vn;
@@ -628,9 +691,9 @@ fn m_step_component(
                 .unwrap_or(0);
             lw[j] = 0.0;
         }
-        let norm = log_sum_exp(&lw[..n]);
+        let norm = if n == 1 { lw[0] } else { log_sum_exp(&lw[..n]) };
         for j in 0..n {
-            let rho = (lw[j] - norm).exp();
+            let rho = if n == 1 { 1.0 } else { (lw[j] - norm).exp() };
             sa += w * rho * la[j] * la[j];
             sn += w * rho * lb2[j];
         }
@@ -710,40 +773,45 @@ fn fuzzy_em(
     let mut rejected = 0;
     for it in 0..opts.em.max_iter {
         let mut next = Vec::with_capacity(k);
+        // The cached feet are valid only if every component came out of this M-step.
+        let mut all_fresh = true;
         for i in 0..k {
             let mut su = 0.0;
             for t in 0..n {
                 let u = ws.u[t * k + i];
                 su += u;
-                ws.w[t] = u.powf(m);
+                ws.w[t] = if m == 2.0 { u * u } else { u.powf(m) };
             }
             let prev = comps.get(i);
-            match m_step_component(z, ws, prev, it == 0, opts.em.var_floor) {
+            match m_step_component(z, ws, (i, k), prev, it == 0, opts.em.var_floor) {
                 Some(mut c) => {
                     c.weight = (su / n as f64).max(1e-300);
                     next.push(c);
                 }
-                None => next.push(prev.copied().map_or(
-                    Sgm {
-                        weight: 1e-300,
-                        t: Vector2::zeros(),
-                        q: Matrix2::identity(),
-                        a: 0.0,
-                        b: 0.0,
-                        var_arc: 1.0,
-                        var_normal: 1.0,
-                    },
-                    |p| Sgm {
-                        weight: 1e-300,
-                        ..p
-                    },
-                )),
+                None => {
+                    all_fresh = false;
+                    next.push(prev.copied().map_or(
+                        Sgm {
+                            weight: 1e-300,
+                            t: Vector2::zeros(),
+                            q: Matrix2::identity(),
+                            a: 0.0,
+                            b: 0.0,
+                            var_arc: 1.0,
+                            var_normal: 1.0,
+                        },
+                        |p| Sgm {
+                            weight: 1e-300,
+                            ..p
+                        },
+                    ))
+                }
             }
         }
         let wsum: f64 = next.iter().map(|c| c.weight).sum();
         next.iter_mut().for_each(|c| c.weight /= wsum);
         let saved_u = if it > 0 { Some(ws.u.clone()) } else { None };
-        let mut ll = e_step(z, &next, m, ws);
+        let mut ll = e_step_with(z, &next, m, ws, all_fresh);
         if let Some(&prev) = trace.last() {
             // The heuristic M-step overshot: halve the step in parameter space (a generalized-EM
             // line search) before giving up.
