@@ -1,18 +1,38 @@
-//! One controller tick for Baxter's 7 joints (target ≤ 2 µs, issue 4), with learning on.
+//! One controller tick for Baxter's 7 joints (target ≤ 2 µs, issue 4), learning on and off.
+//! The setpoints (the paper's w0/w1 sinusoids) are precomputed so only the tick is timed.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_control::{BarrierLyapunov, ControllerParams};
 use nalgebra::SVector;
 use std::hint::black_box;
 
+type V7 = SVector<f64, 7>;
+
+/// One 3 s period of the paper's trajectory at 1 kHz: (q_d, q̇_d, q̈_d).
+fn setpoints() -> Vec<(V7, V7, V7)> {
+    let neutral = V7::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]);
+    let w = 2.0 * std::f64::consts::PI / 3.0;
+    (0..3000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let (s, c) = (w * t).sin_cos();
+            let mut q = neutral;
+            let mut qd = V7::zeros();
+            let mut qdd = V7::zeros();
+            (q[4], qd[4], qdd[4]) = (0.5 * s + 1.0, 0.5 * w * c, -0.5 * w * w * s);
+            (q[5], qd[5], qdd[5]) = (0.5 * c + 0.2, -0.5 * w * s, -0.5 * w * w * c);
+            (q, qd, qdd)
+        })
+        .collect()
+}
+
 fn tick(c: &mut Criterion) {
+    let sp = setpoints();
     for learning in [true, false] {
         let mut p = ControllerParams::baxter_left();
         p.learning = learning;
         let mut ctl = BarrierLyapunov::new(p).unwrap();
-        let neutral = SVector::<f64, 7>::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]);
-        let w = 2.0 * std::f64::consts::PI / 3.0;
-        let mut k = 0u64;
+        let mut k = 0usize;
         let name = if learning {
             "tick_7dof_learning"
         } else {
@@ -20,27 +40,11 @@ fn tick(c: &mut Criterion) {
         };
         c.bench_function(name, |b| {
             b.iter(|| {
-                // A moving setpoint, as in the paper's experiment, so cells change over time.
-                let t = (k % 3000) as f64 * 1e-3;
+                let (q_d, qd_d, qdd_d) = &sp[k % sp.len()];
                 k += 1;
-                let mut q_d = neutral;
-                q_d[4] = 0.5 * (w * t).sin() + 1.0;
-                q_d[5] = 0.5 * (w * t).cos() + 0.2;
-                let mut qd_d = SVector::<f64, 7>::zeros();
-                qd_d[4] = 0.5 * w * (w * t).cos();
-                qd_d[5] = -0.5 * w * (w * t).sin();
-                let mut qdd_d = SVector::<f64, 7>::zeros();
-                qdd_d[4] = -w * w * (q_d[4] - 1.0);
-                qdd_d[5] = -w * w * (q_d[5] - 0.2);
+                // A small tracking error, as in steady state.
                 let q = q_d.add_scalar(0.003);
-                black_box(ctl.tick(
-                    black_box(&q),
-                    black_box(&qd_d),
-                    black_box(&q_d),
-                    black_box(&qd_d),
-                    black_box(&qdd_d),
-                    1e-3,
-                ))
+                black_box(ctl.tick(black_box(&q), black_box(qd_d), q_d, qd_d, qdd_d, 1e-3))
             })
         });
     }

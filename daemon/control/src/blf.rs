@@ -289,13 +289,25 @@ pub struct ControllerOutput<const N: usize> {
     pub fault: Option<Fault>,
 }
 
-/// sin(y)/y, with its Taylor series near 0 so it is exact and finite at y = 0.
+/// sin(y)/y, with its Taylor series near 0 so it is exact and finite at y = 0 (and, in the
+/// tick's usual range |y| < 0.05, cheaper than `sin`; the first omitted term is < 1e-16).
 pub fn sinc(y: f64) -> f64 {
-    if y.abs() < 1e-3 {
+    if y.abs() < 0.05 {
         let y2 = y * y;
-        1.0 - y2 / 6.0 * (1.0 - y2 / 20.0)
+        1.0 - y2 / 6.0 * (1.0 - y2 / 20.0 * (1.0 - y2 / 42.0))
     } else {
         y.sin() / y
+    }
+}
+
+/// 1/cos²(x) = 1 + tan²(x), by its series for |x| < 0.025 (first omitted term < 1e-16).
+fn sec2(x: f64) -> f64 {
+    if x.abs() < 0.025 {
+        let x2 = x * x;
+        1.0 + x2 * (1.0 + x2 * (2.0 / 3.0 + x2 * (17.0 / 45.0 + x2 * 62.0 / 315.0)))
+    } else {
+        let c = x.cos();
+        1.0 / (c * c)
     }
 }
 
@@ -312,8 +324,7 @@ pub fn blf_barrier_torque(e1_rad: f64, k_b_rad: f64) -> f64 {
     if e1_rad.abs() >= k_b_rad {
         return f64::INFINITY.copysign(e1_rad);
     }
-    let c = (std::f64::consts::PI * e1_rad * e1_rad / (2.0 * k_b_rad * k_b_rad)).cos();
-    e1_rad / (c * c)
+    e1_rad * sec2(std::f64::consts::PI * e1_rad * e1_rad / (2.0 * k_b_rad * k_b_rad))
 }
 
 /// V1 of eq. 29: the barrier terms Σ k_b²/π tan(π e1²/(2k_b²)) plus the kinetic term ½ e2ᵀ M e2.
@@ -510,23 +521,46 @@ mod tests {
         let kb = 0.2;
         for k in 0..200 {
             let e1 = 1e-12 * 1.2f64.powi(k);
-            if e1 > 0.005 {
+            if e1 > 0.02 {
                 break;
             }
             // (e1/2)(1 - y²/6 + y⁴/120), y = π e1²/k_b².
             let y = PI * e1 * e1 / (kb * kb);
-            let series = 0.5 * e1 * (1.0 - y * y / 6.0 + y.powi(4) / 120.0);
+            let series = 0.5 * e1 * (1.0 - y * y / 6.0 + y.powi(4) / 120.0 - y.powi(6) / 5040.0);
             let g = blf_gamma_term(e1, kb);
-            assert!((g - series).abs() <= 1e-15 * e1, "e1={e1}: {g} vs {series}");
+            assert!((g - series).abs() <= 2e-16 * e1, "e1={e1}: {g} vs {series}");
             assert_eq!(blf_gamma_term(-e1, kb), -g);
         }
-        // Continuous across the series/closed-form switch at y = 1e-3.
-        let e_switch = (1e-3 * kb * kb / PI).sqrt();
-        let below = blf_gamma_term(e_switch * (1.0 - 1e-9), kb);
-        let above = blf_gamma_term(e_switch * (1.0 + 1e-9), kb);
-        // The slope there is ≈ 1/2, so the jump may be at most half the step in e1 (+ rounding).
-        let step = 2e-9 * e_switch;
-        assert!((above - below - 0.5 * step).abs() < 1e-6 * step + 1e-18);
+        // Continuous across the series/closed-form switch at y = 0.05: the series just below
+        // agrees with sin(y)/y there to rounding.
+        for y in [0.05 * (1.0 - 1e-12), 0.05, 0.05 * (1.0 + 1e-12)] {
+            assert!((sinc(y) - y.sin() / y).abs() <= 2e-16, "y={y}");
+        }
+    }
+
+    #[test]
+    fn barrier_torque_matches_printed_formula() {
+        let mut rng = SplitMix64::new(5);
+        for _ in 0..10_000 {
+            let kb = rng.uniform(0.01, 1.0);
+            let e1 = rng.uniform(-0.999, 0.999) * kb;
+            let c = (PI * e1 * e1 / (2.0 * kb * kb)).cos();
+            let raw = e1 / (c * c);
+            let b = blf_barrier_torque(e1, kb);
+            assert!(
+                (b - raw).abs() <= 1e-12 * raw.abs(),
+                "e1={e1} kb={kb}: {b} vs {raw}"
+            );
+        }
+        // Continuous across the series switch at x = 0.025.
+        let kb = 0.2;
+        let e_switch = (0.025 * 2.0 * kb * kb / PI).sqrt();
+        let (lo, hi) = (e_switch * (1.0 - 1e-12), e_switch * (1.0 + 1e-12));
+        let (a, b) = (blf_barrier_torque(lo, kb), blf_barrier_torque(hi, kb));
+        assert!(
+            (b - a).abs() <= 1e-14 * a.abs() + 2.0 * (hi - lo),
+            "{a} vs {b}"
+        );
     }
 
     #[test]

@@ -185,6 +185,9 @@ pub struct Cmac<const N: usize> {
     sq_norms: [f64; N],
 }
 
+/// Adding 1.5·2^52 to |x| < 2^51 rounds x to an integer held in the low mantissa bits.
+const ROUNDING_MAGIC: f64 = 6_755_399_441_055_744.0;
+
 /// splitmix64's finalizer: a strong 64-bit mix for the cell hash.
 fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -313,11 +316,13 @@ impl<const N: usize> Cmac<N> {
             let mut h = self.hash_keys[0].wrapping_mul(l as u64 + 1);
             let mut dist2 = 0.0;
             for ((zi, oi), ki) in z.iter().zip(offs).zip(&self.hash_keys[1..]) {
-                // v ≥ 0 (clamped input, non-negative offsets): truncation is floor, and much
-                // cheaper than f64::floor on baseline x86-64.
+                // Cell index c = round(v - 1/2) (= floor(v) except on cell borders, where either
+                // neighbour is a valid, deterministic choice) by the 1.5·2^52 rounding trick:
+                // no float-int conversion, which is slow on baseline x86-64.
                 let v = zi + oi;
-                let c = v as u64;
-                let u = v - c as f64 - 0.5; // offset from the cell centre, in cell widths
+                let t = (v - 0.5) + ROUNDING_MAGIC;
+                let c = t.to_bits().wrapping_sub(ROUNDING_MAGIC.to_bits());
+                let u = v - (t - ROUNDING_MAGIC) - 0.5; // offset from the cell centre, in [-1/2, 1/2]
                 dist2 += u * u;
                 h = h.wrapping_add(c.wrapping_mul(*ki));
             }
