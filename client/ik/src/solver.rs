@@ -462,7 +462,18 @@ impl<const N: usize> IkSolver<N> {
     /// `Jf Jfᵀ + λ² I`; in position-only mode the (zero) angular block gets the identity so
     /// the system stays definite and those rows solve to 0.
     fn task_matrix(&self, jf: &SMatrix<f64, 6, N>, lambda2: f64) -> SMatrix<f64, 6, 6> {
-        let mut a = jf * jf.transpose();
+        // Lower triangle only, mirrored: half the multiplications of the generic product.
+        let mut a = SMatrix::<f64, 6, 6>::zeros();
+        for r in 0..6 {
+            for c in 0..=r {
+                let mut s = 0.0;
+                for i in 0..N {
+                    s += jf[(r, i)] * jf[(c, i)];
+                }
+                a[(r, c)] = s;
+                a[(c, r)] = s;
+            }
+        }
         let pad = if self.position_only() { 1.0 } else { 0.0 };
         for k in 0..6 {
             a[(k, k)] += lambda2 + if k >= 3 { pad } else { 0.0 };
