@@ -412,12 +412,13 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             let step = (0..7)
                 .map(|j| (telemetry.q_d[k][j] - telemetry.q_d[k - 1][j]).abs())
                 .fold(0.0, f64::max);
-            max_step = max_step.max(step);
-            if let Some(rt) = retarget_tick
-                && telemetry.tick[k] + 5 >= rt
-                && telemetry.tick[k] <= rt + 50
-            {
+            // The window around the goal change vs. every other tick of the motion.
+            let near_change = retarget_tick
+                .is_some_and(|rt| telemetry.tick[k] + 5 >= rt && telemetry.tick[k] <= rt + 50);
+            if near_change {
                 step_at_change = step_at_change.max(step);
+            } else {
+                max_step = max_step.max(step);
             }
         }
     }
@@ -457,7 +458,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "goal_reached": reached,
         "final_error_m": final_error_m,
         "max_tracking_error_rad": max_err,
-        "max_setpoint_step_rad": max_step,
+        "max_setpoint_step_elsewhere_rad": max_step,
         "setpoint_step_at_goal_change_rad": step_at_change,
         "deadline_misses": stats["deadline_misses"],
         "wake_error_p99_ns": stats["histograms"]["wake_error_ns"]["p99"],

@@ -1,0 +1,55 @@
+//! `lfdctl demo` end to end, shortened: three real processes, the goal moved halfway.
+
+use std::process::Command;
+
+use lfd_e2e::bin;
+
+#[test]
+fn shortened_demo_reaches_the_moved_goal_within_targets() {
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-demo-{}", std::process::id()));
+    let out = Command::new(bin("lfdctl"))
+        .args([
+            "demo",
+            "--tau-s",
+            "2.5",
+            "--timeout-s",
+            "8",
+            "--json",
+            "--report-dir",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("running lfdctl demo");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "demo failed:\n{stdout}\n{stderr}");
+    let s: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON summary");
+    assert_eq!(s["goal_reached"], true, "{s}");
+    assert_eq!(s["processes_exited_cleanly"], true, "{s}");
+    let final_error = s["final_error_m"].as_f64().unwrap();
+    assert!(final_error <= 1e-3, "final end-frame error {final_error} m");
+    let tracking = s["max_tracking_error_rad"].as_f64().unwrap();
+    assert!(tracking <= 0.01, "max joint tracking error {tracking} rad");
+    assert_eq!(s["deadline_misses"], 0, "{s}");
+    // Moving the goal must not step the setpoints beyond the DMP's own per-tick step.
+    let at_change = s["setpoint_step_at_goal_change_rad"].as_f64().unwrap();
+    let max_step = s["max_setpoint_step_elsewhere_rad"].as_f64().unwrap();
+    assert!(
+        at_change > 0.0,
+        "the setpoints moved around the goal change"
+    );
+    assert!(at_change <= max_step, "{at_change} > {max_step}");
+    for f in [
+        "summary.json",
+        "fig9_reproduction.svg",
+        "fig10_generalization.svg",
+        "fig11_joint_tracking.svg",
+        "latency.svg",
+        "wake_error_ns.hgrm",
+        "telemetry.csv",
+        "model.toml",
+    ] {
+        assert!(dir.join(f).exists(), "report lacks {f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
