@@ -151,3 +151,31 @@ fn nominal_inertias_match_the_model() {
     }
     assert_eq!(ControllerParams::baxter_left().effort_limit_nm[1], 100.0);
 }
+
+/// The result must not hinge on one disturbance realization: on other seeds the tracked joints
+/// still meet the goal, and the columns of the tracked joints and of the gravity-loaded s1/e1
+/// converge within the goal. (The columns of the joints that hold still with little gravity —
+/// s0, e0, w2 — are driven mostly by the unlearnable disturbance and stiction; on some seeds
+/// they keep creeping by more than 5 % of their small norms until late in the run, see
+/// `column_converged_s`.)
+#[test]
+fn paper_joints_robust_to_the_disturbance_realization() {
+    for seed in 1..=4u64 {
+        let mut config = TrackingConfig::new(Experiment::PaperJoints, true);
+        config.plant.disturbance.seed = seed;
+        let r = run_tracking(model(), &config).unwrap();
+        for j in [W0, W1] {
+            let e = r.joints[j].max_abs_error_rad_last_10s;
+            assert!(e <= 0.01, "seed {seed} {}: {e} rad", r.joints[j].name);
+        }
+        assert_eq!(r.constraint_violations, 0, "seed {seed}");
+        let columns = r.column_converged_s.unwrap();
+        for j in [1, 3, W0, W1] {
+            assert!(
+                columns[j] <= 10.0,
+                "seed {seed} column {j}: {} s",
+                columns[j]
+            );
+        }
+    }
+}
