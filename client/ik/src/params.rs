@@ -85,8 +85,8 @@ impl<const N: usize> IkParams<N> {
             posture_weights: SVector::from_element(1.0),
             posture_gain_per_m: 0.3,
             seed: 0x1fd_1c0d,
-            singular_manipulability: 1e-3,
-            singular_damping_m: 0.05,
+            singular_manipulability: 1e-4,
+            singular_damping_m: 0.02,
         }
     }
 

@@ -397,3 +397,44 @@ fn posture_bias_pulls_the_self_motion_toward_the_rest_posture() {
         "biased {biased} vs unbiased {unbiased}"
     );
 }
+
+#[test]
+fn near_singularities_the_streaming_velocity_is_damped_and_bounded() {
+    // Configurations whose manipulability √det(Jw Jwᵀ) is below the damping threshold get
+    // the Nakamura–Hanafusa damping λ = λ_s (1 − w/w₀): ‖q̇‖ ≤ ‖ẋ_w‖ / (2λ), and the task
+    // error is still reduced (‖J q̇ − ẋ‖ < ‖ẋ‖).
+    let m = model();
+    let params = IkParams {
+        posture_gain_per_m: 0.0,
+        ..IkParams::streaming()
+    };
+    let ik = IkSolver::new(m.clone(), params).unwrap();
+    let w_o = params.orientation_weight_m_per_rad;
+    let mut rng = SplitMix64::new(15);
+    let mut found = 0;
+    let mut tries = 0;
+    while found < 10 {
+        tries += 1;
+        assert!(tries < 100_000, "no near-singular configuration found");
+        let q = ik.random_configuration(&mut rng);
+        let mut jw = m.jacobian(&q);
+        jw.fixed_rows_mut::<3>(3).scale_mut(w_o);
+        let w = (jw * jw.transpose()).determinant().max(0.0).sqrt();
+        if w >= 0.5 * params.singular_manipulability {
+            continue;
+        }
+        found += 1;
+        let xd = Vector6::new(0.2, -0.1, 0.15, 0.3, -0.2, 0.1);
+        let xd_w = Vector6::new(xd[0], xd[1], xd[2], w_o * xd[3], w_o * xd[4], w_o * xd[5]);
+        let qd = ik.joint_velocity(&q, &xd);
+        assert!(qd.iter().all(|v| v.is_finite()));
+        let lambda = params.singular_damping_m * (1.0 - w / params.singular_manipulability);
+        assert!(
+            qd.norm() <= xd_w.norm() / (2.0 * lambda) * (1.0 + 1e-9),
+            "‖q̇‖ = {}",
+            qd.norm()
+        );
+        let residual = (jw * qd - xd_w).norm();
+        assert!(residual < xd_w.norm(), "{residual}");
+    }
+}
