@@ -343,15 +343,18 @@ impl<const N: usize> Cmac<N> {
 
     /// One Euler step of eq. 44 on the cells activated by the last [`evaluate`](Self::evaluate):
     /// Ŵ_j ← (1 - Γ_j κ_j Δt) Ŵ_j - Γ_j Δt B e2_j, with the decay of untouched rows deferred.
-    /// Does nothing if no evaluation preceded it in this step. A change of Γ, κ or Δt re-bases
-    /// every row once (O(table_size)); in a fixed-period loop that happens only on the first call.
+    /// Does nothing if no evaluation preceded it in this step. A change of Γ, κ or Δt after the
+    /// first step re-bases every row once (O(table_size)); a fixed-period loop never pays it.
     pub fn adapt(&mut self, e2: &SVector<f64, N>, gamma: &[f64; N], kappa: &[f64; N], dt_s: f64) {
         if !self.evaluated {
             return;
         }
         self.evaluated = false;
         if self.decay_key != (*gamma, *kappa, dt_s) {
-            self.rebase();
+            // Before the first step every row is current: no sweep in the first RT tick.
+            if self.step > 0 {
+                self.rebase();
+            }
             self.decay = std::array::from_fn(|j| (1.0 - gamma[j] * kappa[j] * dt_s).max(0.0));
             self.decay_key = (*gamma, *kappa, dt_s);
         }
@@ -529,8 +532,9 @@ mod tests {
         let mut rng = SplitMix64::new(3);
         let gamma = [5.0, 2.0];
         let kappa = [3.0, 7.0];
-        let dt = 1e-3;
         for step in 0..20_000 {
+            // A period change half-way exercises the one-off re-basing.
+            let dt = if step < 10_000 { 1e-3 } else { 2e-3 };
             // Jumpy input so rows sit idle for varying numbers of steps.
             let q = if step % 7 == 0 {
                 vec2(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0))
