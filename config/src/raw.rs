@@ -15,6 +15,74 @@ pub(crate) struct RawConfig {
     pub daemon: Option<RawDaemon>,
     pub plant_process: Option<RawPlantProcess>,
     pub client: Option<RawClient>,
+    pub plant: Option<RawPlant>,
+    pub controller: Option<RawController>,
+}
+
+/// `[plant]`: what the simulated arm has that the controller is not told.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPlant {
+    pub use_urdf_damping: Option<bool>,
+    pub viscous_friction_nms_per_rad: Option<[f64; 7]>,
+    pub coulomb_friction_nm: Option<[f64; 7]>,
+    pub coulomb_velocity_scale_rad_s: Option<f64>,
+    pub payload_mass_kg: Option<f64>,
+    pub payload_com_m: Option<[f64; 3]>,
+    pub payload_inertia_kgm2: Option<[f64; 3]>,
+    pub mass_scale: Option<[f64; 7]>,
+    pub com_offset_m: Option<[[f64; 3]; 7]>,
+    pub stop_stiffness_nm_per_rad: Option<f64>,
+    pub stop_damping_ratio: Option<f64>,
+    pub substeps: Option<u32>,
+    pub initial_q_rad: Option<[f64; 7]>,
+    pub disturbance: Option<RawDisturbance>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDisturbance {
+    pub amplitude_nm: Option<[f64; 7]>,
+    pub min_frequency_hz: Option<f64>,
+    pub max_frequency_hz: Option<f64>,
+    pub seed: Option<u64>,
+}
+
+/// `[controller]`: overrides of the gains derived from the arm model.
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawController {
+    pub k_e: Option<[f64; 7]>,
+    pub k_p1: Option<[f64; 7]>,
+    pub k_p2: Option<[f64; 7]>,
+    pub k_s: Option<[f64; 7]>,
+    pub k_b_rad: Option<[f64; 7]>,
+    pub gamma: Option<[f64; 7]>,
+    pub kappa: Option<[f64; 7]>,
+    pub switching: Option<String>,
+    pub boundary_layer_rad_s: Option<f64>,
+    pub learning: Option<bool>,
+    pub faults: Option<RawControllerFaults>,
+    pub cmac: Option<RawCmac>,
+}
+
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawControllerFaults {
+    pub error_fraction_of_bound: Option<f64>,
+    pub max_saturation_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCmac {
+    pub layers: Option<usize>,
+    pub table_size: Option<usize>,
+    pub position_cells: Option<u32>,
+    pub velocity_cells: Option<u32>,
+    pub acceleration_cells: Option<u32>,
+    pub acceleration_range_rad_s2: Option<f64>,
+    pub receptive_width: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -21,6 +21,120 @@ pub struct Config {
     pub plant_process: PlantProcessConfig,
     /// `[client]`: lfd-client's streaming.
     pub client: ClientConfig,
+    /// `[plant]`: the simulated arm's unmodelled dynamics (validated).
+    pub plant: lfd_sim::PlantParams,
+    /// `[controller]`: gain overrides; see [`Config::controller_params`].
+    pub controller: ControllerOverrides,
+}
+
+/// `[controller]` as written: overrides applied to the gains derived from the arm model.
+#[derive(Debug, Clone, Default)]
+pub struct ControllerOverrides {
+    raw: crate::raw::RawController,
+    file: String,
+}
+
+impl PartialEq for ControllerOverrides {
+    fn eq(&self, other: &Self) -> bool {
+        format!("{:?}", self.raw) == format!("{:?}", other.raw)
+    }
+}
+
+/// Baxter's neutral pose, where the nominal inertias that scale the default gains are taken.
+pub const NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+
+impl Config {
+    /// The controller's parameters for `model`: gains scaled by the model's inertia at the
+    /// neutral pose ([`lfd_control::ControllerParams::for_arm`]), then `[controller]`
+    /// overrides, then validation (errors name `controller.<key>[joint]`).
+    pub fn controller_params(
+        &self,
+        model: &lfd_model::BaxterArm,
+    ) -> Result<lfd_control::ControllerParams<7>, ConfigError> {
+        use lfd_control::{ControllerParams, JointLimits, SwitchingTerm};
+        let joints = model.joints();
+        let limits: [JointLimits; 7] = std::array::from_fn(|i| JointLimits {
+            lower_rad: joints[i].lower_rad,
+            upper_rad: joints[i].upper_rad,
+            velocity_rad_s: joints[i].velocity_rad_s,
+            effort_nm: joints[i].effort_nm,
+        });
+        let m = model.mass_matrix(&nalgebra::SVector::from_column_slice(&NEUTRAL_RAD));
+        let inertia: [f64; 7] = std::array::from_fn(|i| m[(i, i)]);
+        let mut p = ControllerParams::for_arm(&limits, &inertia);
+        let o = &self.controller.raw;
+        let file = &self.controller.file;
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = o.$f { p.$f = v; } )* };
+        }
+        set!(k_e, k_p1, k_p2, k_s, k_b_rad, gamma, kappa);
+        if let Some(l) = o.learning {
+            p.learning = l;
+        }
+        let width = o.boundary_layer_rad_s;
+        p.switching = match o.switching.as_deref() {
+            None => match (p.switching, width) {
+                (SwitchingTerm::BoundaryLayer { .. }, Some(w)) => {
+                    SwitchingTerm::BoundaryLayer { width_rad_s: w }
+                }
+                (s, _) => s,
+            },
+            Some("sign") => SwitchingTerm::Sign,
+            Some("boundary_layer") => SwitchingTerm::BoundaryLayer {
+                width_rad_s: width.unwrap_or(lfd_control::design::BOUNDARY_LAYER_RAD_S),
+            },
+            Some(other) => {
+                return Err(ConfigError::invalid(
+                    file,
+                    "controller.switching",
+                    format!("{other:?}"),
+                    "\"sign\" or \"boundary_layer\"",
+                ));
+            }
+        };
+        if let Some(f) = &o.faults {
+            if let Some(v) = f.error_fraction_of_bound {
+                p.faults.error_fraction_of_bound = v;
+            }
+            if let Some(v) = f.max_saturation_s {
+                p.faults.max_saturation_s = v;
+            }
+        }
+        if let Some(c) = &o.cmac {
+            if let Some(v) = c.layers {
+                p.cmac.layers = v;
+            }
+            if let Some(v) = c.table_size {
+                p.cmac.table_size = v;
+            }
+            if let Some(v) = c.receptive_width {
+                p.cmac.receptive_width = v;
+            }
+            for i in 0..7 {
+                if let Some(n) = c.position_cells {
+                    p.cmac.position_rad[i].cells = n;
+                }
+                if let Some(n) = c.velocity_cells {
+                    p.cmac.velocity_rad_s[i].cells = n;
+                }
+                if let Some(n) = c.acceleration_cells {
+                    p.cmac.acceleration_rad_s2[i].cells = n;
+                }
+                if let Some(a) = c.acceleration_range_rad_s2 {
+                    p.cmac.acceleration_rad_s2[i].low = -a;
+                    p.cmac.acceleration_rad_s2[i].high = a;
+                }
+            }
+        }
+        p.validate().map_err(|e| {
+            let key = match e.joint {
+                Some(j) => format!("controller.{}[{j}]", e.field),
+                None => format!("controller.{}", e.field),
+            };
+            ConfigError::invalid(file, key, e.value, e.allowed)
+        })?;
+        Ok(p)
+    }
 }
 
 /// Where the robot description comes from.
@@ -194,6 +308,11 @@ pub(crate) fn validate(raw: RawConfig, file: &str, base: &Path) -> Result<Config
         daemon: v.daemon(raw.daemon.unwrap_or_default())?,
         plant_process: v.plant_process(raw.plant_process.unwrap_or_default())?,
         client: v.client(raw.client.unwrap_or_default())?,
+        plant: v.plant(raw.plant.unwrap_or_default())?,
+        controller: ControllerOverrides {
+            raw: raw.controller.unwrap_or_default(),
+            file: file.to_owned(),
+        },
     })
 }
 
@@ -471,6 +590,53 @@ impl Validator<'_> {
                 1000.0,
             )?,
         })
+    }
+
+    fn plant(&self, r: crate::raw::RawPlant) -> Result<lfd_sim::PlantParams, ConfigError> {
+        let mut p = lfd_sim::PlantParams::default();
+        // Effort limits come from `[robot] effort_limit_overrides_nm` through the model.
+        p.effort_limit_nm = [None; 7];
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = r.$f { p.$f = v; } )* };
+        }
+        set!(
+            use_urdf_damping,
+            viscous_friction_nms_per_rad,
+            coulomb_friction_nm,
+            coulomb_velocity_scale_rad_s,
+            payload_mass_kg,
+            payload_com_m,
+            payload_inertia_kgm2,
+            mass_scale,
+            com_offset_m,
+            stop_stiffness_nm_per_rad,
+            stop_damping_ratio,
+            substeps,
+            initial_q_rad
+        );
+        if let Some(d) = r.disturbance {
+            if let Some(v) = d.amplitude_nm {
+                p.disturbance.amplitude_nm = v;
+            }
+            if let Some(v) = d.min_frequency_hz {
+                p.disturbance.min_frequency_hz = v;
+            }
+            if let Some(v) = d.max_frequency_hz {
+                p.disturbance.max_frequency_hz = v;
+            }
+            if let Some(v) = d.seed {
+                p.disturbance.seed = v;
+            }
+        }
+        p.validate().map_err(|e| {
+            let key = if e.field.starts_with("plant.") {
+                e.field.clone()
+            } else {
+                format!("plant.{}", e.field)
+            };
+            ConfigError::invalid(self.file, key, &e.value, e.allowed)
+        })?;
+        Ok(p)
     }
 
     fn client(&self, c: crate::raw::RawClient) -> Result<ClientConfig, ConfigError> {

@@ -106,3 +106,36 @@ fn missing_urdf_file_is_a_model_error() {
     assert!(matches!(e, ConfigError::Model { .. }), "{e:?}");
     assert!(e.to_string().contains("/nonexistent/x.urdf"), "{e}");
 }
+
+#[test]
+fn plant_section_overrides_and_names_bad_keys() {
+    let c = parse("[plant]\npayload_mass_kg = 1.5\n[plant.disturbance]\nseed = 7\n").unwrap();
+    assert_eq!(c.plant.payload_mass_kg, 1.5);
+    assert_eq!(c.plant.disturbance.seed, 7);
+    let e = parse("[plant]\nmass_scale = [1.0, 1.0, 1.0, 9.0, 1.0, 1.0, 1.0]\n").unwrap_err();
+    assert_eq!(e.key(), Some("plant.mass_scale[3]"), "{e}");
+    let e = parse("[plant]\nfriction = 1.0\n").unwrap_err();
+    assert!(e.to_string().contains("friction"), "{e}");
+    let e = parse("[plant]\ncoulomb_friction_nm = [1.0, 1.0]\n").unwrap_err();
+    assert_eq!(e.key(), Some("plant.coulomb_friction_nm"), "{e}");
+}
+
+#[test]
+fn controller_overrides_apply_and_are_validated_with_joint_index() {
+    let c = parse("[controller]\nk_b_rad = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]\nswitching = \"sign\"\nlearning = false\n").unwrap();
+    let model = c.robot.load_model("test.toml").unwrap();
+    let p = c.controller_params(&model).unwrap();
+    assert_eq!(p.k_b_rad, [0.3; 7]);
+    assert!(!p.learning);
+    assert_eq!(p.switching, lfd_control::SwitchingTerm::Sign);
+
+    let c = parse("[controller]\nk_e = [1.0, 1.0, -1.0, 1.0, 1.0, 1.0, 1.0]\n").unwrap();
+    let e = c.controller_params(&model).unwrap_err();
+    assert_eq!(e.key(), Some("controller.k_e[2]"), "{e}");
+    let c = parse("[controller.cmac]\nlayers = 0\n").unwrap();
+    let e = c.controller_params(&model).unwrap_err();
+    assert_eq!(e.key(), Some("controller.cmac.layers"), "{e}");
+    let c = parse("[controller]\nswitching = \"bang\"\n").unwrap();
+    let e = c.controller_params(&model).unwrap_err();
+    assert_eq!(e.key(), Some("controller.switching"), "{e}");
+}

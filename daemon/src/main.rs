@@ -12,13 +12,12 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use lfd_config::Config;
-use lfd_control::{ControllerParams, JointLimits};
+use lfd_daemon::JointVector;
 use lfd_daemon::core::{CoreParams, LoopCore};
 use lfd_daemon::rt_loop::{self, LoopChannels, LoopConfig, LoopShared};
 use lfd_daemon::safety::SafetyLimits;
 use lfd_daemon::setpoints::SetpointLimits;
 use lfd_daemon::supervisor::{self, SupervisorChannels, SupervisorConfig};
-use lfd_daemon::{JointVector, N};
 use lfd_ipc::ServiceNames;
 use lfd_rt::notify::Notifier;
 
@@ -38,24 +37,9 @@ struct Cli {
     prefix: Option<String>,
 }
 
-/// Baxter's neutral pose, where the nominal inertias that scale the gains are taken.
-const NEUTRAL_RAD: [f64; N] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
-
 fn core_params(config: &Config) -> anyhow::Result<CoreParams> {
     let model = config.robot.load_model(&config.source)?;
-    let joints = model.joints();
-    let limits: [JointLimits; N] = std::array::from_fn(|i| JointLimits {
-        lower_rad: joints[i].lower_rad,
-        upper_rad: joints[i].upper_rad,
-        velocity_rad_s: joints[i].velocity_rad_s,
-        effort_nm: joints[i].effort_nm,
-    });
-    let m = model.mass_matrix(&JointVector::from_column_slice(&NEUTRAL_RAD));
-    let inertia: [f64; N] = std::array::from_fn(|i| m[(i, i)]);
-    let controller = ControllerParams::for_arm(&limits, &inertia);
-    controller
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{}: controller: {e}", config.source))?;
+    let controller = config.controller_params(&model)?;
     let d = &config.daemon;
     Ok(CoreParams {
         period_ns: config.timing.period_ns,
@@ -67,8 +51,8 @@ fn core_params(config: &Config) -> anyhow::Result<CoreParams> {
             auto_reset: d.auto_reset,
         },
         setpoint_limits: SetpointLimits {
-            lower_rad: JointVector::from_fn(|i, _| limits[i].lower_rad),
-            upper_rad: JointVector::from_fn(|i, _| limits[i].upper_rad),
+            lower_rad: JointVector::from_fn(|i, _| model.joints()[i].lower_rad),
+            upper_rad: JointVector::from_fn(|i, _| model.joints()[i].upper_rad),
             max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
         },
         setpoint_buffer: d.setpoint_buffer,

@@ -242,7 +242,7 @@ pub fn run(
     };
     let setup = cfg.realtime.apply();
     let mut stamps = StampRing::new(256);
-    let mut scanner = WeightNormScanner::new(core.controller().cmac().table_size(), 100);
+    let mut scanner = WeightNormScanner::new(core.controller().cmac().table_size(), 1000);
     let _ = armed_tx.send(Ok(Armed {
         setup,
         cleaned_dead_nodes: cleaned,

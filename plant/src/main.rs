@@ -51,14 +51,10 @@ enum WaitArg {
     Event,
 }
 
-/// The simulation parameters. The config has no `[plant]` section yet: the defaults are
-/// used, with the effort limits taken from the config's robot model (its overrides are
-/// already applied there). This is the one line to swap when `[plant]` lands.
-fn plant_params(_config: &Config) -> PlantParams {
-    PlantParams {
-        effort_limit_nm: [None; lfd_sim::N_JOINTS],
-        ..PlantParams::default()
-    }
+/// The simulation parameters: `[plant]` (validated by lfd-config); effort limits come from
+/// the config's robot model, whose overrides are already applied.
+fn plant_params(config: &Config) -> PlantParams {
+    config.plant
 }
 
 /// Everything needed to serve, built from flags and configuration (exit 2 on failure).
@@ -130,6 +126,25 @@ fn setup(cli: &Cli) -> anyhow::Result<Setup> {
     })
 }
 
+/// A SCHED_FIFO thread that spins all the time runs into the kernel's real-time throttling
+/// (`kernel.sched_rt_runtime_us`, 950000 of 1000000 µs by default): it is stopped for the
+/// remaining 50 ms of every second, which the daemon sees as a lost plant. Measured here:
+/// ~470 of 10000 ticks without an answer with `--wait spin` under SCHED_FIFO.
+fn spin_throttle_warning(wait: CommandWait, fifo_priority: Option<i32>) -> Option<String> {
+    if wait != CommandWait::Spin || fifo_priority.is_none() {
+        return None;
+    }
+    let runtime = std::fs::read_to_string("/proc/sys/kernel/sched_rt_runtime_us").ok()?;
+    let runtime = runtime.trim();
+    (runtime != "-1").then(|| {
+        format!(
+            "spinning under SCHED_FIFO with real-time throttling on (sched_rt_runtime_us = \
+             {runtime}): the plant will stall ~50 ms every second; use --wait hybrid, or set \
+             kernel.sched_rt_runtime_us = -1"
+        )
+    })
+}
+
 fn run(s: Setup) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("installing the SIGTERM/SIGINT handler")?;
     let node = lfd_ipc::create_node::<IpcService>("lfd-plant")?;
@@ -137,6 +152,9 @@ fn run(s: Setup) -> anyhow::Result<()> {
     let ports = lfd_plant::open_ports(&node, &s.names, s.opts.wait)?;
     let report = s.realtime.apply();
     for w in &report.warnings {
+        eprintln!("lfd-plant: warning: {w}");
+    }
+    if let Some(w) = spin_throttle_warning(s.opts.wait, report.fifo_priority) {
         eprintln!("lfd-plant: warning: {w}");
     }
     let mut core = PlantCore::new(
@@ -161,10 +179,11 @@ fn run(s: Setup) -> anyhow::Result<()> {
     let result = lfd_plant::serve(&mut core, &ports, &s.opts, &stop, &mut stats);
     let c = core.counters();
     let l = stats.latency_ns.summary();
+    let sv = stats.service_ns.summary();
     eprintln!(
         "lfd-plant: stopped at tick {} after {} steps: {} commands accepted, {} rejected, {} \
          wrong version, {} timeouts, {} states published ({} heartbeats), {} overruns; {} p50 {} \
-         p99 {} p99.9 {} max {} ns",
+         p99 {} p99.9 {} max {} ns; command received → answer: p50 {} p99 {} max {} ns",
         core.tick(),
         c.steps,
         c.commands_accepted,
@@ -181,7 +200,10 @@ fn run(s: Setup) -> anyhow::Result<()> {
         l.p50,
         l.p99,
         l.p999,
-        l.max
+        l.max,
+        sv.p50,
+        sv.p99,
+        sv.max
     );
     // Ports, then the node, are dropped here: iceoryx2 removes this process's resources.
     drop(ports);
