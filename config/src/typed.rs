@@ -593,9 +593,11 @@ impl Validator<'_> {
     }
 
     fn plant(&self, r: crate::raw::RawPlant) -> Result<lfd_sim::PlantParams, ConfigError> {
-        let mut p = lfd_sim::PlantParams::default();
         // Effort limits come from `[robot] effort_limit_overrides_nm` through the model.
-        p.effort_limit_nm = [None; 7];
+        let mut p = lfd_sim::PlantParams {
+            effort_limit_nm: [None; 7],
+            ..Default::default()
+        };
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = r.$f { p.$f = v; } )* };
         }
