@@ -3,7 +3,9 @@
 //! budget, seed at the joint mid-range. Prints the success-rate table, then the
 //! warm-started streaming solve (target moved ~1 mm from the previous solution).
 //!
-//! `cargo run --release -p lfd-ik --example trac_ik_protocol [-- POSES]` (default 10 000).
+//! `cargo run --release -p lfd-ik --example trac_ik_protocol [-- POSES [SEED]]` (default
+//! 10 000 poses, seed 2026). Last, the reachability of a table-top box with the paper's
+//! gripper-down orientation (rpy [−π, 0, 0]).
 
 use std::path::Path;
 use std::time::Instant;
@@ -69,7 +71,11 @@ fn main() {
     let model = BaxterArm::from_urdf_file(Path::new(URDF), &ArmSpec::baxter_left())
         .expect("Baxter URDF loads");
     let mut ik = IkSolver::new(model.clone(), IkParams::cold_start()).expect("params valid");
-    let mut rng = SplitMix64::new(2026);
+    let rng_seed: u64 = std::env::args()
+        .nth(2)
+        .map(|s| s.parse().expect("SEED is an integer"))
+        .unwrap_or(2026);
+    let mut rng = SplitMix64::new(rng_seed);
     let targets: Vec<_> = (0..poses)
         .map(|_| model.fk(&ik.random_configuration(&mut rng)))
         .collect();
@@ -85,9 +91,24 @@ fn main() {
     )
     .expect("params valid");
     rows.push(run("lfd-ik DLS, no restarts", &mut no_restarts, &targets));
+    // The same solver without the wall clock: on a loaded machine a preemption can eat the
+    // 5 ms budget, so this row separates the algorithm from the machine.
+    let mut untimed = IkSolver::new(
+        model.clone(),
+        IkParams {
+            time_budget_s: f64::INFINITY,
+            ..IkParams::cold_start()
+        },
+    )
+    .expect("params valid");
+    rows.push(run(
+        "lfd-ik cold_start without time budget (≤ 1000 restarts)",
+        &mut untimed,
+        &targets,
+    ));
 
     println!(
-        "TRAC-IK protocol, Baxter left arm, {poses} random poses, tol 1e-5 m/rad, 5 ms budget, mid-range seed"
+        "TRAC-IK protocol, Baxter left arm, {poses} random poses (PRNG seed {rng_seed}), tol 1e-5 m/rad, 5 ms budget, mid-range seed"
     );
     println!(
         "| solver | success | mean | p50 | p99 | max | mean iterations |\n|---|---|---|---|---|---|---|"
@@ -170,4 +191,30 @@ fn main() {
             );
         }
     }
+
+    // Gripper pointing down over a table-top box in front of the left arm (base frame):
+    // which goals `lfdctl goal` can accept.
+    let down = nalgebra::UnitQuaternion::from_euler_angles(-std::f64::consts::PI, 0.0, 0.0);
+    let (mut reachable, mut total, mut time_s) = (0usize, 0usize, 0.0);
+    let seed = ik.mid_range_rad();
+    for ix in 0..=10 {
+        for iy in 0..=10 {
+            for iz in 0..=5 {
+                let p = Translation3::new(
+                    0.3 + 0.06 * ix as f64,
+                    -0.1 + 0.08 * iy as f64,
+                    -0.3 + 0.1 * iz as f64,
+                );
+                let start = Instant::now();
+                reachable += usize::from(ik.reachable_with(&Isometry3::from_parts(p, down), &seed));
+                time_s += start.elapsed().as_secs_f64();
+                total += 1;
+            }
+        }
+    }
+    println!(
+        "\nGripper down (rpy [−π, 0, 0]) over x 0.3..0.9, y −0.1..0.7, z −0.3..0.2 m (grid of {total}): {reachable} reachable ({:.1} %), mean check {:.1} µs",
+        100.0 * reachable as f64 / total as f64,
+        time_s / total as f64 * 1e6
+    );
 }
