@@ -152,11 +152,13 @@ impl LoopCore {
         self.last_plant.as_ref()
     }
 
-    /// Offers a client setpoint due at `due_tick` while the loop is at `now_tick`.
+    /// Offers a client setpoint due at `due_tick` while the loop is at `now_tick`;
+    /// `last_of_motion` marks the final setpoint of a motion.
     pub fn offer_setpoint(
         &mut self,
         due_tick: u64,
         reference: Reference,
+        last_of_motion: bool,
         now_tick: u64,
     ) -> Result<(), SetpointRejectReason> {
         let q_now = self.last_plant.map_or(JointVector::zeros(), |p| p.q_rad);
@@ -164,7 +166,8 @@ impl LoopCore {
             // Nothing to track against yet, or stopped: a setpoint cannot be honoured.
             Err(SetpointRejectReason::Stale)
         } else {
-            self.setpoints.offer(due_tick, reference, now_tick, &q_now)
+            self.setpoints
+                .offer(due_tick, reference, last_of_motion, now_tick, &q_now)
         };
         match result {
             Ok(()) => self.counters.setpoints_accepted += 1,
@@ -232,10 +235,12 @@ impl LoopCore {
         // The reference: the setpoint due now, else the hold reference (which, after a
         // setpoint, continues that motion and brings it to rest).
         let mut setpoint_taken = false;
+        let mut final_setpoint = false;
         let reference = if tracking_or_holding {
             match self.setpoints.take_due(tick) {
-                Some(sp) => {
+                Some((sp, last)) => {
                     setpoint_taken = true;
+                    final_setpoint = last;
                     self.last_setpoint_ns = now_ns;
                     self.hold = HoldReference::from_motion(sp, self.params.hold_decel_rad_s2);
                     sp
@@ -275,6 +280,7 @@ impl LoopCore {
             plant_age_ns: now_ns.saturating_sub(self.last_plant_ns),
             plant_finite,
             setpoint_taken,
+            final_setpoint,
             setpoint_age_ns: now_ns.saturating_sub(self.last_setpoint_ns),
             controller_fault: control.and_then(|c| c.fault).map(fault_reason),
             overrun,

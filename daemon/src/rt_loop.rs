@@ -303,7 +303,7 @@ pub fn run(
                 request_id: req.request_id,
                 reason,
                 state: core.state().code(),
-                fault: core.safety().fault().code(),
+                fault: core.safety().reason().code(),
             });
         }
         let stopping = shared.stop.load(Ordering::Relaxed);
@@ -338,7 +338,8 @@ pub fn run(
                         qdot_rad_s: to_vector(&sp.qdot_d_rad_s),
                         qddot_rad_s2: to_vector(&sp.qddot_d_rad_s2),
                     };
-                    if core.offer_setpoint(sp.tick, r, tick).is_ok() {
+                    let last = sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL);
+                    if core.offer_setpoint(sp.tick, r, last, tick).is_ok() {
                         stamps.put(sp.tick, sp.client_stamp_ns);
                     }
                 }
@@ -434,7 +435,7 @@ pub fn run(
             tick,
             woke_ns: woke,
             state: out.state.code(),
-            fault: core.safety().fault().code(),
+            fault: core.safety().reason().code(),
             q_rad: q,
             q_d_rad: out.reference.q_rad.into(),
             e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),

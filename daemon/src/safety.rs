@@ -30,6 +30,8 @@ pub struct TickObservation {
     pub plant_finite: bool,
     /// A client setpoint was due and taken this tick.
     pub setpoint_taken: bool,
+    /// The setpoint taken is the last of its motion (the client marked it FINAL).
+    pub final_setpoint: bool,
     /// Nanoseconds since the last setpoint was taken.
     pub setpoint_age_ns: u64,
     /// The controller's fault this tick, already mapped to a reason.
@@ -102,9 +104,19 @@ impl Safety {
         self.fault
     }
 
-    /// Why the daemon last fell back from Tracking to Holding.
+    /// Why the daemon last fell back from Tracking to Holding (`None` after a motion that
+    /// ended with its final setpoint).
     pub fn last_hold_reason(&self) -> FaultReason {
         self.last_hold_reason
+    }
+
+    /// The reason to report with the state: the SafeStop fault, or why the daemon holds.
+    pub fn reason(&self) -> FaultReason {
+        match self.state {
+            DaemonState::SafeStop => self.fault,
+            DaemonState::Holding => self.last_hold_reason,
+            _ => FaultReason::None,
+        }
     }
 
     /// Faults entered since start.
@@ -158,9 +170,16 @@ impl Safety {
                     return self.enter_safe_stop(reason);
                 }
                 match self.state {
-                    DaemonState::Holding if o.setpoint_taken => {
+                    DaemonState::Holding if o.setpoint_taken && !o.final_setpoint => {
                         self.state = DaemonState::Tracking;
+                        self.last_hold_reason = FaultReason::None;
                         Transition::StartTracking
+                    }
+                    DaemonState::Tracking if o.setpoint_taken && o.final_setpoint => {
+                        // A motion that ends as planned: hold its last point, no fault.
+                        self.state = DaemonState::Holding;
+                        self.last_hold_reason = FaultReason::None;
+                        Transition::HoldFromMotion
                     }
                     DaemonState::Tracking
                         if !o.setpoint_taken
@@ -247,6 +266,7 @@ mod tests {
             plant_age_ns: 0,
             plant_finite: true,
             setpoint_taken: false,
+            final_setpoint: false,
             setpoint_age_ns: u64::MAX,
             controller_fault: None,
             overrun: false,
@@ -320,6 +340,20 @@ mod tests {
         }
         assert_eq!(s.step(&good()), Transition::HoldAtMeasured);
         assert_eq!(s.state(), DaemonState::Holding);
+    }
+
+    #[test]
+    fn final_setpoint_ends_tracking_without_a_reason() {
+        let mut s = tracking();
+        let last = TickObservation {
+            setpoint_taken: true,
+            final_setpoint: true,
+            setpoint_age_ns: 0,
+            ..good()
+        };
+        assert_eq!(s.step(&last), Transition::HoldFromMotion);
+        assert_eq!(s.state(), DaemonState::Holding);
+        assert_eq!(s.reason(), FaultReason::None);
     }
 
     #[test]

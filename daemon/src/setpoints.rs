@@ -27,6 +27,7 @@ pub struct SetpointLimits {
 struct Slot {
     tick: u64,
     occupied: bool,
+    last_of_motion: bool,
     reference: Reference,
 }
 
@@ -45,6 +46,7 @@ impl SetpointBuffer {
         let empty = Slot {
             tick: 0,
             occupied: false,
+            last_of_motion: false,
             reference: Reference::at_rest(JointVector::zeros()),
         };
         SetpointBuffer {
@@ -60,11 +62,12 @@ impl SetpointBuffer {
     }
 
     /// Validates and stores a setpoint due at `due_tick`, the loop being at `now_tick` with the
-    /// arm measured at `q_now`.
+    /// arm measured at `q_now`. `last_of_motion` marks the final setpoint of a motion.
     pub fn offer(
         &mut self,
         due_tick: u64,
         reference: Reference,
+        last_of_motion: bool,
         now_tick: u64,
         q_now: &JointVector,
     ) -> Result<(), SetpointRejectReason> {
@@ -97,6 +100,7 @@ impl SetpointBuffer {
         self.slots[(due_tick % n) as usize] = Slot {
             tick: due_tick,
             occupied: true,
+            last_of_motion,
             reference,
         };
         Ok(())
@@ -114,15 +118,16 @@ impl SetpointBuffer {
         }
     }
 
-    /// Removes and returns the setpoint due at `tick`, if one arrived.
+    /// Removes and returns the setpoint due at `tick`, if one arrived, and whether it is the
+    /// last of its motion.
     #[inline]
-    pub fn take_due(&mut self, tick: u64) -> Option<Reference> {
+    pub fn take_due(&mut self, tick: u64) -> Option<(Reference, bool)> {
         let n = self.slots.len() as u64;
         let slot = &mut self.slots[(tick % n) as usize];
         if slot.occupied && slot.tick == tick {
             slot.occupied = false;
             self.last_taken = Some((tick, slot.reference));
-            Some(slot.reference)
+            Some((slot.reference, slot.last_of_motion))
         } else {
             None
         }
@@ -163,12 +168,13 @@ mod tests {
         let mut b = SetpointBuffer::new(8, limits());
         let q0 = JointVector::zeros();
         for k in 10..15 {
-            b.offer(k, at(0.01 * (k - 9) as f64), 10, &q0).unwrap();
+            b.offer(k, at(0.01 * (k - 9) as f64), false, 10, &q0)
+                .unwrap();
         }
         assert_eq!(b.take_due(9), None);
-        assert_eq!(b.take_due(10), Some(at(0.01)));
+        assert_eq!(b.take_due(10), Some((at(0.01), false)));
         assert_eq!(b.take_due(10), None, "taken once");
-        assert_eq!(b.take_due(12), Some(at(0.03)));
+        assert_eq!(b.take_due(12), Some((at(0.03), false)));
         assert!(b.has_pending(13));
         b.clear();
         assert!(!b.has_pending(13));
@@ -181,36 +187,36 @@ mod tests {
         let mut nan = at(0.0);
         nan.qdot_rad_s[2] = f64::NAN;
         assert_eq!(
-            b.offer(10, nan, 10, &q0),
+            b.offer(10, nan, false, 10, &q0),
             Err(SetpointRejectReason::NonFinite)
         );
         let mut inf = at(0.0);
         inf.qddot_rad_s2[6] = f64::INFINITY;
         assert_eq!(
-            b.offer(10, inf, 10, &q0),
+            b.offer(10, inf, false, 10, &q0),
             Err(SetpointRejectReason::NonFinite)
         );
         assert_eq!(
-            b.offer(9, at(0.0), 10, &q0),
+            b.offer(9, at(0.0), false, 10, &q0),
             Err(SetpointRejectReason::Stale)
         );
         assert_eq!(
-            b.offer(18, at(0.0), 10, &q0),
+            b.offer(18, at(0.0), false, 10, &q0),
             Err(SetpointRejectReason::Future)
         );
         assert_eq!(
-            b.offer(10, at(1.5), 10, &JointVector::repeat(1.45)),
+            b.offer(10, at(1.5), false, 10, &JointVector::repeat(1.45)),
             Err(SetpointRejectReason::OutsideJointLimits)
         );
         assert_eq!(
-            b.offer(10, at(0.2), 10, &q0),
+            b.offer(10, at(0.2), false, 10, &q0),
             Err(SetpointRejectReason::JumpBeyondBound)
         );
         // Against its predecessor, not the measured position.
-        b.offer(10, at(0.05), 10, &q0).unwrap();
-        b.offer(11, at(0.1), 10, &q0).unwrap();
+        b.offer(10, at(0.05), false, 10, &q0).unwrap();
+        b.offer(11, at(0.1), false, 10, &q0).unwrap();
         assert_eq!(
-            b.offer(12, at(0.25), 10, &q0),
+            b.offer(12, at(0.25), false, 10, &q0),
             Err(SetpointRejectReason::JumpBeyondBound)
         );
         // Nothing rejected was stored.
@@ -221,9 +227,9 @@ mod tests {
     fn predecessor_already_taken_still_counts() {
         let mut b = SetpointBuffer::new(4, limits());
         let q0 = JointVector::zeros();
-        b.offer(5, at(0.09), 5, &q0).unwrap();
+        b.offer(5, at(0.09), false, 5, &q0).unwrap();
         assert!(b.take_due(5).is_some());
         // 0.09 → 0.15 is a small step from the taken predecessor though far from q0.
-        b.offer(6, at(0.15), 5, &q0).unwrap();
+        b.offer(6, at(0.15), false, 5, &q0).unwrap();
     }
 }

@@ -50,7 +50,7 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
         for ahead in 0..5 {
             let due = k + ahead;
             let t = (due - start) as f64 * 1e-3;
-            let _ = core.offer_setpoint(due, setpoint(t), k);
+            let _ = core.offer_setpoint(due, setpoint(t), false, k);
         }
         let out = run(&mut core, &mut plant, k);
         assert_eq!(out.state, DaemonState::Tracking, "tick {k}");
@@ -96,27 +96,27 @@ fn bad_setpoints_are_counted_and_never_tracked() {
     let mut bad = Reference::at_rest(neutral());
     bad.q_rad[0] = f64::NAN;
     assert_eq!(
-        core.offer_setpoint(5, bad, 2),
+        core.offer_setpoint(5, bad, false, 2),
         Err(SetpointRejectReason::NonFinite)
     );
     let mut far = Reference::at_rest(neutral());
     far.q_rad[1] += 0.5;
     assert_eq!(
-        core.offer_setpoint(5, far, 2),
+        core.offer_setpoint(5, far, false, 2),
         Err(SetpointRejectReason::JumpBeyondBound)
     );
     let mut outside = Reference::at_rest(neutral());
     outside.q_rad[3] = 3.0;
     assert_eq!(
-        core.offer_setpoint(5, outside, 2),
+        core.offer_setpoint(5, outside, false, 2),
         Err(SetpointRejectReason::OutsideJointLimits)
     );
     assert_eq!(
-        core.offer_setpoint(1, Reference::at_rest(neutral()), 2),
+        core.offer_setpoint(1, Reference::at_rest(neutral()), false, 2),
         Err(SetpointRejectReason::Stale)
     );
     assert_eq!(
-        core.offer_setpoint(1000, Reference::at_rest(neutral()), 2),
+        core.offer_setpoint(1000, Reference::at_rest(neutral()), false, 2),
         Err(SetpointRejectReason::Future)
     );
     let c = core.counters();

@@ -48,7 +48,7 @@ fn tick_and_setpoint_intake_do_not_allocate() {
             if stream {
                 let mut r = Reference::at_rest(neutral());
                 r.q_rad[5] += 0.001 * ((*k % 100) as f64 / 100.0);
-                let _ = core.offer_setpoint(*k + 3, r, *k);
+                let _ = core.offer_setpoint(*k + 3, r, false, *k);
             }
             let out = core.tick(*k, *k * PERIOD_NS, Some(&plant.sample()), false);
             plant.step(&out.tau_nm, out.brake);
