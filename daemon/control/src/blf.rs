@@ -101,8 +101,9 @@ pub struct JointLimits {
 /// e2-loop matrix M⁻¹K of Baxter at the neutral pose has an eigenvalue 12.9× the design rate
 /// (unstable at 1 kHz for any useful rate); with 1/(M⁻¹)_jj its eigenvalues span 0.08–2.6×.
 pub mod design {
-    /// Bandwidth of the e2 loop, 1/s: K_p1 + K_p2 = m_j · this. Kept well below 1/Δt = 1000/s
-    /// and below the wrist's passive damping pole so explicit 1 kHz control stays stable.
+    /// Bandwidth of the e2 loop, 1/s: K_p1 + K_p2 = m_j · this. The fastest mode of M⁻¹K at
+    /// Baxter's neutral pose is 2.6× this, 520/s, about half of 1/Δt at 1 kHz: stable and well
+    /// damped in discrete time. Near e1 = 0 the loop is a PD with stiffness K·K_e/2 per joint.
     pub const E2_BANDWIDTH_PER_S: f64 = 200.0;
     /// K_e, 1/s (e1 converges along e2 = 0 at K_e/2).
     pub const K_E_PER_S: f64 = 100.0;
