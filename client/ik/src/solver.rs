@@ -158,7 +158,7 @@ impl<const N: usize> IkSolver<N> {
     }
 
     /// Replaces the parameters (validated as in [`IkSolver::new`]); restarts the PRNG from
-    /// the new seed.
+    /// the new seed. Clones the model, so it allocates: a set-up call, not for the loop.
     pub fn set_params(&mut self, params: IkParams<N>) -> Result<(), IkParamsError> {
         let next = Self::new(self.model.clone(), params)?;
         *self = next;
