@@ -1,0 +1,278 @@
+#!/usr/bin/env bash
+# Latency benchmark of the real processes (issue 5, "Tests and targets"): for each daemon wait
+# strategy it runs lfd-plant + lfdd holding (no client) for N seconds, stops them with SIGTERM
+# and collects the daemon's final stats.json, the plant's own step timing and the CPU use of
+# each process; cyclictest (rt-tests) runs first, alone, in the same invocation, as the
+# machine's wake-up latency reference. Prints a Markdown table and, with --write FILE, puts it
+# into FILE between the markers <!-- bench-latency:begin --> and <!-- bench-latency:end -->.
+#
+#   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
+#                            [--out-dir DIR] [--build] [--no-cyclictest] [--spin-fifo]
+#                            [--spin-window-us US]
+#
+# Runs (daemon on CPU 1, plant on CPU 0, both mlockall'ed):
+# (100 µs is the default hybrid window; --spin-window-us changes both sides' windows.)
+#   sleep   daemon `sleep`            SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
+#   hybrid  daemon `hybrid` 100 µs    SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
+#   spin    daemon `spin`             SCHED_OTHER   | plant `spin`          SCHED_OTHER
+#   spin-fifo (only with --spin-fifo) daemon `spin` SCHED_FIFO 80 with kernel RT throttling
+#           off (sched_rt_runtime_us = -1, restored on exit) | plant `hybrid` 100 µs FIFO 80.
+# A thread that never sleeps under SCHED_FIFO is suspended by the kernel for 50 ms of every
+# second (sched_rt_runtime_us = 950000), hence SCHED_OTHER for the plain spin run. Two FIFO
+# spinners with throttling off would starve this very script on a 2-core machine, so
+# spin-fifo keeps the plant sleeping between commands.
+#
+# The plant's `event` wait is not used: lfdd does not notify the plant's command event, so an
+# event-waiting plant would only wake at its timeout. Histograms are reset (lfdctl stats
+# --reset) once the daemon holds and after a 1 s warm-up, so they and the CPU figures cover
+# the same N seconds (plus the controlled stop after SIGTERM, which is a few ticks at rest).
+set -euo pipefail
+
+seconds=60
+runs="sleep hybrid spin"
+write_file=""
+out_dir=""
+build=0
+cyclictest_on=1
+spin_fifo=0
+daemon_cpu=1
+plant_cpu=0
+warmup_s=1
+window_us=100
+
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --seconds) seconds="$2"; shift 2 ;;
+        --runs) runs="$2"; shift 2 ;;
+        --write) write_file="$2"; shift 2 ;;
+        --out-dir) out_dir="$2"; shift 2 ;;
+        --build) build=1; shift ;;
+        --no-cyclictest) cyclictest_on=0; shift ;;
+        --spin-fifo) spin_fifo=1; shift ;;
+        --spin-window-us) window_us="$2"; shift 2 ;;
+        -h|--help) usage; exit 0 ;;
+        *) echo "bench-latency: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+    esac
+done
+[[ "$seconds" =~ ^[0-9]+$ && "$seconds" -ge 2 ]] || { echo "bench-latency: --seconds must be an integer >= 2" >&2; exit 2; }
+[[ "$window_us" =~ ^[0-9]+$ && "$window_us" -ge 1 && "$window_us" -lt 1000 ]] || { echo "bench-latency: --spin-window-us must be an integer in 1..999" >&2; exit 2; }
+if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo "* ]]; then runs="$runs spin-fifo"; fi
+for r in $runs; do
+    case "$r" in sleep|hybrid|spin|spin-fifo) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo)" >&2; exit 2 ;; esac
+done
+command -v jq >/dev/null || { echo "bench-latency: needs jq" >&2; exit 2; }
+
+root="$(cd "$(dirname "$0")/.." && pwd)"
+bin="$root/target/release"
+if [[ $build -eq 1 || ! -x "$bin/lfdd" || ! -x "$bin/lfd-plant" || ! -x "$bin/lfdctl" ]]; then
+    (cd "$root" && cargo build --release --workspace --bins)
+fi
+[[ -z "$out_dir" ]] && out_dir="/tmp/lfd-bench-latency-$(date -u +%Y%m%dT%H%M%SZ)"
+mkdir -p "$out_dir"
+echo "bench-latency: results in $out_dir" >&2
+
+# ---- clean-up: processes we started, and the RT throttling setting ----
+rt_runtime_file=/proc/sys/kernel/sched_rt_runtime_us
+rt_runtime_saved="$(cat "$rt_runtime_file" 2>/dev/null || echo unknown)"
+started_pids=()
+cleanup() {
+    local pid
+    for pid in "${started_pids[@]}"; do
+        if kill -0 "$pid" 2>/dev/null; then kill -TERM "$pid" 2>/dev/null || true; fi
+    done
+    sleep 0.5
+    for pid in "${started_pids[@]}"; do
+        if kill -0 "$pid" 2>/dev/null; then kill -KILL "$pid" 2>/dev/null || true; fi
+    done
+    if [[ "$rt_runtime_saved" != unknown && "$(cat "$rt_runtime_file")" != "$rt_runtime_saved" ]]; then
+        echo "$rt_runtime_saved" > "$rt_runtime_file" || echo "bench-latency: could not restore $rt_runtime_file to $rt_runtime_saved" >&2
+    fi
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+clk_tck="$(getconf CLK_TCK)"
+# utime + stime of every thread of a process, in clock ticks.
+cpu_ticks() { awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$1/stat"; }
+now_ns() { date +%s%N; }
+loadavg() { cut -d' ' -f1-3 /proc/loadavg; }
+# What else ran: compilers, other lfd processes (e.g. other people's end-to-end tests) and
+# other user-space SCHED_FIFO threads (kernel threads excluded).
+busy_others() {
+    local rustc lfd fifo
+    rustc=$(pgrep -c -x rustc || true)
+    lfd=$(pgrep -c '^lfd' || true)
+    fifo=$(ps -eLo cls=,rtprio=,comm= | awk '$1 == "FF" && $3 !~ /^(migration|watchdog|irq|rcu|ksoftirqd|cpuhp|idle_inject)/' | wc -l)
+    echo "${rustc:-0} rustc, ${lfd:-0} lfd*, $fifo FIFO thr"
+}
+us() { awk -v ns="$1" 'BEGIN { printf "%.1f", ns / 1000 }'; }
+
+# ---- cyclictest: the machine's wake-up latency at SCHED_FIFO 80, 1 ms, pinned like lfdd ----
+cyc_summary=""
+if [[ $cyclictest_on -eq 1 ]]; then
+    if command -v cyclictest >/dev/null; then
+        echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu (load $(loadavg))" >&2
+        cyc_load_before="$(loadavg)"
+        cyclictest -m -p 80 -i 1000 -t 1 -a "$daemon_cpu" -l $((seconds * 1000)) -q -h 20000 \
+            > "$out_dir/cyclictest.txt" 2> "$out_dir/cyclictest.err"
+        # Percentiles from the 1 µs histogram; overflows (> 20 ms) count at the reported max.
+        cyc_summary="$(awk '
+            /^# Max Latencies:/ { max = $4 + 0 }
+            /^# Histogram Overflows:/ { over = $4 + 0 }
+            /^[0-9]+[ \t]+[0-9]+/ { bin[n] = $1 + 0; cnt[n] = $2 + 0; total += $2; n++ }
+            END {
+                total += over
+                split("0.5 0.99 0.999", ps, " ")
+                for (k = 1; k <= 3; k++) {
+                    want = ps[k] * total; acc = 0; v[k] = max
+                    for (i = 0; i < n; i++) { acc += cnt[i]; if (acc >= want) { v[k] = bin[i]; break } }
+                }
+                printf "%d %d %d %d %d\n", total, v[1], v[2], v[3], max
+            }' "$out_dir/cyclictest.txt")"
+        cyc_load_after="$(loadavg)"
+        echo "$cyc_summary" > "$out_dir/cyclictest.summary"
+    else
+        echo "bench-latency: cyclictest not installed (apt-get install rt-tests); skipped" >&2
+    fi
+fi
+
+# ---- one run of plant + daemon ----
+write_config() { # run cfg_file state_dir
+    local run="$1" cfg="$2" state="$3"
+    local d_wait d_prio p_wait p_prio
+    case "$run" in
+        sleep) d_wait=sleep; d_prio=80; p_wait=hybrid; p_prio=80 ;;
+        hybrid) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80 ;;
+        spin) d_wait=spin; d_prio=0; p_wait=spin; p_prio=0 ;;
+        spin-fifo) d_wait=spin; d_prio=80; p_wait=hybrid; p_prio=80 ;;
+    esac
+    cat > "$cfg" <<EOF
+# bench-latency run '$run' (generated)
+[daemon]
+state_dir = "$state"
+
+[daemon.wait]
+strategy = "$d_wait"
+spin_window_us = $window_us
+
+[daemon.realtime]
+cpu = $daemon_cpu
+priority = $d_prio
+lock_memory = true
+
+[plant_process.wait]
+strategy = "$p_wait"
+spin_window_us = $window_us
+
+[plant_process.realtime]
+cpu = $plant_cpu
+priority = $p_prio
+lock_memory = true
+EOF
+    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant ${p_wait}$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER)"
+}
+
+wait_for() { # timeout_s command...
+    local deadline=$((SECONDS + $1)); shift
+    until "$@" >/dev/null 2>&1; do
+        [[ $SECONDS -ge $deadline ]] && return 1
+        sleep 0.1
+    done
+}
+
+rows=()
+for run in $runs; do
+    rdir="$out_dir/$run"
+    mkdir -p "$rdir"
+    prefix="lfdbench_$$_${run//-/_}"
+    write_config "$run" "$rdir/config.toml" "$rdir/state"
+    if [[ "$run" == spin-fifo ]]; then
+        echo -1 > "$rt_runtime_file"
+    fi
+    load_before="$(loadavg)"; others_before="$(busy_others)"
+    echo "bench-latency: run '$run' ($sched_desc), ${seconds} s, load $load_before" >&2
+    "$bin/lfd-plant" --config "$rdir/config.toml" --prefix "$prefix" > "$rdir/plant.log" 2>&1 &
+    plant_pid=$!; started_pids+=("$plant_pid")
+    wait_for 10 grep -q "serving" "$rdir/plant.log" || { echo "bench-latency: lfd-plant did not start:" >&2; cat "$rdir/plant.log" >&2; exit 1; }
+    "$bin/lfdd" --config "$rdir/config.toml" --prefix "$prefix" > "$rdir/lfdd.log" 2>&1 &
+    daemon_pid=$!; started_pids+=("$daemon_pid")
+    holding() { "$bin/lfdctl" --prefix "$prefix" status --json | jq -e '.state == "holding"'; }
+    wait_for 15 holding || { echo "bench-latency: lfdd did not reach holding:" >&2; cat "$rdir/lfdd.log" >&2; exit 1; }
+    sleep "$warmup_s"
+    "$bin/lfdctl" --prefix "$prefix" stats --reset --json > "$rdir/warmup-stats.json"
+    t0=$(now_ns); d0=$(cpu_ticks "$daemon_pid"); p0=$(cpu_ticks "$plant_pid")
+    sleep "$seconds"
+    t1=$(now_ns); d1=$(cpu_ticks "$daemon_pid"); p1=$(cpu_ticks "$plant_pid")
+    load_after="$(loadavg)"
+    kill -TERM "$daemon_pid"; wait "$daemon_pid" || echo "bench-latency: lfdd exited with $?" >&2
+    kill -TERM "$plant_pid"; wait "$plant_pid" || echo "bench-latency: lfd-plant exited with $?" >&2
+    others_after="$(busy_others)" # after ours have exited, so they are not counted
+    if [[ "$run" == spin-fifo ]]; then echo "$rt_runtime_saved" > "$rt_runtime_file"; fi
+    wall_s=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print (b - a) / 1e9 }')
+    d_cpu=$(awk -v a="$d0" -v b="$d1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')
+    p_cpu=$(awk -v a="$p0" -v b="$p1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')
+    stats="$rdir/state/$prefix/stats.json"
+    [[ -f "$stats" ]] || { echo "bench-latency: no $stats" >&2; exit 1; }
+    cp "$stats" "$rdir/stats.json"
+    h() { jq -r ".histograms.$1.$2" "$stats"; }
+    c() { jq -r ".$1" "$stats"; }
+    # The plant's own figure: command received -> answer published (its step), from its exit line.
+    step=$(sed -n 's/.*command received → answer: p50 \([0-9]*\) p99 \([0-9]*\) max \([0-9]*\) ns.*/\1 \2 \3/p' "$rdir/plant.log")
+    read -r step_p50 step_p99 step_max <<< "${step:-0 0 0}"
+    # ... and daemon's send stamp -> plant's answer published (forward path + step).
+    fwd=$(sed -n 's/.*command sent → state published: p50 \([0-9]*\) p99 \([0-9]*\) p99.9 [0-9]* max \([0-9]*\) ns.*/\1 \2 \3/p' "$rdir/plant.log")
+    read -r fwd_p50 fwd_p99 fwd_max <<< "${fwd:-0 0 0}"
+    row="| $run | $sched_desc | $(us "$(h wake_error_ns p50)") | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns p999)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $load_before → $load_after ($others_before → $others_after) |"
+    rows+=("$row")
+    echo "$row" >&2
+    jq -n --arg run "$run" --arg sched "$sched_desc" --argjson wall "$wall_s" \
+        --argjson dcpu "$d_cpu" --argjson pcpu "$p_cpu" --arg lb "$load_before" --arg la "$load_after" \
+        --argjson sp50 "$step_p50" --argjson sp99 "$step_p99" --argjson smax "$step_max" \
+        --argjson fp50 "$fwd_p50" --argjson fp99 "$fwd_p99" --argjson fmax "$fwd_max" \
+        --slurpfile s "$stats" \
+        '{run: $run, sched: $sched, wall_s: $wall, lfdd_cpu_pct: $dcpu, plant_cpu_pct: $pcpu,
+          load_before: $lb, load_after: $la, plant_step_ns: {p50: $sp50, p99: $sp99, max: $smax},
+          plant_sent_to_published_ns: {p50: $fp50, p99: $fp99, max: $fmax},
+          stats: $s[0]}' > "$rdir/summary.json"
+done
+
+# ---- the table ----
+table="$out_dir/table.md"
+{
+    echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) CPUs, $(uname -r)), ${seconds} s per run:"
+    echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")\`. All times µs."
+    echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client."
+    echo
+    echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | load avg before → after (what else ran) |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    if [[ -n "$cyc_summary" ]]; then
+        read -r cyc_n cyc_p50 cyc_p99 cyc_p999 cyc_max <<< "$cyc_summary"
+        echo "| cyclictest | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | | | | | | | $cyc_load_before → $cyc_load_after |"
+    fi
+    printf '%s\n' "${rows[@]}"
+    echo
+    echo "wake = tick wake-up error (actual − scheduled); RTT = plant round trip (command sent →"
+    echo "state of that tick received); compute = the daemon's tick work (state receive → command"
+    echo "published); sent → plant published = the daemon's send stamp → the plant's answer published"
+    echo "(forward path + step, the plant's clock = same CLOCK_MONOTONIC); plant step = the plant's"
+    echo "command received → answer published. Both from lfd-plant's exit line. CPU % = (utime +"
+    echo "stime) over the run / wall time, 100 = one core. cyclictest ran alone, before the runs."
+} > "$table"
+cat "$table"
+
+if [[ -n "$write_file" ]]; then
+    begin='<!-- bench-latency:begin -->'
+    end='<!-- bench-latency:end -->'
+    [[ -f "$write_file" ]] || touch "$write_file"
+    if grep -qF "$begin" "$write_file" && grep -qF "$end" "$write_file"; then
+        awk -v b="$begin" -v e="$end" -v t="$table" '
+            $0 == b { print; while ((getline line < t) > 0) print line; skip = 1; next }
+            $0 == e { skip = 0 }
+            !skip { print }' "$write_file" > "$write_file.tmp"
+        mv "$write_file.tmp" "$write_file"
+    else
+        { echo; echo "$begin"; cat "$table"; echo "$end"; } >> "$write_file"
+    fi
+    echo "bench-latency: table written to $write_file" >&2
+fi
