@@ -1,7 +1,8 @@
 //! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over
 //! iceoryx2.
 //!
-//! `lfd-plant [--config FILE] [--prefix NAME] [--wait spin|hybrid|event] [--free-running]`.
+//! `lfd-plant [--config FILE] [--prefix NAME] [--wait spin|hybrid|event] [--free-running]
+//! [--substeps N] [--no-realtime]`.
 //! Exit codes: 0 after SIGTERM/SIGINT (iceoryx2 resources released), 1 on an IPC failure
 //! (e.g. another plant already serves the prefix), 2 on bad configuration or arguments.
 
@@ -42,6 +43,9 @@ struct Cli {
     /// Skip mlockall / SCHED_FIFO / CPU pinning (tests, several plants on one machine).
     #[arg(long)]
     no_realtime: bool,
+    /// Override the integrator's sub-steps per period (`PlantParams::substeps`, default 2).
+    #[arg(long, value_name = "N")]
+    substeps: Option<u32>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -73,8 +77,12 @@ fn setup(cli: &Cli) -> anyhow::Result<Setup> {
     let prefix = lfd_ipc::resolve_prefix(cli.prefix.as_deref())?;
     let names = ServiceNames::new(&prefix)?;
     let nominal = config.robot.load_model(&config.source)?;
-    let plant = Plant::new(&nominal, &plant_params(&config))
-        .with_context(|| format!("{}: plant", config.source))?;
+    let mut params = plant_params(&config);
+    if let Some(n) = cli.substeps {
+        params.substeps = n;
+    }
+    let plant =
+        Plant::new(&nominal, &params).with_context(|| format!("{}: plant", config.source))?;
     let pp = &config.plant_process;
     let mut wait = CommandWait::from_config(pp.wait);
     let config_window_ns = match pp.wait {

@@ -164,6 +164,14 @@ impl PlantCore {
         self.counters.steps += 1;
     }
 
+    /// Lockstep: precomputes the torque-independent part of the next step while waiting for
+    /// its command ([`Plant::prepare`]; results stay bit-identical).
+    pub fn prepare(&mut self) {
+        if self.coupling == Coupling::Lockstep {
+            self.plant.prepare(self.dt_s);
+        }
+    }
+
     /// The state message for the current tick, with the next publication `seq`.
     pub fn state_message(&mut self, now_ns: u64) -> PlantState {
         self.seq += 1;
@@ -416,8 +424,8 @@ mod tests {
     }
 
     #[test]
-    fn same_commands_same_states_bit_for_bit() {
-        let run = || {
+    fn same_commands_same_states_bit_for_bit_with_or_without_prepare() {
+        let run = |prepare: bool| {
             let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
             let mut out = Vec::new();
             for k in 0..500u64 {
@@ -426,9 +434,14 @@ mod tests {
                 core.on_command(&cmd, k * PERIOD_NS);
                 let s = core.state_message(0);
                 out.extend(s.q_rad.iter().chain(&s.qdot_rad_s).map(|x| x.to_bits()));
+                if prepare {
+                    core.prepare();
+                    assert!(k == 0 || core.plant().is_prepared_for(1e-3));
+                }
             }
             out
         };
-        assert_eq!(run(), run());
+        assert_eq!(run(false), run(true));
+        assert_eq!(run(false), run(false));
     }
 }

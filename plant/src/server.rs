@@ -131,6 +131,8 @@ pub struct RunStats {
     /// Lockstep: daemon's `sent_at_ns` → this plant's answer published, ns. Free-running:
     /// wake-up error of the plant's clock, ns.
     pub latency_ns: LatencyHistogram,
+    /// Lockstep: command received → its answer about to be published (the step), ns.
+    pub service_ns: LatencyHistogram,
 }
 
 impl Default for RunStats {
@@ -141,6 +143,7 @@ impl Default for RunStats {
             wrong_version: 0,
             overruns: 0,
             latency_ns: LatencyHistogram::new(),
+            service_ns: LatencyHistogram::new(),
         }
     }
 }
@@ -268,13 +271,17 @@ fn serve_lockstep(
 
         let mut answer_due = false;
         while let Some(cmd) = next_command(ports, stats)? {
-            match core.on_command(&cmd, monotonic_ns()) {
+            let received = monotonic_ns();
+            match core.on_command(&cmd, received) {
                 CommandOutcome::Stepped => {
                     last_publish = publish(core, ports, stats)?;
                     stats
                         .latency_ns
                         .record(last_publish.saturating_sub(cmd.sent_at_ns));
+                    stats.service_ns.record(last_publish - received);
                     answer_due = false;
+                    // Off the round trip: the next step's torque-independent part.
+                    core.prepare();
                 }
                 // Republish at once so the daemon resyncs on the current tick.
                 CommandOutcome::TickMismatch | CommandOutcome::Invalid => answer_due = true,

@@ -33,11 +33,17 @@
 //! with `f` the full right-hand side minus the bias `C q̇ + G`, `B = D + F_c/ε·sech²(q̇/ε)`
 //! the friction slope and `K_s`, `C_s` the active stops' stiffness and damping (all
 //! diagonal). This is unconditionally stable for the dissipative and stop terms (the matrix is
-//! symmetric positive definite, solved by Cholesky), and exact in the limit for the
-//! non-stiff rigid-body terms, which are smooth on the scale of a millisecond. Sub-steps (4
-//! per 1 ms step by default, `PlantParams::substeps`) then only buy accuracy of the
-//! Coriolis/gravity coupling and of the stop contact. Each sub-step costs one CRBA, one RNEA
-//! and a 7×7 Cholesky, all on the stack: stepping never allocates.
+//! symmetric positive definite, solved by Cholesky); the rigid-body coupling terms are
+//! smooth on the scale of a millisecond. Stability therefore does not depend on the number
+//! of sub-steps (`PlantParams::substeps`, default 2); accuracy does, to first order (see
+//! that field). `M(q)` and τ_d are evaluated once per step, the bias, friction and stops at
+//! every sub-step.
+//!
+//! For the lockstep round trip, [`Plant::prepare`] computes everything of the next step that
+//! does not depend on the torque (M, τ_d, the first sub-step's linearisation and Cholesky
+//! factor) while the plant waits for the command; the step that follows is then one
+//! triangular solve plus the remaining sub-steps, with bit-identical results. Stepping never
+//! allocates.
 //!
 //! # Brakes
 //!
@@ -193,6 +199,42 @@ pub struct Plant {
     brake_q: JointVector,
     sim_time_ns: u64,
     flags: SimFlags,
+    prepared: Option<FirstSubstep>,
+}
+
+/// One sub-step's torque-independent linearisation.
+#[derive(Debug, Clone)]
+struct Linearization {
+    chol: Cholesky<f64, nalgebra::Const<N_JOINTS>>,
+    g: JointVector,
+    stiff_v: JointVector,
+}
+
+/// What [`Plant::prepare`] computes ahead of a step, with the state it is valid for.
+#[derive(Debug, Clone)]
+struct FirstSubstep {
+    q: JointVector,
+    qdot: JointVector,
+    sim_time_ns: u64,
+    dt_bits: u64,
+    h: f64,
+    tau_d: JointVector,
+    m: SMatrix<f64, N_JOINTS, N_JOINTS>,
+    lin: Linearization,
+}
+
+impl FirstSubstep {
+    fn is_for(&self, q: &JointVector, qdot: &JointVector, sim_time_ns: u64, dt_s: f64) -> bool {
+        let same = |a: &JointVector, b: &JointVector| {
+            a.iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        self.sim_time_ns == sim_time_ns
+            && self.dt_bits == dt_s.to_bits()
+            && same(&self.q, q)
+            && same(&self.qdot, qdot)
+    }
 }
 
 impl Plant {
@@ -237,6 +279,7 @@ impl Plant {
             brake_q: JointVector::zeros(),
             sim_time_ns: 0,
             flags: SimFlags::default(),
+            prepared: None,
         };
         plant.check_within_limits("plant.initial_q_rad", &params.initial_q_rad)?;
         plant.q = JointVector::from(params.initial_q_rad);
@@ -278,6 +321,7 @@ impl Plant {
     /// (engaged brakes now hold `q_rad`).
     pub fn reset(&mut self, q_rad: &JointVector) -> Result<(), SimError> {
         self.check_within_limits("reset.q_rad", &(*q_rad).into())?;
+        self.prepared = None;
         self.q = *q_rad;
         self.qdot = JointVector::zeros();
         self.brake_q = *q_rad;
@@ -300,6 +344,7 @@ impl Plant {
                 return Err(SimError::NonFiniteState { joint: i });
             }
         }
+        self.prepared = None;
         self.q = *q_rad;
         self.qdot = *qdot_rad_s;
         self.brake_q = *q_rad;
@@ -335,7 +380,7 @@ impl Plant {
             self.q = self.brake_q;
             self.qdot = JointVector::zeros();
             self.tau_applied = JointVector::zeros();
-            self.tau_disturbance = JointVector::from(self.disturbance.torque_nm(t0_s + dt_s));
+            self.tau_disturbance = JointVector::from(self.disturbance.torque_nm(t0_s + 0.5 * dt_s));
             self.flags.torque_saturated = false;
             self.sim_time_ns += dt_ns;
             self.flags.at_position_limit = self.outside_limits();
@@ -352,14 +397,24 @@ impl Plant {
         }
 
         let (q0, v0) = (self.q, self.qdot);
-        let n = self.params.substeps;
-        let h = dt_s / f64::from(n);
-        for k in 0..n {
-            if self.substep(&tau, t0_s + f64::from(k) * h, h).is_err() {
-                self.q = q0;
-                self.qdot = v0;
-                return Err(StepError::Diverged);
-            }
+        // The first sub-step's linearisation depends on the state only, not on the torque:
+        // `prepare` may have computed it while the plant waited for the command.
+        let first = match self.prepared.take() {
+            Some(p) if p.is_for(&self.q, &self.qdot, self.sim_time_ns, dt_s) => p,
+            _ => self.linearize_first(dt_s)?,
+        };
+        let tau_ext = tau + first.tau_d;
+        self.apply(&first.lin, &tau_ext, first.h);
+        for _ in 1..self.params.substeps {
+            let lin = match self.linearize(&first.m, first.h) {
+                Ok(lin) => lin,
+                Err(e) => {
+                    self.q = q0;
+                    self.qdot = v0;
+                    return Err(e);
+                }
+            };
+            self.apply(&lin, &tau_ext, first.h);
         }
         if self
             .q
@@ -372,37 +427,93 @@ impl Plant {
             return Err(StepError::Diverged);
         }
         self.tau_applied = tau;
-        self.tau_disturbance = JointVector::from(self.disturbance.torque_nm(t0_s + dt_s));
+        self.tau_disturbance = first.tau_d;
         self.sim_time_ns += dt_ns;
         self.flags.torque_saturated = saturated;
         self.flags.at_position_limit = self.outside_limits();
         Ok(())
     }
 
-    /// One linearly implicit Euler sub-step (see the crate docs).
-    #[inline]
-    fn substep(&mut self, tau: &JointVector, t_s: f64, h: f64) -> Result<(), StepError> {
+    /// Precomputes the torque-independent part of the next [`Plant::step`] of length `dt_s`
+    /// (mass matrix, disturbance, the first sub-step's linearisation and its Cholesky
+    /// factor), so that the step after the command arrives is cheaper. The next `step` uses
+    /// it if the state, time and `dt_s` are unchanged, with bit-identical results either
+    /// way. Allocation-free; a no-op while braked or for an invalid `dt_s`.
+    pub fn prepare(&mut self, dt_s: f64) {
+        self.prepared = None;
+        if self.flags.braking || !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_STEP_S) {
+            return;
+        }
+        self.prepared = self.linearize_first(dt_s).ok();
+    }
+
+    /// Whether a [`Plant::prepare`]d linearisation is ready for the next step of `dt_s`.
+    pub fn is_prepared_for(&self, dt_s: f64) -> bool {
+        self.prepared
+            .as_ref()
+            .is_some_and(|p| p.is_for(&self.q, &self.qdot, self.sim_time_ns, dt_s))
+    }
+
+    /// Once per step: M(q) (it changes by O(|q̇|·dt), < 0.5 % in 1 ms at 4 rad/s) and τ_d at
+    /// mid-step (≤ 2 Hz by default: it moves < 1.3 % of its bound in 1 ms); then the first
+    /// sub-step's linearisation. The state-dependent bias, friction and stop torques are
+    /// linearised again at every sub-step.
+    fn linearize_first(&self, dt_s: f64) -> Result<FirstSubstep, StepError> {
+        let h = dt_s / f64::from(self.params.substeps);
         let m = self.model.mass_matrix(&self.q);
+        let lin = self.linearize(&m, h)?;
+        Ok(FirstSubstep {
+            q: self.q,
+            qdot: self.qdot,
+            sim_time_ns: self.sim_time_ns,
+            dt_bits: dt_s.to_bits(),
+            h,
+            tau_d: JointVector::from(self.disturbance.torque_nm(self.sim_time_s() + 0.5 * dt_s)),
+            m,
+            lin,
+        })
+    }
+
+    /// Linearises the torque-independent right-hand side around the current state for one
+    /// linearly implicit Euler sub-step of length `h` (see the crate docs): factorises
+    /// `M + h·(B + C_s) + h²·K_s` and collects `g = −(C q̇ + G) − friction + τ_stop` and
+    /// `K_s q̇`.
+    #[inline]
+    fn linearize(
+        &self,
+        m: &SMatrix<f64, N_JOINTS, N_JOINTS>,
+        h: f64,
+    ) -> Result<Linearization, StepError> {
         let bias = self.model.bias_torque(&self.q, &self.qdot);
-        let tau_d = self.disturbance.torque_nm(t_s);
         let eps = self.params.coulomb_velocity_scale_rad_s;
-        let mut a: SMatrix<f64, N_JOINTS, N_JOINTS> = m;
-        let mut rhs = JointVector::zeros();
+        let mut a = *m;
+        let mut g = JointVector::zeros();
+        let mut stiff_v = JointVector::zeros();
         for i in 0..N_JOINTS {
             let v = self.qdot[i];
             let th = (v / eps).tanh();
             let friction = self.damping_nms_per_rad[i] * v + self.coulomb_nm[i] * th;
             let slope = self.damping_nms_per_rad[i] + self.coulomb_nm[i] / eps * (1.0 - th * th);
             let stop = self.stop(i, self.q[i], v, m[(i, i)]);
-            let f = tau[i] + tau_d[i] - bias[i] - friction + stop.torque_nm;
+            g[i] = -bias[i] - friction + stop.torque_nm;
             a[(i, i)] += h * (slope + stop.damping) + h * h * stop.stiffness;
-            rhs[i] = h * (f - h * stop.stiffness * v);
+            stiff_v[i] = stop.stiffness * v;
         }
         let chol = Cholesky::new(a).ok_or(StepError::Diverged)?;
-        let dv = chol.solve(&rhs);
+        Ok(Linearization { chol, g, stiff_v })
+    }
+
+    /// Solves one sub-step with external torque `tau_ext` = sat(τ) + τ_d and advances the
+    /// state: `Δq̇ = A⁻¹·h·(τ_ext + g − h·K_s q̇)`, `q̇ += Δq̇`, `q += h·q̇`.
+    #[inline]
+    fn apply(&mut self, lin: &Linearization, tau_ext: &JointVector, h: f64) {
+        let mut rhs = JointVector::zeros();
+        for i in 0..N_JOINTS {
+            rhs[i] = h * ((tau_ext[i] + lin.g[i]) - h * lin.stiff_v[i]);
+        }
+        let dv = lin.chol.solve(&rhs);
         self.qdot += dv;
         self.q += self.qdot * h;
-        Ok(())
     }
 
     /// The one-sided spring-damper stop of joint `i`: it only ever pushes back inside.
@@ -448,7 +559,7 @@ impl Plant {
         &self.tau_applied
     }
 
-    /// The disturbance τ_d at the end of the last step, N·m.
+    /// The disturbance τ_d applied during the last step (its mid-step value), N·m.
     pub fn disturbance_torque_nm(&self) -> &JointVector {
         &self.tau_disturbance
     }

@@ -89,7 +89,11 @@ pub struct PlantParams {
     /// Damping ratio of the stops, relative to critical damping `2·sqrt(k·M_ii(q))`.
     /// Default 1.0 (no bounce).
     pub stop_damping_ratio: f64,
-    /// Sub-steps per [`crate::Plant::step`]. Default 4 (250 µs at 1 kHz); see the crate docs.
+    /// Sub-steps per [`crate::Plant::step`]. Default 2 (500 µs at 1 kHz): stability does not
+    /// depend on it (see the crate docs); accuracy does, to first order — after 1 s of motion
+    /// 1, 2, 4 sub-steps differ from a 64-sub-step solution by 1.8, 0.9, 0.4 mrad
+    /// (`sub_steps_converge_to_the_fine_solution`), far below the model errors, while the
+    /// step stays short enough for a few-µs lockstep round trip.
     pub substeps: u32,
     /// Initial joint positions, rad. Default a relaxed pose in front of the robot, inside all
     /// limits (s1 −0.55, e1 0.75, w1 1.26 rad).
@@ -120,7 +124,7 @@ impl Default for PlantParams {
             effort_limit_nm: [None, Some(100.0), None, None, None, None, None],
             stop_stiffness_nm_per_rad: 5000.0,
             stop_damping_ratio: 1.0,
-            substeps: 4,
+            substeps: 2,
             initial_q_rad: [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0],
         }
     }

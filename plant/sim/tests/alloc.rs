@@ -51,6 +51,9 @@ fn stepping_is_allocation_free() {
             plant.set_brake(false);
         }
         let g = plant.true_model().gravity(plant.q());
+        if k % 2 == 0 {
+            plant.prepare(1e-3);
+        }
         plant.step(&(g + tau), 1e-3).unwrap();
         std::hint::black_box(plant.q());
     }

@@ -301,3 +301,66 @@ fn disturbance_is_bounded_and_acts() {
     }
     assert!(peak.iter().all(|&p| p > 0.0));
 }
+
+#[test]
+fn sub_steps_converge_to_the_fine_solution() {
+    // Same torques (gravity of the nominal model + a swing), different sub-step counts: the
+    // error against a 64-sub-step reference after 1 s shrinks as sub-steps are added.
+    let nominal = baxter_left();
+    let run = |substeps: u32| {
+        let params = PlantParams {
+            substeps,
+            ..no_disturbance(PlantParams::default())
+        };
+        let mut plant = Plant::new(&nominal, &params).unwrap();
+        for k in 0..1000 {
+            let t = k as f64 * DT_S;
+            let mut tau = nominal.gravity(plant.q());
+            for i in 0..N_JOINTS {
+                tau[i] += 2.0 * (6.0 * t + i as f64).sin();
+            }
+            plant.step(&tau, DT_S).unwrap();
+        }
+        *plant.q()
+    };
+    let reference = run(64);
+    let err: Vec<f64> = [1, 2, 4, 8]
+        .iter()
+        .map(|&n| (run(n) - reference).amax())
+        .collect();
+    eprintln!("max |q - q_ref| after 1 s for 1, 2, 4, 8 sub-steps: {err:?}");
+    assert!(
+        err[0] > err[1] && err[1] > err[2] && err[2] > err[3],
+        "{err:?}"
+    );
+    assert!(err[1] < 1e-3, "2 sub-steps: {err:?}");
+}
+
+#[test]
+fn prepared_steps_are_bit_identical_to_plain_ones() {
+    let nominal = baxter_left();
+    let mut plain = Plant::new(&nominal, &PlantParams::default()).unwrap();
+    let mut prepared = plain.clone();
+    let mut rng = SplitMix64(21);
+    for k in 0..500 {
+        let tau = nominal.gravity(plain.q()) + rng.torque(4.0);
+        if k % 3 != 0 {
+            prepared.prepare(DT_S);
+            assert!(prepared.is_prepared_for(DT_S) && !prepared.is_prepared_for(2.0 * DT_S));
+        }
+        if k == 7 {
+            // A prepare for another step length is ignored, not misapplied.
+            prepared.prepare(2.0 * DT_S);
+        }
+        plain.step(&tau, DT_S).unwrap();
+        prepared.step(&tau, DT_S).unwrap();
+        let bits = |p: &Plant| -> Vec<u64> {
+            p.q()
+                .iter()
+                .chain(p.qdot().iter())
+                .map(|x| x.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&plain), bits(&prepared), "step {k}");
+    }
+}
