@@ -55,33 +55,21 @@ fn main() {
         (c1 - c0) / n as f64 * 1e9 / 3.0
     );
     let demos = synth_demos(1, 5);
-    let reps = 200;
-    let opts = LearnOptions {
-        method: Method::Fgmm,
-        components: 2,
-        ..Default::default()
-    };
-    let c0 = cpu_s();
-    for _ in 0..reps {
-        black_box(learn(&demos, &opts).expect("learn"));
+    for (name, method) in [("fgmm(2)", Method::Fgmm), ("gmm(2)", Method::Gmm)] {
+        let opts = LearnOptions {
+            method,
+            components: 2,
+            ..Default::default()
+        };
+        let reps = 200;
+        let c0 = cpu_s();
+        for _ in 0..reps {
+            black_box(learn(&demos, &opts).expect("learn"));
+        }
+        let c1 = cpu_s();
+        println!(
+            "{name} learning, 5 demos x 3 axes: {:.2} ms CPU",
+            (c1 - c0) / reps as f64 * 1e3
+        );
     }
-    let c1 = cpu_s();
-    println!(
-        "fgmm(2) learning, 5 demos x 3 axes: {:.2} ms CPU",
-        (c1 - c0) / reps as f64 * 1e3
-    );
-    let opts = LearnOptions {
-        method: Method::Gmm,
-        components: 2,
-        ..Default::default()
-    };
-    let c0 = cpu_s();
-    for _ in 0..reps {
-        black_box(learn(&demos, &opts).expect("learn"));
-    }
-    let c1 = cpu_s();
-    println!(
-        "gmm(2) learning, 5 demos x 3 axes: {:.2} ms CPU",
-        (c1 - c0) / reps as f64 * 1e3
-    );
 }

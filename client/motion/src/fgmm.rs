@@ -19,6 +19,9 @@ use crate::prng::SplitMix64;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
+/// Most intervals of a quadrature grid of [`Fgmm::regress_conditional_mean`].
+const GRID_MAX: usize = 256;
+
 /// Below this |a| (standardized units) the component is a straight Gaussian (a = 0): the
 /// parabola is flat on the data's scale and the cubic for the feet becomes ill-conditioned.
 pub const FLAT_CURVATURE: f64 = 1e-6;
@@ -371,46 +374,94 @@ impl Fgmm {
     pub fn regress_conditional_mean(&self, s: f64) -> f64 {
         let st = &self.standardizer;
         let x = (s - st.mean[0]) / st.scale[0];
-        let mut ys: Vec<f64> = Vec::with_capacity(160);
+        // Each component's ∫ p_i df and ∫ f p_i df on its own grid (trapezoid): a coarse grid over
+        // its extent plus a fine one around each crossing of its axis with the line, where a
+        // thin component's mass sits. Kept as (log scale, mass, first moment).
+        let mut parts = [(f64::NEG_INFINITY, 0.0, 0.0); 64];
         let mut hits = [(0.0, 0.0); 2];
-        for c in &self.components {
-            let (sa, sn) = (c.var_arc.sqrt(), c.var_normal.sqrt());
-            let r = 5.0 * (sa + sn) + c.a.abs() * 25.0 * c.var_arc;
-            for k in 0..=32 {
-                ys.push(c.t[1] - r + 2.0 * r * k as f64 / 32.0);
-            }
-            // Fine grid around the axis crossings, where a thin component's mass sits.
+        let mut ys = [0.0; GRID_MAX + 3];
+        let mut lp = [0.0; GRID_MAX + 3];
+        for (part, c) in parts.iter_mut().zip(&self.components) {
+            let sn = c.var_normal.sqrt();
+            // Width of the vertical slice through the (locally straight) component:
+            // √(σ̄1 σ̄2 / Σ_ss) with Σ_ss = q1ₛ² σ̄1 + q2ₛ² σ̄2.
+            let sss = c.q[(0, 0)].powi(2) * c.var_arc + c.q[(1, 0)].powi(2) * c.var_normal;
+            let slice = (c.var_arc * c.var_normal / sss.max(1e-300)).sqrt().max(sn);
+            // The slice's mass lies around the axis crossings and the conditional mean of the
+            // straight (a = 0) version of the component; one uniform grid (spacing ≤ slice/2,
+            // where the trapezoid rule is spectrally accurate) spans them all ± 8 slice widths.
+            let sfs =
+                c.q[(0, 0)] * c.q[(0, 1)] * c.var_arc + c.q[(1, 0)] * c.q[(1, 1)] * c.var_normal;
+            let straight = c.t[1] + sfs / sss.max(1e-300) * (x - c.t[0]);
             let m = c.axis_at(x, &mut hits);
-            for &(y, _) in &hits[..m] {
-                let w = 6.0 * sn;
-                for k in 0..=24 {
-                    ys.push(y - w + 2.0 * w * k as f64 / 24.0);
+            // Windows ± 8 slice widths around the centres (crossings far out along the arc carry
+            // no mass and are skipped), merged where they overlap, each on a uniform grid.
+            let mut win = [(0.0, 0.0); 3];
+            let mut nw = 0;
+            win[nw] = (straight - 8.0 * slice, straight + 8.0 * slice);
+            nw += 1;
+            for &(y, la) in &hits[..m] {
+                if la.abs() < 8.0 * c.var_arc.sqrt() {
+                    win[nw] = (y - 8.0 * slice, y + 8.0 * slice);
+                    nw += 1;
                 }
             }
-        }
-        ys.sort_by(f64::total_cmp);
-        ys.dedup();
-        let mut lp = vec![0.0; self.components.len()];
-        let logp: Vec<f64> = ys
-            .iter()
-            .map(|y| {
-                let o = Vector2::new(x, *y);
-                for (l, c) in lp.iter_mut().zip(&self.components) {
-                    *l = c.log_weighted_density(&o);
+            let win = &mut win[..nw];
+            win.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut merged = [(0.0, 0.0); 3];
+            let mut nm = 0;
+            for w in win.iter() {
+                if nm > 0 && w.0 <= merged[nm - 1].1 {
+                    merged[nm - 1].1 = merged[nm - 1].1.max(w.1);
+                } else {
+                    merged[nm] = *w;
+                    nm += 1;
                 }
-                log_sum_exp(&lp)
-            })
-            .collect();
-        let mx = logp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if !mx.is_finite() {
+            }
+            // Densities of every grid first (for a common scale), then the trapezoid sums.
+            let mut mx = f64::NEG_INFINITY;
+            let mut lens = [0usize; 3];
+            let mut total = 0;
+            for (len, &(lo, hi)) in lens.iter_mut().zip(&merged[..nm]) {
+                let n = ((((hi - lo) / (0.5 * slice)).ceil() as usize).clamp(16, GRID_MAX / 3)) + 1;
+                for kk in 0..n {
+                    let y = lo + (hi - lo) * kk as f64 / (n - 1) as f64;
+                    ys[total + kk] = y;
+                    lp[total + kk] = c.log_weighted_density(&Vector2::new(x, y));
+                    mx = mx.max(lp[total + kk]);
+                }
+                *len = n;
+                total += n;
+            }
+            if !mx.is_finite() {
+                continue;
+            }
+            let (mut mass, mut first) = (0.0, 0.0);
+            let mut off = 0;
+            for &n in &lens[..nm] {
+                for kk in off + 1..off + n {
+                    let dy = ys[kk] - ys[kk - 1];
+                    let (p0, p1) = ((lp[kk - 1] - mx).exp(), (lp[kk] - mx).exp());
+                    mass += 0.5 * dy * (p0 + p1);
+                    first += 0.5 * dy * (p0 * ys[kk - 1] + p1 * ys[kk]);
+                }
+                off += n;
+            }
+            *part = (mx, mass, first);
+        }
+        let k = self.components.len().min(64);
+        let top = parts[..k]
+            .iter()
+            .map(|p| p.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !top.is_finite() {
             return self.regress(s);
         }
         let (mut mass, mut first) = (0.0, 0.0);
-        for k in 1..ys.len() {
-            let dy = ys[k] - ys[k - 1];
-            let (p0, p1) = ((logp[k - 1] - mx).exp(), (logp[k] - mx).exp());
-            mass += 0.5 * dy * (p0 + p1);
-            first += 0.5 * dy * (p0 * ys[k - 1] + p1 * ys[k]);
+        for &(m, ms, fs) in &parts[..k] {
+            let sc = (m - top).exp();
+            mass += sc * ms;
+            first += sc * fs;
         }
         if mass <= 0.0 {
             return self.regress(s);
@@ -849,6 +900,7 @@ fn fuzzy_em(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mixture::Standardizer;
 
     #[test]
     fn feet_are_the_nearest_points() {
@@ -1001,6 +1053,58 @@ mod tests {
                 "s {s}: {}",
                 f.regress(s)
             );
+        }
+    }
+
+    #[test]
+    fn conditional_mean_of_straight_components_is_gmr() {
+        let mut r = SplitMix64::new(31);
+        let pts: Vec<Point> = (0..800)
+            .map(|_| {
+                let s = r.next_f64();
+                [s, (4.0 * s).sin() + 0.1 * r.normal()]
+            })
+            .collect();
+        let g = Gmm::fit(
+            &pts,
+            &EmOptions {
+                components: 3,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let st = Standardizer {
+            mean: [0.0, 0.0],
+            scale: [1.0, 1.0],
+        };
+        let components = g
+            .components
+            .iter()
+            .map(|c| {
+                let ([l1, l2], q) = eigen_sym2(&c.cov);
+                Sgm {
+                    weight: c.weight,
+                    t: c.mean,
+                    q,
+                    a: 0.0,
+                    b: 0.0,
+                    var_arc: l1,
+                    var_normal: l2,
+                }
+            })
+            .collect();
+        let f = Fgmm {
+            components,
+            standardizer: st,
+            log_likelihood: 0.0,
+            iterations: 0,
+            rejected_steps: 0,
+        };
+        assert!((f.log_likelihood(&pts) - g.log_likelihood).abs() < 1e-6 * g.log_likelihood.abs());
+        for k in 0..=20 {
+            let s = k as f64 / 20.0;
+            let (a, b) = (f.regress_conditional_mean(s), g.regress(s));
+            assert!((a - b).abs() < 5e-4, "s {s}: conditional {a} gmr {b}");
         }
     }
 

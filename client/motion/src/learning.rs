@@ -379,6 +379,89 @@ mod tests {
     use super::*;
     use crate::synth::synth_demos;
 
+    fn demo(name: &str, f: impl Fn(f64) -> f64) -> Demo {
+        let t: Vec<f64> = (0..200).map(|k| k as f64 * 0.02).collect();
+        let x = t.iter().map(|&t| f(t / 3.98)).collect();
+        Demo {
+            source: name.into(),
+            axes: vec!["x".into()],
+            t_s: t,
+            positions: vec![x],
+        }
+    }
+
+    fn all_methods(demos: &[Demo]) -> Vec<Result<Learning, MotionError>> {
+        [(Method::Lsm, 1), (Method::Gmm, 2), (Method::Fgmm, 2)]
+            .iter()
+            .map(|&(m, k)| {
+                learn(
+                    demos,
+                    &LearnOptions {
+                        method: m,
+                        components: k,
+                        ..Default::default()
+                    },
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn degenerate_demonstration_sets() {
+        let smooth = |u: f64| 0.1 + 0.2 * (u * u * (3.0 - 2.0 * u));
+        // One demonstration, and identical demonstrations: sound models reproducing it closely.
+        for demos in [
+            vec![demo("a", smooth)],
+            vec![demo("a", smooth), demo("b", smooth), demo("c", smooth)],
+        ] {
+            for l in all_methods(&demos) {
+                let l = l.unwrap();
+                let e = l.mse().unwrap();
+                assert!(e[0] < 1e-4, "{}: {e:?}", l.model.method);
+                assert!(
+                    (l.model.axes[0].start - 0.1).abs() < 1e-12
+                        && (l.model.axes[0].goal - 0.3).abs() < 1e-9
+                );
+            }
+        }
+        // Start equal to goal with motion in between, and no motion at all.
+        let bump = |u: f64| 0.2 + 0.05 * (std::f64::consts::PI * u).sin().powi(2);
+        for demos in [
+            vec![demo("a", bump), demo("b", bump)],
+            vec![demo("a", |_| 0.2), demo("b", |_| 0.2)],
+        ] {
+            for l in all_methods(&demos) {
+                let l = l.unwrap();
+                let rep = l.model.reproduce(0.01, 2.0).unwrap();
+                assert!(rep[0].iter().all(|x| x.is_finite()));
+                assert!((rep[0].last().unwrap() - 0.2).abs() < 1e-3);
+            }
+        }
+        // More components than distinct points: a clear error.
+        let few = Demo {
+            source: "few".into(),
+            axes: vec!["x".into()],
+            t_s: vec![0.0, 1.0, 2.0],
+            positions: vec![vec![0.0, 0.0, 0.0]],
+        };
+        let e = learn(
+            &[few],
+            &LearnOptions {
+                method: Method::Gmm,
+                components: 5,
+                dt_s: 0.5,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("distinct"), "{e}");
+        // Differing axes.
+        let mut other = demo("b", smooth);
+        other.axes = vec!["y".into()];
+        assert!(learn(&[demo("a", smooth), other], &LearnOptions::default()).is_err());
+        assert!(learn(&[], &LearnOptions::default()).is_err());
+    }
+
     #[test]
     fn table_ii_on_synthetic_demos() {
         let demos = synth_demos(1, 5);
