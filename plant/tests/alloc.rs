@@ -75,6 +75,9 @@ fn serve_counting(wait: CommandWait) {
     let node = lfd_ipc::create_node::<IpcService>("plant_alloc_driver").unwrap();
     let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &names).unwrap();
     let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
+    let notifier = (wait == CommandWait::Event).then(|| {
+        lfd_ipc::open_notifier::<IpcService>(&node, &names, lfd_ipc::Topic::CommandEvent).unwrap()
+    });
     let server = std::thread::spawn(move || {
         let node = lfd_ipc::create_node::<IpcService>("plant_alloc").unwrap();
         let ports = lfd_plant::open_ports(&node, &plant_names, wait).unwrap();
@@ -128,6 +131,9 @@ fn serve_counting(wait: CommandWait) {
                 ..TorqueCommand::default()
             })
             .unwrap();
+        if let Some(n) = &notifier {
+            n.notify().unwrap();
+        }
         seq
     };
     for round in 0..2 {
@@ -170,4 +176,9 @@ fn serving_allocates_nothing_of_its_own_hybrid() {
     serve_counting(CommandWait::Hybrid {
         spin_window_ns: 100_000,
     });
+}
+
+#[test]
+fn serving_allocates_nothing_of_its_own_event() {
+    serve_counting(CommandWait::Event);
 }

@@ -350,3 +350,39 @@ fn bad_arguments_and_config_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("command_timeout_ms"), "{err}");
 }
+
+#[test]
+fn free_running_steps_on_its_own_clock_with_zero_order_hold() {
+    let prefix = unique_prefix("plant_free");
+    let plant = PlantProcess::start(&prefix, &["--free-running"]);
+    let mut driver = Driver::new(&prefix);
+    // Ticks advance without any command, braked and flagged.
+    let early = driver.wait_state("a free-running state", |s| s.tick >= 5);
+    let f = early.plant_flags();
+    assert!(f.contains(PlantFlags::FREE_RUNNING | PlantFlags::BRAKING));
+    assert!(f.contains(PlantFlags::WAITING_FOR_FIRST_COMMAND));
+    let t0 = Instant::now();
+    let later = driver.wait_state("100 ticks later", |s| s.tick >= early.tick + 100);
+    // Its own 1 kHz clock: 100 ticks take about 100 ms (generous bounds for a loaded box).
+    let elapsed = t0.elapsed();
+    assert!(elapsed >= Duration::from_millis(80), "{elapsed:?}");
+    assert_eq!(later.sim_time_ns, later.tick * 1_000_000);
+
+    // One command, any tick: held for the following steps.
+    let g = nominal().gravity(&JointVector::from(later.q_rad));
+    let seq = driver.send(u64::MAX, &g, 0);
+    let applied = driver.wait_state("the command applied", |s| s.command_seq == seq);
+    let held = driver.wait_state("still held 5 ticks later", |s| s.tick >= applied.tick + 5);
+    assert!(!held.plant_flags().contains(PlantFlags::BRAKING));
+    assert_eq!(held.command_seq, seq);
+    assert_eq!(held.tau_nm, applied.tau_nm, "zero-order hold");
+    // No further command: the timeout brakes, ticks keep advancing.
+    let braked = driver.wait_state("braked after the timeout", |s| {
+        s.plant_flags()
+            .contains(PlantFlags::COMMAND_TIMEOUT | PlantFlags::BRAKING)
+    });
+    let after = driver.wait_state("ticks advance while braked", |s| s.tick > braked.tick + 3);
+    assert_eq!(after.qdot_rad_s, [0.0; 7]);
+    let (status, err) = plant.terminate();
+    assert!(status.success(), "{err}");
+}
