@@ -91,13 +91,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     };
     let learned = learned_model(cli.model.as_deref().or(config.client.model.as_deref()))?;
     let dmp = cartesian_dmp(&learned)?;
-    let ik = IkSolver::new(model.clone(), IkParams::default())
+    let ik_goal = IkSolver::new(model.clone(), IkParams::cold_start())
+        .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
+    let ik = IkSolver::new(model.clone(), IkParams::streaming())
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
     let c = &config.client;
     let period_ns = config.timing.period_ns;
     let mut streamer = Streamer::new(
         dmp,
         model,
+        ik_goal,
         ik,
         StreamerParams {
             dt_s: period_ns as f64 * 1e-9,

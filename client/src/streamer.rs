@@ -73,6 +73,10 @@ pub struct Streamer {
     params: StreamerParams,
     dmp: CartesianDmp<3>,
     model: BaxterArm,
+    /// Goal checks: restarts, a time budget.
+    ik_goal: IkSolver,
+    /// Per-tick solves from the previous solution, never restarting (a restart could land on
+    /// another arm configuration and make the setpoint leap).
     ik: IkSolver,
     task_orientation: UnitQuaternion<f64>,
     start_orientation: UnitQuaternion<f64>,
@@ -101,10 +105,12 @@ fn min_jerk(u: f64) -> (f64, f64, f64) {
 }
 
 impl Streamer {
-    /// A streamer for the learned `dmp` on `model`, with `ik` solving for it.
+    /// A streamer for the learned `dmp` on `model`; `ik_goal` checks goals (cold start with
+    /// restarts), `ik` solves every tick (warm, tight tolerance).
     pub fn new(
         dmp: CartesianDmp<3>,
         model: BaxterArm,
+        ik_goal: IkSolver,
         ik: IkSolver,
         params: StreamerParams,
     ) -> Self {
@@ -116,6 +122,7 @@ impl Streamer {
             params,
             dmp,
             model,
+            ik_goal,
             ik,
             q: JointVector::zeros(),
             qdot: JointVector::zeros(),
@@ -163,7 +170,7 @@ impl Streamer {
             }
         }
         let target = Isometry3::from_parts(Translation3::from(*goal), self.task_orientation);
-        match self.ik.solve(&target, seed) {
+        match self.ik_goal.solve(&target, seed) {
             Ok(_) => Ok(()),
             Err(_) => Err(GoalReplyReason::Unreachable),
         }

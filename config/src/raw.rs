@@ -59,6 +59,7 @@ pub(crate) struct RawController {
     pub k_b_rad: Option<[f64; 7]>,
     pub gamma: Option<[f64; 7]>,
     pub kappa: Option<[f64; 7]>,
+    pub dead_zone_rad_s: Option<[f64; 7]>,
     pub switching: Option<String>,
     pub boundary_layer_rad_s: Option<f64>,
     pub learning: Option<bool>,

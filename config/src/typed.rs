@@ -40,7 +40,7 @@ impl PartialEq for ControllerOverrides {
     }
 }
 
-/// Baxter's neutral pose, where the nominal inertias that scale the default gains are taken.
+/// Baxter's neutral pose, where the inertias that scale the default gains are taken.
 pub const NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
 
 impl Config {
@@ -59,15 +59,24 @@ impl Config {
             velocity_rad_s: joints[i].velocity_rad_s,
             effort_nm: joints[i].effort_nm,
         });
+        // Gains scale with each joint's effective inertia 1/(M⁻¹)_jj at the neutral pose
+        // (lfd-control `design`): the diagonal M_jj would over-gain the coupled wrist.
         let m = model.mass_matrix(&nalgebra::SVector::from_column_slice(&NEUTRAL_RAD));
-        let inertia: [f64; 7] = std::array::from_fn(|i| m[(i, i)]);
+        let inertia = lfd_control::effective_inertia(&m).ok_or_else(|| {
+            ConfigError::invalid(
+                &self.source,
+                "robot",
+                "a singular mass matrix at the neutral pose",
+                "a URDF whose moving bodies have mass and inertia",
+            )
+        })?;
         let mut p = ControllerParams::for_arm(&limits, &inertia);
         let o = &self.controller.raw;
         let file = &self.controller.file;
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = o.$f { p.$f = v; } )* };
         }
-        set!(k_e, k_p1, k_p2, k_s, k_b_rad, gamma, kappa);
+        set!(k_e, k_p1, k_p2, k_s, k_b_rad, gamma, kappa, dead_zone_rad_s);
         if let Some(l) = o.learning {
             p.learning = l;
         }
@@ -642,7 +651,7 @@ impl Validator<'_> {
     }
 
     fn client(&self, c: crate::raw::RawClient) -> Result<ClientConfig, ConfigError> {
-        let lead_ticks = c.lead_ticks.unwrap_or(5);
+        let lead_ticks = c.lead_ticks.unwrap_or(10);
         if !(1..=1000).contains(&lead_ticks) {
             return Err(self.err("client.lead_ticks", lead_ticks, "an integer in [1, 1000]"));
         }

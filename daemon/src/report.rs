@@ -142,8 +142,13 @@ impl TelemetryWriter {
         self.out.write_all(line.as_bytes())
     }
 
-    /// Flushes to disk.
+    /// Flushes to the kernel (visible to readers, survives a crash of this process).
     pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
+    /// Flushes and waits for the disk (on exit).
+    pub fn sync(&mut self) -> io::Result<()> {
         self.out.flush()?;
         self.out.get_ref().sync_data()
     }

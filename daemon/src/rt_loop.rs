@@ -263,6 +263,8 @@ pub fn run(
     let mut last_sent_ns: u64 = 0;
     let mut overrun_prev = false;
     let mut stop_ticks: u32 = 0;
+    // The torque last sent: what the plant holds while a tick sends nothing.
+    let mut last_tau = [0.0; N];
 
     loop {
         let woke = wait_until(cfg.wait, deadline);
@@ -374,6 +376,9 @@ pub fn run(
                 tau_nm: out.tau_nm.into(),
             };
             sent = ports.command.publish(&cmd).is_ok();
+            if sent {
+                last_tau = cmd.tau_nm;
+            }
             last_command_seq_sent = command_seq;
             last_sent_ns = sent_at;
         }
@@ -416,7 +421,7 @@ pub fn run(
                 stamp_ns: monotonic_ns(),
                 q_rad: p.q_rad.into(),
                 qdot_rad_s: p.qdot_rad_s.into(),
-                tau_nm: out.tau_nm.into(),
+                tau_nm: last_tau,
             });
         }
 
@@ -439,7 +444,7 @@ pub fn run(
             q_rad: q,
             q_d_rad: out.reference.q_rad.into(),
             e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
-            tau_nm: out.tau_nm.into(),
+            tau_nm: last_tau,
             compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
             weight_norms,
             wake_error_ns: wake_error,

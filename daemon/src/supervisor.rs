@@ -230,6 +230,13 @@ pub fn run(
         }
         if now >= next_file {
             next_file = now + Duration::from_secs(1);
+            // Bounded loss even on SIGKILL: telemetry reaches the disk every second.
+            if let Some(w) = telemetry.as_mut()
+                && let Err(e) = w.flush()
+            {
+                write_errors.push(format!("telemetry flush failed, disabled: {e}"));
+                telemetry = None;
+            }
             if let Err(e) = write_snapshot(&cfg.state_dir, &latest_stats, last.state, last.fault)
                 && write_errors.len() < 10
             {
@@ -253,7 +260,7 @@ pub fn run(
         last = r;
     }
     if let Some(w) = telemetry.as_mut()
-        && let Err(e) = w.flush()
+        && let Err(e) = w.sync()
     {
         write_errors.push(format!("telemetry flush: {e}"));
     }

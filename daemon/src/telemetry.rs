@@ -25,7 +25,7 @@ pub struct TickRecord {
     pub q_d_rad: [f64; N],
     /// e1 = q − q_d.
     pub e1_rad: [f64; N],
-    /// Torque commanded.
+    /// Torque commanded (the last one sent, when this tick sent none).
     pub tau_nm: [f64; N],
     /// CMAC compensation ŴᵀB.
     pub compensation_nm: [f64; N],

@@ -269,3 +269,36 @@ impl Drop for Stack {
         }
     }
 }
+
+impl Stack {
+    /// `lfdctl goal X Y Z --json [extra]`, retried while the client is still starting.
+    pub fn goal(&self, xyz: [f64; 3], extra: &[&str]) -> Option<serde_json::Value> {
+        let (x, y, z) = (xyz[0].to_string(), xyz[1].to_string(), xyz[2].to_string());
+        wait_for(Duration::from_secs(20), || {
+            let mut args = vec!["goal", x.as_str(), y.as_str(), z.as_str(), "--json"];
+            args.extend_from_slice(extra);
+            let out = self.lfdctl(&args);
+            if !out.status.success() && out.stdout.is_empty() {
+                return None;
+            }
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
+            // Not ready yet (daemon still waiting for the plant): try again.
+            (v["reason"] != "not-ready").then_some(v)
+        })
+    }
+
+    /// The daemon's telemetry rows (header → column index, rows as strings).
+    pub fn telemetry(&self) -> (Vec<String>, Vec<Vec<String>>) {
+        let text =
+            std::fs::read_to_string(self.state_dir().join("telemetry.csv")).unwrap_or_default();
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .map(|h| h.split(',').map(str::to_owned).collect())
+            .unwrap_or_default();
+        let rows = lines
+            .map(|l| l.split(',').map(str::to_owned).collect())
+            .collect();
+        (header, rows)
+    }
+}

@@ -1,0 +1,420 @@
+//! What the system does when things go wrong (issue 7): real processes, unique prefixes,
+//! deadlines on every wait.
+
+use std::time::{Duration, Instant};
+
+use lfd_e2e::{Stack, wait_for};
+use lfd_ipc::{
+    ArmState, IpcService, MESSAGE_VERSION, PlantFlags, PlantState, ServiceNames, Setpoint,
+};
+
+/// Telemetry on every tick so the tests can see individual ticks.
+const EVERY_TICK: &str = "[daemon]\ntelemetry_every_ticks = 1\n";
+
+/// A goal inside the shipped demonstrations' workspace.
+const GOAL: [f64; 3] = [0.72, 0.20, 0.11];
+
+fn state(s: &serde_json::Value) -> &str {
+    s["state"].as_str().unwrap_or("")
+}
+
+fn full_stack(tag: &str) -> Stack {
+    let mut stack = Stack::new(tag, EVERY_TICK);
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    stack.spawn("lfd-client", &[]);
+    stack
+        .wait_status(Duration::from_secs(15), |s| state(s) == "holding")
+        .unwrap_or_else(|| panic!("stack never held:\n{}", stack.log("lfdd")));
+    stack
+}
+
+fn start_motion(stack: &Stack) {
+    let r = stack
+        .goal(GOAL, &["--restart", "--tau-s", "4"])
+        .expect("client answers");
+    assert_eq!(r["accepted"], true, "{r}");
+    if stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .is_none()
+    {
+        panic!(
+            "never tracking: {:?}\nclient:\n{}\nlfdd:\n{}",
+            stack.status(),
+            stack.log("lfd-client"),
+            stack.log("lfdd")
+        );
+    }
+}
+
+#[test]
+fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_picked_up() {
+    let mut stack = full_stack("plantkill");
+    start_motion(&stack);
+    std::thread::sleep(Duration::from_millis(300)); // well into the motion
+    stack.kill("lfd-plant").expect("plant killed");
+    let s = stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "safe_stop")
+        .expect("safe stop after the plant died");
+    assert_eq!(s["fault"], "plant-lost", "{s}");
+
+    // From the daemon's own per-tick record (flushed every second): last answered tick →
+    // first SafeStop tick.
+    let (h, rows) = wait_for(Duration::from_secs(3), || {
+        let (h, rows) = stack.telemetry();
+        let st = h.iter().position(|c| c == "state")?;
+        rows.iter()
+            .any(|r| r[st] == "safe_stop")
+            .then_some((h, rows))
+    })
+    .expect("the SafeStop reaches the telemetry file");
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (tick, st, rtt) = (col("tick"), col("state"), col("plant_rtt_ns"));
+    let stop = rows.iter().position(|r| r[st] == "safe_stop").unwrap();
+    let last_answer = rows[..stop]
+        .iter()
+        .rposition(|r| r[rtt] != "0")
+        .expect("answered ticks before");
+    let gap: u64 =
+        rows[stop][tick].parse::<u64>().unwrap() - rows[last_answer][tick].parse::<u64>().unwrap();
+    assert!(gap <= 20, "plant-lost after {gap} ticks");
+
+    // The daemon keeps running; a new plant process is picked up without manual cleanup.
+    stack.spawn("lfd-plant", &[]);
+    stack
+        .wait_status(Duration::from_secs(10), |s| state(s) == "holding")
+        .unwrap_or_else(|| {
+            panic!(
+                "not back to holding:\n{}\n{}",
+                stack.log("lfdd"),
+                stack.log("lfd-plant")
+            )
+        });
+}
+
+#[test]
+fn daemon_killed_the_plant_brakes_and_a_restarted_daemon_works_with_the_same_client() {
+    let mut stack = full_stack("lfddkill");
+    start_motion(&stack);
+    let names = ServiceNames::new(&stack.prefix).unwrap();
+    let node = lfd_ipc::create_node::<IpcService>("e2e-observer").unwrap();
+    let states = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    stack.kill("lfdd").expect("lfdd killed");
+    let killed = Instant::now();
+    let braked = wait_for(Duration::from_secs(2), || {
+        while let Ok(Some(s)) = states.receive() {
+            let f = s.plant_flags();
+            if f.contains(PlantFlags::BRAKING) && f.contains(PlantFlags::COMMAND_TIMEOUT) {
+                return Some(killed.elapsed());
+            }
+        }
+        None
+    })
+    .expect("the plant brakes without commands");
+    // Its command timeout is 20 ms; allow for observing it from another process.
+    assert!(
+        braked < Duration::from_millis(200),
+        "braked after {braked:?}"
+    );
+
+    stack.spawn("lfdd", &[]);
+    stack
+        .wait_status(Duration::from_secs(10), |s| state(s) == "holding")
+        .unwrap_or_else(|| panic!("restarted lfdd never held:\n{}", stack.log("lfdd")));
+    // The same client process reconnects: a new goal is taken and tracked.
+    let r = stack.goal(GOAL, &["--restart"]).expect("client answers");
+    assert_eq!(r["accepted"], true, "{r}");
+    stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .expect("tracking with the old client");
+}
+
+#[test]
+fn client_killed_mid_motion_holds_with_setpoint_lost_and_a_new_client_takes_over() {
+    let mut stack = full_stack("clientkill");
+    start_motion(&stack);
+    std::thread::sleep(Duration::from_millis(300));
+    stack.kill("lfd-client").expect("client killed");
+    let s = stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "holding")
+        .expect("holding after the stream stopped");
+    assert_eq!(s["fault"], "setpoint-lost", "{s}");
+
+    // No joint-velocity step in the reference when the stream stopped: q_d's per-tick change
+    // varies by at most the hold deceleration (4 rad/s² · 1 ms · 1 ms) plus the motion's own.
+    let (h, rows) = stack.telemetry();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let st = col("state");
+    let qd: Vec<usize> = (0..7).map(|j| col(&format!("q_d_{j}"))).collect();
+    let hold = rows
+        .iter()
+        .rposition(|r| r[st] == "tracking")
+        .expect("tracked")
+        + 1;
+    let v = |k: usize, j: usize| -> f64 {
+        rows[k][qd[j]].parse::<f64>().unwrap() - rows[k - 1][qd[j]].parse::<f64>().unwrap()
+    };
+    for k in hold.saturating_sub(30)..(hold + 30).min(rows.len()) {
+        for j in 0..7 {
+            let dv = (v(k, j) - v(k - 1, j)).abs();
+            assert!(
+                dv < 2e-5,
+                "q_d velocity stepped by {} rad/s at row {k}",
+                dv * 1e3
+            );
+        }
+    }
+
+    stack.spawn("lfd-client", &[]);
+    let r = stack
+        .goal(GOAL, &["--restart"])
+        .expect("new client answers");
+    assert_eq!(r["accepted"], true, "{r}");
+    stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .expect("the new client drives the arm");
+}
+
+#[test]
+fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
+    let mut stack = Stack::new("badinput", EVERY_TICK);
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    // Settled: the hold has learned the gravity load (the first second is the transient of
+    // releasing the brakes with Ŵ = 0).
+    stack
+        .wait_status(Duration::from_secs(15), |s| {
+            state(s) == "holding" && s["ticks"].as_u64() > Some(2500)
+        })
+        .expect("holding");
+    // This test is the client: it publishes setpoints itself.
+    let names = ServiceNames::new(&stack.prefix).unwrap();
+    let node = lfd_ipc::create_node::<IpcService>("e2e-bad-client").unwrap();
+    let arm = lfd_ipc::open_subscriber::<IpcService, ArmState>(&node, &names).unwrap();
+    let setpoints = lfd_ipc::open_publisher::<IpcService, Setpoint>(&node, &names).unwrap();
+    let a = wait_for(Duration::from_secs(2), || {
+        arm.receive_latest().ok().flatten()
+    })
+    .expect("arm state");
+    let base = Setpoint {
+        version: MESSAGE_VERSION,
+        flags: 0,
+        seq: 1,
+        tick: a.tick + 5,
+        client_stamp_ns: lfd_ipc::monotonic_now_ns(),
+        motion_id: 1,
+        q_d_rad: a.q_rad,
+        qdot_d_rad_s: [0.0; 7],
+        qddot_d_rad_s2: [0.0; 7],
+    };
+    let first_bad_tick = a.tick;
+    let mut cases = Vec::new();
+    let mut nan = base;
+    nan.q_d_rad[2] = f64::NAN;
+    cases.push((nan, "non-finite"));
+    let mut jump = base;
+    jump.q_d_rad[1] += 0.5;
+    cases.push((jump, "jump-beyond-bound"));
+    let mut outside = base;
+    outside.q_d_rad[3] = 3.0;
+    cases.push((outside, "outside-joint-limits"));
+    let mut stale = base;
+    stale.tick = a.tick.saturating_sub(50);
+    cases.push((stale, "stale"));
+    let mut future = base;
+    future.tick = a.tick + 100_000;
+    cases.push((future, "future"));
+    for (i, (sp, reason)) in cases.iter().enumerate() {
+        // Due a little ahead of the daemon's current tick (stale/future cases keep their
+        // offsets relative to it).
+        let now = wait_for(Duration::from_secs(2), || {
+            arm.receive_latest().ok().flatten()
+        })
+        .map_or(a.tick, |x| x.tick);
+        let mut sp = *sp;
+        sp.tick = match *reason {
+            "stale" => now.saturating_sub(50),
+            "future" => now + 100_000,
+            _ => now + 20,
+        };
+        setpoints.publish(&sp).unwrap();
+        let s = stack
+            .wait_status(Duration::from_secs(3), |s| {
+                s["setpoints_rejected"].as_u64() == Some(i as u64 + 1)
+            })
+            .unwrap_or_else(|| panic!("{reason} not counted"));
+        assert_eq!(s["last_setpoint_reject"], *reason, "{s}");
+        assert_eq!(state(&s), "holding", "{s}");
+    }
+    // No torque spike: the commanded torque while the bad setpoints arrived stays at the
+    // holding torque (gravity), far from the effort limits.
+    let (h, rows) = stack.telemetry();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let tau: Vec<usize> = (0..7).map(|j| col(&format!("tau_{j}"))).collect();
+    let tick = col("tick");
+    let tail: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| r[tick].parse::<u64>().is_ok_and(|t| t >= first_bad_tick))
+        .collect();
+    assert!(tail.len() > 100, "telemetry covers the bad setpoints");
+    let spread = |j: usize| {
+        let v: Vec<f64> = tail
+            .iter()
+            .map(|r| r[tau[j]].parse::<f64>().unwrap())
+            .collect();
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    for j in 0..7 {
+        assert!(
+            spread(j) < 5.0,
+            "joint {j} torque varied by {} N·m",
+            spread(j)
+        );
+    }
+    drop(setpoints);
+
+    stack.spawn("lfd-client", &[]);
+    for (goal, reason) in [
+        ([f64::NAN, 0.2, 0.1], "non-finite"),
+        ([3.0, 0.2, 0.1], "outside-workspace"),
+        ([1.15, 1.15, 0.75], "unreachable"),
+    ] {
+        let r = stack.goal(goal, &["--restart"]).expect("client answers");
+        assert_eq!(r["accepted"], false, "{r}");
+        assert_eq!(r["reason"], reason, "{r}");
+    }
+    let s = stack.status().unwrap();
+    assert_eq!(state(&s), "holding", "refused goals move nothing: {s}");
+}
+
+#[test]
+fn bad_configuration_exits_2_naming_key_or_file_for_every_binary() {
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-badcfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let other_urdf = dir.join("other.urdf");
+    std::fs::write(
+        &other_urdf,
+        r#"<robot name="r"><link name="base"/><link name="l1"/>
+           <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let cases = [
+        ("[daemon]\nno_such_key = 1\n", "no_such_key"),
+        ("[timing]\nrate_hz = \"fast\"\n", "timing.rate_hz"),
+        ("[client]\ntau_s = -1.0\n", "client.tau_s"),
+        (
+            "[robot]\nurdf = \"/nonexistent/baxter.urdf\"\n",
+            "/nonexistent/baxter.urdf",
+        ),
+        (
+            &format!("[robot]\nurdf = \"{}\"\n", other_urdf.display()),
+            "left_s0",
+        ),
+        ("[robot]\nend_frame = \"no_such_frame\"\n", "no_such_frame"),
+    ];
+    for (toml, needle) in cases.iter() {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, toml).unwrap();
+        for bin in ["lfdd", "lfd-plant", "lfd-client"] {
+            let out = std::process::Command::new(lfd_e2e::bin(bin))
+                .arg("--config")
+                .arg(&path)
+                .args(["--prefix", "badcfg"])
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{bin} with {toml:?}: {err}");
+            assert!(
+                err.contains(needle),
+                "{bin} with {toml:?} should name {needle}: {err}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_differently_built_message_is_refused_never_read() {
+    let mut stack = Stack::new("layout", "");
+    stack.spawn("lfdd", &[]);
+    stack
+        .wait_status(Duration::from_secs(10), |s| state(s) == "waiting_for_plant")
+        .expect("daemon up");
+    // A "client" built with another Setpoint layout opens the daemon's setpoint service.
+    use iceoryx2::prelude::ZeroCopySend;
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[repr(C)]
+    #[type_name("lfd::Setpoint@v1")]
+    struct OldSetpoint {
+        version: u32,
+        tick: u64,
+        q: [f64; 6],
+    }
+    let node = lfd_ipc::create_node::<IpcService>("e2e-old-client").unwrap();
+    let name = iceoryx2::prelude::ServiceName::new(&format!("{}/setpoint", stack.prefix)).unwrap();
+    let r = node
+        .service_builder(&name)
+        .publish_subscribe::<OldSetpoint>()
+        .open();
+    assert!(r.is_err(), "a different layout must not open the service");
+    assert!(
+        format!("{:?}", r.unwrap_err()).contains("IncompatibleTypes"),
+        "refused as incompatible"
+    );
+    let s = stack.status().expect("the daemon is unaffected");
+    assert_eq!(s["setpoints_received"], 0);
+}
+
+#[test]
+fn sigint_during_motion_stops_gracefully_with_complete_files() {
+    let mut stack = full_stack("sigint");
+    start_motion(&stack);
+    std::thread::sleep(Duration::from_millis(500));
+    stack.signal("lfdd", libc::SIGINT);
+    let status = stack
+        .wait_exit("lfdd", Duration::from_secs(10))
+        .expect("exits");
+    assert!(status.success(), "{status}: {}", stack.log("lfdd"));
+    let dir = stack.state_dir();
+    let stats: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
+    assert!(stats["ticks"].as_u64() > Some(500));
+    for name in [
+        "wake_error_ns",
+        "compute_ns",
+        "plant_rtt_ns",
+        "period_ns",
+        "setpoint_age_ns",
+    ] {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.hgrm"))).unwrap();
+        let rows = text
+            .lines()
+            .filter(|l| {
+                !l.trim().is_empty() && !l.starts_with('#') && !l.trim_start().starts_with("Value")
+            })
+            .count();
+        assert!(text.contains("#[Buckets"), "{name}.hgrm complete");
+        assert!(
+            rows > 0 || name == "setpoint_age_ns",
+            "{name}.hgrm has rows"
+        );
+    }
+    let (h, rows) = stack.telemetry();
+    assert!(
+        rows.len() as u64 + 5 >= stats["ticks"].as_u64().unwrap(),
+        "every tick recorded"
+    );
+    assert!(rows.iter().all(|r| r.len() == h.len()), "no truncated row");
+    assert!(
+        rows.iter().any(|r| r[2] == "tracking"),
+        "the motion was recorded"
+    );
+    // The plant is still there; the arm was brought to rest and braked.
+    assert!(
+        stack
+            .wait_exit("lfd-plant", Duration::from_millis(10))
+            .is_none()
+    );
+}
