@@ -19,9 +19,9 @@ for wait in spin hybrid event; do
     notify=()
     [ "$wait" = event ] && notify=(--notify)
     sleep 0.5
-    printf '%-6s ' "$wait"
-    taskset -c 1 "${rt[@]}" "$bin/lfd-plant-probe" --prefix "$prefix" --seconds "$seconds" \
-        --plant-pid "$pid" "${notify[@]}"
+    result=$(taskset -c 1 "${rt[@]}" "$bin/lfd-plant-probe" --prefix "$prefix" \
+        --seconds "$seconds" --plant-pid "$pid" "${notify[@]}" 2>/dev/null)
+    printf '%-6s %s\n' "$wait" "$result"
     kill -TERM "$pid"
     wait "$pid"
     grep -h 'stopped at tick' "/tmp/$prefix.log" | sed 's/^/       /'

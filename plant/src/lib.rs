@@ -7,7 +7,9 @@
 //!   current tick (lockstep) or holds the newest (free-running), engages the brakes after the
 //!   command timeout, and builds the [`lfd_ipc::PlantState`] messages.
 //! * [`server`]: the loops over iceoryx2 with the configurable command wait
-//!   ([`CommandWait`]: spin, hybrid, event), allocation-free once the ports are open.
+//!   ([`CommandWait`]: spin, hybrid, event). Once the ports are open the loops allocate
+//!   nothing of their own; iceoryx2 0.10 makes one small allocation per published state
+//!   (see `lfd_ipc`'s port docs; counted in `tests/alloc.rs`).
 //!
 //! The protocol itself (who publishes first, how ticks and sequence numbers match) is
 //! documented in `lfd_ipc`'s crate docs.

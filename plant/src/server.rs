@@ -1,6 +1,7 @@
 //! The plant process's loops over iceoryx2: lockstep (wait for the command of the current
-//! tick, step, answer) and free-running (own absolute clock, zero-order hold). Allocation-free
-//! once the ports are open.
+//! tick, step, answer) and free-running (own absolute clock, zero-order hold). Once the ports
+//! are open nothing here allocates; iceoryx2 0.10's `loan_uninit` makes one small allocation
+//! per published state.
 
 use lfd_ipc::{
     IpcError, IpcService, Listener, Notifier, PlantState, Publisher, ServiceNames, Subscriber,
@@ -230,7 +231,8 @@ fn wait_for_command(
 }
 
 /// Runs the loop for the core's coupling until `stop()` returns true (checked at least every
-/// heartbeat period). Allocation-free.
+/// heartbeat period). Allocates nothing of its own (iceoryx2: one small allocation per
+/// published state).
 pub fn serve(
     core: &mut PlantCore,
     ports: &PlantPorts,

@@ -1,8 +1,12 @@
 //! Typed ports over iceoryx2, with the service settings every process must agree on in one
 //! place ([`Message::QOS`](crate::Message::QOS)) and iceoryx2's errors mapped to [`IpcError`].
 //!
-//! Setup (`create_node`, `open_*`) allocates; `publish`, `receive`, `receive_latest`, `notify`
-//! and `try_wait` do not (they copy the fixed-size message in or out of shared memory).
+//! Setup (`create_node`, `open_*`) allocates. At run time `receive`, `receive_latest`,
+//! `has_messages`, `notify`, `wait` and `try_wait` do not allocate; `publish` makes exactly one
+//! small heap allocation inside iceoryx2 0.10 (`Publisher::loan_uninit` wraps each loaned
+//! chunk's bookkeeping in an `Rc`, freed by `send`; there is no public API around it). The
+//! first send after a new subscriber appears also allocates while iceoryx2 builds that
+//! connection. Counted in lfd-plant's `tests/alloc.rs`.
 
 use core::fmt;
 use core::time::Duration;
@@ -385,7 +389,8 @@ pub fn open_publisher<S: Service, T: Message>(
 
 impl<S: Service, T: Message> Publisher<S, T> {
     /// Copies `msg` into a loaned shared-memory sample and sends it; returns the number of
-    /// subscribers it was delivered to. Allocation-free.
+    /// subscribers it was delivered to. One small allocation inside iceoryx2 (see the module
+    /// docs), none of its own.
     pub fn publish(&self, msg: &T) -> Result<usize, IpcError> {
         let topic = T::TOPIC;
         let sample = self
