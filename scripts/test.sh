@@ -5,4 +5,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 # The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
 cargo build --workspace --bins
-cargo test --workspace
+cargo test --workspace --no-fail-fast

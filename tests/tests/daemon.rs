@@ -18,7 +18,14 @@ fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
         .wait_status(Duration::from_secs(10), |s| {
             state(s) == "holding" && s["ticks"].as_u64() > Some(1500)
         })
-        .unwrap_or_else(|| panic!("never held; lfdd log:\n{}", stack.log("lfdd")));
+        .unwrap_or_else(|| {
+            panic!(
+                "never held: {:?}\nlfdd:\n{}\nlfd-plant:\n{}",
+                stack.status(),
+                stack.log("lfdd"),
+                stack.log("lfd-plant")
+            )
+        });
     // Functional, not timing, assertions: test machines are shared and unprivileged here.
     assert!(
         s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(100),
