@@ -81,6 +81,18 @@ impl Stack {
         Self::with_guard(tag, extra_toml, Some(serial))
     }
 
+    /// A stack with the real-time settings of the embedded defaults (SCHED_FIFO, pinning,
+    /// memory locking) instead of the polite ones: for the load test, where only real-time
+    /// scheduling keeps a 1 kHz loop alive.
+    pub fn new_realtime(tag: &str, extra_toml: &str) -> Stack {
+        let serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+        let mut s = Self::with_guard(tag, extra_toml, Some(serial));
+        let text = std::fs::read_to_string(&s.config).expect("config");
+        std::fs::write(&s.config, text.replace(POLITE_TOML, "")).expect("config");
+        s.children.clear();
+        s
+    }
+
     /// A second stack inside a test that already holds the serialization (side-by-side tests).
     pub fn new_unserialized(tag: &str, extra_toml: &str) -> Stack {
         Self::with_guard(tag, extra_toml, None)

@@ -1,0 +1,110 @@
+//! Issue 7, scenario 7: stress-ng on both cores while the arm moves. The loop keeps running
+//! on SCHED_FIFO, misses are counted and reported, the BLF bound is never crossed, and
+//! tracking is back within target once the load is gone.
+//!
+//! Length: `LFD_LOAD_TEST_S` seconds of load (default 60; CI shortens it).
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use lfd_e2e::Stack;
+
+fn state(s: &serde_json::Value) -> &str {
+    s["state"].as_str().unwrap_or("")
+}
+
+/// Max |e1| over the telemetry rows with tick in `ticks`, while tracking.
+fn max_error(stack: &Stack, ticks: std::ops::Range<u64>) -> f64 {
+    let (h, rows) = stack.telemetry();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (tick, st) = (col("tick"), col("state"));
+    let e1: Vec<usize> = (0..7).map(|j| col(&format!("e1_{j}"))).collect();
+    rows.iter()
+        .filter(|r| r[st] == "tracking" && r[tick].parse::<u64>().is_ok_and(|t| ticks.contains(&t)))
+        .flat_map(|r| e1.iter().map(move |&c| r[c].parse::<f64>().unwrap().abs()))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
+    let seconds: u64 = std::env::var("LFD_LOAD_TEST_S")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    let stress = which("stress-ng")
+        .expect("stress-ng is needed (scripts/test.sh installs it: apt-get install stress-ng)");
+    let mut stack = Stack::new_realtime("load", "[daemon]\ntelemetry_every_ticks = 1\n");
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    stack.spawn("lfd-client", &[]);
+    stack
+        .wait_status(Duration::from_secs(15), |s| state(s) == "holding")
+        .expect("holding");
+    let goals = [[0.72, 0.20, 0.11], [0.68, 0.40, 0.14]];
+
+    let mut load = Command::new(stress)
+        .args(["--cpu", "2", "--timeout"])
+        .arg(format!("{seconds}s"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("stress-ng");
+    let start = Instant::now();
+    let mut i = 0;
+    let mut start_tick = None;
+    while start.elapsed() < Duration::from_secs(seconds) {
+        let r = stack
+            .goal(goals[i % 2], &["--restart", "--tau-s", "2"])
+            .expect("client answers under load");
+        assert_eq!(r["accepted"], true, "{r}");
+        let s = stack.status().expect("the daemon answers under load");
+        start_tick.get_or_insert(s["ticks"].as_u64().unwrap());
+        assert_ne!(state(&s), "safe_stop", "no fault under load: {s}");
+        i += 1;
+        std::thread::sleep(Duration::from_millis(2500));
+    }
+    let _ = load.wait();
+    let under_load = stack.status().expect("status");
+    let load_end_tick = under_load["ticks"].as_u64().unwrap();
+    eprintln!(
+        "under {seconds} s of load: {} motions, deadline misses {}, overruns {}, wake p99 {} ns, max {} ns",
+        i,
+        under_load["deadline_misses"],
+        under_load["overruns"],
+        under_load["histograms"]["wake_error_ns"]["p99"],
+        under_load["histograms"]["wake_error_ns"]["max"],
+    );
+    assert_eq!(under_load["faults"], 0, "{under_load}");
+
+    // Load gone: one more motion, tracked within the demo's target.
+    stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "holding")
+        .expect("holding after the last motion");
+    let r = stack
+        .goal(goals[i % 2], &["--restart", "--tau-s", "2"])
+        .expect("client answers");
+    assert_eq!(r["accepted"], true, "{r}");
+    stack
+        .wait_status(Duration::from_secs(8), |s| {
+            state(s) == "holding" && s["ticks"].as_u64() > Some(load_end_tick + 2500)
+        })
+        .expect("the motion after the load ends");
+    // Telemetry reaches the file every second.
+    std::thread::sleep(Duration::from_millis(1200));
+    let during = max_error(&stack, start_tick.unwrap()..load_end_tick);
+    let after = max_error(&stack, load_end_tick..u64::MAX);
+    eprintln!("max |e1| under load {during:.4} rad, after {after:.4} rad");
+    assert!(
+        during < 0.9 * 0.2,
+        "the BLF bound k_b = 0.2 rad was approached: {during}"
+    );
+    assert!(after <= 0.01, "tracking did not recover: {after} rad");
+}
+
+fn which(name: &str) -> Option<std::path::PathBuf> {
+    std::env::var_os("PATH")?
+        .to_str()?
+        .split(':')
+        .map(|d| std::path::Path::new(d).join(name))
+        .find(|p| p.exists())
+}
