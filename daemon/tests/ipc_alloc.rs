@@ -1,0 +1,85 @@
+//! The loop's IPC calls after arming: what allocates, exactly.
+//!
+//! iceoryx2 0.10 allocates one reference-counted block per loaned sample
+//! (`ChunkMutSharedState::new` in `loan_uninit`), with no public way around it. This test
+//! pins that: a tick's IPC work (take the newest plant state, drain setpoints, publish the
+//! command and the arm state) allocates exactly once per published sample and nothing else,
+//! so an iceoryx2 upgrade that removes the allocation (or adds one) shows up here.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use lfd_ipc::{
+    ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, TorqueCommand,
+};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
+    let names = ServiceNames::new(&lfd_ipc::unique_prefix("ipcalloc")).unwrap();
+    let node = lfd_ipc::create_node::<IpcService>("ipc-alloc-test").unwrap();
+    let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &names).unwrap();
+    let arm = lfd_ipc::open_publisher::<IpcService, ArmState>(&node, &names).unwrap();
+    let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
+    let setpoints = lfd_ipc::open_subscriber::<IpcService, Setpoint>(&node, &names).unwrap();
+    let cmd = TorqueCommand {
+        version: MESSAGE_VERSION,
+        flags: 0,
+        seq: 1,
+        tick: 1,
+        sent_at_ns: 0,
+        tau_nm: [0.0; 7],
+    };
+    let arm_state = ArmState {
+        version: MESSAGE_VERSION,
+        daemon_state: 1,
+        seq: 1,
+        tick: 1,
+        stamp_ns: 0,
+        q_rad: [0.0; 7],
+        qdot_rad_s: [0.0; 7],
+        tau_nm: [0.0; 7],
+    };
+    let tick = || {
+        let _ = state.receive_latest().unwrap();
+        while setpoints.receive().unwrap().is_some() {}
+        command.publish(&cmd).unwrap();
+        arm.publish(&arm_state).unwrap();
+    };
+    for _ in 0..100 {
+        tick();
+    }
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..1000 {
+        tick();
+    }
+    let per_tick = (ALLOCATIONS.load(Ordering::SeqCst) - before) as f64 / 1000.0;
+    assert_eq!(
+        per_tick, 2.0,
+        "allocations per tick (two published samples)"
+    );
+}
