@@ -192,6 +192,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
         }
         let Some(a) = arm else { continue };
+        if streamer.active() && a.daemon_state == DaemonState::SafeStop.code() {
+            // The daemon stopped the arm: this motion is over; a new goal starts afresh.
+            streamer.abort();
+            eprintln!("lfd-client: daemon in safe_stop; motion {motion_id} aborted");
+        }
         if streamer.active() {
             // Late (the daemon already passed next_tick): keep the DMP's time base by stepping
             // through the missed ticks without sending them.

@@ -216,6 +216,11 @@ impl Streamer {
         Ok(())
     }
 
+    /// Ends the running motion without arrival (the daemon stopped the arm).
+    pub fn abort(&mut self) {
+        self.active = false;
+    }
+
     /// Whether the motion has arrived: the DMP is within tolerance of the goal and at rest.
     pub fn arrived(&self) -> bool {
         let st = self.dmp.state();

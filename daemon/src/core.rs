@@ -166,8 +166,18 @@ impl LoopCore {
             // Nothing to track against yet, or stopped: a setpoint cannot be honoured.
             Err(SetpointRejectReason::Stale)
         } else {
-            self.setpoints
-                .offer(due_tick, reference, last_of_motion, now_tick, &q_now)
+            // Tracking may only start where the arm is held: a stream resuming after a
+            // SafeStop (or any far first point) would otherwise step the reference.
+            let hold = self.hold.current().q_rad;
+            let start_from = (self.state() == DaemonState::Holding).then_some(&hold);
+            self.setpoints.offer(
+                due_tick,
+                reference,
+                last_of_motion,
+                now_tick,
+                &q_now,
+                start_from,
+            )
         };
         match result {
             Ok(()) => self.counters.setpoints_accepted += 1,

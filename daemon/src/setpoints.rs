@@ -11,6 +11,10 @@ use lfd_ipc::SetpointRejectReason;
 
 use crate::{JointVector, N, Reference};
 
+/// A setpoint that would start tracking (no predecessor, daemon holding) must lie within this
+/// fraction of the BLF bound k_b of the hold reference on every joint.
+pub const START_FRACTION_OF_BOUND: f64 = 0.25;
+
 /// What a setpoint must satisfy.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SetpointLimits {
@@ -63,6 +67,8 @@ impl SetpointBuffer {
 
     /// Validates and stores a setpoint due at `due_tick`, the loop being at `now_tick` with the
     /// arm measured at `q_now`. `last_of_motion` marks the final setpoint of a motion.
+    /// `start_from` is the hold reference while holding: a setpoint without predecessor would
+    /// start tracking and must lie within [`START_FRACTION_OF_BOUND`]·k_b of it.
     pub fn offer(
         &mut self,
         due_tick: u64,
@@ -70,6 +76,7 @@ impl SetpointBuffer {
         last_of_motion: bool,
         now_tick: u64,
         q_now: &JointVector,
+        start_from: Option<&JointVector>,
     ) -> Result<(), SetpointRejectReason> {
         if !reference.is_finite() {
             return Err(SetpointRejectReason::NonFinite);
@@ -86,13 +93,15 @@ impl SetpointBuffer {
                 return Err(SetpointRejectReason::OutsideJointLimits);
             }
         }
-        let previous = due_tick
-            .checked_sub(1)
-            .and_then(|t| self.peek(t))
-            .map(|r| r.q_rad)
-            .unwrap_or(*q_now);
+        let (previous, fraction) = match due_tick.checked_sub(1).and_then(|t| self.peek(t)) {
+            Some(p) => (p.q_rad, 1.0),
+            None => match start_from {
+                Some(h) => (*h, START_FRACTION_OF_BOUND),
+                None => (*q_now, 1.0),
+            },
+        };
         for i in 0..N {
-            if (reference.q_rad[i] - previous[i]).abs() >= self.limits.max_jump_rad[i] {
+            if (reference.q_rad[i] - previous[i]).abs() >= fraction * self.limits.max_jump_rad[i] {
                 return Err(SetpointRejectReason::JumpBeyondBound);
             }
         }
@@ -104,6 +113,11 @@ impl SetpointBuffer {
             reference,
         };
         Ok(())
+    }
+
+    /// Whether a setpoint for `tick` is stored or was the last one taken.
+    pub fn holds(&self, tick: u64) -> bool {
+        self.peek(tick).is_some()
     }
 
     /// The setpoint stored for `tick`, or the last one taken if that was for `tick`.
@@ -168,7 +182,7 @@ mod tests {
         let mut b = SetpointBuffer::new(8, limits());
         let q0 = JointVector::zeros();
         for k in 10..15 {
-            b.offer(k, at(0.01 * (k - 9) as f64), false, 10, &q0)
+            b.offer(k, at(0.01 * (k - 9) as f64), false, 10, &q0, None)
                 .unwrap();
         }
         assert_eq!(b.take_due(9), None);
@@ -187,36 +201,36 @@ mod tests {
         let mut nan = at(0.0);
         nan.qdot_rad_s[2] = f64::NAN;
         assert_eq!(
-            b.offer(10, nan, false, 10, &q0),
+            b.offer(10, nan, false, 10, &q0, None),
             Err(SetpointRejectReason::NonFinite)
         );
         let mut inf = at(0.0);
         inf.qddot_rad_s2[6] = f64::INFINITY;
         assert_eq!(
-            b.offer(10, inf, false, 10, &q0),
+            b.offer(10, inf, false, 10, &q0, None),
             Err(SetpointRejectReason::NonFinite)
         );
         assert_eq!(
-            b.offer(9, at(0.0), false, 10, &q0),
+            b.offer(9, at(0.0), false, 10, &q0, None),
             Err(SetpointRejectReason::Stale)
         );
         assert_eq!(
-            b.offer(18, at(0.0), false, 10, &q0),
+            b.offer(18, at(0.0), false, 10, &q0, None),
             Err(SetpointRejectReason::Future)
         );
         assert_eq!(
-            b.offer(10, at(1.5), false, 10, &JointVector::repeat(1.45)),
+            b.offer(10, at(1.5), false, 10, &JointVector::repeat(1.45), None),
             Err(SetpointRejectReason::OutsideJointLimits)
         );
         assert_eq!(
-            b.offer(10, at(0.2), false, 10, &q0),
+            b.offer(10, at(0.2), false, 10, &q0, None),
             Err(SetpointRejectReason::JumpBeyondBound)
         );
         // Against its predecessor, not the measured position.
-        b.offer(10, at(0.05), false, 10, &q0).unwrap();
-        b.offer(11, at(0.1), false, 10, &q0).unwrap();
+        b.offer(10, at(0.05), false, 10, &q0, None).unwrap();
+        b.offer(11, at(0.1), false, 10, &q0, None).unwrap();
         assert_eq!(
-            b.offer(12, at(0.25), false, 10, &q0),
+            b.offer(12, at(0.25), false, 10, &q0, None),
             Err(SetpointRejectReason::JumpBeyondBound)
         );
         // Nothing rejected was stored.
@@ -227,9 +241,9 @@ mod tests {
     fn predecessor_already_taken_still_counts() {
         let mut b = SetpointBuffer::new(4, limits());
         let q0 = JointVector::zeros();
-        b.offer(5, at(0.09), false, 5, &q0).unwrap();
+        b.offer(5, at(0.09), false, 5, &q0, None).unwrap();
         assert!(b.take_due(5).is_some());
         // 0.09 → 0.15 is a small step from the taken predecessor though far from q0.
-        b.offer(6, at(0.15), false, 5, &q0).unwrap();
+        b.offer(6, at(0.15), false, 5, &q0, None).unwrap();
     }
 }

@@ -119,10 +119,18 @@ fn bad_setpoints_are_counted_and_never_tracked() {
         core.offer_setpoint(1000, Reference::at_rest(neutral()), false, 2),
         Err(SetpointRejectReason::Future)
     );
+    // Starting to track away from the held position (a stream resuming after a SafeStop) is
+    // refused even within k_b.
+    let mut resumed = Reference::at_rest(neutral());
+    resumed.q_rad[4] += 0.11;
+    assert_eq!(
+        core.offer_setpoint(5, resumed, false, 2),
+        Err(SetpointRejectReason::JumpBeyondBound)
+    );
     let c = core.counters();
-    assert_eq!(c.setpoints_rejected.iter().sum::<u64>(), 5);
+    assert_eq!(c.setpoints_rejected.iter().sum::<u64>(), 6);
     assert_eq!(c.setpoints_accepted, 0);
-    assert_eq!(c.last_reject, Some(SetpointRejectReason::Future));
+    assert_eq!(c.last_reject, Some(SetpointRejectReason::JumpBeyondBound));
     for k in 2..50 {
         let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
         assert_eq!(out.state, DaemonState::Holding);

@@ -12,6 +12,7 @@ mod ipc_client;
 mod learn;
 mod model;
 mod sim;
+mod soak;
 mod svg;
 
 use std::path::PathBuf;
@@ -53,6 +54,8 @@ enum Command {
     Model(model::ModelArgs),
     /// The controller on a simulated clock: the paper's Fig. 11 experiment and more.
     Sim(sim::SimArgs),
+    /// Repeated pick-and-place cycles to random reachable goals against a real stack.
+    Soak(soak::SoakArgs),
     /// The daemon's state, counters and latency percentiles.
     Status(daemon_cmds::StatusArgs),
     /// Latency histograms of the running daemon (JSON, .hgrm files, SVG plot).
@@ -111,6 +114,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
                 .and_then(|m| sim::run(a, &m))
                 .map(|()| true)
         }
+        Command::Soak(a) => soak::run(a, config_path),
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
             let config = load_config(config_path)?;
