@@ -59,11 +59,18 @@ impl Config {
             velocity_rad_s: joints[i].velocity_rad_s,
             effort_nm: joints[i].effort_nm,
         });
-        // Gains scale with each joint's inertia M_jj at the neutral pose (lfd-control
-        // `design`). Measured on the three-process demo: M_jj gives 2.6 mrad max tracking
-        // error where the effective inertia 1/(M⁻¹)_jj gives 12.7 mrad (s0 saturates).
+        // Gains scale with each joint's effective inertia 1/(M⁻¹)_jj at the neutral pose
+        // (lfd-control `design`). The diagonal M_jj over-gains the coupled shoulder: measured
+        // in lfdd, s0 then chatters between ±50 N·m at the Nyquist rate while holding.
         let m = model.mass_matrix(&nalgebra::SVector::from_column_slice(&NEUTRAL_RAD));
-        let inertia: [f64; 7] = std::array::from_fn(|i| m[(i, i)]);
+        let inertia = lfd_control::effective_inertia(&m).ok_or_else(|| {
+            ConfigError::invalid(
+                &self.source,
+                "robot",
+                "a singular mass matrix at the neutral pose",
+                "a URDF whose moving bodies have mass and inertia",
+            )
+        })?;
         let mut p = ControllerParams::for_arm(&limits, &inertia);
         let o = &self.controller.raw;
         let file = &self.controller.file;

@@ -52,11 +52,16 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
     let start = Instant::now();
     let mut i = 0;
     let mut start_tick = None;
+    let mut accepted = 0;
     while start.elapsed() < Duration::from_secs(seconds) {
-        let r = stack
+        // lfdctl and the client run without real-time priority: under full load a goal may
+        // not get through in time; the daemon, on SCHED_FIFO, must keep answering.
+        if stack
             .goal(goals[i % 2], &["--restart", "--tau-s", "2"])
-            .expect("client answers under load");
-        assert_eq!(r["accepted"], true, "{r}");
+            .is_some_and(|r| r["accepted"] == true)
+        {
+            accepted += 1;
+        }
         let s = stack.status().expect("the daemon answers under load");
         start_tick.get_or_insert(s["ticks"].as_u64().unwrap());
         assert_ne!(state(&s), "safe_stop", "no fault under load: {s}");
@@ -64,10 +69,11 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
         std::thread::sleep(Duration::from_millis(2500));
     }
     let _ = load.wait();
+    assert!(accepted > 0, "no motion got through under load");
     let under_load = stack.status().expect("status");
     let load_end_tick = under_load["ticks"].as_u64().unwrap();
     eprintln!(
-        "under {seconds} s of load: {} motions, deadline misses {}, overruns {}, wake p99 {} ns, max {} ns",
+        "under {seconds} s of load: {accepted} of {} motions taken, deadline misses {}, overruns {}, wake p99 {} ns, max {} ns",
         i,
         under_load["deadline_misses"],
         under_load["overruns"],
