@@ -8,7 +8,7 @@
 #
 #   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
 #                            [--out-dir DIR] [--build] [--no-cyclictest] [--spin-fifo]
-#                            [--spin-window-us US]
+#                            [--spin-window-us US] [--idle-poll]
 #
 # Runs (daemon on CPU 1, plant on CPU 0, both mlockall'ed):
 # (100 µs is the default hybrid window; --spin-window-us changes both sides' windows.)
@@ -21,6 +21,11 @@
 # second (sched_rt_runtime_us = 950000), hence SCHED_OTHER for the plain spin run. Two FIFO
 # spinners with throttling off would starve this very script on a 2-core machine, so
 # spin-fifo keeps the plant sleeping between commands.
+#
+# --idle-poll starts one SCHED_IDLE busy loop per CPU for the whole benchmark (cyclictest
+# included): it runs only when nothing else wants the CPU, so the guest never halts its vCPU
+# (the effect of booting with idle=poll). On this KVM guest waking a halted vCPU is what
+# makes sleeping wake-ups late; the option measures that.
 #
 # The plant's `event` wait is not used: lfdd does not notify the plant's command event, so an
 # event-waiting plant would only wake at its timeout. Histograms are reset (lfdctl stats
@@ -39,6 +44,7 @@ daemon_cpu=1
 plant_cpu=0
 warmup_s=1
 window_us=100
+idle_poll=0
 
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
 while [[ $# -gt 0 ]]; do
@@ -51,6 +57,7 @@ while [[ $# -gt 0 ]]; do
         --no-cyclictest) cyclictest_on=0; shift ;;
         --spin-fifo) spin_fifo=1; shift ;;
         --spin-window-us) window_us="$2"; shift 2 ;;
+        --idle-poll) idle_poll=1; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "bench-latency: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
@@ -91,6 +98,14 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
+
+if [[ $idle_poll -eq 1 ]]; then
+    command -v chrt >/dev/null && command -v taskset >/dev/null || { echo "bench-latency: --idle-poll needs chrt and taskset (util-linux)" >&2; exit 2; }
+    for cpu in "$plant_cpu" "$daemon_cpu"; do
+        chrt -i 0 taskset -c "$cpu" sh -c 'while :; do :; done' &
+        started_pids+=("$!")
+    done
+fi
 
 clk_tck="$(getconf CLK_TCK)"
 # utime + stime of every thread of a process, in clock ticks.
@@ -241,8 +256,8 @@ done
 table="$out_dir/table.md"
 {
     echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) CPUs, $(uname -r)), ${seconds} s per run:"
-    echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")\`. All times µs."
-    echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client."
+    echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")$([[ $idle_poll -eq 1 ]] && echo " --idle-poll")\`. All times µs."
+    echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client.$([[ $idle_poll -eq 1 ]] && echo " A SCHED_IDLE busy loop on each CPU kept the vCPUs out of HLT (--idle-poll).")"
     echo
     echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | load avg before → after (what else ran) |"
     echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
