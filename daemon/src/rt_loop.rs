@@ -127,45 +127,6 @@ pub struct Armed {
     pub cleaned_dead_nodes: u64,
 }
 
-/// Scans Ŵ's column norms a slice of the table per tick, so no tick pays the full sweep.
-#[derive(Debug)]
-struct WeightNormScanner {
-    next_slot: usize,
-    slots_per_tick: usize,
-    acc: [f64; N],
-    last: [f64; N],
-}
-
-impl WeightNormScanner {
-    fn new(table_size: usize, ticks_per_scan: usize) -> Self {
-        WeightNormScanner {
-            next_slot: 0,
-            slots_per_tick: table_size.div_ceil(ticks_per_scan.max(1)),
-            acc: [0.0; N],
-            last: [0.0; N],
-        }
-    }
-
-    #[inline]
-    fn step(&mut self, core: &LoopCore) -> [f64; N] {
-        let cmac = core.controller().cmac();
-        let end = (self.next_slot + self.slots_per_tick).min(cmac.table_size());
-        for slot in self.next_slot..end {
-            for j in 0..N {
-                let w = cmac.weight(slot, j);
-                self.acc[j] += w * w;
-            }
-        }
-        self.next_slot = end;
-        if end >= cmac.table_size() {
-            self.last = self.acc.map(f64::sqrt);
-            self.acc = [0.0; N];
-            self.next_slot = 0;
-        }
-        self.last
-    }
-}
-
 struct Ports {
     _node: iceoryx2::node::Node<IpcService>,
     state: Subscriber<IpcService, PlantState>,
@@ -242,7 +203,6 @@ pub fn run(
     };
     let setup = cfg.realtime.apply();
     let mut stamps = StampRing::new(256);
-    let mut scanner = WeightNormScanner::new(core.controller().cmac().table_size(), 1000);
     let _ = armed_tx.send(Ok(Armed {
         setup,
         cleaned_dead_nodes: cleaned,
@@ -434,7 +394,8 @@ pub fn run(
         stats.counters.faults = core.safety().faults_total();
         stats.counters.plant_late = c.plant_late;
         stats.counters.uptime_ns = woke - start_ns;
-        let weight_norms = scanner.step(&core);
+        // O(N) running sums kept by the CMAC: cheap enough for every tick.
+        let weight_norms: [f64; N] = core.controller().cmac().column_norms_tracked().into();
         let q = core.last_plant().map_or([0.0; N], |p| p.q_rad.into());
         let record = TickRecord {
             tick,

@@ -135,6 +135,7 @@ pub fn run(
     let status_period = Duration::from_secs_f64(1.0 / cfg.status_rate_hz);
     let watchdog = Notifier::watchdog_interval().map(|d| d / 2);
     let mut next_status = Instant::now();
+    let mut next_snapshot = Instant::now();
     let mut next_file = Instant::now() + Duration::from_secs(1);
     let mut next_watchdog = Instant::now();
     let mut last_heartbeat = 0;
@@ -197,11 +198,16 @@ pub fn run(
         let now = Instant::now();
         if now >= next_status {
             next_status = now + status_period;
-            if let Some(buf) = spare.pop()
-                && let Err(crossbeam_channel::TrySendError::Full(b)) =
-                    ch.snapshot_requests.try_send(buf)
+            // Histogram snapshots once a second (the copy runs on the loop thread).
+            if now >= next_snapshot
+                && let Some(buf) = spare.pop()
             {
-                spare.push(b);
+                next_snapshot = now + Duration::from_secs(1);
+                if let Err(crossbeam_channel::TrySendError::Full(b)) =
+                    ch.snapshot_requests.try_send(buf)
+                {
+                    spare.push(b);
+                }
             }
             status_seq += 1;
             let _ = status_pub.publish(&status_message(status_seq, &latest_stats, &last));

@@ -29,7 +29,7 @@ pub struct TickRecord {
     pub tau_nm: [f64; N],
     /// CMAC compensation ŴᵀB.
     pub compensation_nm: [f64; N],
-    /// Column norms of Ŵ (refreshed every weight scan, once a second).
+    /// Column norms of Ŵ.
     pub weight_norms: [f64; N],
     /// Wake-up error.
     pub wake_error_ns: u64,

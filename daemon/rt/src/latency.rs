@@ -8,11 +8,12 @@ use std::fmt::Write as _;
 
 use hdrhistogram::Histogram;
 
-/// Largest value a histogram holds: 10 s, far beyond any deadline.
-pub const HIGHEST_NS: u64 = 10_000_000_000;
+/// Largest value a histogram holds: 1 s, a thousand periods (larger values are clamped).
+pub const HIGHEST_NS: u64 = 1_000_000_000;
 
-/// Significant decimal digits kept (0.1 % resolution).
-pub const SIGFIGS: u8 = 3;
+/// Significant decimal digits kept (1 % resolution): keeps a histogram small enough
+/// (~2.3 k counters) that the loop's snapshot copy costs microseconds, not a tick.
+pub const SIGFIGS: u8 = 2;
 
 /// A nanosecond histogram that never resizes.
 #[derive(Debug, Clone)]
@@ -197,7 +198,7 @@ mod tests {
         }
         let s = h.summary();
         assert_eq!(s.count, 10_000);
-        let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= b as f64 * 0.002;
+        let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= b as f64 * 0.01;
         assert!(near(s.p50, 5_000_000), "{}", s.p50);
         assert!(near(s.p99, 9_900_000), "{}", s.p99);
         assert!(near(s.max, 10_000_000), "{}", s.max);
