@@ -545,7 +545,7 @@ impl Validator<'_> {
             state_dir: d.state_dir.as_deref().map(|p| self.path(p)),
             plant_timeout_ns: self.ms_to_ns(
                 "daemon.plant_timeout_ms",
-                d.plant_timeout_ms.unwrap_or(10.0),
+                d.plant_timeout_ms.unwrap_or(15.0),
                 1.0,
                 1000.0,
             )?,

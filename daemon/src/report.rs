@@ -64,23 +64,37 @@ fn create_private_file(path: &Path) -> io::Result<fs::File> {
         .open(path)
 }
 
-fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
+fn write_atomic(path: &Path, contents: &[u8], sync: bool) -> io::Result<()> {
     let tmp = path.with_extension("tmp");
     {
         let mut f = create_private_file(&tmp)?;
         f.write_all(contents)?;
-        f.sync_data()?;
+        if sync {
+            f.sync_data()?;
+        }
     }
     fs::rename(&tmp, path)
 }
 
-/// Writes `stats.json` and the `.hgrm` files into `dir`.
-pub fn write_snapshot(dir: &Path, stats: &LoopStats, state: u32, fault: u32) -> io::Result<()> {
+/// Writes `stats.json` and the `.hgrm` files into `dir` (renamed into place, so never half
+/// written); `sync` waits for the disk (the final snapshot), the periodic ones do not, to keep
+/// kernel I/O work off the machine's real-time CPUs.
+pub fn write_snapshot(
+    dir: &Path,
+    stats: &LoopStats,
+    state: u32,
+    fault: u32,
+    sync: bool,
+) -> io::Result<()> {
     create_private_dir(dir)?;
     let json = serde_json::to_vec_pretty(&stats_json(stats, state, fault))?;
-    write_atomic(&dir.join("stats.json"), &json)?;
+    write_atomic(&dir.join("stats.json"), &json, sync)?;
     for (name, h) in stats.histograms() {
-        write_atomic(&dir.join(format!("{name}.hgrm")), h.to_hgrm().as_bytes())?;
+        write_atomic(
+            &dir.join(format!("{name}.hgrm")),
+            h.to_hgrm().as_bytes(),
+            sync,
+        )?;
     }
     Ok(())
 }

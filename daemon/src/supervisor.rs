@@ -243,7 +243,8 @@ pub fn run(
                 write_errors.push(format!("telemetry flush failed, disabled: {e}"));
                 telemetry = None;
             }
-            if let Err(e) = write_snapshot(&cfg.state_dir, &latest_stats, last.state, last.fault)
+            if let Err(e) =
+                write_snapshot(&cfg.state_dir, &latest_stats, last.state, last.fault, false)
                 && write_errors.len() < 10
             {
                 write_errors.push(format!("snapshot: {e}"));
@@ -270,7 +271,7 @@ pub fn run(
     {
         write_errors.push(format!("telemetry flush: {e}"));
     }
-    if let Err(e) = write_snapshot(&cfg.state_dir, &stats, last.state, last.fault) {
+    if let Err(e) = write_snapshot(&cfg.state_dir, &stats, last.state, last.fault, true) {
         write_errors.push(format!("final statistics: {e}"));
     }
     status_seq += 1;

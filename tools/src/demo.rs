@@ -335,9 +335,30 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let mut reached = false;
     let deadline = Duration::from_secs_f64(tau_s + args.timeout_s);
     let mut settled_since: Option<Instant> = None;
+    // A fault the daemon recovers from by itself (plant-lost) aborts the client's motion; an
+    // operator would send the goal again, and so does the demo (each counted in the summary).
+    let mut saw_safe_stop = false;
+    let mut goals_resent = 0u32;
+    let mut deadline = deadline;
     while t0.elapsed() < deadline {
         while let Some(a) = arm_sub.receive()? {
             arm_log.push((t0.elapsed().as_secs_f64(), a.q_rad, a.tick));
+        }
+        if let Some(st) = status_sub.receive_latest()? {
+            match st.state() {
+                Ok(DaemonState::SafeStop) => saw_safe_stop = true,
+                Ok(DaemonState::Holding) if saw_safe_stop && retarget_tick.is_some() => {
+                    saw_safe_stop = false;
+                    if goals_resent < 3
+                        && crate::goal::send_goal(&conn, args.goal2, args.tau_s, false)
+                            .is_ok_and(|r| r.accepted == 1)
+                    {
+                        goals_resent += 1;
+                        deadline = t0.elapsed() + Duration::from_secs_f64(tau_s + args.timeout_s);
+                    }
+                }
+                _ => {}
+            }
         }
         if retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * tau_s {
             let r = crate::goal::send_goal(&conn, args.goal2, None, true)?;
@@ -465,6 +486,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "plant_rtt_p99_ns": stats["histograms"]["plant_rtt_ns"]["p99"],
         "compute_p99_ns": stats["histograms"]["compute_ns"]["p99"],
         "faults": final_status.map(|s| s.faults),
+        "goals_resent_after_faults": goals_resent,
         "processes_exited_cleanly": healthy,
         "report_dir": report.display().to_string(),
     });
