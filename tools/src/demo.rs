@@ -57,13 +57,15 @@ fn parse_xyz(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
-struct Proc {
-    name: &'static str,
+/// A child process stopped with SIGTERM (SIGKILL after a timeout) and killed on drop; shared
+/// with `lfdctl soak`.
+pub(crate) struct Proc {
+    pub(crate) name: &'static str,
     child: Child,
 }
 
 impl Proc {
-    fn spawn(
+    pub(crate) fn spawn(
         bin_dir: &Path,
         name: &'static str,
         args: &[&str],
@@ -91,12 +93,12 @@ impl Proc {
         Ok(Proc { name, child })
     }
 
-    fn exited(&mut self) -> Option<std::process::ExitStatus> {
+    pub(crate) fn exited(&mut self) -> Option<std::process::ExitStatus> {
         self.child.try_wait().ok().flatten()
     }
 
     /// SIGTERM, then wait up to `timeout`; SIGKILL after that.
-    fn stop(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+    pub(crate) fn stop(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
         if let Some(s) = self.exited() {
             return Some(s);
         }
@@ -124,17 +126,17 @@ impl Drop for Proc {
     }
 }
 
-/// Parsed telemetry rows (t, state, q, q_d, e1).
-struct Telemetry {
-    t_s: Vec<f64>,
-    tick: Vec<u64>,
-    tracking: Vec<bool>,
-    q: Vec<[f64; 7]>,
-    q_d: Vec<[f64; 7]>,
-    e1: Vec<[f64; 7]>,
+/// Parsed telemetry rows (t, state, q, q_d, e1); shared with `lfdctl soak`.
+pub(crate) struct Telemetry {
+    pub(crate) t_s: Vec<f64>,
+    pub(crate) tick: Vec<u64>,
+    pub(crate) tracking: Vec<bool>,
+    pub(crate) q: Vec<[f64; 7]>,
+    pub(crate) q_d: Vec<[f64; 7]>,
+    pub(crate) e1: Vec<[f64; 7]>,
 }
 
-fn read_telemetry(path: &Path) -> anyhow::Result<Telemetry> {
+pub(crate) fn read_telemetry(path: &Path) -> anyhow::Result<Telemetry> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines();
@@ -197,7 +199,8 @@ fn read_telemetry(path: &Path) -> anyhow::Result<Telemetry> {
     Ok(t)
 }
 
-fn wait_until<T>(
+/// Polls `f` every 10 ms until it yields a value or `timeout` passes.
+pub(crate) fn wait_until<T>(
     timeout: Duration,
     mut f: impl FnMut() -> anyhow::Result<Option<T>>,
 ) -> anyhow::Result<Option<T>> {

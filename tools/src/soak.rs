@@ -13,7 +13,6 @@
 //! gives the latency percentiles and its `telemetry.csv` the tracking errors `e1` per cycle.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
@@ -25,6 +24,7 @@ use lfd_ipc::{
 use lfd_motion::learning::{LearnOptions, learn};
 use nalgebra::{SVector, Vector3};
 
+use crate::demo::{Proc, read_telemetry, wait_until};
 use crate::ipc_client::Connection;
 
 /// Place goals are drawn from this box (base frame, m): inside the spread of the shipped
@@ -168,128 +168,15 @@ impl Cycle {
     }
 }
 
-/// A child process stopped with SIGTERM (SIGKILL after a timeout) and killed on drop.
-// A minimal copy of demo.rs's `Proc`, which is private to that module.
-struct Proc {
-    name: &'static str,
-    child: Child,
-}
-
-impl Proc {
-    fn spawn(
-        bin_dir: &Path,
-        name: &'static str,
-        args: &[&str],
-        state_base: &Path,
-        log: &Path,
-    ) -> anyhow::Result<Proc> {
-        let exe = bin_dir.join(name);
-        if !exe.exists() {
-            bail!(
-                "{} not found next to lfdctl; build everything with `cargo build --release --workspace --bins`",
-                exe.display()
-            );
-        }
-        let log =
-            std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
-        let child = Command::new(&exe)
-            .args(args)
-            .env("STATE_DIRECTORY", state_base)
-            .stdin(Stdio::null())
-            .stdout(Stdio::from(log.try_clone()?))
-            .stderr(Stdio::from(log))
-            .spawn()
-            .with_context(|| format!("starting {name}"))?;
-        Ok(Proc { name, child })
-    }
-
-    fn exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child.try_wait().ok().flatten()
-    }
-
-    fn stop(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
-        if let Some(s) = self.exited() {
-            return Some(s);
-        }
-        // SAFETY: kill(2) on the pid of a child we own and have not reaped.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
-        let end = Instant::now() + timeout;
-        while Instant::now() < end {
-            if let Some(s) = self.exited() {
-                return Some(s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        None
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if self.exited().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
 /// The telemetry rows the soak needs: tick, whether tracking, and max |e1| over the joints.
 fn read_tracking_errors(path: &Path) -> anyhow::Result<Vec<(u64, bool, f64)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .with_context(|| format!("{}: empty telemetry", path.display()))?
-        .split(',')
-        .collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let (tick_i, state_i, e1_i) = (col("tick")?, col("state")?, col("e1_0")?);
-    let mut rows = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != header.len() {
-            bail!(
-                "{}: line {} has {} fields, header {}",
-                path.display(),
-                n + 2,
-                f.len(),
-                header.len()
-            );
-        }
-        let num = |i: usize| -> anyhow::Result<f64> {
-            f[i].parse::<f64>()
-                .with_context(|| format!("{}: line {}: {:?}", path.display(), n + 2, f[i]))
-        };
-        let mut e1: f64 = 0.0;
-        for j in 0..7 {
-            e1 = e1.max(num(e1_i + j)?.abs());
-        }
-        rows.push((num(tick_i)? as u64, f[state_i] == "tracking", e1));
-    }
-    Ok(rows)
-}
-
-/// Polls `f` every 10 ms until it yields a value or `timeout` passes.
-fn wait_until<T>(
-    timeout: Duration,
-    mut f: impl FnMut() -> anyhow::Result<Option<T>>,
-) -> anyhow::Result<Option<T>> {
-    let end = Instant::now() + timeout;
-    while Instant::now() < end {
-        if let Some(v) = f()? {
-            return Ok(Some(v));
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    Ok(None)
+    let t = read_telemetry(path)?;
+    Ok((0..t.tick.len())
+        .map(|k| {
+            let e1 = t.e1[k].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            (t.tick[k], t.tracking[k], e1)
+        })
+        .collect())
 }
 
 /// Runs `lfdctl soak`; returns whether every accepted cycle arrived with no fault, no deadline
@@ -347,17 +234,23 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         &bin_dir,
         "lfd-plant",
         &common,
-        &state_base,
+        &[("STATE_DIRECTORY", state_base.as_path())],
         &log("lfd-plant"),
     )?;
-    let mut daemon = Proc::spawn(&bin_dir, "lfdd", &common, &state_base, &log("lfdd"))?;
+    let mut daemon = Proc::spawn(
+        &bin_dir,
+        "lfdd",
+        &common,
+        &[("STATE_DIRECTORY", state_base.as_path())],
+        &log("lfdd"),
+    )?;
     let mut client_args = common.clone();
     client_args.extend(["--model", model_arg.as_str()]);
     let mut client = Proc::spawn(
         &bin_dir,
         "lfd-client",
         &client_args,
-        &state_base,
+        &[("STATE_DIRECTORY", state_base.as_path())],
         &log("lfd-client"),
     )?;
 
