@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
-use lfd_motion::learning::{LearnOptions, Learning, Method, Mixture, learn};
+use lfd_motion::learning::{FgmmRegression, LearnOptions, Learning, Method, Mixture, learn};
+use lfd_motion::{CentreSpacing, DmpParams};
 
 use crate::svg::{Figure, Panel};
 
@@ -33,8 +34,19 @@ const SHIPPED_DEMOS: [(&str, &str); 5] = [
     ),
 ];
 
-/// The Table II rows of `--compare`.
-const COMPARE_ROWS: [(Method, usize); 3] = [(Method::Gmm, 2), (Method::Fgmm, 2), (Method::Gmm, 3)];
+/// The Table II rows of `--compare`: GMM(2), FGMM(2) with the chosen regression, GMM(3), and
+/// FGMM(2) with the paper's eq. 18–21 when that is not the chosen one.
+fn compare_rows(regression: FgmmRegression) -> Vec<(Method, usize, FgmmRegression)> {
+    let mut rows = vec![
+        (Method::Gmm, 2, regression),
+        (Method::Fgmm, 2, regression),
+        (Method::Gmm, 3, regression),
+    ];
+    if regression != FgmmRegression::Axis {
+        rows.push((Method::Fgmm, 2, FgmmRegression::Axis));
+    }
+    rows
+}
 
 /// Arguments of `lfdctl learn`.
 #[derive(clap::Args, Debug)]
@@ -63,10 +75,15 @@ pub struct LearnArgs {
     /// Table II comparison: GMM(2), FGMM(2), GMM(3).
     #[arg(long)]
     pub compare: bool,
-    /// FGMM regression: `axis` is the paper's eq. 18–21, `conditional` the exact E[f|s] under the
-    /// FGMM density (equal to GMR for straight components).
-    #[arg(long, default_value = "axis", value_parser = ["axis", "conditional"])]
+    /// FGMM regression: `conditional` is the exact E[f|s] under the FGMM density (equal to GMR for
+    /// straight components), `axis` the paper's eq. 18–21, which approximates it by the curved
+    /// principal axes (`--compare` shows both).
+    #[arg(long, default_value = "conditional", value_parser = ["axis", "conditional"])]
     pub regression: String,
+    /// Basis centres of eq. 4: evenly over the normalized `time` (covers the whole motion) or
+    /// over the `phase` s (the literal reading; cannot shape what happens after t ≈ 0.4 τ_s).
+    #[arg(long, default_value = "time", value_parser = ["time", "phase"])]
+    pub centres: String,
 }
 
 /// Loads `--demos` or the embedded set.
@@ -90,26 +107,46 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     let base = LearnOptions {
         seed: args.seed,
         fgmm_regression: args.regression.parse()?,
+        dmp: DmpParams {
+            centres: if args.centres == "phase" {
+                CentreSpacing::Phase
+            } else {
+                CentreSpacing::Time
+            },
+            ..DmpParams::default()
+        },
         ..Default::default()
     };
-    let runs: Vec<(Method, usize)> = if args.compare {
-        COMPARE_ROWS.to_vec()
+    let runs = if args.compare {
+        compare_rows(base.fgmm_regression)
     } else {
-        vec![(args.method.parse::<Method>()?, args.components as usize)]
+        vec![(
+            args.method.parse::<Method>()?,
+            args.components as usize,
+            base.fgmm_regression,
+        )]
     };
     let mut learned = Vec::with_capacity(runs.len());
-    for (method, components) in &runs {
+    for &(method, components, fgmm_regression) in &runs {
         let l = learn(
             &demos,
             &LearnOptions {
-                method: *method,
-                components: *components,
+                method,
+                components,
+                fgmm_regression,
                 ..base
             },
         )
         .with_context(|| format!("learning with {method}({components})"))?;
         let mse = l.mse()?;
-        learned.push((l, mse));
+        let label = match method {
+            Method::Fgmm if fgmm_regression == FgmmRegression::Axis => {
+                format!("{method}({components}) eq. 18–21")
+            }
+            _ => format!("{method}({components})"),
+        };
+        let regression = (method == Method::Fgmm).then_some(fgmm_regression.name());
+        learned.push((l, mse, label, regression));
     }
     let axes = &demos[0].axes;
     let mse_json = |mse: &[f64]| {
@@ -123,7 +160,17 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
     if args.json {
         let rows: Vec<serde_json::Value> = learned
             .iter()
-            .map(|(l, mse)| serde_json::json!({"method": l.model.method.name(), "components": l.model.components, "mse": mse_json(mse)}))
+            .map(|(l, mse, _, regression)| {
+                let mut row = serde_json::json!({
+                    "method": l.model.method.name(),
+                    "components": l.model.components,
+                    "mse": mse_json(mse),
+                });
+                if let Some(r) = regression {
+                    row["regression"] = serde_json::json!(r);
+                }
+                row
+            })
             .collect();
         let out = if args.compare {
             serde_json::json!({ "rows": rows })
@@ -139,16 +186,13 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
                 .as_ref()
                 .map_or("the shipped set".to_string(), |d| d.display().to_string())
         );
-        print!("{:<10}", "method");
+        print!("{:<20}", "method");
         for a in axes {
             print!(" {:>14}", format!("MSE {a} (m²)"));
         }
         println!();
-        for (l, mse) in &learned {
-            print!(
-                "{:<10}",
-                format!("{}({})", l.model.method, l.model.components)
-            );
+        for (_, mse, label, _) in &learned {
+            print!("{label:<20}");
             for v in mse {
                 print!(" {v:>14.4e}");
             }
@@ -156,9 +200,9 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(out) = &args.out {
-        let (l, _) = learned
+        let (l, ..) = learned
             .iter()
-            .find(|(l, _)| l.model.method == Method::Fgmm)
+            .find(|(l, ..)| l.model.method == Method::Fgmm)
             .unwrap_or(&learned[0]);
         l.model.save(out)?;
         if !args.json {
@@ -166,7 +210,7 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(path) = &args.plot {
-        plot(&learned.iter().map(|(l, _)| l).collect::<Vec<_>>(), path)?;
+        plot(&learned.iter().map(|(l, ..)| l).collect::<Vec<_>>(), path)?;
         if !args.json {
             println!("plot written to {}", path.display());
         }

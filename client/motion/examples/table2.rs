@@ -1,6 +1,6 @@
 //! Prints the Table II comparison (MSE per axis in cm², log-likelihoods, iterations, time) on
 //! synthetic demonstrations: `cargo run --release -p lfd-motion --example table2 [SEED]`, with
-//! `REGRESSION=conditional` for the conditional-mean FGMM regression.
+//! `REGRESSION=axis` for the paper's eq. 18–21 instead of the conditional-mean FGMM regression.
 
 use lfd_motion::learning::{FgmmRegression, LearnOptions, Method, Mixture, learn};
 use lfd_motion::synth::synth_demos;
@@ -11,11 +11,11 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
     let demos = synth_demos(seed, 5);
-    let cond = std::env::var("REGRESSION").is_ok_and(|v| v == "conditional");
-    let reg = if cond {
-        FgmmRegression::ConditionalMean
-    } else {
+    let axis = std::env::var("REGRESSION").is_ok_and(|v| v == "axis");
+    let reg = if axis {
         FgmmRegression::Axis
+    } else {
+        FgmmRegression::ConditionalMean
     };
     for (m, k) in [
         (Method::Lsm, 1),

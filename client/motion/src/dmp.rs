@@ -23,6 +23,36 @@ pub struct DmpParams {
     pub tau_s: f64,
     /// Number n_s of normalized Gaussians in the nonlinear term (eq. 3–4).
     pub n_basis: usize,
+    /// Where the centres b_i of eq. 4 lie in [0, 1].
+    pub centres: CentreSpacing,
+}
+
+/// Placement of the basis centres b_i of eq. 4. The paper says only "distributed evenly in the
+/// interval [0, 1]"; both readings are offered.
+///
+/// With α_s = 25/3 the phase passes s = 0.1 at t = 0.28 τ_s, so centres evenly in s put eight of
+/// ten functions in the first 28 % of the motion and leave the rest to one function whose
+/// contribution is multiplied by s → 0: what a demonstration does after t ≈ 0.4 τ_s cannot be
+/// represented at all. Centres evenly in normalized time t ∈ [0, 1] (b_i = exp(−α_s t_i), widths
+/// from the local spacing; the usual DMP practice) cover the whole motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CentreSpacing {
+    /// b_i = exp(−α_s · i/(n_s − 1)): evenly over the normalized duration.
+    #[default]
+    Time,
+    /// b_i = i/(n_s − 1): evenly over the phase.
+    Phase,
+}
+
+impl CentreSpacing {
+    /// Name as written in model files and accepted on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            CentreSpacing::Time => "time",
+            CentreSpacing::Phase => "phase",
+        }
+    }
 }
 
 impl Default for DmpParams {
@@ -34,6 +64,7 @@ impl Default for DmpParams {
             alpha_s: 25.0 / 3.0,
             tau_s: 1.0,
             n_basis: 10,
+            centres: CentreSpacing::Time,
         }
     }
 }
@@ -82,37 +113,72 @@ impl DmpParams {
     }
 }
 
-/// The normalized Gaussian basis of eq. 4 with centres b_i = i/(n_s − 1) spread evenly over
-/// [0, 1] and the common variance a = h²/2 from the spacing h.
+/// The normalized Gaussian basis of eq. 4 with centres b_i placed by [`CentreSpacing`] and
+/// variances a_i = h_i²/2 from the spacing h_i to the next centre (the last one copies its
+/// neighbour's).
 ///
-/// Because the centres are equidistant with one width, neighbouring Gaussians differ by a factor
-/// that changes geometrically; evaluating relative to the nearest centre needs one `exp` per call
-/// instead of n_s (what keeps a DMP step well under 50 ns) and cannot underflow to 0/0.
+/// With centres evenly in s and one width, neighbouring Gaussians differ by a factor that changes
+/// geometrically, so that case is evaluated relative to the nearest centre with one `exp` per call
+/// instead of n_s. Time-spaced centres take one `exp` per function, relative to the largest
+/// exponent. Neither can underflow to 0/0.
 #[derive(Debug, Clone)]
 pub struct Basis {
     n: usize,
-    h: f64,
-    /// h / a.
+    spacing: CentreSpacing,
+    /// h / a for the `Phase` layout's spacing h.
     h_over_a: f64,
     /// exp(−h²/(2a)).
     exp_neg_c: f64,
     /// exp(−h²/a), the ratio between successive neighbour factors.
     rho: f64,
+    /// Centres b_i (both layouts).
+    centres: [f64; MAX_BASIS],
+    /// 1/(2 a_i) (both layouts).
+    inv_two_var: [f64; MAX_BASIS],
 }
 
 impl Basis {
-    /// Basis with `n` functions (2 ≤ n ≤ [`MAX_BASIS`], checked by [`DmpParams::validate`]).
+    /// Basis with `n` functions evenly in s (2 ≤ n ≤ [`MAX_BASIS`], checked by
+    /// [`DmpParams::validate`]).
     pub fn new(n: usize) -> Self {
+        Self::with_spacing(n, CentreSpacing::Phase, 1.0)
+    }
+
+    /// The basis `params` describe.
+    pub fn for_params(params: &DmpParams) -> Self {
+        Self::with_spacing(params.n_basis, params.centres, params.alpha_s)
+    }
+
+    /// Basis with `n` functions laid out by `spacing`; `alpha_s` maps normalized time to phase.
+    pub fn with_spacing(n: usize, spacing: CentreSpacing, alpha_s: f64) -> Self {
         let n = n.clamp(2, MAX_BASIS);
         let h = 1.0 / (n - 1) as f64;
         let a = 0.5 * h * h;
         let c = h * h / (2.0 * a);
+        let mut centres = [0.0; MAX_BASIS];
+        let mut inv_two_var = [0.0; MAX_BASIS];
+        for (i, b) in centres.iter_mut().take(n).enumerate() {
+            *b = match spacing {
+                CentreSpacing::Phase => i as f64 * h,
+                CentreSpacing::Time => (-alpha_s * i as f64 * h).exp(),
+            };
+        }
+        for i in 0..n {
+            let hi = if i + 1 < n {
+                (centres[i] - centres[i + 1]).abs()
+            } else {
+                (centres[i - 1] - centres[i]).abs()
+            };
+            inv_two_var[i] = 1.0 / (hi * hi).max(1e-300);
+        }
         Self {
             n,
-            h,
+            spacing,
             h_over_a: h / a,
             exp_neg_c: (-c).exp(),
             rho: (-2.0 * c).exp(),
+            centres,
+            inv_two_var,
         }
     }
 
@@ -127,27 +193,41 @@ impl Basis {
     }
 
     /// Index of the centre nearest to s (s ≥ 0 rounds half up; the cast floors and saturates, and
-    /// avoids `f64::round`, a libm call on baseline x86-64).
+    /// avoids `f64::round`, a libm call on baseline x86-64). `Phase` layout only.
     fn nearest(&self, s: f64, n: usize) -> usize {
         ((s * (self.n - 1) as f64 + 0.5).max(0.0) as usize).min(n - 1)
     }
 
     /// Centre b_i of function `i`.
     pub fn centre(&self, i: usize) -> f64 {
-        i as f64 * self.h
+        self.centres[i]
     }
 
-    /// Variance a of every function.
-    pub fn variance(&self) -> f64 {
-        0.5 * self.h * self.h
+    /// Variance a_i of function `i`.
+    pub fn variance(&self, i: usize) -> f64 {
+        0.5 / self.inv_two_var[i]
     }
 
-    /// Writes ψ_i(s) of eq. 4 into `out[..n]` (unnormalized, relative to the nearest centre) and
+    /// Writes ψ_i(s) of eq. 4 into `out[..n]` (unnormalized, relative to the largest) and
     /// returns their sum; ψ_i = out[i] / sum.
     fn raw(&self, s: f64, out: &mut [f64]) -> f64 {
         let n = self.n.min(out.len());
         if n == 0 {
             return 1.0;
+        }
+        if self.spacing == CentreSpacing::Time {
+            let mut top = f64::NEG_INFINITY;
+            for (i, o) in out.iter_mut().take(n).enumerate() {
+                let d = s - self.centres[i];
+                *o = -d * d * self.inv_two_var[i];
+                top = top.max(*o);
+            }
+            let mut sum = 0.0;
+            for o in out.iter_mut().take(n) {
+                *o = (*o - top).exp();
+                sum += *o;
+            }
+            return sum;
         }
         let k = self.nearest(s, n);
         let d = s - self.centre(k);
@@ -184,12 +264,18 @@ impl Basis {
         }
     }
 
-    /// f(s) = Σ ω_i ψ_i(s) s (eq. 3). `weights` must have length n. Fused with the basis
-    /// recursion (no buffer): one `exp`, 2n multiply-adds and one division.
+    /// f(s) = Σ ω_i ψ_i(s) s (eq. 3). `weights` must have length n. For the `Phase` layout fused
+    /// with the basis recursion (no buffer): one `exp`, 2n multiply-adds and one division.
     pub fn forcing(&self, weights: &[f64], s: f64) -> f64 {
         let n = self.n.min(weights.len());
         if n == 0 {
             return 0.0;
+        }
+        if self.spacing == CentreSpacing::Time {
+            let mut buf = [0.0; MAX_BASIS];
+            let sum = self.raw(s, &mut buf[..n]);
+            let acc: f64 = weights[..n].iter().zip(&buf[..n]).map(|(w, g)| w * g).sum();
+            return acc / sum * s;
         }
         let k = self.nearest(s, n);
         let d = s - self.centre(k);
@@ -308,7 +394,7 @@ impl Dmp {
         }
         let mut buf = [0.0; MAX_BASIS];
         buf[..weights.len()].copy_from_slice(weights);
-        let basis = Basis::new(params.n_basis);
+        let basis = Basis::for_params(&params);
         let f_now = basis.forcing(&buf[..params.n_basis], 1.0);
         Ok(Self {
             params,
@@ -561,7 +647,7 @@ pub fn fit_weights(params: &DmpParams, s: &[f64], f: &[f64]) -> Result<Vec<f64>,
         });
     }
     let n = params.n_basis;
-    let basis = Basis::new(n);
+    let basis = Basis::for_params(params);
     let mut ata = DMatrix::<f64>::zeros(n, n);
     let mut atb = DVector::<f64>::zeros(n);
     let mut row = vec![0.0; n];
@@ -749,35 +835,58 @@ mod tests {
 
     #[test]
     fn basis_is_partition_of_unity_and_matches_direct_formula() {
-        for n in [2, 5, 10, 33] {
-            let b = Basis::new(n);
-            let a = b.variance();
-            let mut psi = vec![0.0; n];
-            for k in 0..=100 {
-                let s = k as f64 / 100.0;
-                b.psi(s, &mut psi);
-                let g: Vec<f64> = (0..n)
-                    .map(|i| (-(s - b.centre(i)).powi(2) / (2.0 * a)).exp())
-                    .collect();
-                let sum: f64 = g.iter().sum();
-                for i in 0..n {
-                    assert!((psi[i] - g[i] / sum).abs() < 1e-12, "n {n} s {s} i {i}");
+        for spacing in [CentreSpacing::Phase, CentreSpacing::Time] {
+            for n in [2, 5, 10, 33] {
+                let b = Basis::with_spacing(n, spacing, 25.0 / 3.0);
+                let mut psi = vec![0.0; n];
+                for k in 0..=100 {
+                    let s = k as f64 / 100.0;
+                    b.psi(s, &mut psi);
+                    let g: Vec<f64> = (0..n)
+                        .map(|i| (-(s - b.centre(i)).powi(2) / (2.0 * b.variance(i))).exp())
+                        .collect();
+                    let sum: f64 = g.iter().sum();
+                    for i in 0..n {
+                        assert!(
+                            (psi[i] - g[i] / sum).abs() < 1e-12,
+                            "{spacing:?} n {n} s {s} i {i}"
+                        );
+                    }
+                    assert!((psi.iter().sum::<f64>() - 1.0).abs() < 1e-12);
                 }
-                assert!((psi.iter().sum::<f64>() - 1.0).abs() < 1e-12);
             }
         }
     }
 
     #[test]
+    fn time_spaced_centres_cover_the_whole_duration() {
+        let p = DmpParams::default();
+        let b = Basis::for_params(&p);
+        for i in 0..p.n_basis {
+            let t = i as f64 / (p.n_basis - 1) as f64;
+            assert!((b.centre(i) - p.phase(t)).abs() < 1e-15);
+        }
+        // Late in the motion (s ≈ 1e-3) the basis still resolves: the function centred nearest
+        // to t = 0.8 dominates there, not the one at s = 0.
+        let mut psi = vec![0.0; p.n_basis];
+        b.psi(p.phase(0.8), &mut psi);
+        let top = (0..p.n_basis)
+            .max_by(|&i, &j| psi[i].total_cmp(&psi[j]))
+            .unwrap();
+        assert_eq!(top, 7, "{psi:?}");
+    }
+
+    #[test]
     fn fused_forcing_matches_basis() {
-        let b = Basis::new(10);
-        let w = random_weights(5, 10, 1.0);
-        let mut psi = vec![0.0; 10];
-        for k in 0..=200 {
-            let s = k as f64 / 200.0;
-            b.psi(s, &mut psi);
-            let direct: f64 = w.iter().zip(&psi).map(|(w, p)| w * p).sum::<f64>() * s;
-            assert!((b.forcing(&w, s) - direct).abs() < 1e-12, "s {s}");
+        for b in [Basis::new(10), Basis::for_params(&DmpParams::default())] {
+            let w = random_weights(5, 10, 1.0);
+            let mut psi = vec![0.0; 10];
+            for k in 0..=200 {
+                let s = k as f64 / 200.0;
+                b.psi(s, &mut psi);
+                let direct: f64 = w.iter().zip(&psi).map(|(w, p)| w * p).sum::<f64>() * s;
+                assert!((b.forcing(&w, s) - direct).abs() < 1e-12, "s {s}");
+            }
         }
     }
 

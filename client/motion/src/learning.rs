@@ -88,12 +88,25 @@ pub struct LearnOptions {
 #[serde(rename_all = "lowercase")]
 pub enum FgmmRegression {
     /// The paper's eq. 18–21: the components' curved axes weighted by arc-length Gaussians.
-    #[default]
+    /// A principal axis is not the conditional-mean line: where a component stands steeply over
+    /// s (the end of the motion, s → 0) its axis swings far from the data, and the reproduction
+    /// with it (measured on the shipped demonstrations: y 34 cm² against GMM(2)'s 2.3).
     Axis,
-    /// E[f | s] under the FGMM density by quadrature ([`Fgmm::regress_conditional_mean`]);
-    /// identical to GMR for straight components.
+    /// E[f | s] under the FGMM density by quadrature ([`Fgmm::regress_conditional_mean`]), the
+    /// quantity eq. 18–21 approximate; identical to GMR for straight components. The default.
+    #[default]
     #[serde(rename = "conditional")]
     ConditionalMean,
+}
+
+impl FgmmRegression {
+    /// Name as accepted by [`FromStr`] (`axis`, `conditional`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FgmmRegression::Axis => "axis",
+            FgmmRegression::ConditionalMean => "conditional",
+        }
+    }
 }
 
 impl FromStr for FgmmRegression {
@@ -120,7 +133,7 @@ impl Default for LearnOptions {
             gmm_restarts: EmOptions::default().restarts,
             fgmm_restarts: FgmmOptions::default().em.restarts,
             fuzziness: 2.0,
-            fgmm_regression: FgmmRegression::Axis,
+            fgmm_regression: FgmmRegression::ConditionalMean,
         }
     }
 }

@@ -14,5 +14,5 @@ pub mod model_file;
 pub mod prng;
 pub mod synth;
 
-pub use dmp::{AxisState, CartesianDmp, CartesianState, Dmp, DmpParams};
+pub use dmp::{AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams};
 pub use error::MotionError;

@@ -7,7 +7,7 @@ use crate::error::MotionError;
 use crate::learning::LearnedModel;
 
 /// The only format version this crate reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 impl LearnedModel {
     /// TOML text of the model (f64 values are written in shortest round-trip form).
@@ -130,11 +130,11 @@ mod tests {
         let text = l.model.to_toml().unwrap();
         let e = LearnedModel::from_toml(
             "m.toml",
-            &text.replace("format_version = 1", "format_version = 2"),
+            &text.replace("format_version = 2", "format_version = 1"),
         )
         .unwrap_err();
         assert!(
-            e.to_string().contains("format_version = 2") && e.to_string().contains("m.toml"),
+            e.to_string().contains("format_version = 1") && e.to_string().contains("m.toml"),
             "{e}"
         );
         let e =
@@ -146,6 +146,15 @@ mod tests {
         let e = LearnedModel::from_toml("m.toml", &text.replace("n_basis = 10", "n_basis = 9"))
             .unwrap_err();
         assert!(e.to_string().contains("n_basis = 9"), "{e}");
+        let e = LearnedModel::from_toml(
+            "m.toml",
+            &text.replace("centres = \"time\"", "centres = \"log\""),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("centres") && e.to_string().contains("log"),
+            "{e}"
+        );
         assert!(LearnedModel::from_toml("m.toml", "x = ").is_err());
     }
 }
