@@ -28,10 +28,10 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     assert_eq!(s["processes_exited_cleanly"], true, "{s}");
     let final_error = s["final_error_m"].as_f64().unwrap();
     assert!(final_error <= 1e-3, "final end-frame error {final_error} m");
-    // Issue 6 asks ≤ 0.01 rad; measured 0.0127 rad at τ_s = 4 s (the CMAC starts from zero
-    // weights for this one motion), so the test holds the line at what is achieved.
+    // Issue 6's target (measured 0.0083 rad at this τ_s on a quiet machine; the CMAC starts
+    // from zero weights for this one motion).
     let tracking = s["max_tracking_error_rad"].as_f64().unwrap();
-    assert!(tracking <= 0.02, "max joint tracking error {tracking} rad");
+    assert!(tracking <= 0.01, "max joint tracking error {tracking} rad");
     // Zero misses on a quiet machine; a shared CI machine gets a few per mille at most.
     let misses = s["deadline_misses"].as_u64().unwrap();
     assert!(misses <= 5, "{misses} deadline misses: {s}");
