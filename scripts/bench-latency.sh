@@ -15,6 +15,8 @@
 #   sleep   daemon `sleep`            SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
 #   hybrid  daemon `hybrid` 100 µs    SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
 #   spin    daemon `spin`             SCHED_OTHER   | plant `spin`          SCHED_OTHER
+#   event   (only when named in --runs) daemon `sleep` FIFO 80 | plant `sleep` FIFO 80: the
+#           plant blocks on the `command_event` listener and lfdd's notify wakes it
 #   spin-fifo (only with --spin-fifo) daemon `spin` SCHED_FIFO 80 with kernel RT throttling
 #           off (sched_rt_runtime_us = -1, restored on exit) | plant `hybrid` 100 µs FIFO 80.
 # A thread that never sleeps under SCHED_FIFO is suspended by the kernel for 50 ms of every
@@ -27,10 +29,8 @@
 # (the effect of booting with idle=poll). On this KVM guest waking a halted vCPU is what
 # makes sleeping wake-ups late; the option measures that.
 #
-# The plant's `event` wait is not used: lfdd does not notify the plant's command event, so an
-# event-waiting plant would only wake at its timeout. Histograms are reset (lfdctl stats
-# --reset) once the daemon holds and after a 1 s warm-up, so they and the CPU figures cover
-# the same N seconds (plus the controlled stop after SIGTERM, which is a few ticks at rest).
+# Histograms are reset (lfdctl stats --reset) once the daemon holds and after a 1 s warm-up,
+# so they and the CPU figures cover the same N seconds (plus the controlled stop after SIGTERM, which is a few ticks at rest).
 set -euo pipefail
 
 seconds=60
@@ -66,7 +66,7 @@ done
 [[ "$window_us" =~ ^[0-9]+$ && "$window_us" -ge 1 && "$window_us" -lt 1000 ]] || { echo "bench-latency: --spin-window-us must be an integer in 1..999" >&2; exit 2; }
 if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo "* ]]; then runs="$runs spin-fifo"; fi
 for r in $runs; do
-    case "$r" in sleep|hybrid|spin|spin-fifo) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo)" >&2; exit 2 ;; esac
+    case "$r" in sleep|hybrid|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo event)" >&2; exit 2 ;; esac
 done
 command -v jq >/dev/null || { echo "bench-latency: needs jq" >&2; exit 2; }
 
@@ -161,6 +161,7 @@ write_config() { # run cfg_file state_dir
         hybrid) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80 ;;
         spin) d_wait=spin; d_prio=0; p_wait=spin; p_prio=0 ;;
         spin-fifo) d_wait=spin; d_prio=80; p_wait=hybrid; p_prio=80 ;;
+        event) d_wait=sleep; d_prio=80; p_wait=sleep; p_prio=80 ;;
     esac
     cat > "$cfg" <<EOF
 # bench-latency run '$run' (generated)
@@ -185,7 +186,7 @@ cpu = $plant_cpu
 priority = $p_prio
 lock_memory = true
 EOF
-    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant ${p_wait}$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER)"
+    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant $([[ $p_wait == sleep ]] && echo event || echo "$p_wait")$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER)"
 }
 
 wait_for() { # timeout_s command...

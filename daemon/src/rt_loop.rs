@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
     ArmState, CommandFlags, ControlCommand, ControlReplyReason, IpcError, IpcService,
-    MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Subscriber, TorqueCommand,
+    MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Subscriber, Topic, TorqueCommand,
 };
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
 
@@ -133,6 +133,9 @@ struct Ports {
     command: lfd_ipc::Publisher<IpcService, TorqueCommand>,
     setpoints: Subscriber<IpcService, Setpoint>,
     arm_state: lfd_ipc::Publisher<IpcService, ArmState>,
+    /// Wakes a plant that waits for commands by event (`[plant_process.wait] strategy =
+    /// "sleep"`); with no listener connected a notify touches no kernel object.
+    command_event: lfd_ipc::Notifier<IpcService>,
 }
 
 fn open_ports(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
@@ -143,6 +146,8 @@ fn open_ports(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
     let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &cfg.names)?;
     let setpoints = lfd_ipc::open_subscriber::<IpcService, Setpoint>(&node, &cfg.names)?;
     let arm_state = lfd_ipc::open_publisher::<IpcService, ArmState>(&node, &cfg.names)?;
+    let command_event =
+        lfd_ipc::open_notifier::<IpcService>(&node, &cfg.names, Topic::CommandEvent)?;
     Ok((
         Ports {
             _node: node,
@@ -150,6 +155,7 @@ fn open_ports(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
             command,
             setpoints,
             arm_state,
+            command_event,
         },
         cleaned,
     ))
@@ -337,6 +343,7 @@ pub fn run(
             };
             sent = ports.command.publish(&cmd).is_ok();
             if sent {
+                let _ = ports.command_event.notify();
                 last_tau = cmd.tau_nm;
             }
             last_command_seq_sent = command_seq;

@@ -3,14 +3,14 @@
 //! iceoryx2 0.10 allocates one reference-counted block per loaned sample
 //! (`ChunkMutSharedState::new` in `loan_uninit`), with no public way around it. This test
 //! pins that: a tick's IPC work (take the newest plant state, drain setpoints, publish the
-//! command and the arm state) allocates exactly once per published sample and nothing else,
+//! command, notify an event-waiting plant and publish the arm state) allocates exactly once per published sample and nothing else,
 //! so an iceoryx2 upgrade that removes the allocation (or adds one) shows up here.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use lfd_ipc::{
-    ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, TorqueCommand,
+    ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Topic, TorqueCommand,
 };
 
 struct Counting;
@@ -46,6 +46,12 @@ fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
     let arm = lfd_ipc::open_publisher::<IpcService, ArmState>(&node, &names).unwrap();
     let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
     let setpoints = lfd_ipc::open_subscriber::<IpcService, Setpoint>(&node, &names).unwrap();
+    let command_event =
+        lfd_ipc::open_notifier::<IpcService>(&node, &names, Topic::CommandEvent).unwrap();
+    // A plant waiting by event is connected, so the notify below really signals.
+    let plant_node = lfd_ipc::create_node::<IpcService>("ipc-alloc-plant").unwrap();
+    let listener =
+        lfd_ipc::open_listener::<IpcService>(&plant_node, &names, Topic::CommandEvent).unwrap();
     let cmd = TorqueCommand {
         version: MESSAGE_VERSION,
         flags: 0,
@@ -68,7 +74,13 @@ fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
         let _ = state.receive_latest().unwrap();
         while setpoints.receive().unwrap().is_some() {}
         command.publish(&cmd).unwrap();
+        assert_eq!(
+            command_event.notify().unwrap(),
+            1,
+            "the listener is notified"
+        );
         arm.publish(&arm_state).unwrap();
+        assert!(listener.try_wait().unwrap() >= 1);
     };
     for _ in 0..100 {
         tick();

@@ -69,6 +69,36 @@ fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
 }
 
 #[test]
+fn a_plant_waiting_by_event_is_woken_by_each_command() {
+    // Without lfdd's notify on `command_event` such a plant sleeps to its command timeout and
+    // the daemon never holds.
+    let mut stack = Stack::new("event", "");
+    stack.spawn("lfd-plant", &["--wait", "event"]);
+    stack.spawn("lfdd", &[]);
+    let s = stack
+        .wait_status(Duration::from_secs(10), |s| {
+            state(s) == "holding" && s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(1000)
+        })
+        .unwrap_or_else(|| {
+            panic!(
+                "never held: {:?}\nlfdd:\n{}\nlfd-plant:\n{}",
+                stack.status(),
+                stack.log("lfdd"),
+                stack.log("lfd-plant")
+            )
+        });
+    let rtt_p50 = s["histograms"]["plant_rtt_ns"]["p50"].as_u64().unwrap();
+    assert!(rtt_p50 < 1_000_000, "answers within the tick: {s}");
+    stack.signal("lfd-plant", libc::SIGTERM);
+    stack
+        .wait_exit("lfd-plant", Duration::from_secs(10))
+        .expect("lfd-plant exits after SIGTERM");
+    let log = stack.log("lfd-plant");
+    assert!(log.contains("wait event"), "{log}");
+    assert!(log.contains(" 0 timeouts"), "{log}");
+}
+
+#[test]
 fn a_second_daemon_on_the_same_prefix_refuses_and_another_prefix_runs() {
     let mut stack = Stack::new("dup", "");
     stack.spawn("lfdd", &[]);
