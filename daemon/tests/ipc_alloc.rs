@@ -6,37 +6,14 @@
 //! command, notify an event-waiting plant and publish the arm state) allocates exactly once per published sample and nothing else,
 //! so an iceoryx2 upgrade that removes the allocation (or adds one) shows up here.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use lfd_ipc::{
     ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Topic, TorqueCommand,
 };
 
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use lfd_rt::alloc_count::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
@@ -85,11 +62,11 @@ fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
     for _ in 0..100 {
         tick();
     }
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = CountingAllocator::this_thread();
     for _ in 0..1000 {
         tick();
     }
-    let per_tick = (ALLOCATIONS.load(Ordering::SeqCst) - before) as f64 / 1000.0;
+    let per_tick = (CountingAllocator::this_thread() - before) as f64 / 1000.0;
     assert_eq!(
         per_tick, 2.0,
         "allocations per tick (two published samples)"

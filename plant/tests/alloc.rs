@@ -9,8 +9,6 @@
 //! There is no public API around it, so the test pins the count to exactly one allocation per
 //! published state: stepping, receiving, waiting and everything else add none.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -21,44 +19,10 @@ use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
 use lfd_sim::{JointVector, Plant, PlantParams};
 
-thread_local! {
-    static TRACKING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-fn note() {
-    // try_with: thread-locals may be gone while a thread is being torn down.
-    let _ = TRACKING.try_with(|t| {
-        if t.get() {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator, only counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use lfd_rt::alloc_count::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn nominal() -> BaxterArm {
     let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -99,10 +63,10 @@ fn serve_counting(wait: CommandWait) {
         // first send after a subscriber appears builds the connection (allocates). The
         // driver ignores this seq-0 message.
         ports.state.publish(&PlantState::default()).unwrap();
-        TRACKING.with(|t| t.set(true));
+        let before = CountingAllocator::this_thread();
         lfd_plant::serve(&mut core, &ports, &opts, &should_stop, &mut stats).unwrap();
-        TRACKING.with(|t| t.set(false));
-        (COUNT.with(|c| c.get()), stats.published, stats.heartbeats)
+        let allocations = CountingAllocator::this_thread() - before;
+        (allocations, stats.published, stats.heartbeats)
     });
 
     let model = nominal();

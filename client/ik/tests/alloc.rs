@@ -1,41 +1,16 @@
 //! The per-solve paths allocate nothing after construction: a counting global allocator
 //! watches this thread while it solves (cold, warm, unreachable) and differentiates.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use lfd_ik::{IkParams, IkSolver, SplitMix64};
 use lfd_model::{ArmSpec, BaxterArm};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static WATCHING: Cell<bool> = const { Cell::new(false) };
-}
-
-// SAFETY: forwards to the system allocator; the counter has no effect on the memory.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if WATCHING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use lfd_rt::alloc_count::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn solving_and_differentiating_do_not_allocate() {
@@ -55,7 +30,7 @@ fn solving_and_differentiating_do_not_allocate() {
     let xdot = Vector6::new(0.1, -0.2, 0.05, 0.3, 0.0, -0.1);
     let xddot = Vector6::new(0.5, 0.2, -0.3, 0.1, 0.4, 0.0);
 
-    WATCHING.with(|w| w.set(true));
+    let before = CountingAllocator::this_thread();
     let mut solved = 0;
     for t in &targets {
         if let Ok(s) = cold.solve(t, &seed) {
@@ -66,9 +41,9 @@ fn solving_and_differentiating_do_not_allocate() {
         }
     }
     let unreachable = cold.solve(&far, &seed).is_err();
-    WATCHING.with(|w| w.set(false));
+    let allocations = CountingAllocator::this_thread() - before;
 
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
+    assert_eq!(allocations, 0);
     assert_eq!(solved, targets.len());
     assert!(unreachable);
 }

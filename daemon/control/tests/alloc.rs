@@ -1,44 +1,20 @@
 //! Proves that one controller tick allocates nothing after warm-up (DESIGN.md RT rules). In its
 //! own test binary so the counting allocator affects nothing else.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use lfd_control::{BarrierLyapunov, ControllerParams, SwitchingTerm};
 use nalgebra::SVector;
 
-/// Counts every allocation (and reallocation) made through the global allocator.
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards every call unchanged to the system allocator; only adds a counter.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use lfd_rt::alloc_count::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn tick_allocates_nothing_after_warm_up() {
     // The counter is live: a deliberate allocation is seen.
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = CountingAllocator::this_thread();
     let probe = std::hint::black_box(vec![1u8; 16]);
-    assert!(ALLOCATIONS.load(Ordering::Relaxed) > before);
+    assert!(CountingAllocator::this_thread() > before);
     drop(probe);
 
     for switching in [
@@ -75,9 +51,9 @@ fn tick_allocates_nothing_after_warm_up() {
             checksum
         };
         run(&mut c, 100); // warm-up (first adapt re-bases the table: no allocation either)
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = CountingAllocator::this_thread();
         let checksum = run(&mut c, 5000);
-        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        let after = CountingAllocator::this_thread();
         assert!(checksum.is_finite());
         assert_eq!(
             after - before,

@@ -9,7 +9,10 @@
 //!   HdrHistogram percentile-distribution (`.hgrm`) text format.
 //! * [`signals`]: SIGTERM/SIGINT turned into a flag the loops poll.
 //! * [`notify`]: the systemd notification protocol (`READY=1`, `WATCHDOG=1`, `STATUS=`).
+//! * [`alloc_count`]: a counting global allocator, for the tests that prove the loops
+//!   allocate nothing after arming.
 
+pub mod alloc_count;
 pub mod clock;
 pub mod latency;
 pub mod notify;

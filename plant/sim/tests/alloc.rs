@@ -2,38 +2,13 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use common::{SplitMix64, baxter_left};
 use lfd_sim::{Plant, PlantParams};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator, only counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use lfd_rt::alloc_count::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn stepping_is_allocation_free() {
@@ -42,7 +17,7 @@ fn stepping_is_allocation_free() {
     let torques: Vec<_> = (0..2000).map(|_| rng.torque(20.0)).collect();
     plant.step(&torques[0], 1e-3).unwrap(); // warm-up
 
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = CountingAllocator::this_thread();
     for (k, tau) in torques.iter().enumerate() {
         if k == 1000 {
             plant.set_brake(true);
@@ -57,6 +32,6 @@ fn stepping_is_allocation_free() {
         plant.step(&(g + tau), 1e-3).unwrap();
         std::hint::black_box(plant.q());
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = CountingAllocator::this_thread();
     assert_eq!(after - before, 0, "allocations while stepping");
 }
