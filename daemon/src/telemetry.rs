@@ -105,14 +105,15 @@ impl LoopStats {
         self.counters.records_dropped = 0;
     }
 
-    /// The histograms with their report names, in report order.
+    /// The histograms with their report names ([`lfd_ipc::HISTOGRAM_NAMES`] order).
     pub fn histograms(&self) -> [(&'static str, &LatencyHistogram); 5] {
-        [
-            ("wake_error_ns", &self.wake_error_ns),
-            ("compute_ns", &self.compute_ns),
-            ("plant_rtt_ns", &self.plant_rtt_ns),
-            ("period_ns", &self.period_ns),
-            ("setpoint_age_ns", &self.setpoint_age_ns),
-        ]
+        let h = [
+            &self.wake_error_ns,
+            &self.compute_ns,
+            &self.plant_rtt_ns,
+            &self.period_ns,
+            &self.setpoint_age_ns,
+        ];
+        std::array::from_fn(|i| (lfd_ipc::HISTOGRAM_NAMES[i], h[i]))
     }
 }

@@ -381,13 +381,7 @@ fn sigint_during_motion_stops_gracefully_with_complete_files() {
     let stats: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
     assert!(stats["ticks"].as_u64() > Some(500));
-    for name in [
-        "wake_error_ns",
-        "compute_ns",
-        "plant_rtt_ns",
-        "period_ns",
-        "setpoint_age_ns",
-    ] {
+    for name in lfd_ipc::HISTOGRAM_NAMES {
         let text = std::fs::read_to_string(dir.join(format!("{name}.hgrm"))).unwrap();
         let rows = text
             .lines()

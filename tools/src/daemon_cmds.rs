@@ -47,16 +47,6 @@ fn summary_json(s: &LatencySummary) -> serde_json::Value {
     })
 }
 
-fn histograms(s: &DaemonStatus) -> [(&'static str, &LatencySummary); 5] {
-    [
-        ("wake_error_ns", &s.wake_error),
-        ("compute_ns", &s.compute),
-        ("plant_rtt_ns", &s.plant_rtt),
-        ("period_ns", &s.period),
-        ("setpoint_age_ns", &s.setpoint_age),
-    ]
-}
-
 fn status_json(s: &DaemonStatus) -> serde_json::Value {
     let state = s.state().map_or("unknown", |x| x.as_str());
     let fault = s
@@ -70,7 +60,7 @@ fn status_json(s: &DaemonStatus) -> serde_json::Value {
         .filter(|r| *r != SetpointRejectReason::None)
         .map(|r| r.as_str());
     let mut hist = serde_json::Map::new();
-    for (name, h) in histograms(s) {
+    for (name, h) in s.histograms() {
         hist.insert(name.to_owned(), summary_json(h));
     }
     serde_json::json!({
@@ -106,7 +96,7 @@ fn print_status(s: &DaemonStatus) {
         "setpoints received {}  rejected {}  faults {}",
         s.setpoints_received, s.setpoints_rejected, s.faults
     );
-    for (name, h) in histograms(s) {
+    for (name, h) in s.histograms() {
         println!(
             "  {name:<16} p50 {:>10}  p99 {:>10}  p99.9 {:>10}  max {:>10}  (n = {})",
             us(h.p50_ns),
@@ -135,16 +125,12 @@ pub fn status(args: &StatusArgs, prefix: &str) -> anyhow::Result<()> {
     }
 }
 
-fn copy_hgrm(state_dir: &Path, out: &Path) -> anyhow::Result<usize> {
+/// Copies the daemon's `.hgrm` files from its state directory into `out`; returns how many
+/// there were.
+pub(crate) fn copy_hgrm(state_dir: &Path, out: &Path) -> anyhow::Result<usize> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut n = 0;
-    for name in [
-        "wake_error_ns",
-        "compute_ns",
-        "plant_rtt_ns",
-        "period_ns",
-        "setpoint_age_ns",
-    ] {
+    for name in lfd_ipc::HISTOGRAM_NAMES {
         let src = state_dir.join(format!("{name}.hgrm"));
         if src.exists() {
             std::fs::copy(&src, out.join(format!("{name}.hgrm")))

@@ -214,25 +214,35 @@ pub(crate) fn wait_until<T>(
     Ok(None)
 }
 
-/// Runs `lfdctl demo`; returns whether the goal was reached with every process healthy.
-pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
-    let config = Config::load(config_path)?;
-    let model = config.robot.load_model(&config.source)?;
-    let bin_dir = std::env::current_exe()?
+/// The directory of the running `lfdctl`, where its sibling binaries are.
+pub(crate) fn sibling_bin_dir() -> anyhow::Result<PathBuf> {
+    Ok(std::env::current_exe()?
         .parent()
         .context("lfdctl's directory")?
-        .to_path_buf();
-    let report = match &args.report_dir {
+        .to_path_buf())
+}
+
+/// `dir`, or `./<stem>-<unix seconds>` without it: created, returned absolute.
+pub(crate) fn create_report_dir(dir: Option<&PathBuf>, stem: &str) -> anyhow::Result<PathBuf> {
+    let report = match dir {
         Some(d) => d.clone(),
         None => PathBuf::from(format!(
-            "lfd-demo-{}",
+            "{stem}-{}",
             std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs())
         )),
     };
     std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
-    let report = report.canonicalize()?;
+    Ok(report.canonicalize()?)
+}
+
+/// Runs `lfdctl demo`; returns whether the goal was reached with every process healthy.
+pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
+    let config = Config::load(config_path)?;
+    let model = config.robot.load_model(&config.source)?;
+    let bin_dir = sibling_bin_dir()?;
+    let report = create_report_dir(args.report_dir.as_ref(), "lfd-demo")?;
     let prefix = lfd_ipc::unique_prefix("demo");
     let state_base = report.join("state");
     let state_dir = state_base.join(&prefix);
@@ -462,18 +472,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         &report.join("latency.svg"),
         "lfdd latency (demo)",
     )?;
-    for name in [
-        "wake_error_ns",
-        "compute_ns",
-        "plant_rtt_ns",
-        "period_ns",
-        "setpoint_age_ns",
-    ] {
-        let src = state_dir.join(format!("{name}.hgrm"));
-        if src.exists() {
-            std::fs::copy(&src, report.join(format!("{name}.hgrm")))?;
-        }
-    }
+    crate::daemon_cmds::copy_hgrm(&state_dir, &report)?;
     std::fs::copy(
         state_dir.join("telemetry.csv"),
         report.join("telemetry.csv"),

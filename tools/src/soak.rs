@@ -190,21 +190,8 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     }
     let config = Config::load(config_path)?;
     let model = config.robot.load_model(&config.source)?;
-    let bin_dir = std::env::current_exe()?
-        .parent()
-        .context("lfdctl's directory")?
-        .to_path_buf();
-    let report = match &args.report_dir {
-        Some(d) => d.clone(),
-        None => PathBuf::from(format!(
-            "lfd-soak-{}",
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs())
-        )),
-    };
-    std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
-    let report = report.canonicalize()?;
+    let bin_dir = crate::demo::sibling_bin_dir()?;
+    let report = crate::demo::create_report_dir(args.report_dir.as_ref(), "lfd-soak")?;
     let prefix = lfd_ipc::unique_prefix("soak");
     let state_base = report.join("state");
     // The daemon appends the prefix to its base: the configured one, else $STATE_DIRECTORY.

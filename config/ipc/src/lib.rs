@@ -97,8 +97,8 @@ pub use codes::{
 };
 pub use messages::{
     ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags, GoalReply,
-    GoalRequest, JointArray, LatencySummary, MESSAGE_VERSION, Message, N_JOINTS, NO_COMMAND,
-    PlantFlags, PlantState, Setpoint, SetpointFlags, TorqueCommand,
+    GoalRequest, HISTOGRAM_NAMES, JointArray, LatencySummary, MESSAGE_VERSION, Message, N_JOINTS,
+    NO_COMMAND, PlantFlags, PlantState, Setpoint, SetpointFlags, TorqueCommand,
 };
 pub use names::{
     DEFAULT_PREFIX, MAX_PREFIX_LEN, PrefixError, ServiceNames, Topic, resolve_prefix,

@@ -544,7 +544,29 @@ impl Default for DaemonStatus {
     }
 }
 
+/// The daemon's latency histograms by report name (the `.hgrm` file stems and the JSON keys
+/// of `lfdctl stats`), in report order.
+pub const HISTOGRAM_NAMES: [&str; 5] = [
+    "wake_error_ns",
+    "compute_ns",
+    "plant_rtt_ns",
+    "period_ns",
+    "setpoint_age_ns",
+];
+
 impl DaemonStatus {
+    /// The histogram summaries with their names ([`HISTOGRAM_NAMES`] order).
+    pub fn histograms(&self) -> [(&'static str, &LatencySummary); 5] {
+        let h = [
+            &self.wake_error,
+            &self.compute,
+            &self.plant_rtt,
+            &self.period,
+            &self.setpoint_age,
+        ];
+        std::array::from_fn(|i| (HISTOGRAM_NAMES[i], h[i]))
+    }
+
     /// The decoded state.
     pub fn state(&self) -> Result<DaemonState, CodeError> {
         DaemonState::try_from(self.state)
