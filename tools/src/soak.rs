@@ -86,7 +86,7 @@ impl CycleKind {
 
 /// The deterministic goal sequence: place, home, place, home, …
 pub struct GoalSequence {
-    rng: lfd_motion::prng::SplitMix64,
+    rng: lfd_prng::SplitMix64,
     index: usize,
 }
 
@@ -94,7 +94,7 @@ impl GoalSequence {
     /// The sequence for `seed`.
     pub fn new(seed: u64) -> Self {
         GoalSequence {
-            rng: lfd_motion::prng::SplitMix64::new(seed),
+            rng: lfd_prng::SplitMix64::new(seed),
             index: 0,
         }
     }

@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
         }
         let pose = model.fk(&q0);
         let target = Isometry3::from_parts(
-            Translation3::from(pose.translation.vector + rng.unit_vector() * 1e-3),
+            Translation3::from(pose.translation.vector + lfd_ik::unit_vector(&mut rng) * 1e-3),
             pose.rotation,
         );
         steps.push((q0, target));

@@ -137,7 +137,7 @@ fn main() {
             let q0 = ik.random_configuration(&mut rng);
             let pose = model.fk(&q0);
             let target = Isometry3::from_parts(
-                Translation3::from(pose.translation.vector + rng.unit_vector() * 1e-3),
+                Translation3::from(pose.translation.vector + lfd_ik::unit_vector(&mut rng) * 1e-3),
                 pose.rotation,
             );
             let sigma_min = model.jacobian(&q0).svd(false, false).singular_values.min();

@@ -52,6 +52,7 @@ mod rng;
 mod solver;
 
 pub use error::{IkError, IkParamsError, StopReason};
+pub use lfd_prng::SplitMix64;
 pub use params::IkParams;
-pub use rng::SplitMix64;
+pub use rng::unit_vector;
 pub use solver::{IkSolution, IkSolver};

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, SMatrix, SVector, Vector3, Vector6};
 use crate::error::{IkError, IkParamsError, StopReason};
 use crate::linalg::{cholesky_solve, rotation_vector};
 use crate::params::IkParams;
-use crate::rng::SplitMix64;
+use lfd_prng::SplitMix64;
 
 /// Largest fraction of `q_rest − q` the posture bias applies in one iteration: a cold start
 /// with a large error must not be dominated by self-motion.

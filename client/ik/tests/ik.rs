@@ -76,7 +76,7 @@ fn warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch(
         }
         tested += 1;
         let pose = m.fk(&q0);
-        let dir = rng.unit_vector();
+        let dir = lfd_ik::unit_vector(&mut rng);
         let target = Isometry3::from_parts(
             Translation3::from(pose.translation.vector + dir * 1e-3),
             pose.rotation,

@@ -805,7 +805,7 @@ fn pack<const D: usize>(st: &[AxisState; D]) -> CartesianState<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::prng::SplitMix64;
+    use lfd_prng::SplitMix64;
 
     fn random_weights(seed: u64, n: usize, scale: f64) -> Vec<f64> {
         let mut r = SplitMix64::new(seed);

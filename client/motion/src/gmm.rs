@@ -7,7 +7,7 @@ use crate::error::MotionError;
 use crate::mixture::{
     EmOptions, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp, weighted_moments,
 };
-use crate::prng::SplitMix64;
+use lfd_prng::SplitMix64;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 

@@ -1,7 +1,6 @@
 //! Motion model: DMPs (eq. 1-6) learned from several demonstrations by GMM/GMR (eq. 7-12) and FGMM with its regression (eq. 13-21), and inverse kinematics; no IPC.
 //!
 //! * [`dmp`]: the DMP of eq. 1–6 ([`Dmp`], [`CartesianDmp`]) with online stepping.
-//! * [`prng`]: the deterministic generator used for initialization and synthesis.
 
 pub mod demo;
 pub mod dmp;
@@ -11,7 +10,6 @@ pub mod gmm;
 pub mod learning;
 pub mod mixture;
 pub mod model_file;
-pub mod prng;
 pub mod synth;
 
 pub use dmp::{AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams};

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::MotionError;
-use crate::prng::SplitMix64;
+use lfd_prng::SplitMix64;
 
 /// A 2-D data point o_t = (s, f*) (section II-B).
 pub type Point = [f64; 2];

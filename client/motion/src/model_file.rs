@@ -82,8 +82,8 @@ impl LearnedModel {
 #[cfg(test)]
 mod tests {
     use crate::learning::{LearnOptions, Method, learn};
-    use crate::prng::SplitMix64;
     use crate::synth::synth_demos;
+    use lfd_prng::SplitMix64;
 
     use super::*;
 

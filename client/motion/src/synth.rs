@@ -24,7 +24,7 @@
 //! overshoot of overlapping strokes, and samples are clamped to it.
 
 use crate::demo::Demo;
-use crate::prng::SplitMix64;
+use lfd_prng::SplitMix64;
 
 /// Workspace box (min, max) per axis in metres that every synthetic sample stays inside.
 pub const WORKSPACE_M: [[f64; 2]; 3] = [[0.55, 0.85], [0.05, 0.6], [0.0, 0.35]];

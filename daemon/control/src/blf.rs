@@ -489,7 +489,7 @@ impl<const N: usize> BarrierLyapunov<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::prng::SplitMix64;
+    use lfd_prng::SplitMix64;
     use std::f64::consts::PI;
 
     type V2 = SVector<f64, 2>;

@@ -424,7 +424,7 @@ impl<const N: usize> Cmac<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::prng::SplitMix64;
+    use lfd_prng::SplitMix64;
 
     fn params2() -> CmacParams<2> {
         CmacParams::from_limits([-2.0, -2.0], [2.0, 2.0], [3.0, 3.0], [10.0, 10.0])

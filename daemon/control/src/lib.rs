@@ -10,8 +10,6 @@
 mod blf;
 mod cmac;
 mod error;
-#[cfg(test)]
-mod prng;
 
 pub use blf::{
     BAXTER_LEFT_LIMITS, BAXTER_LEFT_NOMINAL_INERTIA_KGM2, BarrierLyapunov, ControllerOutput,

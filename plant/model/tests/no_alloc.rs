@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::Sample;
 use nalgebra::{Matrix3, SVector, Vector3};
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -19,7 +20,7 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
 #[test]
 fn per_tick_functions_do_not_allocate() {
     let mut model = common::baxter_left();
-    let mut rng = common::SplitMix64(31);
+    let mut rng = common::SplitMix64::new(31);
     let q = rng.config(&model);
     let v: SVector<f64, 7> = rng.vector(1.0);
     let a: SVector<f64, 7> = rng.vector(1.0);

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{SplitMix64, baxter_left};
+use common::{Sample, SplitMix64, baxter_left};
 use lfd_model::BaxterArm;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
@@ -17,7 +17,7 @@ fn rel_err<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
     let model = baxter_left();
-    let mut rng = SplitMix64(1);
+    let mut rng = SplitMix64::new(1);
     for _ in 0..500 {
         let q = rng.config(&model);
         let m = model.mass_matrix(&q);
@@ -34,7 +34,7 @@ fn mass_matrix_is_symmetric_positive_definite() {
 #[test]
 fn mdot_minus_two_c_is_skew_symmetric() {
     let model = baxter_left();
-    let mut rng = SplitMix64(2);
+    let mut rng = SplitMix64::new(2);
     let h = 1e-6;
     for _ in 0..100 {
         let q = rng.config(&model);
@@ -56,7 +56,7 @@ fn mdot_minus_two_c_is_skew_symmetric() {
 #[test]
 fn coriolis_matrix_vanishes_at_rest_and_is_linear_in_v() {
     let model = baxter_left();
-    let mut rng = SplitMix64(3);
+    let mut rng = SplitMix64::new(3);
     let q = rng.config(&model);
     assert_eq!(model.coriolis_matrix(&q, &V7::zeros()).abs().max(), 0.0);
     let v1: V7 = rng.vector(1.0);
@@ -69,7 +69,7 @@ fn coriolis_matrix_vanishes_at_rest_and_is_linear_in_v() {
 #[test]
 fn forward_and_inverse_dynamics_round_trip() {
     let model = baxter_left();
-    let mut rng = SplitMix64(4);
+    let mut rng = SplitMix64::new(4);
     for _ in 0..200 {
         let q = rng.config(&model);
         let v: V7 = rng.vector(1.5);
@@ -95,7 +95,7 @@ fn forward_and_inverse_dynamics_round_trip() {
 #[test]
 fn gravity_is_the_gradient_of_potential_energy() {
     let model = baxter_left();
-    let mut rng = SplitMix64(5);
+    let mut rng = SplitMix64::new(5);
     let h = 1e-6;
     for _ in 0..50 {
         let q = rng.config(&model);
@@ -126,7 +126,7 @@ fn rk4(model: &BaxterArm, q: &V7, v: &V7, dt: f64) -> (V7, V7) {
 #[test]
 fn energy_is_conserved_in_free_motion() {
     let model = baxter_left();
-    let mut rng = SplitMix64(6);
+    let mut rng = SplitMix64::new(6);
     let mut q = rng.config(&model);
     let mut v: V7 = rng.vector(1.0);
     let energy = |q: &V7, v: &V7| model.kinetic_energy(q, v) + model.potential_energy(q);
@@ -164,7 +164,7 @@ fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
 #[test]
 fn jacobian_matches_finite_differences_of_fk() {
     let model = baxter_left();
-    let mut rng = SplitMix64(7);
+    let mut rng = SplitMix64::new(7);
     let h = 1e-6;
     for _ in 0..50 {
         let q = rng.config(&model);
@@ -193,7 +193,7 @@ fn jacobian_matches_finite_differences_of_fk() {
 #[test]
 fn jdot_qdot_matches_finite_differences() {
     let model = baxter_left();
-    let mut rng = SplitMix64(8);
+    let mut rng = SplitMix64::new(8);
     let h = 1e-6;
     for _ in 0..50 {
         let q = rng.config(&model);
@@ -218,7 +218,7 @@ fn point_payload_adds_its_gravity_through_the_jacobian() {
         .unwrap();
     assert!((loaded.total_moving_mass_kg() - base.total_moving_mass_kg() - mass).abs() < 1e-12);
     assert!((loaded.body_mass_kg(6) - base.body_mass_kg(6) - mass).abs() < 1e-12);
-    let mut rng = SplitMix64(9);
+    let mut rng = SplitMix64::new(9);
     for _ in 0..20 {
         let q = rng.config(&base);
         let jac = base.jacobian(&q);
@@ -233,7 +233,7 @@ fn point_payload_adds_its_gravity_through_the_jacobian() {
 #[test]
 fn mass_scaling_and_com_offset_change_the_dynamics_consistently() {
     let base = baxter_left();
-    let mut rng = SplitMix64(10);
+    let mut rng = SplitMix64::new(10);
     let q = rng.config(&base);
     // Scaling every body by k scales M, C and G by k.
     let mut scaled = base.clone();
@@ -353,7 +353,7 @@ fn baxter_model_facts() {
             .any(|l| l == "l_gripper_l_finger_tip")
     );
     // DESIGN.md: gravity on s1 reaches about 56.6 N·m.
-    let mut rng = SplitMix64(11);
+    let mut rng = SplitMix64::new(11);
     let peak = (0..20_000)
         .map(|_| model.gravity(&rng.config(&model))[1].abs())
         .fold(0.0, f64::max);

@@ -74,7 +74,7 @@ fn planar_two_link_matches_closed_form() {
     assert_eq!(model.joints()[1].axis, Vector3::new(0.0, 0.0, 1.0));
     assert_eq!(model.body_mass_kg(1), M2);
     assert_eq!(model.total_moving_mass_kg(), M1 + M2);
-    let mut rng = common::SplitMix64(21);
+    let mut rng = common::SplitMix64::new(21);
     for _ in 0..50 {
         let q = Vector2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
         let v = Vector2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));

@@ -2,27 +2,10 @@
 
 use core::f64::consts::TAU;
 
+use lfd_prng::SplitMix64;
+
 use crate::N_JOINTS;
 use crate::params::{DISTURBANCE_COMPONENTS, DisturbanceParams};
-
-/// splitmix64: a small deterministic PRNG (no external crate), used to draw the sinusoids.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct SplitMix64(pub(crate) u64);
-
-impl SplitMix64 {
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub(crate) fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// τ_d,i(t) = Σ_k a_ik · sin(ω_ik t + φ_ik) with Σ_k a_ik = amplitude_i, hence
 /// |τ_d,i(t)| ≤ amplitude_i.
@@ -36,7 +19,7 @@ pub struct Disturbance {
 impl Disturbance {
     /// Draws the sinusoids from `params.seed` (validated params assumed).
     pub fn new(params: &DisturbanceParams) -> Self {
-        let mut rng = SplitMix64(params.seed);
+        let mut rng = SplitMix64::new(params.seed);
         let mut d = Self {
             amplitude_nm: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
             omega_rad_s: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
@@ -47,13 +30,13 @@ impl Disturbance {
             // Split the bound into positive weights that sum to 1.
             let mut w = [0.0; DISTURBANCE_COMPONENTS];
             for wk in &mut w {
-                *wk = 0.2 + rng.unit();
+                *wk = 0.2 + rng.next_f64();
             }
             let total: f64 = w.iter().sum();
             for k in 0..DISTURBANCE_COMPONENTS {
                 d.amplitude_nm[i][k] = params.amplitude_nm[i] * w[k] / total;
-                d.omega_rad_s[i][k] = TAU * (params.min_frequency_hz + span_hz * rng.unit());
-                d.phase_rad[i][k] = TAU * rng.unit();
+                d.omega_rad_s[i][k] = TAU * (params.min_frequency_hz + span_hz * rng.next_f64());
+                d.phase_rad[i][k] = TAU * rng.next_f64();
             }
         }
         d

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{SplitMix64, baxter_left};
+use common::{Sample, SplitMix64, baxter_left};
 use lfd_sim::{Plant, PlantParams};
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -13,7 +13,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 #[test]
 fn stepping_is_allocation_free() {
     let mut plant = Plant::new(&baxter_left(), &PlantParams::default()).unwrap();
-    let mut rng = SplitMix64(5);
+    let mut rng = SplitMix64::new(5);
     let torques: Vec<_> = (0..2000).map(|_| rng.torque(20.0)).collect();
     plant.step(&torques[0], 1e-3).unwrap(); // warm-up
 

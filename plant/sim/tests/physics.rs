@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{SplitMix64, baxter_left, baxter_left_no_gravity, v};
+use common::{Sample, SplitMix64, baxter_left, baxter_left_no_gravity, v};
 use lfd_sim::{JointVector, N_JOINTS, Plant, PlantParams, SimError, StepError};
 
 const DT_S: f64 = 1e-3;
@@ -145,7 +145,7 @@ fn stops_push_back_out_and_never_pull() {
 #[test]
 fn brakes_hold_the_position_exactly() {
     let mut plant = Plant::new(&baxter_left(), &PlantParams::default()).unwrap();
-    let mut rng = SplitMix64(3);
+    let mut rng = SplitMix64::new(3);
     for _ in 0..50 {
         plant.step(&rng.torque(5.0), DT_S).unwrap();
     }
@@ -208,7 +208,7 @@ fn runs_are_bit_identical() {
     let params = PlantParams::default();
     let run = || {
         let mut plant = Plant::new(&nominal, &params).unwrap();
-        let mut rng = SplitMix64(11);
+        let mut rng = SplitMix64::new(11);
         let mut trace = Vec::new();
         for k in 0..2000 {
             let tau = plant.true_model().gravity(plant.q()) + rng.torque(3.0);
@@ -341,7 +341,7 @@ fn prepared_steps_are_bit_identical_to_plain_ones() {
     let nominal = baxter_left();
     let mut plain = Plant::new(&nominal, &PlantParams::default()).unwrap();
     let mut prepared = plain.clone();
-    let mut rng = SplitMix64(21);
+    let mut rng = SplitMix64::new(21);
     for k in 0..500 {
         let tau = nominal.gravity(plain.q()) + rng.torque(4.0);
         if k % 3 != 0 {

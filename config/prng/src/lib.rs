@@ -1,15 +1,18 @@
-//! Small deterministic PRNG (SplitMix64) so that learning and synthesis are reproducible per seed
-//! without an external dependency.
+//! The one deterministic PRNG of lfd: splitmix64, so that demonstration synthesis, mixture
+//! initializations, IK restarts, the plant's disturbance torque and test inputs are
+//! reproducible per seed without an external crate. Every float it returns is an exact
+//! function of the 64-bit stream (53-bit mantissas, power-of-two scaling), so streams are
+//! bit-identical across platforms.
 
 /// SplitMix64 generator (Steele, Lea & Flood 2014): 64-bit state, passes BigCrush, one add + mix.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
     /// A generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
+    pub const fn new(seed: u64) -> Self {
         Self { state: seed }
     }
 
@@ -60,6 +63,27 @@ impl SplitMix64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reference_sequence() {
+        // First outputs for seed 0 from the reference implementation (Vigna's splitmix64.c).
+        let mut r = SplitMix64::new(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn weighted_index_follows_the_weights() {
+        let mut r = SplitMix64::new(9);
+        let mut counts = [0usize; 3];
+        for _ in 0..30_000 {
+            counts[r.weighted_index(&[1.0, 0.0, 3.0]).unwrap()] += 1;
+        }
+        assert_eq!(counts[1], 0);
+        let share = counts[2] as f64 / 30_000.0;
+        assert!((share - 0.75).abs() < 0.02, "{counts:?}");
+        assert_eq!(r.weighted_index(&[0.0, 0.0]), None);
+    }
 
     #[test]
     fn deterministic_and_in_range() {
