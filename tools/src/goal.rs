@@ -1,11 +1,7 @@
 //! `lfdctl goal X Y Z`: send a Cartesian goal to lfd-client and print its answer.
 
-use std::time::{Duration, Instant};
-
-use anyhow::bail;
 use lfd_ipc::{
-    GoalFlags, GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION,
-    monotonic_now_ns,
+    GoalFlags, GoalReply, GoalReplyReason, GoalRequest, MESSAGE_VERSION, monotonic_now_ns,
 };
 
 use crate::ipc_client::Connection;
@@ -40,40 +36,22 @@ pub fn send_goal(
     tau_s: Option<f64>,
     retarget: bool,
 ) -> anyhow::Result<GoalReply> {
-    let replies = lfd_ipc::open_subscriber::<IpcService, GoalReply>(&conn.node, &conn.names)?;
-    let requests = lfd_ipc::open_publisher::<IpcService, GoalRequest>(&conn.node, &conn.names)?;
-    let end = Instant::now() + Duration::from_millis(1500);
-    while requests.subscriber_count() == 0 {
-        if Instant::now() >= end {
-            bail!(
-                "no lfd-client listens for goals on prefix '{}'; is it running?",
-                conn.prefix
-            );
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let id = monotonic_now_ns() ^ (u64::from(std::process::id()) << 40);
     let mut flags = GoalFlags::EMPTY;
     flags.set(GoalFlags::HAS_TAU, tau_s.is_some());
     flags.set(GoalFlags::RETARGET, retarget);
-    requests.publish(&GoalRequest {
-        version: MESSAGE_VERSION,
-        flags: flags.0,
-        request_id: id,
-        stamp_ns: monotonic_now_ns(),
-        xyz_m: xyz,
-        tau_s: tau_s.unwrap_or(0.0),
-    })?;
-    let end = Instant::now() + Duration::from_secs(3);
-    while Instant::now() < end {
-        while let Some(r) = replies.receive()? {
-            if r.request_id == id {
-                return Ok(r);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    bail!("lfd-client did not answer the goal within 3 s")
+    conn.request(
+        "lfd-client",
+        "goal",
+        |id| GoalRequest {
+            version: MESSAGE_VERSION,
+            flags: flags.0,
+            request_id: id,
+            stamp_ns: monotonic_now_ns(),
+            xyz_m: xyz,
+            tau_s: tau_s.unwrap_or(0.0),
+        },
+        |r: &GoalReply| r.request_id,
+    )
 }
 
 /// Runs `lfdctl goal`; returns whether the goal was accepted.

@@ -58,36 +58,50 @@ impl Connection {
 
     /// Sends a control request and waits for the daemon's answer.
     pub fn control(&self, command: ControlCommand) -> anyhow::Result<ControlReply> {
-        // Subscribe to replies before sending, so the answer cannot be missed.
-        let replies =
-            lfd_ipc::open_subscriber::<IpcService, ControlReply>(&self.node, &self.names)?;
-        let requests =
-            lfd_ipc::open_publisher::<IpcService, ControlRequest>(&self.node, &self.names)?;
-        let id = monotonic_now_ns() ^ (u64::from(std::process::id()) << 40);
-        // Send once, after the daemon's subscriber is connected (it answers each request once).
+        self.request(
+            "lfdd",
+            command.as_str(),
+            |id| ControlRequest::new(id, command, monotonic_now_ns()),
+            |r: &ControlReply| r.request_id,
+        )
+    }
+
+    /// One request/reply exchange with `peer`: subscribes to the replies first (so the answer
+    /// cannot be missed), waits up to 1.5 s for the peer to subscribe to the requests, sends
+    /// once (the peer answers each request once) and waits 3 s for the reply carrying the
+    /// request's id.
+    pub fn request<Req: Message, Rep: Message>(
+        &self,
+        peer: &str,
+        what: &str,
+        make: impl FnOnce(u64) -> Req,
+        reply_id: impl Fn(&Rep) -> u64,
+    ) -> anyhow::Result<Rep> {
+        let replies = lfd_ipc::open_subscriber::<IpcService, Rep>(&self.node, &self.names)?;
+        let requests = lfd_ipc::open_publisher::<IpcService, Req>(&self.node, &self.names)?;
         let end = Instant::now() + Duration::from_millis(1500);
         while requests.subscriber_count() == 0 {
             if Instant::now() >= end {
                 bail!(
-                    "no lfdd listens for requests on prefix '{}'; is it running?",
+                    "no {peer} listens for requests on prefix '{}'; is it running?",
                     self.prefix
                 );
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        requests.publish(&ControlRequest::new(id, command, monotonic_now_ns()))?;
+        let id = monotonic_now_ns() ^ (u64::from(std::process::id()) << 40);
+        requests.publish(&make(id))?;
         let end = Instant::now() + Duration::from_secs(3);
         while Instant::now() < end {
             while let Some(r) = replies.receive()? {
-                if r.request_id == id {
+                if reply_id(&r) == id {
                     return Ok(r);
                 }
             }
             std::thread::sleep(Duration::from_millis(1));
         }
         bail!(
-            "no lfdd answered '{}' on prefix '{}' within 3 s; is it running?",
-            command.as_str(),
+            "no {peer} answered '{what}' on prefix '{}' within 3 s; is it running?",
             self.prefix
         )
     }
