@@ -35,6 +35,7 @@ pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Valu
         "deadline_misses": c.deadline_misses,
         "overruns": c.overruns,
         "plant_late": c.plant_late,
+        "setpoint_underruns": c.setpoint_underruns,
         "setpoints_accepted": c.setpoints_accepted,
         "setpoints_rejected": c.setpoints_rejected,
         "faults": c.faults,

@@ -400,6 +400,7 @@ pub fn run(
         stats.counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
         stats.counters.faults = core.safety().faults_total();
         stats.counters.plant_late = c.plant_late;
+        stats.counters.setpoint_underruns = c.setpoint_underruns;
         stats.counters.uptime_ns = woke - start_ns;
         // O(N) running sums kept by the CMAC: cheap enough for every tick.
         let weight_norms: [f64; N] = core.controller().cmac().column_norms_tracked().into();

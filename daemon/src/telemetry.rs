@@ -75,6 +75,8 @@ pub struct LoopCounters {
     pub faults: u64,
     /// Ticks the plant did not answer in time.
     pub plant_late: u64,
+    /// Tracking ticks with no setpoint due (the reference held and decelerated instead).
+    pub setpoint_underruns: u64,
     /// Tick records dropped because the supervisor fell behind.
     pub records_dropped: u64,
     /// Nanoseconds since arming.
@@ -102,6 +104,7 @@ impl LoopStats {
         self.counters.deadline_misses = 0;
         self.counters.overruns = 0;
         self.counters.plant_late = 0;
+        self.counters.setpoint_underruns = 0;
         self.counters.records_dropped = 0;
     }
 

@@ -34,13 +34,20 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     let misses = s["deadline_misses"].as_u64().unwrap();
     assert!(misses <= 100, "{misses} deadline misses: {s}");
     // Issue 6's ≤ 0.01 rad on an undisturbed run (measured 0.0083 rad at this τ_s on a quiet
-    // machine; the CMAC starts from zero weights for this one motion). Late ticks let the
-    // error grow, so a run that missed deadlines is held to twice that.
+    // machine; the CMAC starts from zero weights for this one motion). Late ticks and late
+    // setpoints (the client is not real-time) let the error grow, so a run that had either
+    // is held to twice that.
+    let underruns = s["setpoint_underruns"].as_u64().unwrap();
     let tracking = s["max_tracking_error_rad"].as_f64().unwrap();
-    let bound = if misses == 0 { 0.01 } else { 0.02 };
+    let bound = if misses == 0 && underruns == 0 {
+        0.01
+    } else {
+        0.02
+    };
     assert!(
         tracking <= bound,
-        "max joint tracking error {tracking} rad ({misses} misses): {s}"
+        "max joint tracking error {tracking} rad ({misses} misses, {underruns} setpoint \
+         underruns): {s}"
     );
     // Moving the goal must not step the setpoints beyond the DMP's own per-tick step.
     let at_change = s["setpoint_step_at_goal_change_rad"].as_f64().unwrap();

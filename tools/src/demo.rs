@@ -484,6 +484,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "max_setpoint_step_elsewhere_rad": max_step,
         "setpoint_step_at_goal_change_rad": step_at_change,
         "deadline_misses": stats["deadline_misses"],
+        "setpoint_underruns": stats["setpoint_underruns"],
         "wake_error_p99_ns": stats["histograms"]["wake_error_ns"]["p99"],
         "plant_rtt_p99_ns": stats["histograms"]["plant_rtt_ns"]["p99"],
         "compute_p99_ns": stats["histograms"]["compute_ns"]["p99"],
