@@ -427,7 +427,8 @@ impl Fgmm {
                 for kk in 0..n {
                     let y = lo + (hi - lo) * kk as f64 / (n - 1) as f64;
                     ys[total + kk] = y;
-                    lp[total + kk] = c.log_weighted_density(&Vector2::new(x, y));
+                    // The component's constant log α_i p normalizer is added once, below.
+                    lp[total + kk] = c.log_kernel(&Vector2::new(x, y));
                     mx = mx.max(lp[total + kk]);
                 }
                 *len = n;
@@ -436,18 +437,21 @@ impl Fgmm {
             if !mx.is_finite() {
                 continue;
             }
+            for l in lp[..total].iter_mut() {
+                *l = (*l - mx).exp();
+            }
+            let p = &lp[..total];
             let (mut mass, mut first) = (0.0, 0.0);
             let mut off = 0;
             for &n in &lens[..nm] {
                 for kk in off + 1..off + n {
                     let dy = ys[kk] - ys[kk - 1];
-                    let (p0, p1) = ((lp[kk - 1] - mx).exp(), (lp[kk] - mx).exp());
-                    mass += 0.5 * dy * (p0 + p1);
-                    first += 0.5 * dy * (p0 * ys[kk - 1] + p1 * ys[kk]);
+                    mass += 0.5 * dy * (p[kk - 1] + p[kk]);
+                    first += 0.5 * dy * (p[kk - 1] * ys[kk - 1] + p[kk] * ys[kk]);
                 }
                 off += n;
             }
-            *part = (mx, mass, first);
+            *part = (mx + c.log_norm(), mass, first);
         }
         let k = self.components.len().min(64);
         let top = parts[..k]
