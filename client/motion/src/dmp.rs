@@ -56,7 +56,8 @@ impl CentreSpacing {
 }
 
 impl Default for DmpParams {
-    /// Critically damped gains (d2² = 4·d1): d1 = 156.25, d2 = 25, α_s = 25/3, τ_s = 1 s, n_s = 10.
+    /// Critically damped gains (d2² = 4·d1): d1 = 156.25, d2 = 25, α_s = 25/3, τ_s = 1 s, n_s = 10
+    /// centres evenly in normalized time.
     fn default() -> Self {
         Self {
             d1: 156.25,
