@@ -80,9 +80,11 @@ fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_p
     assert!(gap <= 20, "plant-lost after {gap} ticks");
 
     // The daemon keeps running; a new plant process is picked up without manual cleanup.
+    // (Plant-lost clears after 100 consecutive answered ticks: a polite, non-real-time plant
+    // on a busy host can take a while to give those.)
     stack.spawn("lfd-plant", &[]);
     stack
-        .wait_status(Duration::from_secs(10), |s| state(s) == "holding")
+        .wait_status(Duration::from_secs(30), |s| state(s) == "holding")
         .unwrap_or_else(|| {
             panic!(
                 "not back to holding:\n{}\n{}",

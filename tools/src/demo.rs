@@ -483,6 +483,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "max_tracking_error_rad": max_err,
         "max_setpoint_step_elsewhere_rad": max_step,
         "setpoint_step_at_goal_change_rad": step_at_change,
+        "ticks": stats["ticks"],
         "deadline_misses": stats["deadline_misses"],
         "setpoint_underruns": stats["setpoint_underruns"],
         "wake_error_p99_ns": stats["histograms"]["wake_error_ns"]["p99"],
