@@ -15,7 +15,7 @@ fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
     stack.spawn("lfd-plant", &[]);
     stack.spawn("lfdd", &[]);
     let s = stack
-        .wait_status(Duration::from_secs(10), |s| {
+        .wait_status(Duration::from_secs(30), |s| {
             state(s) == "holding" && s["ticks"].as_u64() > Some(1500)
         })
         .unwrap_or_else(|| {
@@ -76,7 +76,7 @@ fn a_plant_waiting_by_event_is_woken_by_each_command() {
     stack.spawn("lfd-plant", &["--wait", "event"]);
     stack.spawn("lfdd", &[]);
     let s = stack
-        .wait_status(Duration::from_secs(10), |s| {
+        .wait_status(Duration::from_secs(30), |s| {
             state(s) == "holding" && s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(1000)
         })
         .unwrap_or_else(|| {

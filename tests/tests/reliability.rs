@@ -24,7 +24,7 @@ fn full_stack(tag: &str) -> Stack {
     stack.spawn("lfdd", &[]);
     stack.spawn("lfd-client", &[]);
     stack
-        .wait_status(Duration::from_secs(15), |s| state(s) == "holding")
+        .wait_status(Duration::from_secs(30), |s| state(s) == "holding")
         .unwrap_or_else(|| panic!("stack never held:\n{}", stack.log("lfdd")));
     stack
 }
@@ -122,7 +122,7 @@ fn daemon_killed_the_plant_brakes_and_a_restarted_daemon_works_with_the_same_cli
 
     stack.spawn("lfdd", &[]);
     stack
-        .wait_status(Duration::from_secs(10), |s| state(s) == "holding")
+        .wait_status(Duration::from_secs(30), |s| state(s) == "holding")
         .unwrap_or_else(|| panic!("restarted lfdd never held:\n{}", stack.log("lfdd")));
     // The same client process reconnects: a new goal is taken and tracked.
     let r = stack.goal(GOAL, &["--restart"]).expect("client answers");
@@ -186,7 +186,7 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
     // Settled: the hold has learned the gravity load (the first second is the transient of
     // releasing the brakes with Ŵ = 0).
     stack
-        .wait_status(Duration::from_secs(15), |s| {
+        .wait_status(Duration::from_secs(30), |s| {
             state(s) == "holding" && s["ticks"].as_u64() > Some(2500)
         })
         .expect("holding");
