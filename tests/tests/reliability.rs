@@ -19,7 +19,17 @@ fn state(s: &serde_json::Value) -> &str {
 }
 
 fn full_stack(tag: &str) -> Stack {
-    let mut stack = Stack::new(tag, EVERY_TICK);
+    start_full_stack(Stack::new(tag, EVERY_TICK))
+}
+
+/// As [`full_stack`] with the defaults' real-time scheduling (SCHED_FIFO where permitted): for
+/// the tests whose assertions are about timing (a polite plant on a busy host answers too
+/// irregularly to tell a lost plant from a slow one).
+fn realtime_full_stack(tag: &str) -> Stack {
+    start_full_stack(Stack::new_realtime(tag, EVERY_TICK))
+}
+
+fn start_full_stack(mut stack: Stack) -> Stack {
     stack.spawn("lfd-plant", &[]);
     stack.spawn("lfdd", &[]);
     stack.spawn("lfd-client", &[]);
@@ -49,7 +59,7 @@ fn start_motion(stack: &Stack) {
 
 #[test]
 fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_picked_up() {
-    let mut stack = full_stack("plantkill");
+    let mut stack = realtime_full_stack("plantkill");
     start_motion(&stack);
     std::thread::sleep(Duration::from_millis(300)); // well into the motion
     stack.kill("lfd-plant").expect("plant killed");
