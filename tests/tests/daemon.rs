@@ -9,14 +9,11 @@ fn state(s: &serde_json::Value) -> &str {
     s["state"].as_str().unwrap_or("")
 }
 
-#[test]
-fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
-    let mut stack = Stack::new("hold", "");
-    stack.spawn("lfd-plant", &[]);
-    stack.spawn("lfdd", &[]);
-    let s = stack
+/// Waits up to 30 s for the daemon to hold with `also` true; panics with both logs if not.
+fn held(stack: &Stack, also: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
+    stack
         .wait_status(Duration::from_secs(30), |s| {
-            state(s) == "holding" && s["ticks"].as_u64() > Some(1500)
+            state(s) == "holding" && also(s)
         })
         .unwrap_or_else(|| {
             panic!(
@@ -25,7 +22,15 @@ fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
                 stack.log("lfdd"),
                 stack.log("lfd-plant")
             )
-        });
+        })
+}
+
+#[test]
+fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
+    let mut stack = Stack::new("hold", "");
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    let s = held(&stack, |s| s["ticks"].as_u64() > Some(1500));
     // Functional, not timing, assertions: test machines are shared and unprivileged here.
     assert!(
         s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(100),
@@ -75,18 +80,9 @@ fn a_plant_waiting_by_event_is_woken_by_each_command() {
     let mut stack = Stack::new("event", "");
     stack.spawn("lfd-plant", &["--wait", "event"]);
     stack.spawn("lfdd", &[]);
-    let s = stack
-        .wait_status(Duration::from_secs(30), |s| {
-            state(s) == "holding" && s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(1000)
-        })
-        .unwrap_or_else(|| {
-            panic!(
-                "never held: {:?}\nlfdd:\n{}\nlfd-plant:\n{}",
-                stack.status(),
-                stack.log("lfdd"),
-                stack.log("lfd-plant")
-            )
-        });
+    let s = held(&stack, |s| {
+        s["histograms"]["plant_rtt_ns"]["count"].as_u64() > Some(1000)
+    });
     let rtt_p50 = s["histograms"]["plant_rtt_ns"]["p50"].as_u64().unwrap();
     assert!(rtt_p50 < 1_000_000, "answers within the tick: {s}");
     stack.signal("lfd-plant", libc::SIGTERM);
