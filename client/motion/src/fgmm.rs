@@ -13,14 +13,122 @@ use crate::error::MotionError;
 use crate::gmm::Gmm;
 use crate::mixture::{
     EmOptions, Point, Standardizer, check_data, eigen_sym2, kmeans_pp, log_sum_exp,
-    weighted_moments,
+    softmax_in_place, weighted_moments,
 };
 use lfd_prng::SplitMix64;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// Most intervals of a quadrature grid of [`Fgmm::regress_conditional_mean`].
-const GRID_MAX: usize = 256;
+/// The trapezoid grid of [`Fgmm::regress_conditional_mean`], lengths in slice widths (the
+/// component's extent along the vertical line).
+#[derive(Debug, Clone, Copy)]
+struct Quadrature {
+    /// Grid spacing.
+    spacing: f64,
+    /// Half-width of the window around each centre.
+    half_width: f64,
+    /// Bound on one stretch's intervals (a window holds 2 half_width / spacing).
+    max_intervals: usize,
+}
+
+const QUADRATURE: Quadrature = Quadrature {
+    spacing: 0.6,
+    half_width: 8.0,
+    max_intervals: 256,
+};
+
+/// Trapezoid sums of `log_p` over the union of `windows` (low, high, width). Overlapping windows
+/// are merged into one uniform grid of `quad.spacing` times the narrowest width they hold: the
+/// trapezoid rule is spectrally accurate for a smooth, decaying integrand only on a uniform grid
+/// (a change of spacing inside a window costs its Euler–Maclaurin cancellation: measured 1e-4
+/// relative errors instead of 1e-8).
+fn integrate_windows(
+    windows: &mut [(f64, f64, f64)],
+    quad: &Quadrature,
+    mut exponents: impl FnMut(f64, &mut [f64; 3]) -> usize,
+) -> LogTrapezoid {
+    let mut terms = [0.0; 3];
+    windows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut merged = [(0.0_f64, 0.0_f64, 0.0_f64); 3];
+    let mut nm = 0;
+    for w in windows.iter().take(3) {
+        if nm > 0 && w.0 <= merged[nm - 1].1 {
+            let last = &mut merged[nm - 1];
+            last.1 = last.1.max(w.1);
+            last.2 = last.2.min(w.2);
+        } else {
+            merged[nm] = *w;
+            nm += 1;
+        }
+    }
+    let mut sum = LogTrapezoid::new();
+    for &(lo, hi, width) in &merged[..nm] {
+        let intervals = ((hi - lo) / (quad.spacing * width)).ceil() as usize;
+        let n = intervals.clamp(1, quad.max_intervals);
+        sum.start_window();
+        for k in 0..=n {
+            let y = lo + (hi - lo) * k as f64 / n as f64;
+            let n = exponents(y, &mut terms);
+            sum.push(y, &terms[..n]);
+        }
+    }
+    sum
+}
+
+/// Trapezoid sums ∫ p dy and ∫ y p dy of densities given as logarithms, accumulated in one pass:
+/// the sums are kept relative to the largest log-density so far (`log_scale`) and rescaled when
+/// a larger one arrives, so nothing under- or overflows and no buffer is needed.
+struct LogTrapezoid {
+    log_scale: f64,
+    mass: f64,
+    first: f64,
+    /// Previous node (y, p relative to `log_scale`); None at a window's start.
+    prev: Option<(f64, f64)>,
+}
+
+impl LogTrapezoid {
+    fn new() -> Self {
+        Self {
+            log_scale: f64::NEG_INFINITY,
+            mass: 0.0,
+            first: 0.0,
+            prev: None,
+        }
+    }
+
+    /// The next node starts a new window (no interval joins it to the previous node).
+    fn start_window(&mut self) {
+        self.prev = None;
+    }
+
+    /// Adds the node at `y` whose density is Σ_j exp(`exponents[j]`).
+    #[inline]
+    fn push(&mut self, y: f64, exponents: &[f64]) {
+        let top = exponents.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        // Rescaling costs an exponential, so it waits until the densities have grown by e^30
+        // (still far from overflow); on the rising side of a peak that is once or twice.
+        if top > self.log_scale + 30.0 {
+            let rescale = (self.log_scale - top).exp();
+            self.mass *= rescale;
+            self.first *= rescale;
+            if let Some((_, p)) = self.prev.as_mut() {
+                *p *= rescale;
+            }
+            self.log_scale = top;
+        }
+        let p: f64 = if top == f64::NEG_INFINITY {
+            0.0
+        } else {
+            exponents.iter().map(|e| (e - self.log_scale).exp()).sum()
+        };
+        if let Some((y0, p0)) = self.prev {
+            let dy = y - y0;
+            self.mass += 0.5 * dy * (p0 + p);
+            self.first += 0.5 * dy * (p0 * y0 + p * y);
+        }
+        self.prev = Some((y, p));
+    }
+}
 
 /// Below this |a| (standardized units) the component is a straight Gaussian (a = 0): the
 /// parabola is flat on the data's scale and the cubic for the feet becomes ill-conditioned.
@@ -49,83 +157,166 @@ pub struct Sgm {
 /// Real roots z of 2a²z³ + (1 − 2a r2 + 2ab) z − r1 = 0: the r1-coordinates of the feet of the
 /// normals from (r1, r2) to the parabola r2 = a r1² + b. Returns the count (1 to 3).
 pub fn feet(a: f64, b: f64, r1: f64, r2: f64, out: &mut [f64; 3]) -> usize {
-    let p = 1.0 - 2.0 * a * r2 + 2.0 * a * b;
-    if a.abs() < FLAT_CURVATURE {
-        out[0] = r1;
-        return 1;
-    }
-    // Depressed cubic z³ + P z + R = 0.
-    let c3 = 2.0 * a * a;
-    let (pp, rr) = (p / c3, -r1 / c3);
-    let disc = 0.25 * rr * rr + pp * pp * pp / 27.0;
-    let n = if disc > 0.0 {
-        // One real root; Cardano in the form without cancellation.
-        let h = -0.5 * rr;
-        let w = h + h.signum() * disc.sqrt();
-        let u = w.cbrt();
-        out[0] = if u == 0.0 { 0.0 } else { u - pp / (3.0 * u) };
-        1
-    } else {
-        // Three real roots (trigonometric form); P ≤ 0 here.
-        let m = 2.0 * (-pp / 3.0).sqrt();
-        if m == 0.0 {
-            out[0] = 0.0;
-            1
-        } else {
-            let arg = (3.0 * rr / (pp * m)).clamp(-1.0, 1.0);
-            let phi = arg.acos() / 3.0;
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = m * (phi - std::f64::consts::TAU * k as f64 / 3.0).cos();
-            }
-            3
-        }
-    };
-    // One Newton step polishes each root against the original cubic.
-    for z in out.iter_mut().take(n) {
-        let g = c3 * *z * *z * *z + p * *z - r1;
-        let dg = 3.0 * c3 * *z * *z + p;
-        if dg.abs() > 1e-300 {
-            *z -= g / dg;
-        }
-    }
-    n
+    Parabola::new(a, b).feet(r1, r2, out)
 }
 
 /// Arc length of r2 = a r1² + b from the vertex (r1 = 0) to r1 = z, signed like z (closed form
 /// of ∫₀^z √(1 + 4a²x²) dx).
 pub fn arc_length(a: f64, z: f64) -> f64 {
-    if a.abs() < FLAT_CURVATURE {
-        return z;
-    }
-    let u = 2.0 * a * z;
-    let root = (1.0 + u * u).sqrt();
-    // asinh(u) = sign(u)·ln(1 + |u| + u²/(1 + √(1+u²))): one log1p, no hypot.
-    let asinh = (u.abs() + u * u / (1.0 + root)).ln_1p().copysign(u);
-    0.5 * z * root + asinh / (4.0 * a)
+    Parabola::new(a, 0.0).arc_length(z)
 }
 
-impl Sgm {
-    /// log(α_i p(o|θ_i)) by eq. 17 for a standardized point `o`.
-    pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
-        self.log_kernel(o) + self.log_norm()
-    }
+/// A component's curved axis r2 = a r1² + b (eq. 14) with the constants its feet and arc lengths
+/// need, computed once per component instead of once per point (the divisions were a large part
+/// of eq. 17's cost).
+#[derive(Debug, Clone, Copy)]
+struct Parabola {
+    a: f64,
+    b: f64,
+    /// 1 / (2a²), the cubic's leading coefficient inverted.
+    inv_c3: f64,
+    /// 1 / (4a), of the closed-form arc length.
+    inv_4a: f64,
+    flat: bool,
+}
 
-    /// log α_i − log 2π − ½ log(σ̄_1 σ̄_2): the constant part of log(α_i p) (eq. 17).
-    fn log_norm(&self) -> f64 {
-        self.weight.ln() - LN_2PI - 0.5 * (self.var_arc * self.var_normal).ln()
-    }
+/// cos and sin of 2π/3, which step between the three trigonometric roots.
+const COS_TWO_THIRDS_PI: f64 = -0.5;
+const SIN_TWO_THIRDS_PI: f64 = 0.866_025_403_784_438_6;
 
-    /// log Σ_j exp(−½ l_aj²/σ̄_1 − ½ l_bj²/σ̄_2): the point-dependent part of eq. 17.
-    fn log_kernel(&self, o: &Vector2<f64>) -> f64 {
-        let r = self.q * (o - self.t);
-        let mut z = [0.0; 3];
-        let n = feet(self.a, self.b, r[0], r[1], &mut z);
-        let (ia, inn) = (0.5 / self.var_arc, 0.5 / self.var_normal);
-        let mut terms = [f64::NEG_INFINITY; 3];
-        for j in 0..n {
-            let (la, lb2) = self.arc_and_normal2(z[j], r);
-            terms[j] = -la * la * ia - lb2 * inn;
+impl Parabola {
+    fn new(a: f64, b: f64) -> Self {
+        Self {
+            a,
+            b,
+            inv_c3: 0.5 / (a * a),
+            inv_4a: 0.25 / a,
+            flat: a.abs() < FLAT_CURVATURE,
         }
+    }
+
+    /// See [`feet`].
+    #[inline]
+    fn feet(&self, r1: f64, r2: f64, out: &mut [f64; 3]) -> usize {
+        if self.flat {
+            out[0] = r1;
+            return 1;
+        }
+        let p = 1.0 - 2.0 * self.a * r2 + 2.0 * self.a * self.b;
+        // Depressed cubic z³ + P z + R = 0.
+        let (pp, rr) = (p * self.inv_c3, -r1 * self.inv_c3);
+        let disc = 0.25 * rr * rr + pp * pp * pp * (1.0 / 27.0);
+        let n = if disc > 0.0 {
+            // One real root; Cardano in the form without cancellation.
+            let h = -0.5 * rr;
+            let w = h + h.signum() * disc.sqrt();
+            let u = cbrt_for_polishing(w);
+            out[0] = if u == 0.0 { 0.0 } else { u - pp / (3.0 * u) };
+            1
+        } else {
+            // Three real roots (trigonometric form); P ≤ 0 here. cos(φ − 2πk/3) by rotating
+            // (cos φ, sin φ): one sin_cos instead of three cos.
+            let m = 2.0 * (-pp * (1.0 / 3.0)).sqrt();
+            if m == 0.0 {
+                out[0] = 0.0;
+                1
+            } else {
+                let arg = (3.0 * rr / (pp * m)).clamp(-1.0, 1.0);
+                let (sn, cs) = (arg.acos() * (1.0 / 3.0)).sin_cos();
+                out[0] = m * cs;
+                out[1] = m * (cs * COS_TWO_THIRDS_PI + sn * SIN_TWO_THIRDS_PI);
+                out[2] = m * (cs * COS_TWO_THIRDS_PI - sn * SIN_TWO_THIRDS_PI);
+                3
+            }
+        };
+        // One Newton step polishes each root against the original cubic.
+        let c3 = 2.0 * self.a * self.a;
+        for z in out.iter_mut().take(n) {
+            let g = c3 * *z * *z * *z + p * *z - r1;
+            let dg = 3.0 * c3 * *z * *z + p;
+            if dg.abs() > 1e-300 {
+                *z -= g / dg;
+            }
+        }
+        n
+    }
+
+    /// See [`arc_length`].
+    #[inline]
+    fn arc_length(&self, z: f64) -> f64 {
+        if self.flat {
+            return z;
+        }
+        let u = 2.0 * self.a * z;
+        let root = (1.0 + u * u).sqrt();
+        // asinh(u) = sign(u)·ln(|u| + √(1+u²)); near 0 as ln(1 + |u| + u²/(1 + √(1+u²))) against
+        // the cancellation, further out the plain log (about half log1p's cost) loses nothing:
+        // its argument is ≥ 1.6.
+        let au = u.abs();
+        let asinh = if au < 0.5 {
+            (au + u * u / (1.0 + root)).ln_1p()
+        } else {
+            (au + root).ln()
+        }
+        .copysign(u);
+        0.5 * z * root + asinh * self.inv_4a
+    }
+
+    /// (l_a, l_b²) for foot z and principal-plane point r.
+    #[inline]
+    fn arc_and_normal2(&self, z: f64, r: Vector2<f64>) -> (f64, f64) {
+        let dz = z - r[0];
+        let dr = self.a * z * z + self.b - r[1];
+        (self.arc_length(z), dz * dz + dr * dr)
+    }
+}
+
+/// Cube root to about 1e-14 relative: a bit-level first guess (≈ 3 %) and two Halley steps, each
+/// cubing the error. The cubic's Newton polish in [`Parabola::feet`] follows, so the last ulps
+/// of a correctly rounded `cbrt` (a slow software routine on baseline x86-64) would be wasted.
+#[inline]
+fn cbrt_for_polishing(x: f64) -> f64 {
+    let ax = x.abs();
+    if !(ax > 1e-290 && ax < 1e290) {
+        // Zero, subnormal, huge or not finite: outside the bit trick's range.
+        return x.cbrt();
+    }
+    // Dividing the biased exponent by 3 (with the bias re-added) roughly takes the cube root.
+    let mut y = f64::from_bits(ax.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    for _ in 0..2 {
+        let y3 = y * y * y;
+        y *= (y3 + 2.0 * ax) / (2.0 * y3 + ax);
+    }
+    y.copysign(x)
+}
+
+/// Eq. 17's point-dependent part for one component, its per-component constants computed once.
+#[derive(Debug, Clone, Copy)]
+struct Kernel {
+    q: Matrix2<f64>,
+    t: Vector2<f64>,
+    axis: Parabola,
+    /// 1/(2σ̄_1) and 1/(2σ̄_2).
+    ia: f64,
+    inn: f64,
+}
+
+impl Kernel {
+    fn new(c: &Sgm) -> Self {
+        Self {
+            q: c.q,
+            t: c.t,
+            axis: Parabola::new(c.a, c.b),
+            ia: 0.5 / c.var_arc,
+            inn: 0.5 / c.var_normal,
+        }
+    }
+
+    /// log Σ_j exp(−½ l_aj²/σ̄_1 − ½ l_bj²/σ̄_2) at the standardized point `o`.
+    #[inline]
+    fn log_kernel(&self, o: &Vector2<f64>) -> f64 {
+        let mut terms = [0.0; 3];
+        let n = self.exponents(o, &mut terms);
         if n == 1 {
             terms[0]
         } else {
@@ -133,16 +324,44 @@ impl Sgm {
         }
     }
 
-    /// (l_a, l_b²) for foot z and principal-plane point r.
-    fn arc_and_normal2(&self, z: f64, r: Vector2<f64>) -> (f64, f64) {
-        let dz = z - r[0];
-        let dr = self.a * z * z + self.b - r[1];
-        (arc_length(self.a, z), dz * dz + dr * dr)
+    /// The exponents −½ l_aj²/σ̄_1 − ½ l_bj²/σ̄_2 of the point's feet (all ≤ 0); their count.
+    #[inline]
+    fn exponents(&self, o: &Vector2<f64>, out: &mut [f64; 3]) -> usize {
+        let r = self.q * (o - self.t);
+        let mut z = [0.0; 3];
+        let n = self.axis.feet(r[0], r[1], &mut z);
+        for j in 0..n {
+            let (la, lb2) = self.axis.arc_and_normal2(z[j], r);
+            out[j] = -la * la * self.ia - lb2 * self.inn;
+        }
+        n
+    }
+}
+
+impl Sgm {
+    /// log(α_i p(o|θ_i)) by eq. 17 for a standardized point `o`.
+    pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
+        Kernel::new(self).log_kernel(o) + self.log_norm()
+    }
+
+    /// log α_i − log 2π − ½ log(σ̄_1 σ̄_2): the constant part of log(α_i p) (eq. 17).
+    fn log_norm(&self) -> f64 {
+        self.weight.ln() - LN_2PI - 0.5 * (self.var_arc * self.var_normal).ln()
     }
 
     /// Points where the component's curved axis (eq. 19: ō = Qᵀ c + T, c = (z, a z² + b)) crosses
     /// the vertical line at standardized input `x`: (output y, arc length l_a) for each, at most 2.
     pub fn axis_at(&self, x: f64, out: &mut [(f64, f64); 2]) -> usize {
+        let mut crossings = [(0.0, 0.0, 0.0); 2];
+        let n = self.axis_crossings(x, &mut crossings);
+        for (o, &(y, la, _)) in out.iter_mut().zip(&crossings[..n]) {
+            *o = (y, la);
+        }
+        n
+    }
+
+    /// As [`Sgm::axis_at`], with each crossing's foot parameter z: (y, l_a, z).
+    fn axis_crossings(&self, x: f64, out: &mut [(f64, f64, f64); 2]) -> usize {
         // Data coordinate k of Qᵀc + T is T_k + q1_k z + q2_k (a z² + b), q1/q2 the rows of Q.
         let (q1, q2) = (self.q.row(0), self.q.row(1));
         let qa = self.a * q2[0];
@@ -177,9 +396,23 @@ impl Sgm {
         for j in 0..n {
             let z = zs[j];
             let c2 = self.a * z * z + self.b;
-            out[j] = (self.t[1] + q1[1] * z + q2[1] * c2, arc_length(self.a, z));
+            out[j] = (self.t[1] + q1[1] * z + q2[1] * c2, arc_length(self.a, z), z);
         }
         n
+    }
+
+    /// Width of the density along a vertical line through the axis point with foot parameter z:
+    /// the slice √(σ̄1 σ̄2 / Σ_ss) of the Gaussian that is straight along the local tangent, Σ_ss
+    /// its input variance. At z = 0 of a straight component this is the GMR conditional width.
+    fn slice_width_at(&self, z: f64) -> f64 {
+        let slope = 2.0 * self.a * z;
+        let len2 = 1.0 + slope * slope;
+        // Input (s) components of the unit tangent and normal, mapped by Qᵀ.
+        let tangent_s = self.q[(0, 0)] + self.q[(1, 0)] * slope;
+        let normal_s = self.q[(1, 0)] - self.q[(0, 0)] * slope;
+        let sss =
+            (tangent_s * tangent_s * self.var_arc + normal_s * normal_s * self.var_normal) / len2;
+        (self.var_arc * self.var_normal / sss.max(1e-300)).sqrt()
     }
 }
 
@@ -372,86 +605,53 @@ impl Fgmm {
     /// the vertical line at s: Σ_i α_i ∫ f p_i(s, f) df / Σ_i α_i ∫ p_i(s, f) df. For straight
     /// components this is exactly GMR (eq. 10–12); eq. 18–21 approximate it by the curved axes.
     pub fn regress_conditional_mean(&self, s: f64) -> f64 {
+        self.conditional_mean_with(s, &QUADRATURE)
+    }
+
+    /// [`Fgmm::regress_conditional_mean`] on a given quadrature grid.
+    fn conditional_mean_with(&self, s: f64, quad: &Quadrature) -> f64 {
         let st = &self.standardizer;
         let x = (s - st.mean[0]) / st.scale[0];
-        // Each component's ∫ p_i df and ∫ f p_i df on its own grid (trapezoid): a coarse grid over
-        // its extent plus a fine one around each crossing of its axis with the line, where a
-        // thin component's mass sits. Kept as (log scale, mass, first moment).
+        // Each component's ∫ p_i df and ∫ f p_i df on its own grid (trapezoid): windows around
+        // each crossing of its axis with the line, where a thin component's mass sits, and around
+        // its straight version's conditional mean. Kept as (log scale, mass, first moment).
         let mut parts = [(f64::NEG_INFINITY, 0.0, 0.0); 64];
-        let mut hits = [(0.0, 0.0); 2];
-        let mut ys = [0.0; GRID_MAX + 3];
-        let mut lp = [0.0; GRID_MAX + 3];
+        let mut crossings = [(0.0, 0.0, 0.0); 2];
         for (part, c) in parts.iter_mut().zip(&self.components) {
-            let sn = c.var_normal.sqrt();
-            // Width of the vertical slice through the (locally straight) component:
-            // √(σ̄1 σ̄2 / Σ_ss) with Σ_ss = q1ₛ² σ̄1 + q2ₛ² σ̄2.
+            let kernel = Kernel::new(c);
+            // The straight (a = 0) version's conditional mean and slice width (its GMR, eq. 10–12).
             let sss = c.q[(0, 0)].powi(2) * c.var_arc + c.q[(1, 0)].powi(2) * c.var_normal;
-            let slice = (c.var_arc * c.var_normal / sss.max(1e-300)).sqrt().max(sn);
-            // The slice's mass lies around the axis crossings and the conditional mean of the
-            // straight (a = 0) version of the component; one uniform grid (spacing ≤ slice/2,
-            // where the trapezoid rule is spectrally accurate) spans them all ± 8 slice widths.
             let sfs =
                 c.q[(0, 0)] * c.q[(0, 1)] * c.var_arc + c.q[(1, 0)] * c.q[(1, 1)] * c.var_normal;
             let straight = c.t[1] + sfs / sss.max(1e-300) * (x - c.t[0]);
-            let m = c.axis_at(x, &mut hits);
-            // Windows ± 8 slice widths around the centres (crossings far out along the arc carry
-            // no mass and are skipped), merged where they overlap, each on a uniform grid.
-            let mut win = [(0.0, 0.0); 3];
+            let straight_width = (c.var_arc * c.var_normal / sss.max(1e-300)).sqrt();
+            let m = c.axis_crossings(x, &mut crossings);
+            // Windows of ± half_width local widths around the straight mean and each crossing of
+            // the curved axis (crossings far out along the arc carry no mass and are skipped),
+            // as (low, high, width); merged where they overlap, each on a uniform grid as fine as
+            // the narrowest width it holds.
+            let mut win = [(0.0, 0.0, 0.0); 3];
             let mut nw = 0;
-            win[nw] = (straight - 8.0 * slice, straight + 8.0 * slice);
-            nw += 1;
-            for &(y, la) in &hits[..m] {
-                if la.abs() < 8.0 * c.var_arc.sqrt() {
-                    win[nw] = (y - 8.0 * slice, y + 8.0 * slice);
+            let half = |width: f64| quad.half_width * width;
+            for &(y, la, z) in &crossings[..m] {
+                if la.abs() < quad.half_width * c.var_arc.sqrt() {
+                    let w = c.slice_width_at(z);
+                    win[nw] = (y - half(w), y + half(w), w);
                     nw += 1;
                 }
             }
-            let win = &mut win[..nw];
-            win.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut merged = [(0.0, 0.0); 3];
-            let mut nm = 0;
-            for w in win.iter() {
-                if nm > 0 && w.0 <= merged[nm - 1].1 {
-                    merged[nm - 1].1 = merged[nm - 1].1.max(w.1);
-                } else {
-                    merged[nm] = *w;
-                    nm += 1;
-                }
+            // Always also around the straight version's mean: without it, mass away from the
+            // crossings is missed (measured: 2e-3 of the curve's range).
+            let w = straight_width;
+            win[nw] = (straight - half(w), straight + half(w), w);
+            nw += 1;
+            // The component's constant log α_i p normalizer is added once, below.
+            let sum = integrate_windows(&mut win[..nw], quad, |y, exponents| {
+                kernel.exponents(&Vector2::new(x, y), exponents)
+            });
+            if sum.log_scale.is_finite() {
+                *part = (sum.log_scale + c.log_norm(), sum.mass, sum.first);
             }
-            // Densities of every grid first (for a common scale), then the trapezoid sums.
-            let mut mx = f64::NEG_INFINITY;
-            let mut lens = [0usize; 3];
-            let mut total = 0;
-            for (len, &(lo, hi)) in lens.iter_mut().zip(&merged[..nm]) {
-                let n = ((((hi - lo) / (0.5 * slice)).ceil() as usize).clamp(16, GRID_MAX / 3)) + 1;
-                for kk in 0..n {
-                    let y = lo + (hi - lo) * kk as f64 / (n - 1) as f64;
-                    ys[total + kk] = y;
-                    // The component's constant log α_i p normalizer is added once, below.
-                    lp[total + kk] = c.log_kernel(&Vector2::new(x, y));
-                    mx = mx.max(lp[total + kk]);
-                }
-                *len = n;
-                total += n;
-            }
-            if !mx.is_finite() {
-                continue;
-            }
-            for l in lp[..total].iter_mut() {
-                *l = (*l - mx).exp();
-            }
-            let p = &lp[..total];
-            let (mut mass, mut first) = (0.0, 0.0);
-            let mut off = 0;
-            for &n in &lens[..nm] {
-                for kk in off + 1..off + n {
-                    let dy = ys[kk] - ys[kk - 1];
-                    mass += 0.5 * dy * (p[kk - 1] + p[kk]);
-                    first += 0.5 * dy * (p[kk - 1] * ys[kk - 1] + p[kk] * ys[kk]);
-                }
-                off += n;
-            }
-            *part = (mx + c.log_norm(), mass, first);
         }
         let k = self.components.len().min(64);
         let top = parts[..k]
@@ -537,8 +737,6 @@ fn gmm_start(
 
 /// Preallocated buffers of one fit.
 struct Workspace {
-    /// log(α_i p_i) per point and component.
-    lp: Vec<f64>,
     /// Memberships u per point and component.
     u: Vec<f64>,
     w: Vec<f64>,
@@ -557,7 +755,7 @@ struct Feet {
 }
 
 impl Feet {
-    /// The point-dependent part of eq. 17 (see [`Sgm::log_kernel`]).
+    /// The point-dependent part of eq. 17 (see [`Kernel::log_kernel`]).
     fn log_kernel(&self, c: &Sgm) -> f64 {
         let (ia, inn) = (0.5 / c.var_arc, 0.5 / c.var_normal);
         let mut terms = [f64::NEG_INFINITY; 3];
@@ -575,7 +773,6 @@ impl Feet {
 impl Workspace {
     fn new(n: usize, k: usize) -> Self {
         Self {
-            lp: vec![0.0; n * k],
             u: vec![0.0; n * k],
             w: vec![0.0; n],
             r: vec![Vector2::zeros(); n],
@@ -584,7 +781,7 @@ impl Workspace {
     }
 }
 
-/// E-step: fills `ws.lp`, `ws.u` and returns the log-likelihood.
+/// E-step: fills `ws.u` and returns the log-likelihood.
 fn e_step(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace) -> f64 {
     e_step_with(z, comps, m, ws, false)
 }
@@ -597,35 +794,31 @@ fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, ca
     for (nm, c) in norms.iter_mut().zip(comps) {
         *nm = c.log_norm();
     }
+    let kernels: Vec<Kernel> = if cached {
+        Vec::new()
+    } else {
+        comps.iter().map(Kernel::new).collect()
+    };
     for (t, o) in z.iter().enumerate() {
-        let lp = &mut ws.lp[t * k..(t + 1) * k];
+        let mut lp = [0.0; 64];
         for (i, ((l, c), nm)) in lp.iter_mut().zip(comps).zip(&norms).enumerate() {
             *l = nm
                 + if cached {
                     ws.feet[t * k + i].log_kernel(c)
                 } else {
-                    c.log_kernel(o)
+                    kernels[i].log_kernel(o)
                 };
         }
-        let lse = log_sum_exp(lp);
-        ll += lse;
-        // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1)
-        // (for m = 2 the posterior, whose normalizer is the lse above).
-        let mut scaled = [0.0; 64];
-        for i in 0..k {
-            scaled[i] = lp[i] / (m - 1.0);
-        }
-        let norm = if m == 2.0 {
-            lse
+        // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1), for m = 2
+        // the posterior, computed with the likelihood's own exponentials.
+        let u = &mut ws.u[t * k..(t + 1) * k];
+        u.copy_from_slice(&lp[..k]);
+        if m == 2.0 {
+            ll += softmax_in_place(u);
         } else {
-            log_sum_exp(&scaled[..k])
-        };
-        for i in 0..k {
-            ws.u[t * k + i] = if norm.is_finite() {
-                (scaled[i] - norm).exp()
-            } else {
-                1.0 / k as f64
-            };
+            ll += log_sum_exp(&lp[..k]);
+            u.iter_mut().for_each(|v| *v /= m - 1.0);
+            softmax_in_place(u);
         }
     }
     ll
@@ -634,40 +827,65 @@ fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, ca
 /// Rotations tried besides the principal directions when orienting a component's parabola.
 const ORIENTATIONS: usize = 24;
 
-/// Weighted LS parabola r2 = a r1² + b (eq. 14) of the points r = Q(o − T): (a, b, Σ w residual²).
-/// A flat fit (|a| < [`FLAT_CURVATURE`]) becomes the straight axis a = 0.
-fn fit_parabola(
-    z: &[Vector2<f64>],
-    w: &[f64],
-    t: &Vector2<f64>,
-    q: &Matrix2<f64>,
-) -> (f64, f64, f64) {
-    let (mut s4, mut s2, mut s0, mut s2y, mut sy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (p, w) in z.iter().zip(w) {
-        let r = q * (p - t);
-        let r1s = r[0] * r[0];
-        s4 += w * r1s * r1s;
-        s2 += w * r1s;
-        s0 += w;
-        s2y += w * r1s * r[1];
-        sy += w * r[1];
+/// Weighted central moments Σ w dxⁱ dyʲ (i + j ≤ 4) of points about a centre: all the weighted LS
+/// parabola (eq. 14) needs in any rotated frame, so each candidate orientation costs a few
+/// products instead of two passes over the points.
+struct PlaneMoments {
+    /// `m[i][j]` = Σ w dxⁱ dyʲ.
+    m: [[f64; 5]; 5],
+}
+
+impl PlaneMoments {
+    fn new(z: &[Vector2<f64>], w: &[f64], centre: &Vector2<f64>) -> Self {
+        let mut m = [[0.0; 5]; 5];
+        for (p, &wi) in z.iter().zip(w) {
+            let d = p - centre;
+            let mut wx = wi;
+            for (i, row) in m.iter_mut().enumerate() {
+                let mut v = wx;
+                for cell in row.iter_mut().take(5 - i) {
+                    *cell += v;
+                    v *= d[1];
+                }
+                wx *= d[0];
+            }
+        }
+        Self { m }
     }
-    let det = s4 * s0 - s2 * s2;
-    let (mut a, mut b) = if det > 1e-12 * s4 * s0 {
-        ((s2y * s0 - s2 * sy) / det, (s4 * sy - s2 * s2y) / det)
-    } else {
-        (0.0, sy / s0)
-    };
-    if a.abs() < FLAT_CURVATURE || !a.is_finite() {
-        a = 0.0;
-        b = sy / s0;
+
+    /// Weighted LS parabola r2 = a r1² + b (eq. 14) of the points r = Q(o − T): (a, b,
+    /// Σ w residual²). A flat fit (|a| < [`FLAT_CURVATURE`]) becomes the straight axis a = 0.
+    fn fit_parabola(&self, q: &Matrix2<f64>) -> (f64, f64, f64) {
+        let m = &self.m;
+        // r1 = α dx + β dy, r2 = γ dx + δ dy; the sums below are their binomial expansions.
+        let (al, be, ga, de) = (q[(0, 0)], q[(0, 1)], q[(1, 0)], q[(1, 1)]);
+        let s0 = m[0][0];
+        let s2 = al * al * m[2][0] + 2.0 * al * be * m[1][1] + be * be * m[0][2];
+        let s4 = al.powi(4) * m[4][0]
+            + 4.0 * al.powi(3) * be * m[3][1]
+            + 6.0 * al * al * be * be * m[2][2]
+            + 4.0 * al * be.powi(3) * m[1][3]
+            + be.powi(4) * m[0][4];
+        let sy = ga * m[1][0] + de * m[0][1];
+        let s2y = al * al * ga * m[3][0]
+            + (al * al * de + 2.0 * al * be * ga) * m[2][1]
+            + (2.0 * al * be * de + be * be * ga) * m[1][2]
+            + be * be * de * m[0][3];
+        let syy = ga * ga * m[2][0] + 2.0 * ga * de * m[1][1] + de * de * m[0][2];
+        let det = s4 * s0 - s2 * s2;
+        let (mut a, mut b) = if det > 1e-12 * s4 * s0 {
+            ((s2y * s0 - s2 * sy) / det, (s4 * sy - s2 * s2y) / det)
+        } else {
+            (0.0, sy / s0)
+        };
+        if a.abs() < FLAT_CURVATURE || !a.is_finite() {
+            a = 0.0;
+            b = sy / s0;
+        }
+        // Σ w (r2 − a r1² − b)² expanded; rounding can leave a tiny negative for a perfect fit.
+        let resid = syy - 2.0 * a * s2y - 2.0 * b * sy + a * a * s4 + 2.0 * a * b * s2 + b * b * s0;
+        (a, b, resid.max(0.0))
     }
-    let mut resid = 0.0;
-    for (p, w) in z.iter().zip(w) {
-        let r = q * (p - t);
-        resid += w * (r[1] - a * r[0] * r[0] - b).powi(2);
-    }
-    (a, b, resid)
 }
 
 /// M-step of component `i` from weights `ws.w`; `prev` supplies the variances that weight the
@@ -705,8 +923,9 @@ fn m_step_component(
         Some(pq) => [q_pca, swapped, pq].into_iter().chain(grid).collect(),
         None => [q_pca, swapped].into_iter().chain(grid).collect(),
     };
+    let moments = PlaneMoments::new(z, &ws.w, &t);
     for q in candidates {
-        let (a, b, resid) = fit_parabola(z, &ws.w, &t, &q);
+        let (a, b, resid) = moments.fit_parabola(&q);
         if best.is_none_or(|bst| resid < bst.0 * (1.0 - 1e-9)) {
             best = Some((resid, q, a, b));
         }
@@ -727,13 +946,14 @@ fn m_step_component(
     let (va, vn) = prev.map_or((f64::NAN, f64::NAN), |p| (p.var_arc, p.var_normal));
     let (mut sa, mut sn) = (0.0, 0.0);
     let mut zf = [0.0; 3];
+    let axis = Parabola::new(a, b);
     for (t, (r, w)) in ws.r.iter().zip(&ws.w).enumerate() {
-        let n = feet(a, b, r[0], r[1], &mut zf);
+        let n = axis.feet(r[0], r[1], &mut zf);
         let mut la = [0.0; 3];
         let mut lb2 = [0.0; 3];
         let mut lw = [f64::NEG_INFINITY; 3];
         for j in 0..n {
-            (la[j], lb2[j]) = c.arc_and_normal2(zf[j], *r);
+            (la[j], lb2[j]) = axis.arc_and_normal2(zf[j], *r);
         }
         ws.feet[t * k + index] = Feet { n, la, lb2 };
         if va.is_finite() {
@@ -933,13 +1153,140 @@ mod tests {
 
     #[test]
     fn arc_length_matches_quadrature() {
-        for &(a, z) in &[(0.5, 1.3), (-2.0, 0.7), (1e-9, 2.0), (3.0, -1.0)] {
+        // Both branches of the asinh (|2az| below and above 0.5) and the flat case.
+        for &(a, z) in &[
+            (0.5, 1.3),
+            (-2.0, 0.7),
+            (1e-9, 2.0),
+            (3.0, -1.0),
+            (0.1, 0.5),
+            (0.25, 0.999),
+            (0.25, 1.001),
+            (-0.3, -0.2),
+        ] {
             let n = 20000;
             let h = z / n as f64;
             let q: f64 = (0..n)
                 .map(|i| (1.0 + 4.0 * a * a * (h * (i as f64 + 0.5)).powi(2)).sqrt() * h)
                 .sum();
             assert!((arc_length(a, z) - q).abs() < 1e-6, "a {a} z {z}");
+        }
+    }
+
+    #[test]
+    fn parabola_from_moments_matches_the_direct_fit() {
+        let mut r = SplitMix64::new(5);
+        let pts: Vec<Vector2<f64>> = (0..400)
+            .map(|_| {
+                let x = r.uniform(-1.5, 1.5);
+                Vector2::new(x, 0.8 * x * x - 0.3 + 0.05 * r.normal())
+            })
+            .collect();
+        let w: Vec<f64> = (0..pts.len()).map(|_| r.uniform(0.0, 1.0)).collect();
+        let sw: f64 = w.iter().sum();
+        let t = pts
+            .iter()
+            .zip(&w)
+            .map(|(p, w)| p * *w)
+            .sum::<Vector2<f64>>()
+            / sw;
+        let moments = PlaneMoments::new(&pts, &w, &t);
+        for k in 0..48 {
+            let (sn, cs) = (0.13 * k as f64).sin_cos();
+            // Rotations and reflections (det −1), as the orientation search tries both.
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let q = Matrix2::new(cs, sn, -sn * sign, cs * sign);
+            // The two-pass weighted LS of eq. 14 in the rotated frame.
+            let rs: Vec<Vector2<f64>> = pts.iter().map(|p| q * (p - t)).collect();
+            let sum = |f: &dyn Fn(&Vector2<f64>) -> f64| -> f64 {
+                rs.iter().zip(&w).map(|(r, w)| w * f(r)).sum()
+            };
+            let (s4, s2, s0) = (sum(&|r| r[0].powi(4)), sum(&|r| r[0].powi(2)), sw);
+            let (s2y, sy) = (sum(&|r| r[0].powi(2) * r[1]), sum(&|r| r[1]));
+            let det = s4 * s0 - s2 * s2;
+            let (a, b) = ((s2y * s0 - s2 * sy) / det, (s4 * sy - s2 * s2y) / det);
+            let resid = sum(&|r| (r[1] - a * r[0] * r[0] - b).powi(2));
+            let (ma, mb, mres) = moments.fit_parabola(&q);
+            assert!((ma - a).abs() < 1e-10 * (1.0 + a.abs()), "a {ma} vs {a}");
+            assert!((mb - b).abs() < 1e-10 * (1.0 + b.abs()), "b {mb} vs {b}");
+            assert!(
+                (mres - resid).abs() < 1e-9 * sum(&|r| r[1] * r[1]),
+                "residual {mres} vs {resid}"
+            );
+        }
+    }
+
+    #[test]
+    fn cube_root_for_polishing_is_accurate() {
+        // Magnitudes 1e-280 … 1e280 (every exponent residue mod 3, many mantissas), both signs.
+        let mut m = 1e-280_f64;
+        while m < 1e280 {
+            for x in [m, -m] {
+                let (got, want) = (cbrt_for_polishing(x), x.cbrt());
+                assert!(
+                    (got - want).abs() <= 1e-14 * want.abs(),
+                    "{x}: {got} vs {want}"
+                );
+            }
+            m *= 1.0137;
+        }
+        for x in [0.0, -0.0, 1e-300, -1e-310, 1e300, f64::INFINITY, f64::NAN] {
+            let (got, want) = (cbrt_for_polishing(x), x.cbrt());
+            assert!(got == want || (got.is_nan() && want.is_nan()), "{x}");
+        }
+    }
+
+    #[test]
+    fn windowed_trapezoid_integrates_a_gaussian_exactly() {
+        // N(0.3, 0.2²) scaled by e^-700 (a log-density far below f64's range once exponentiated),
+        // over overlapping windows of different widths and one disjoint window beyond its mass.
+        let (mu, sd) = (0.3, 0.2);
+        let exponents = |y: f64, out: &mut [f64; 3]| {
+            out[0] = -700.0 - 0.5 * ((y - mu) / sd).powi(2);
+            1
+        };
+        let mut windows = [(-1.5, 1.9, 0.2), (0.2, 0.6, 0.05), (5.0, 6.0, 0.5)];
+        let sum = integrate_windows(&mut windows, &QUADRATURE, exponents);
+        let mass = sum.mass * (sum.log_scale + 700.0).exp();
+        let expect = sd * std::f64::consts::TAU.sqrt();
+        assert!((mass - expect).abs() < 1e-12 * expect, "{mass} vs {expect}");
+        assert!((sum.first / sum.mass - mu).abs() < 1e-12);
+    }
+
+    #[test]
+    fn conditional_mean_quadrature_has_converged() {
+        // The fitted FGMMs of the shipped-like demonstrations (curved and steep components)
+        // against a 30× finer grid over twice the windows.
+        let demos = crate::synth::synth_demos(1, 5);
+        let learned = crate::learning::learn(
+            &demos,
+            &crate::learning::LearnOptions {
+                method: crate::learning::Method::Fgmm,
+                components: 2,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let fine = Quadrature {
+            spacing: 0.02,
+            half_width: 16.0,
+            max_intervals: 1 << 20,
+        };
+        for fit in &learned.fits {
+            let crate::learning::Mixture::Fgmm(f) = &fit.mixture else {
+                panic!("an FGMM fit");
+            };
+            let reference: Vec<f64> = fit
+                .curve_s
+                .iter()
+                .map(|s| f.conditional_mean_with(*s, &fine))
+                .collect();
+            let range = reference.iter().copied().fold(f64::MIN, f64::max)
+                - reference.iter().copied().fold(f64::MAX, f64::min);
+            for (s, r) in fit.curve_s.iter().zip(&reference) {
+                let err = (f.regress_conditional_mean(*s) - r).abs();
+                assert!(err < 1e-7 * range, "{} s {s}: {err:e}", fit.name);
+            }
         }
     }
 

@@ -5,7 +5,8 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::error::MotionError;
 use crate::mixture::{
-    EmOptions, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp, weighted_moments,
+    EmOptions, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp,
+    softmax_in_place, weighted_moments,
 };
 use lfd_prng::SplitMix64;
 
@@ -188,7 +189,6 @@ fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmCom
     ];
     let mut trace = Vec::new();
     let mut w = vec![0.0; n];
-    let mut lp = vec![0.0; k];
     for _ in 0..opts.max_iter {
         // M-step (eigenvalue-clamped covariance = constrained maximizer).
         for (i, c) in comps.iter_mut().enumerate() {
@@ -211,21 +211,12 @@ fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmCom
         let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
         let mut ll = 0.0;
         for (t, p) in z.iter().enumerate() {
-            for (l, c) in lp.iter_mut().zip(&prepared) {
+            let r = &mut resp[t * k..(t + 1) * k];
+            for (l, c) in r.iter_mut().zip(&prepared) {
                 *l = c.eval(p);
             }
-            // log-sum-exp whose exponentials are reused as the responsibilities.
-            let mx = lp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mut sum = 0.0;
-            for i in 0..k {
-                let e = (lp[i] - mx).exp();
-                resp[t * k + i] = e;
-                sum += e;
-            }
-            ll += mx + sum.ln();
-            for r in &mut resp[t * k..(t + 1) * k] {
-                *r /= sum;
-            }
+            // The log-sum-exp's exponentials become the responsibilities.
+            ll += softmax_in_place(r);
         }
         let done = trace
             .last()

@@ -142,6 +142,31 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
     m + xs.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
 }
 
+/// Replaces the log-weights `lp` by their normalized exponentials (posteriors, the softmax) and
+/// returns log Σ exp(lp). The largest term's exponential is 1 and not computed, and one division
+/// serves all terms. With no finite largest term the weights become uniform.
+pub fn softmax_in_place(lp: &mut [f64]) -> f64 {
+    let (mut top, mut mx) = (0, f64::NEG_INFINITY);
+    for (i, &l) in lp.iter().enumerate() {
+        if l > mx {
+            (top, mx) = (i, l);
+        }
+    }
+    if !mx.is_finite() {
+        let uniform = 1.0 / lp.len() as f64;
+        lp.iter_mut().for_each(|l| *l = uniform);
+        return mx;
+    }
+    let mut sum = 0.0;
+    for (i, l) in lp.iter_mut().enumerate() {
+        *l = if i == top { 1.0 } else { (*l - mx).exp() };
+        sum += *l;
+    }
+    let inv = 1.0 / sum;
+    lp.iter_mut().for_each(|l| *l *= inv);
+    mx + sum.ln()
+}
+
 /// Number of distinct points (exact comparison), capped at `cap`.
 pub fn distinct_points(points: &[Vector2<f64>], cap: usize) -> usize {
     let mut seen: Vec<Vector2<f64>> = Vec::new();
@@ -301,6 +326,16 @@ mod tests {
     fn lse_is_stable() {
         assert!((log_sum_exp(&[-1000.0, -1000.0]) - (-1000.0 + 2f64.ln())).abs() < 1e-12);
         assert_eq!(log_sum_exp(&[f64::NEG_INFINITY]), f64::NEG_INFINITY);
+        let mut lp = [-1000.0, -1001.0, -1003.5];
+        let expect = log_sum_exp(&lp);
+        let posteriors: Vec<f64> = lp.iter().map(|l| (l - expect).exp()).collect();
+        assert!((softmax_in_place(&mut lp) - expect).abs() < 1e-12);
+        for (p, q) in lp.iter().zip(&posteriors) {
+            assert!((p - q).abs() < 1e-12, "{p} vs {q}");
+        }
+        let mut none = [f64::NEG_INFINITY; 4];
+        assert_eq!(softmax_in_place(&mut none), f64::NEG_INFINITY);
+        assert_eq!(none, [0.25; 4]);
     }
 
     #[test]
