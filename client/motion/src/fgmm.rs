@@ -12,7 +12,7 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::MotionError;
 use crate::gmm::Gmm;
 use crate::mixture::{
-    EmOptions, Point, Standardizer, check_data, eigen_sym2, kmeans_pp, log_sum_exp,
+    EmOptions, LogSum, Point, Standardizer, check_data, eigen_sym2, kmeans_pp, log_sum_exp,
     softmax_in_place, weighted_moments,
 };
 use lfd_prng::SplitMix64;
@@ -249,17 +249,7 @@ impl Parabola {
         }
         let u = 2.0 * self.a * z;
         let root = (1.0 + u * u).sqrt();
-        // asinh(u) = sign(u)·ln(|u| + √(1+u²)); near 0 as ln(1 + |u| + u²/(1 + √(1+u²))) against
-        // the cancellation, further out the plain log (about half log1p's cost) loses nothing:
-        // its argument is ≥ 1.6.
-        let au = u.abs();
-        let asinh = if au < 0.5 {
-            (au + u * u / (1.0 + root)).ln_1p()
-        } else {
-            (au + root).ln()
-        }
-        .copysign(u);
-        0.5 * z * root + asinh * self.inv_4a
+        0.5 * z * root + asinh_with_root(u, root) * self.inv_4a
     }
 
     /// (l_a, l_b²) for foot z and principal-plane point r.
@@ -269,6 +259,38 @@ impl Parabola {
         let dr = self.a * z * z + self.b - r[1];
         (self.arc_length(z), dz * dz + dr * dr)
     }
+}
+
+/// Below this |u|, [`asinh_with_root`] sums its Taylor series.
+const ASINH_SERIES_MAX: f64 = 0.125;
+
+/// asinh(u) given √(1 + u²): sign(u)·ln(|u| + √(1 + u²)), the plain logarithm being exact to a
+/// few ulps of the result once |u| ≥ 1/8 (its argument then exceeds 1.13, and its rounding error
+/// of 1e-16 is under 1e-15 of asinh(u)); below, where the logarithm would cancel, the odd Taylor
+/// series to u¹⁷ (remainder < 1e-18 relative). `f64::asinh` and `ln_1p` cost about twice this.
+#[inline]
+fn asinh_with_root(u: f64, root: f64) -> f64 {
+    let au = u.abs();
+    if au >= ASINH_SERIES_MAX {
+        return (au + root).ln().copysign(u);
+    }
+    // Coefficients (−1)ⁿ (2n)! / (4ⁿ (n!)² (2n + 1)), n = 1 … 8.
+    const C: [f64; 8] = [
+        -1.0 / 6.0,
+        3.0 / 40.0,
+        -5.0 / 112.0,
+        35.0 / 1152.0,
+        -63.0 / 2816.0,
+        231.0 / 13312.0,
+        -143.0 / 10240.0,
+        6435.0 / 557_056.0,
+    ];
+    let u2 = u * u;
+    let mut acc = C[7];
+    for c in C[..7].iter().rev() {
+        acc = acc * u2 + c;
+    }
+    u + u * u2 * acc
 }
 
 /// Cube root to about 1e-14 relative: a bit-level first guess (≈ 3 %) and two Halley steps, each
@@ -789,7 +811,7 @@ fn e_step(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace) -> f64 
 /// E-step; with `cached` the feet stored by the M-step of these very components are reused.
 fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, cached: bool) -> f64 {
     let k = comps.len();
-    let mut ll = 0.0;
+    let mut ll = LogSum::default();
     let mut norms = [0.0; 64];
     for (nm, c) in norms.iter_mut().zip(comps) {
         *nm = c.log_norm();
@@ -814,14 +836,14 @@ fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, ca
         let u = &mut ws.u[t * k..(t + 1) * k];
         u.copy_from_slice(&lp[..k]);
         if m == 2.0 {
-            ll += softmax_in_place(u);
+            ll.add(softmax_in_place(u));
         } else {
-            ll += log_sum_exp(&lp[..k]);
+            ll.add((log_sum_exp(&lp[..k]), 1.0));
             u.iter_mut().for_each(|v| *v /= m - 1.0);
             softmax_in_place(u);
         }
     }
-    ll
+    ll.total()
 }
 
 /// Rotations tried besides the principal directions when orienting a component's parabola.
@@ -1214,6 +1236,22 @@ mod tests {
                 "residual {mres} vs {resid}"
             );
         }
+    }
+
+    #[test]
+    fn asinh_matches_the_library_on_both_branches() {
+        let mut u = 1e-12_f64;
+        while u < 1e6 {
+            for x in [u, -u] {
+                let (got, want) = (asinh_with_root(x, (1.0 + x * x).sqrt()), x.asinh());
+                assert!(
+                    (got - want).abs() <= 6.0 * f64::EPSILON * want.abs(),
+                    "{x}: {got} vs {want}"
+                );
+            }
+            u *= 1.011;
+        }
+        assert_eq!(asinh_with_root(0.0, 1.0), 0.0);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::error::MotionError;
 use crate::mixture::{
-    EmOptions, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp,
+    EmOptions, LogSum, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp,
     softmax_in_place, weighted_moments,
 };
 use lfd_prng::SplitMix64;
@@ -209,15 +209,16 @@ fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmCom
         }
         // E-step in the log domain.
         let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
-        let mut ll = 0.0;
+        let mut ll = LogSum::default();
         for (t, p) in z.iter().enumerate() {
             let r = &mut resp[t * k..(t + 1) * k];
             for (l, c) in r.iter_mut().zip(&prepared) {
                 *l = c.eval(p);
             }
             // The log-sum-exp's exponentials become the responsibilities.
-            ll += softmax_in_place(r);
+            ll.add(softmax_in_place(r));
         }
+        let ll = ll.total();
         let done = trace
             .last()
             .is_some_and(|prev: &f64| ll - prev < opts.tol * n as f64);

@@ -143,9 +143,10 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
 }
 
 /// Replaces the log-weights `lp` by their normalized exponentials (posteriors, the softmax) and
-/// returns log Σ exp(lp). The largest term's exponential is 1 and not computed, and one division
-/// serves all terms. With no finite largest term the weights become uniform.
-pub fn softmax_in_place(lp: &mut [f64]) -> f64 {
+/// returns log Σ exp(lp) as (largest term, Σ exp(lp − largest) ≥ 1), for a [`LogSum`]. The
+/// largest term's exponential is 1 and not computed, and one division serves all terms. With
+/// no finite largest term the weights become uniform.
+pub fn softmax_in_place(lp: &mut [f64]) -> (f64, f64) {
     let (mut top, mut mx) = (0, f64::NEG_INFINITY);
     for (i, &l) in lp.iter().enumerate() {
         if l > mx {
@@ -155,7 +156,7 @@ pub fn softmax_in_place(lp: &mut [f64]) -> f64 {
     if !mx.is_finite() {
         let uniform = 1.0 / lp.len() as f64;
         lp.iter_mut().for_each(|l| *l = uniform);
-        return mx;
+        return (mx, 1.0);
     }
     let mut sum = 0.0;
     for (i, l) in lp.iter_mut().enumerate() {
@@ -164,7 +165,44 @@ pub fn softmax_in_place(lp: &mut [f64]) -> f64 {
     }
     let inv = 1.0 / sum;
     lp.iter_mut().for_each(|l| *l *= inv);
-    mx + sum.ln()
+    (mx, sum)
+}
+
+/// Σ_t (m_t + ln s_t) over many points, each s_t ≥ 1 (a softmax's normalizer, see
+/// [`softmax_in_place`]): the s_t are multiplied and the product's logarithm is taken only when
+/// it grows large — a few logarithms per E-step instead of one per point.
+#[derive(Debug, Clone, Copy)]
+pub struct LogSum {
+    offset: f64,
+    product: f64,
+}
+
+impl Default for LogSum {
+    fn default() -> Self {
+        Self {
+            offset: 0.0,
+            product: 1.0,
+        }
+    }
+}
+
+impl LogSum {
+    /// Adds `log_scale + ln(factor)`.
+    #[inline]
+    pub fn add(&mut self, (log_scale, factor): (f64, f64)) {
+        self.offset += log_scale;
+        self.product *= factor;
+        // Factors are below 2⁶⁴ in practice (at most the number of components): no overflow.
+        if self.product > 1e200 {
+            self.offset += self.product.ln();
+            self.product = 1.0;
+        }
+    }
+
+    /// The sum so far.
+    pub fn total(&self) -> f64 {
+        self.offset + self.product.ln()
+    }
 }
 
 /// Number of distinct points (exact comparison), capped at `cap`.
@@ -329,13 +367,27 @@ mod tests {
         let mut lp = [-1000.0, -1001.0, -1003.5];
         let expect = log_sum_exp(&lp);
         let posteriors: Vec<f64> = lp.iter().map(|l| (l - expect).exp()).collect();
-        assert!((softmax_in_place(&mut lp) - expect).abs() < 1e-12);
+        let (mx, sum) = softmax_in_place(&mut lp);
+        assert!((mx + sum.ln() - expect).abs() < 1e-12);
         for (p, q) in lp.iter().zip(&posteriors) {
             assert!((p - q).abs() < 1e-12, "{p} vs {q}");
         }
         let mut none = [f64::NEG_INFINITY; 4];
-        assert_eq!(softmax_in_place(&mut none), f64::NEG_INFINITY);
+        assert_eq!(softmax_in_place(&mut none).0, f64::NEG_INFINITY);
         assert_eq!(none, [0.25; 4]);
+        // LogSum over many points equals the sum of per-point logarithms.
+        let mut r = SplitMix64::new(4);
+        let (mut direct, mut acc) = (0.0, LogSum::default());
+        for _ in 0..5000 {
+            let (m, s) = (r.uniform(-50.0, 5.0), r.uniform(1.0, 64.0));
+            direct += m + s.ln();
+            acc.add((m, s));
+        }
+        assert!(
+            (acc.total() - direct).abs() < 1e-9 * direct.abs(),
+            "{} vs {direct}",
+            acc.total()
+        );
     }
 
     #[test]
