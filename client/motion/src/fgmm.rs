@@ -777,9 +777,10 @@ struct Feet {
 }
 
 impl Feet {
-    /// The point-dependent part of eq. 17 (see [`Kernel::log_kernel`]).
-    fn log_kernel(&self, c: &Sgm) -> f64 {
-        let (ia, inn) = (0.5 / c.var_arc, 0.5 / c.var_normal);
+    /// The point-dependent part of eq. 17 (see [`Kernel::log_kernel`]) with `(ia, inn)` =
+    /// (1/(2σ̄_1), 1/(2σ̄_2)).
+    #[inline]
+    fn log_kernel(&self, (ia, inn): (f64, f64)) -> f64 {
         let mut terms = [f64::NEG_INFINITY; 3];
         for j in 0..self.n {
             terms[j] = -self.la[j] * self.la[j] * ia - self.lb2[j] * inn;
@@ -816,29 +817,32 @@ fn e_step_with(z: &[Vector2<f64>], comps: &[Sgm], m: f64, ws: &mut Workspace, ca
     for (nm, c) in norms.iter_mut().zip(comps) {
         *nm = c.log_norm();
     }
+    let mut inverse_vars = [(0.0, 0.0); 64];
+    for (iv, c) in inverse_vars.iter_mut().zip(comps) {
+        *iv = (0.5 / c.var_arc, 0.5 / c.var_normal);
+    }
     let kernels: Vec<Kernel> = if cached {
         Vec::new()
     } else {
         comps.iter().map(Kernel::new).collect()
     };
     for (t, o) in z.iter().enumerate() {
-        let mut lp = [0.0; 64];
-        for (i, ((l, c), nm)) in lp.iter_mut().zip(comps).zip(&norms).enumerate() {
+        // log(α_i p_i) first, turned into the memberships in place.
+        let u = &mut ws.u[t * k..(t + 1) * k];
+        for (i, (l, nm)) in u.iter_mut().zip(&norms).enumerate() {
             *l = nm
                 + if cached {
-                    ws.feet[t * k + i].log_kernel(c)
+                    ws.feet[t * k + i].log_kernel(inverse_vars[i])
                 } else {
                     kernels[i].log_kernel(o)
                 };
         }
         // u_i = 1/Σ_k (D_i/D_k)^{1/(m−1)} with D = 1/(α p): a softmax of lp/(m − 1), for m = 2
         // the posterior, computed with the likelihood's own exponentials.
-        let u = &mut ws.u[t * k..(t + 1) * k];
-        u.copy_from_slice(&lp[..k]);
         if m == 2.0 {
             ll.add(softmax_in_place(u));
         } else {
-            ll.add((log_sum_exp(&lp[..k]), 1.0));
+            ll.add((log_sum_exp(u), 1.0));
             u.iter_mut().for_each(|v| *v /= m - 1.0);
             softmax_in_place(u);
         }
@@ -965,7 +969,10 @@ fn m_step_component(
         var_arc: 1.0,
         var_normal: 1.0,
     };
-    let (va, vn) = prev.map_or((f64::NAN, f64::NAN), |p| (p.var_arc, p.var_normal));
+    // 1/(2σ̄) of the previous variances, which weight each point's feet.
+    let (ia, inn) = prev.map_or((f64::NAN, f64::NAN), |p| {
+        (0.5 / p.var_arc, 0.5 / p.var_normal)
+    });
     let (mut sa, mut sn) = (0.0, 0.0);
     let mut zf = [0.0; 3];
     let axis = Parabola::new(a, b);
@@ -978,9 +985,9 @@ fn m_step_component(
             (la[j], lb2[j]) = axis.arc_and_normal2(zf[j], *r);
         }
         ws.feet[t * k + index] = Feet { n, la, lb2 };
-        if va.is_finite() {
+        if ia.is_finite() {
             for j in 0..n {
-                lw[j] = -0.5 * la[j] * la[j] / va - 0.5 * lb2[j] / vn;
+                lw[j] = -la[j] * la[j] * ia - lb2[j] * inn;
             }
         } else {
             let j = (0..n)
