@@ -147,6 +147,13 @@ impl LoopCore {
         &self.counters
     }
 
+    /// Zeroes the timing counters the core keeps (`plant_late`, `setpoint_underruns`), for
+    /// `lfdctl stats --reset`; the loop's own timing counters are reset with its histograms.
+    pub fn reset_timing_counters(&mut self) {
+        self.counters.plant_late = 0;
+        self.counters.setpoint_underruns = 0;
+    }
+
     /// The last plant sample seen.
     pub fn last_plant(&self) -> Option<&PlantSample> {
         self.last_plant.as_ref()

@@ -260,6 +260,7 @@ pub fn run(
                 },
                 ControlCommand::StatsReset => {
                     stats.reset();
+                    core.reset_timing_counters();
                     ControlReplyReason::Done
                 }
                 ControlCommand::Stop => {

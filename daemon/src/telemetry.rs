@@ -94,7 +94,9 @@ impl LoopStats {
         self.counters = other.counters;
     }
 
-    /// Forgets histograms and the timing counters (`lfdctl stats --reset`).
+    /// Forgets histograms and the loop's timing counters (`lfdctl stats --reset`); `plant_late`
+    /// and `setpoint_underruns` are the core's, copied every tick, and reset there
+    /// ([`crate::core::LoopCore::reset_timing_counters`]).
     pub fn reset(&mut self) {
         self.wake_error_ns.reset();
         self.compute_ns.reset();
@@ -103,8 +105,6 @@ impl LoopStats {
         self.setpoint_age_ns.reset();
         self.counters.deadline_misses = 0;
         self.counters.overruns = 0;
-        self.counters.plant_late = 0;
-        self.counters.setpoint_underruns = 0;
         self.counters.records_dropped = 0;
     }
 

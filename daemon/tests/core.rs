@@ -173,6 +173,17 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
     }
     assert_eq!(back_at, Some(100));
     assert_eq!(core.state(), DaemonState::Holding);
+
+    // `lfdctl stats --reset` clears the core's timing counters (30 late ticks) and nothing else.
+    assert_eq!(core.counters().plant_late, 30);
+    let ticks = core.counters().ticks;
+    core.reset_timing_counters();
+    assert_eq!(core.counters().plant_late, 0);
+    assert_eq!(core.counters().setpoint_underruns, 0);
+    assert_eq!(core.counters().ticks, ticks);
+    k += 1;
+    core.tick(k, k * PERIOD_NS, None, false);
+    assert_eq!(core.counters().plant_late, 1, "counting resumes from zero");
 }
 
 #[test]
