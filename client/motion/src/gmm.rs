@@ -6,7 +6,7 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::MotionError;
 use crate::mixture::{
     EmOptions, LogSum, Point, Standardizer, check_data, floor_cov, kmeans_pp, log_sum_exp,
-    softmax_in_place, weighted_moments,
+    softmax_in_place, weighted_moments_strided,
 };
 use lfd_prng::SplitMix64;
 
@@ -188,19 +188,14 @@ fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmCom
         k
     ];
     let mut trace = Vec::new();
-    let mut w = vec![0.0; n];
     for _ in 0..opts.max_iter {
         // M-step (eigenvalue-clamped covariance = constrained maximizer).
         for (i, c) in comps.iter_mut().enumerate() {
-            for t in 0..n {
-                w[t] = resp[t * k + i];
-            }
-            let sw: f64 = w.iter().sum();
+            let (mean, cov, sw) = weighted_moments_strided(z, &resp, k, i);
             if sw <= 1e-12 {
                 c.weight = 1e-300;
                 continue;
             }
-            let (mean, cov, _) = weighted_moments(z, &w);
             *c = GmmComponent {
                 weight: sw / n as f64,
                 mean,

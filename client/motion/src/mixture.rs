@@ -301,16 +301,29 @@ pub fn kmeans_pp(z: &[Vector2<f64>], k: usize, rng: &mut SplitMix64) -> Vec<usiz
     assign
 }
 
-/// Weighted mean and covariance of `z` (weights need not be normalized; their sum must be > 0).
+/// Weighted mean, covariance (normalized by Σw) and Σw of points: two passes, the second about
+/// the mean (no cancellation).
 pub fn weighted_moments(z: &[Vector2<f64>], w: &[f64]) -> (Vector2<f64>, Matrix2<f64>, f64) {
-    let sw: f64 = w.iter().sum();
-    let mut mean = Vector2::zeros();
-    for (p, wi) in z.iter().zip(w) {
+    weighted_moments_strided(z, w, 1, 0)
+}
+
+/// [`weighted_moments`] with point t's weight at `w[t·stride + offset]` (one component's column
+/// of a points × components table), read in place.
+pub fn weighted_moments_strided(
+    z: &[Vector2<f64>],
+    w: &[f64],
+    stride: usize,
+    offset: usize,
+) -> (Vector2<f64>, Matrix2<f64>, f64) {
+    let weights = || w[offset..].iter().step_by(stride);
+    let (mut sw, mut mean) = (0.0, Vector2::zeros());
+    for (p, wi) in z.iter().zip(weights()) {
+        sw += wi;
         mean += p * *wi;
     }
     mean /= sw;
     let mut cov = Matrix2::zeros();
-    for (p, wi) in z.iter().zip(w) {
+    for (p, wi) in z.iter().zip(weights()) {
         let d = p - mean;
         cov += d * d.transpose() * *wi;
     }
