@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{JointType, Robot};
 
-use crate::spatial::{RigidInertia, Xform};
+use crate::spatial::{FactoredInertia, RigidInertia, Xform};
 use crate::{
     ArmModel, ArmSpec, AxisKind, JointFrame, JointInfo, JointKind, ModelError,
     error::ModelError as E,
@@ -494,6 +494,7 @@ pub(crate) fn build<const N: usize>(
         joints: infos.try_into().map_err(|_| unreachable_count(src))?,
         frames: frames.try_into().map_err(|_| unreachable_count(src))?,
         bodies,
+        factored: bodies.map(|b| FactoredInertia::new(&b)),
         end,
         gravity_mps2: spec.gravity_mps2,
         source_name: src.to_string(),

@@ -29,7 +29,7 @@ pub use spec::ArmSpec;
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
-use spatial::{RigidInertia, Xform};
+use spatial::{FactoredInertia, RigidInertia, Xform};
 
 /// The 7-joint Baxter arm.
 pub type BaxterArm = ArmModel<7>;
@@ -100,13 +100,19 @@ impl JointFrame {
     /// Parent→child transform at joint value `q`.
     #[inline(always)]
     fn xform(&self, q: f64) -> Xform {
+        let (s, c) = trig::sin_cos(q);
+        self.xform_sin_cos(q, s, c)
+    }
+
+    /// Parent→child transform at joint value `q` with `s`, `c` = sin q, cos q.
+    #[inline(always)]
+    fn xform_sin_cos(&self, q: f64, s: f64, c: f64) -> Xform {
         if self.prismatic {
             return Xform {
                 e: self.origin_e,
                 r: self.origin_r + self.e_axis * q,
             };
         }
-        let (s, c) = trig::sin_cos(q);
         let r0 = &self.origin_e;
         let e = match self.axis_kind {
             AxisKind::PosZ => {
@@ -143,6 +149,9 @@ pub struct ArmModel<const N: usize> {
     frames: [JointFrame; N],
     /// Merged rigid-body inertia of each moving body in its own (joint child) frame.
     bodies: [RigidInertia; N],
+    /// `bodies` factored for the CRBA, which re-expresses them in the tip frame (kept in
+    /// step by [`ArmModel::set_body`]).
+    factored: [FactoredInertia; N],
     /// The end frame in the last body's frame.
     end: Xform,
     gravity_mps2: Vector3<f64>,
@@ -227,12 +236,19 @@ impl<const N: usize> ArmModel<N> {
         &self.source_name
     }
 
+    /// Replaces moving body `i`'s inertia (body frame), keeping its factored form in step.
+    fn set_body(&mut self, i: usize, inertia: RigidInertia) {
+        self.bodies[i] = inertia;
+        self.factored[i] = FactoredInertia::new(&inertia);
+    }
+
     /// Joint transforms at configuration `q`.
     #[inline(always)]
     fn xforms(&self, q: &nalgebra::SVector<f64, N>) -> [Xform; N] {
+        let (s, c) = trig::sin_cos_array(&(*q).into());
         let mut x = [Xform::IDENTITY; N];
         for i in 0..N {
-            x[i] = self.frames[i].xform(q[i]);
+            x[i] = self.frames[i].xform_sin_cos(q[i], s[i], c[i]);
         }
         x
     }

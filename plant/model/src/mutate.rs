@@ -77,7 +77,9 @@ impl<const N: usize> ArmModel<N> {
         }
         check_inertia("add_payload.inertia_about_com", &inertia_about_com)?;
         let payload = RigidInertia::from_com(mass_kg, &com_in_end_frame_m, &inertia_about_com);
-        self.bodies[N - 1] += payload.expressed_in_parent(&self.end.e, &self.end.r);
+        let mut last = self.bodies[N - 1];
+        last += payload.expressed_in_parent(&self.end.e, &self.end.r);
+        self.set_body(N - 1, last);
         Ok(())
     }
 
@@ -92,10 +94,13 @@ impl<const N: usize> ArmModel<N> {
                 "finite and > 0",
             ));
         }
-        let b = &mut self.bodies[i];
-        b.m *= factor;
-        b.h *= factor;
-        b.i_o *= factor;
+        let b = self.bodies[i];
+        let scaled = RigidInertia {
+            m: b.m * factor,
+            h: b.h * factor,
+            i_o: b.i_o * factor,
+        };
+        self.set_body(i, scaled);
         Ok(())
     }
 
@@ -112,7 +117,7 @@ impl<const N: usize> ArmModel<N> {
         }
         let b = self.bodies[i];
         let com = b.com() + offset_m;
-        self.bodies[i] = RigidInertia::from_com(b.m, &com, &b.inertia_about_com());
+        self.set_body(i, RigidInertia::from_com(b.m, &com, &b.inertia_about_com()));
         Ok(())
     }
 }

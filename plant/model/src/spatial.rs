@@ -22,6 +22,16 @@ pub(crate) fn mat_vec(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
     a.column(0) * v.x + a.column(1) * v.y + a.column(2) * v.z
 }
 
+/// `a · bᵀ` as column combinations.
+#[inline(always)]
+pub(crate) fn mat_mul_tr(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        mat_vec(a, &b.row(0).transpose()),
+        mat_vec(a, &b.row(1).transpose()),
+        mat_vec(a, &b.row(2).transpose()),
+    ])
+}
+
 /// `aᵀ · v` as three dot products.
 #[inline(always)]
 pub(crate) fn mat_tr_vec(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
@@ -203,6 +213,69 @@ impl RigidInertia {
     }
 }
 
+/// A rigid-body inertia factored so that re-expressing it in a rotated frame is cheap.
+///
+/// About the centre of mass `I_c = λ·1 + a aᵀ + b bᵀ`, with `λ` the smallest principal
+/// moment and `a`, `b` the other two principal axes scaled by `√(λ_k − λ)`. The isotropic
+/// part is rotation invariant, so `E I_c Eᵀ = λ·1 + (E a)(E a)ᵀ + (E b)(E b)ᵀ`: two rotated
+/// vectors and two outer products instead of the 3×3 congruence (the idea of Pinocchio's
+/// `Symmetric3::rotate`, which subtracts one diagonal entry, taken to the principal axes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FactoredInertia {
+    m: f64,
+    lambda: f64,
+    /// Columns `a`, `b` and the centre of mass `c`, in the body frame.
+    k: Matrix3<f64>,
+}
+
+impl FactoredInertia {
+    /// Factors `inertia` by its principal axes (once per model change, not per tick).
+    pub fn new(inertia: &RigidInertia) -> Self {
+        let eig = inertia.inertia_about_com().symmetric_eigen();
+        let v = eig.eigenvalues;
+        let min = if v[0] <= v[1] && v[0] <= v[2] {
+            0
+        } else if v[1] <= v[2] {
+            1
+        } else {
+            2
+        };
+        let (j, k) = ((min + 1) % 3, (min + 2) % 3);
+        // max(0) only guards the square root against rounding: v[min] is the minimum.
+        let axis = |j: usize| eig.eigenvectors.column(j) * (v[j] - v[min]).max(0.0).sqrt();
+        Self {
+            m: inertia.m,
+            lambda: v[min],
+            k: Matrix3::from_columns(&[axis(j), axis(k), inertia.com()]),
+        }
+    }
+
+    /// The inertia about the origin of a frame in which the body frame has orientation `e`
+    /// and origin `r`: `I_o = E I_c Eᵀ + m (|c|²·1 − c cᵀ)` (parallel-axis theorem) with
+    /// `c = r + E c_body` and `h = m c`; the same as [`RigidInertia::expressed_in_parent`]
+    /// in about 60 % of the products.
+    #[inline(always)]
+    pub fn expressed_in(&self, e: &Matrix3<f64>, r: &Vector3<f64>) -> RigidInertia {
+        let k = mat_mul(e, &self.k);
+        let (a, b) = (k.column(0), k.column(1));
+        let c = r + k.column(2);
+        let h = c * self.m;
+        let diag = self.lambda + h.dot(&c);
+        let mut i_o = Matrix3::zeros();
+        for row in 0..3 {
+            for col in row..3 {
+                let v = a[row] * a[col] + b[row] * b[col] - h[row] * c[col];
+                i_o[(row, col)] = v;
+                i_o[(col, row)] = v;
+            }
+        }
+        i_o[(0, 0)] += diag;
+        i_o[(1, 1)] += diag;
+        i_o[(2, 2)] += diag;
+        RigidInertia { m: self.m, h, i_o }
+    }
+}
+
 impl core::ops::AddAssign for RigidInertia {
     #[inline(always)]
     fn add_assign(&mut self, o: RigidInertia) {
@@ -225,6 +298,17 @@ impl Xform {
         e: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
         r: Vector3::new(0.0, 0.0, 0.0),
     };
+
+    /// `self ∘ x⁻¹`: with `self` a child frame's pose in some reference frame and `x` the
+    /// child's transform from its parent, the parent's pose in that reference frame.
+    #[inline(always)]
+    pub fn compose_inverse(&self, x: &Xform) -> Xform {
+        let e = mat_mul_tr(&self.e, &x.e);
+        Xform {
+            r: self.r - mat_vec(&e, &x.r),
+            e,
+        }
+    }
 
     /// Motion vector in parent coordinates → child coordinates.
     #[inline(always)]

@@ -58,27 +58,70 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > MAX_REDUCED {
         return x.sin_cos();
     }
-    // Round to nearest by the 1.5·2⁵² trick: `f64::round` is a libm call on baseline x86-64.
-    let n = (x * TWO_OVER_PI + ROUNDER) - ROUNDER;
+    sin_cos_reduced(x)
+}
+
+/// `(sin xᵢ, cos xᵢ)` of every element, bitwise equal to [`sin_cos`]. With one range check
+/// for the whole array the per-element code is branch-free, so the compiler evaluates two
+/// angles per SSE2 register: a dynamics call needs all N joints' values at once.
+#[inline(always)]
+pub(crate) fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    // `!(|x| <= MAX)` also catches NaN.
+    if !x.iter().all(|v| v.abs() <= MAX_REDUCED) {
+        for i in 0..N {
+            (sin[i], cos[i]) = sin_cos(x[i]);
+        }
+        return (sin, cos);
+    }
+    // Two at a time: LLVM's SLP vectoriser packs the two copies into SSE2 pairs, while it
+    // leaves a plain loop over N scalar.
+    let mut i = 0;
+    while i + 1 < N {
+        let (s0, c0) = sin_cos_reduced(x[i]);
+        let (s1, c1) = sin_cos_reduced(x[i + 1]);
+        sin[i] = s0;
+        sin[i + 1] = s1;
+        cos[i] = c0;
+        cos[i + 1] = c1;
+        i += 2;
+    }
+    if i < N {
+        (sin[i], cos[i]) = sin_cos_reduced(x[i]);
+    }
+    (sin, cos)
+}
+
+/// `(sin x, cos x)` for finite |x| ≤ MAX_REDUCED, without branches.
+#[inline(always)]
+fn sin_cos_reduced(x: f64) -> (f64, f64) {
+    // Round to nearest by the 1.5·2⁵² trick (`f64::round` is a libm call on baseline
+    // x86-64): the sum's unit is 1, so its low mantissa bits hold n in two's complement.
+    let shifted = x * TWO_OVER_PI + ROUNDER;
+    let n = shifted - ROUNDER;
     // x − n·π/2 in double-double: hi + lo.
     let r1 = x - n * PIO2_1; // exact
     let w = n * PIO2_2;
     let hi = r1 - w;
     let lo = ((r1 - hi) - w) - n * PIO2_2T;
-    let s = kernel_sin(hi, lo);
-    let c = kernel_cos(hi, lo);
-    // Quadrant n mod 4 rotates (s, c).
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    let (s, c) = (kernel_sin(hi, lo).to_bits(), kernel_cos(hi, lo).to_bits());
+    // Quadrant k = n mod 4 rotates (s, c): odd k swaps them, then k ∈ {2, 3} negates the
+    // sine and k ∈ {1, 2} the cosine. Bit operations rather than a match keep a loop over
+    // angles vectorisable.
+    let k = shifted.to_bits();
+    let swap = 0u64.wrapping_sub(k & 1);
+    let sin = (s & !swap) | (c & swap);
+    let cos = (c & !swap) | (s & swap);
+    (
+        f64::from_bits(sin ^ ((k & 2) << 62)),
+        f64::from_bits(cos ^ (((k + 1) & 2) << 62)),
+    )
 }
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{sin_cos, sin_cos_array};
 
     #[test]
     fn agrees_with_libm_to_an_ulp_or_two() {
@@ -106,5 +149,33 @@ mod tests {
         }
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
+    }
+
+    #[test]
+    fn array_form_is_bitwise_the_scalar_one() {
+        let check = |x: [f64; 7]| {
+            let (s, c) = sin_cos_array(&x);
+            for i in 0..7 {
+                let (si, ci) = sin_cos(x[i]);
+                assert_eq!(s[i].to_bits(), si.to_bits(), "sin {}", x[i]);
+                assert_eq!(c[i].to_bits(), ci.to_bits(), "cos {}", x[i]);
+            }
+        };
+        let mut x = -40.0;
+        while x < 40.0 {
+            check(core::array::from_fn(|i| x + 0.37 * i as f64));
+            x += 0.001_37;
+        }
+        check([
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            core::f64::consts::FRAC_PI_2,
+            -3.0,
+            3.0,
+        ]);
+        // One out-of-range element sends the whole array to the scalar fallback.
+        check([0.3, 1e7, -3e9, f64::NAN, f64::INFINITY, -0.5, 2.0]);
     }
 }
