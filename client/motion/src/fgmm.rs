@@ -27,17 +27,20 @@ struct Quadrature {
     spacing: f64,
     /// Half-width of the window around each centre.
     half_width: f64,
-    /// Bound on one stretch's intervals (a window holds 2 half_width / spacing).
+    /// Bound on one merged window's intervals, against a degenerate width (a single window
+    /// holds 2 half_width / spacing ≈ 27; a broad window merged with a narrow crossing's a few
+    /// hundred).
     max_intervals: usize,
 }
 
 const QUADRATURE: Quadrature = Quadrature {
     spacing: 0.6,
     half_width: 8.0,
-    max_intervals: 256,
+    max_intervals: 2048,
 };
 
-/// Trapezoid sums of `log_p` over the union of `windows` (low, high, width). Overlapping windows
+/// Trapezoid sums of the density Σ_j exp(exponents_j(y)) over the union of `windows` (low, high,
+/// width; at most 3). Overlapping windows
 /// are merged into one uniform grid of `quad.spacing` times the narrowest width they hold: the
 /// trapezoid rule is spectrally accurate for a smooth, decaying integrand only on a uniform grid
 /// (a change of spacing inside a window costs its Euler–Maclaurin cancellation: measured 1e-4
@@ -76,8 +79,8 @@ fn integrate_windows(
 }
 
 /// Trapezoid sums ∫ p dy and ∫ y p dy of densities given as logarithms, accumulated in one pass:
-/// the sums are kept relative to the largest log-density so far (`log_scale`) and rescaled when
-/// a larger one arrives, so nothing under- or overflows and no buffer is needed.
+/// the sums are kept relative to a log-density seen so far (`log_scale`, within e³⁰ of the
+/// largest), so nothing under- or overflows and no buffer is needed.
 struct LogTrapezoid {
     log_scale: f64,
     mass: f64,
