@@ -426,6 +426,38 @@ impl Sgm {
         n
     }
 
+    /// The curved axis' point of extreme input s (vertical tangent), if it carries mass (arc
+    /// length within `half_width` σ̄_1^½ of the vertex): its output y and the width of the
+    /// density along vertical lines just beyond it, √(2R σ̄_2^½) for the radius of curvature R
+    /// there (at least σ̄_2^½, at most σ̄_1^½).
+    fn turning_point(&self, half_width: f64) -> Option<(f64, f64)> {
+        let (q00, q01, q10, q11) = (
+            self.q[(0, 0)],
+            self.q[(0, 1)],
+            self.q[(1, 0)],
+            self.q[(1, 1)],
+        );
+        // ds/dz = q00 + 2 a q10 z = 0.
+        let denom = 2.0 * self.a * q10;
+        if denom.abs() < 1e-300 {
+            return None;
+        }
+        let z = -q00 / denom;
+        // Also false for a non-finite arc length.
+        let carries_mass = arc_length(self.a, z).abs() < half_width * self.var_arc.sqrt();
+        if !carries_mass {
+            return None;
+        }
+        let y = self.t[1] + q01 * z + q11 * (self.a * z * z + self.b);
+        let slope2 = 4.0 * self.a * self.a * z * z;
+        let radius = (1.0 + slope2).powf(1.5) / (2.0 * self.a.abs());
+        let sn = self.var_normal.sqrt();
+        let w = (2.0 * radius * sn)
+            .sqrt()
+            .clamp(sn, self.var_arc.sqrt().max(sn));
+        Some((y, w))
+    }
+
     /// Width of the density along a vertical line through the axis point with foot parameter z:
     /// the slice √(σ̄1 σ̄2 / Σ_ss) of the Gaussian that is straight along the local tangent, Σ_ss
     /// its input variance. At z = 0 of a straight component this is the GMR conditional width.
@@ -629,6 +661,13 @@ impl Fgmm {
     /// Conditional mean E[f | s] under the fitted mixture density (eq. 17), by quadrature along
     /// the vertical line at s: Σ_i α_i ∫ f p_i(s, f) df / Σ_i α_i ∫ p_i(s, f) df. For straight
     /// components this is exactly GMR (eq. 10–12); eq. 18–21 approximate it by the curved axes.
+    ///
+    /// Accuracy: where eq. 17 is smooth along the line the trapezoid rule is spectrally accurate
+    /// (4e-8 of the curve's range on the shipped demonstrations, tested). Eq. 17 sums over all
+    /// feet, and where the line crosses the parabola's evolute two feet appear at once: the
+    /// density jumps there and the rule is only first-order. That matters only for components
+    /// both wide across the axis and strongly curved (σ̄_2^½ comparable to the radius of
+    /// curvature 1/(2|a|)): measured up to 1e-2 (standardized units) on random such components.
     pub fn regress_conditional_mean(&self, s: f64) -> f64 {
         self.conditional_mean_with(s, &QUADRATURE)
     }
@@ -664,6 +703,16 @@ impl Fgmm {
                     win[nw] = (y - half(w), y + half(w), w);
                     nw += 1;
                 }
+            }
+            // A line beyond the curve's turning point in s crosses no axis: its mass lies near
+            // the turning point, on a scale set by the curvature there (the distance to the
+            // curve grows like Δy²/2R): a window over the arc's extent, spaced by that scale.
+            if nw == 0
+                && let Some((y, w)) = c.turning_point(quad.half_width)
+            {
+                let half = quad.half_width * c.var_arc.sqrt();
+                win[nw] = (y - half, y + half, w);
+                nw += 1;
             }
             // Always also around the straight version's mean: without it, mass away from the
             // crossings is missed (measured: 2e-3 of the curve's range).
@@ -1336,6 +1385,55 @@ mod tests {
                 assert!(err < 1e-7 * range, "{} s {s}: {err:e}", fit.name);
             }
         }
+    }
+
+    #[test]
+    fn conditional_mean_beyond_the_turning_point_follows_the_curve() {
+        // A broad, strongly curved component: vertical lines beyond the curve's largest s cross
+        // no axis, and the mass sits near the turning point, not at the straight Gaussian's
+        // conditional mean (which was 0.3–0.6 off before the turning-point window).
+        let c = Sgm {
+            weight: 1.0,
+            t: Vector2::new(0.175, -0.687),
+            q: Matrix2::new(0.9622, -0.2723, 0.2723, 0.9622),
+            a: -1.157,
+            b: -0.236,
+            var_arc: 1.051,
+            var_normal: 0.0287,
+        };
+        let f = Fgmm {
+            components: vec![c],
+            standardizer: Standardizer {
+                mean: [0.0, 0.0],
+                scale: [1.0, 1.0],
+            },
+            log_likelihood: 0.0,
+            iterations: 0,
+            rejected_steps: 0,
+        };
+        let kernel = Kernel::new(&c);
+        let mut beyond = 0;
+        for i in 0..12 {
+            let s = 0.85 + 0.12 * i as f64;
+            let mut crossings = [(0.0, 0.0, 0.0); 2];
+            if c.axis_crossings(s, &mut crossings) == 0 {
+                beyond += 1;
+            }
+            // Brute force: a dense trapezoid over the whole line.
+            let (lo, hi, n) = (-30.0, 30.0, 300_000);
+            let h = (hi - lo) / n as f64;
+            let (mut mass, mut first) = (0.0, 0.0);
+            for k in 0..=n {
+                let y = lo + h * k as f64;
+                let p = kernel.log_kernel(&Vector2::new(s, y)).exp();
+                mass += p;
+                first += p * y;
+            }
+            let expect = first / mass;
+            let got = f.regress_conditional_mean(s);
+            assert!((got - expect).abs() < 1e-6, "s {s}: {got} vs {expect}");
+        }
+        assert!(beyond >= 10, "the lines must lie beyond the turning point");
     }
 
     fn parabola_points(seed: u64, n: usize) -> Vec<Point> {
