@@ -704,9 +704,10 @@ impl Fgmm {
                     nw += 1;
                 }
             }
-            // A line beyond the curve's turning point in s crosses no axis: its mass lies near
-            // the turning point, on a scale set by the curvature there (the distance to the
-            // curve grows like Δy²/2R): a window over the arc's extent, spaced by that scale.
+            // A line with no crossing within the arc's reach (beyond the curve's turning point
+            // in s, or crossing only far out along the arms) has its mass near the turning
+            // point, on a scale set by the curvature there (the distance to the curve grows
+            // like Δy²/2R): a window over the arc's extent, spaced by that scale.
             if nw == 0
                 && let Some((y, w)) = c.turning_point(quad.half_width)
             {
