@@ -83,7 +83,8 @@ impl Stack {
 
     /// A stack with the real-time settings of the embedded defaults (SCHED_FIFO, pinning,
     /// memory locking) instead of the polite ones: for the load test, where only real-time
-    /// scheduling keeps a 1 kHz loop alive.
+    /// scheduling keeps a 1 kHz loop alive, and the reliability tests, whose assertions a
+    /// host stall would turn into a spurious plant-lost.
     pub fn new_realtime(tag: &str, extra_toml: &str) -> Stack {
         let serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
         let mut s = Self::with_guard(tag, extra_toml, Some(serial));

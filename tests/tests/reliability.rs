@@ -18,14 +18,12 @@ fn state(s: &serde_json::Value) -> &str {
     s["state"].as_str().unwrap_or("")
 }
 
+/// A plant, daemon and client with the defaults' real-time scheduling (SCHED_FIFO where
+/// permitted). These tests assert which fault a failure produces (plant-lost, setpoint-lost)
+/// or that none does: a polite stack on a throttled host misses 10 plant answers in a row
+/// often enough to turn any of them into a spurious plant-lost (seen: wake-up p99 1.5 ms,
+/// max 21 ms).
 fn full_stack(tag: &str) -> Stack {
-    start_full_stack(Stack::new(tag, EVERY_TICK))
-}
-
-/// As [`full_stack`] with the defaults' real-time scheduling (SCHED_FIFO where permitted): for
-/// the tests whose assertions are about timing (a polite plant on a busy host answers too
-/// irregularly to tell a lost plant from a slow one).
-fn realtime_full_stack(tag: &str) -> Stack {
     start_full_stack(Stack::new_realtime(tag, EVERY_TICK))
 }
 
@@ -59,7 +57,7 @@ fn start_motion(stack: &Stack) {
 
 #[test]
 fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_picked_up() {
-    let mut stack = realtime_full_stack("plantkill");
+    let mut stack = full_stack("plantkill");
     start_motion(&stack);
     std::thread::sleep(Duration::from_millis(300)); // well into the motion
     stack.kill("lfd-plant").expect("plant killed");
@@ -190,7 +188,7 @@ fn client_killed_mid_motion_holds_with_setpoint_lost_and_a_new_client_takes_over
 
 #[test]
 fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
-    let mut stack = Stack::new("badinput", EVERY_TICK);
+    let mut stack = Stack::new_realtime("badinput", EVERY_TICK);
     stack.spawn("lfd-plant", &[]);
     stack.spawn("lfdd", &[]);
     // Settled: the hold has learned the gravity load (the first second is the transient of
