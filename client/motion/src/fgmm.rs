@@ -19,6 +19,13 @@ use lfd_prng::SplitMix64;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
+/// A component's part is not integrated when its bound is this many e-folds below the largest
+/// part (its share of the sum is then below 4e-18).
+const SKIP_MARGIN: f64 = 40.0;
+
+/// Reach of [`Sgm::part_bound`] along the arc, in σ̄_1^½: feet beyond it weigh below e^-50.
+const BOUND_REACH: f64 = 10.0;
+
 /// The trapezoid grid of [`Fgmm::regress_conditional_mean`], lengths in slice widths (the
 /// component's extent along the vertical line).
 #[derive(Debug, Clone, Copy)]
@@ -426,11 +433,98 @@ impl Sgm {
         n
     }
 
+    /// One component's (log scale, ∫ p df, ∫ f p df) along the vertical line at standardized
+    /// input `x` (see [`Fgmm::regress_conditional_mean`]), the mass and first moment relative
+    /// to e^(log scale).
+    fn conditional_part(&self, x: f64, quad: &Quadrature) -> (f64, f64, f64) {
+        let mut crossings = [(0.0, 0.0, 0.0); 2];
+        let kernel = Kernel::new(self);
+        // The straight (a = 0) version's conditional mean and slice width (its GMR, eq. 10–12).
+        let sss = self.q[(0, 0)].powi(2) * self.var_arc + self.q[(1, 0)].powi(2) * self.var_normal;
+        let sfs = self.q[(0, 0)] * self.q[(0, 1)] * self.var_arc
+            + self.q[(1, 0)] * self.q[(1, 1)] * self.var_normal;
+        let straight = self.t[1] + sfs / sss.max(1e-300) * (x - self.t[0]);
+        let straight_width = (self.var_arc * self.var_normal / sss.max(1e-300)).sqrt();
+        let m = self.axis_crossings(x, &mut crossings);
+        // Windows of ± half_width local widths around the straight mean and each crossing of
+        // the curved axis (crossings far out along the arc carry no mass and are skipped),
+        // as (low, high, width); merged where they overlap, each on a uniform grid as fine as
+        // the narrowest width it holds.
+        let mut win = [(0.0, 0.0, 0.0); 3];
+        let mut nw = 0;
+        let half = |width: f64| quad.half_width * width;
+        for &(y, la, z) in &crossings[..m] {
+            if la.abs() < quad.half_width * self.var_arc.sqrt() {
+                let w = self.slice_width_at(z);
+                win[nw] = (y - half(w), y + half(w), w);
+                nw += 1;
+            }
+        }
+        // A line with no crossing within the arc's reach (beyond the curve's turning point
+        // in s, or crossing only far out along the arms) has its mass near the turning
+        // point, on a scale set by the curvature there (the distance to the curve grows
+        // like Δy²/2R): a window over the arc's extent, spaced by that scale.
+        if nw == 0
+            && let Some((_, y, w)) = self.turning_point(quad.half_width)
+        {
+            let half = quad.half_width * self.var_arc.sqrt();
+            win[nw] = (y - half, y + half, w);
+            nw += 1;
+        }
+        // Always also around the straight version's mean: without it, mass away from the
+        // crossings is missed (measured: 2e-3 of the curve's range).
+        let w = straight_width;
+        win[nw] = (straight - half(w), straight + half(w), w);
+        nw += 1;
+        // The component's constant log α_i p normalizer is added once, below.
+        let sum = integrate_windows(&mut win[..nw], quad, |y, exponents| {
+            kernel.exponents(&Vector2::new(x, y), exponents)
+        });
+        if sum.log_scale.is_finite() {
+            (sum.log_scale + self.log_norm(), sum.mass, sum.first)
+        } else {
+            (f64::NEG_INFINITY, 0.0, 0.0)
+        }
+    }
+
+    /// An upper bound on log of the part [`Sgm::conditional_part`] integrates on the line at
+    /// `x`, valid on the whole line. A foot with |l_a| ≥ L = `BOUND_REACH` σ̄_1^½ contributes at
+    /// most e^(−L²/2σ̄_1); one with |l_a| < L has |z| ≤ |l_a| < L (the arc is longer than its
+    /// chord), so its input lies in the range [s_lo, s_hi] of the axis over |z| ≤ L, and its l_b
+    /// is at least the line's distance d to that range. With at most 3 feet, eq. 17's kernel is
+    /// at most 3 e^(−min(d²/2σ̄_2, L²/2σ̄_1)), and the trapezoid sum at most that times the
+    /// windows' length.
+    fn part_bound(&self, x: f64, quad: &Quadrature) -> f64 {
+        let reach = BOUND_REACH * self.var_arc.sqrt();
+        let (q00, q10) = (self.q[(0, 0)], self.q[(1, 0)]);
+        let input = |z: f64| self.t[0] + q00 * z + q10 * (self.a * z * z + self.b);
+        let (mut lo, mut hi) = (
+            input(-reach).min(input(reach)),
+            input(-reach).max(input(reach)),
+        );
+        let denom = 2.0 * self.a * q10;
+        if denom != 0.0 {
+            let z = -q00 / denom;
+            if z.abs() < reach {
+                (lo, hi) = (lo.min(input(z)), hi.max(input(z)));
+            }
+        }
+        let d = (lo - x).max(x - hi).max(0.0);
+        let exponent = (0.5 * d * d / self.var_normal).min(0.5 * BOUND_REACH * BOUND_REACH);
+        let sss = self.q[(0, 0)].powi(2) * self.var_arc + self.q[(1, 0)].powi(2) * self.var_normal;
+        let straight_width = (self.var_arc * self.var_normal / sss.max(1e-300)).sqrt();
+        // Two crossing windows (local widths at most max(σ̄_1, σ̄_2)^½) or the turning-point
+        // window (σ̄_1^½), and the straight one.
+        let widest = self.var_arc.max(self.var_normal).sqrt();
+        let length = 2.0 * quad.half_width * (2.0 * widest + straight_width);
+        self.log_norm() + 3f64.ln() + length.ln() - exponent
+    }
+
     /// The curved axis' point of extreme input s (vertical tangent), if it carries mass (arc
-    /// length within `half_width` σ̄_1^½ of the vertex): its output y and the width of the
+    /// length within `half_width` σ̄_1^½ of the vertex): its input and output (x, y) and the width of the
     /// density along vertical lines just beyond it, √(2R σ̄_2^½) for the radius of curvature R
     /// there (at least σ̄_2^½, at most σ̄_1^½).
-    fn turning_point(&self, half_width: f64) -> Option<(f64, f64)> {
+    fn turning_point(&self, half_width: f64) -> Option<(f64, f64, f64)> {
         let (q00, q01, q10, q11) = (
             self.q[(0, 0)],
             self.q[(0, 1)],
@@ -448,14 +542,18 @@ impl Sgm {
         if !carries_mass {
             return None;
         }
-        let y = self.t[1] + q01 * z + q11 * (self.a * z * z + self.b);
+        let c2 = self.a * z * z + self.b;
+        let (x, y) = (
+            self.t[0] + q00 * z + q10 * c2,
+            self.t[1] + q01 * z + q11 * c2,
+        );
         let slope2 = 4.0 * self.a * self.a * z * z;
         let radius = (1.0 + slope2).powf(1.5) / (2.0 * self.a.abs());
         let sn = self.var_normal.sqrt();
         let w = (2.0 * radius * sn)
             .sqrt()
             .clamp(sn, self.var_arc.sqrt().max(sn));
-        Some((y, w))
+        Some((x, y, w))
     }
 
     /// Width of the density along a vertical line through the axis point with foot parameter z:
@@ -680,55 +778,25 @@ impl Fgmm {
         // each crossing of its axis with the line, where a thin component's mass sits, and around
         // its straight version's conditional mean. Kept as (log scale, mass, first moment).
         let mut parts = [(f64::NEG_INFINITY, 0.0, 0.0); 64];
-        let mut crossings = [(0.0, 0.0, 0.0); 2];
-        for (part, c) in parts.iter_mut().zip(&self.components) {
-            let kernel = Kernel::new(c);
-            // The straight (a = 0) version's conditional mean and slice width (its GMR, eq. 10–12).
-            let sss = c.q[(0, 0)].powi(2) * c.var_arc + c.q[(1, 0)].powi(2) * c.var_normal;
-            let sfs =
-                c.q[(0, 0)] * c.q[(0, 1)] * c.var_arc + c.q[(1, 0)] * c.q[(1, 1)] * c.var_normal;
-            let straight = c.t[1] + sfs / sss.max(1e-300) * (x - c.t[0]);
-            let straight_width = (c.var_arc * c.var_normal / sss.max(1e-300)).sqrt();
-            let m = c.axis_crossings(x, &mut crossings);
-            // Windows of ± half_width local widths around the straight mean and each crossing of
-            // the curved axis (crossings far out along the arc carry no mass and are skipped),
-            // as (low, high, width); merged where they overlap, each on a uniform grid as fine as
-            // the narrowest width it holds.
-            let mut win = [(0.0, 0.0, 0.0); 3];
-            let mut nw = 0;
-            let half = |width: f64| quad.half_width * width;
-            for &(y, la, z) in &crossings[..m] {
-                if la.abs() < quad.half_width * c.var_arc.sqrt() {
-                    let w = c.slice_width_at(z);
-                    win[nw] = (y - half(w), y + half(w), w);
-                    nw += 1;
-                }
-            }
-            // A line with no crossing within the arc's reach (beyond the curve's turning point
-            // in s, or crossing only far out along the arms) has its mass near the turning
-            // point, on a scale set by the curvature there (the distance to the curve grows
-            // like Δy²/2R): a window over the arc's extent, spaced by that scale.
-            if nw == 0
-                && let Some((y, w)) = c.turning_point(quad.half_width)
-            {
-                let half = quad.half_width * c.var_arc.sqrt();
-                win[nw] = (y - half, y + half, w);
-                nw += 1;
-            }
-            // Always also around the straight version's mean: without it, mass away from the
-            // crossings is missed (measured: 2e-3 of the curve's range).
-            let w = straight_width;
-            win[nw] = (straight - half(w), straight + half(w), w);
-            nw += 1;
-            // The component's constant log α_i p normalizer is added once, below.
-            let sum = integrate_windows(&mut win[..nw], quad, |y, exponents| {
-                kernel.exponents(&Vector2::new(x, y), exponents)
-            });
-            if sum.log_scale.is_finite() {
-                *part = (sum.log_scale + c.log_norm(), sum.mass, sum.first);
-            }
-        }
+        // Components in decreasing order of an upper bound on their part ([`Sgm::part_bound`]):
+        // once a bound is e^SKIP_MARGIN below the largest part evaluated, that component and
+        // all after it add less than the sum's rounding and are not integrated (on the shipped
+        // fits, a thin component's far lines).
         let k = self.components.len().min(64);
+        let mut bounds = [f64::NEG_INFINITY; 64];
+        for (b, c) in bounds.iter_mut().zip(&self.components) {
+            *b = c.part_bound(x, quad);
+        }
+        let mut order: [usize; 64] = std::array::from_fn(|i| i);
+        order[..k].sort_by(|&i, &j| bounds[j].total_cmp(&bounds[i]));
+        let mut largest = f64::NEG_INFINITY;
+        for &i in &order[..k] {
+            if bounds[i] < largest - SKIP_MARGIN {
+                break;
+            }
+            parts[i] = self.components[i].conditional_part(x, quad);
+            largest = largest.max(parts[i].0 + parts[i].1.ln());
+        }
         let top = parts[..k]
             .iter()
             .map(|p| p.0)
@@ -1435,6 +1503,39 @@ mod tests {
             assert!((got - expect).abs() < 1e-6, "s {s}: {got} vs {expect}");
         }
         assert!(beyond >= 10, "the lines must lie beyond the turning point");
+    }
+
+    #[test]
+    fn part_bound_holds() {
+        // The bound that lets the regression skip a component is never below the part the
+        // quadrature integrates, on lines near and far, beyond the turning point or not.
+        let mut r = SplitMix64::new(9);
+        let mut far = 0;
+        for _ in 0..400 {
+            let (sn, cs) = r.uniform(0.0, std::f64::consts::PI).sin_cos();
+            let var_arc = r.uniform(0.01, 1.5_f64).powi(2);
+            let c = Sgm {
+                weight: r.uniform(0.05, 1.0),
+                t: Vector2::new(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0)),
+                q: Matrix2::new(cs, sn, -sn, cs),
+                a: r.uniform(-2.0, 2.0),
+                b: r.uniform(-0.3, 0.3),
+                var_arc,
+                var_normal: var_arc * r.uniform(0.001, 2.0),
+            };
+            let x = r.uniform(-4.0, 4.0);
+            let bound = c.part_bound(x, &QUADRATURE);
+            let (log_scale, mass, _) = c.conditional_part(x, &QUADRATURE);
+            let log_part = log_scale + mass.ln();
+            assert!(
+                log_part <= bound + 1e-9,
+                "{c:?} x {x}: {log_part} > {bound}"
+            );
+            if bound < c.log_norm() - SKIP_MARGIN {
+                far += 1;
+            }
+        }
+        assert!(far > 20, "only {far} lines far enough to be skipped");
     }
 
     fn parabola_points(seed: u64, n: usize) -> Vec<Point> {
