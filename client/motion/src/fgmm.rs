@@ -444,7 +444,7 @@ impl Sgm {
         let sfs = self.q[(0, 0)] * self.q[(0, 1)] * self.var_arc
             + self.q[(1, 0)] * self.q[(1, 1)] * self.var_normal;
         let straight = self.t[1] + sfs / sss.max(1e-300) * (x - self.t[0]);
-        let straight_width = (self.var_arc * self.var_normal / sss.max(1e-300)).sqrt();
+        let straight_width = self.slice_width_at(0.0);
         let m = self.axis_crossings(x, &mut crossings);
         // Windows of ± half_width local widths around the straight mean and each crossing of
         // the curved axis (crossings far out along the arc carry no mass and are skipped),
@@ -511,8 +511,7 @@ impl Sgm {
         }
         let d = (lo - x).max(x - hi).max(0.0);
         let exponent = (0.5 * d * d / self.var_normal).min(0.5 * BOUND_REACH * BOUND_REACH);
-        let sss = self.q[(0, 0)].powi(2) * self.var_arc + self.q[(1, 0)].powi(2) * self.var_normal;
-        let straight_width = (self.var_arc * self.var_normal / sss.max(1e-300)).sqrt();
+        let straight_width = self.slice_width_at(0.0);
         // Two crossing windows (local widths at most max(σ̄_1, σ̄_2)^½) or the turning-point
         // window (σ̄_1^½), and the straight one.
         let widest = self.var_arc.max(self.var_normal).sqrt();
@@ -558,7 +557,7 @@ impl Sgm {
 
     /// Width of the density along a vertical line through the axis point with foot parameter z:
     /// the slice √(σ̄1 σ̄2 / Σ_ss) of the Gaussian that is straight along the local tangent, Σ_ss
-    /// its input variance. At z = 0 of a straight component this is the GMR conditional width.
+    /// its input variance. At z = 0 it is the straight (a = 0) version's GMR conditional width.
     fn slice_width_at(&self, z: f64) -> f64 {
         let slope = 2.0 * self.a * z;
         let len2 = 1.0 + slope * slope;
