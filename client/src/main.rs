@@ -2,20 +2,26 @@
 //!
 //! Thin: load the configuration, the arm model and the learned motion model (a model file,
 //! or FGMM(2) learned from the shipped demonstrations), then run a 1 kHz loop on an absolute
-//! clock that answers goal requests (`lfdctl goal`), reads the daemon's arm state, and keeps
-//! setpoints streamed `lead_ticks` ahead of the daemon's tick.
+//! clock that moves messages between iceoryx2 and [`MotionClient`]: the daemon's arm state
+//! in, goal requests (`lfdctl goal`) in and their replies out, the setpoints it streams
+//! `lead_ticks` ahead of the daemon's tick out, and a log line for each goal and motion
+//! event. Every decision about goals and due ticks lives in [`MotionClient`], where it is
+//! tested without IPC or a clock.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::Parser;
-use lfd_client::{Streamer, StreamerParams};
+use lfd_client::{
+    ArmView, GoalCommand, JointVector, MotionClient, MotionClientParams, MotionEvent, Streamer,
+    StreamerParams,
+};
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{
     ArmState, DaemonState, GoalFlags, GoalReply, GoalReplyReason, GoalRequest, IpcService,
-    MESSAGE_VERSION, ServiceNames, Setpoint, SetpointFlags, monotonic_now_ns,
+    MESSAGE_VERSION, ServiceNames, Setpoint, monotonic_now_ns,
 };
 use lfd_motion::CartesianDmp;
 use lfd_motion::demo::Demo;
@@ -97,7 +103,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
     let c = &config.client;
     let period_ns = config.timing.period_ns;
-    let mut streamer = Streamer::new(
+    let streamer = Streamer::new(
         dmp,
         model,
         ik_goal,
@@ -132,52 +138,37 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         learned.method, learned.components, c.tau_s
     );
 
-    let lead = u64::from(c.lead_ticks);
-    let mut arm: Option<ArmState> = None;
-    let mut next_tick: u64 = 0;
+    let mut client = MotionClient::new(
+        streamer,
+        MotionClientParams::with_lead_ticks(u64::from(c.lead_ticks)),
+    );
     let mut seq: u64 = 0;
-    let mut motion_id: u64 = 0;
-    let mut first_of_motion = false;
-    let mut reported_arrival = true;
     let mut deadline = monotonic_now_ns();
     while lfd_rt::signals::stop_requested().is_none() {
         deadline += period_ns;
         wait_until(WaitStrategy::Sleep, deadline);
-        if let Ok(Some(a)) = arm_sub.receive_latest() {
-            arm = Some(a);
-        }
-        // Goals.
-        while let Ok(Some(g)) = goal_sub.receive() {
-            let goal = Vector3::from(g.xyz_m);
-            let flags = g.goal_flags();
-            let ready = arm.is_some_and(|a| {
-                matches!(
-                    DaemonState::try_from(a.daemon_state),
-                    Ok(DaemonState::Holding | DaemonState::Tracking)
-                )
+        // An arm state with a daemon state code this build does not know is ignored: the
+        // client could not tell whether it may stream.
+        if let Ok(Some(a)) = arm_sub.receive_latest()
+            && let Ok(state) = DaemonState::try_from(a.daemon_state)
+        {
+            client.observe(ArmView {
+                tick: a.tick,
+                state,
+                q_rad: JointVector::from(a.q_rad),
             });
-            let result = match arm {
-                _ if !ready => Err(GoalReplyReason::NotReady),
-                Some(_) if flags.contains(GoalFlags::RETARGET) && streamer.active() => {
-                    streamer.retarget(&goal)
-                }
-                Some(a) => {
-                    let q = nalgebra::SVector::<f64, 7>::from_column_slice(&a.q_rad);
-                    streamer.start(&q, &goal, g.tau_s()).map(|()| {
-                        motion_id += 1;
-                        first_of_motion = true;
-                        // Two ticks of margin: the daemon may tick before this is sent.
-                        next_tick = a.tick + 2;
-                    })
-                }
-                None => Err(GoalReplyReason::NotReady),
+        }
+        while let Ok(Some(g)) = goal_sub.receive() {
+            let goal = GoalCommand {
+                xyz_m: Vector3::from(g.xyz_m),
+                tau_s: g.tau_s(),
+                retarget: g.goal_flags().contains(GoalFlags::RETARGET),
             };
-            match result {
-                Ok(()) => {
-                    reported_arrival = false;
+            match client.request_goal(&goal) {
+                Ok(accepted) => {
                     eprintln!(
-                        "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {motion_id})",
-                        goal[0], goal[1], goal[2]
+                        "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {})",
+                        goal.xyz_m[0], goal.xyz_m[1], goal.xyz_m[2], accepted.motion_id
                     );
                     reply(&goal_pub, g.request_id, GoalReplyReason::Accepted);
                 }
@@ -191,57 +182,37 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        let Some(a) = arm else { continue };
-        if streamer.active() && a.daemon_state == DaemonState::SafeStop.code() {
-            // The daemon stopped the arm: this motion is over; a new goal starts afresh.
-            streamer.abort();
-            eprintln!("lfd-client: daemon in safe_stop; motion {motion_id} aborted");
-        }
-        if streamer.active() {
-            // Late (the daemon already passed next_tick): keep the DMP's time base by stepping
-            // through the missed ticks without sending them.
-            while next_tick <= a.tick && streamer.active() {
-                if let Err(e) = streamer.step() {
-                    eprintln!("lfd-client: motion aborted: {e}");
-                    break;
-                }
-                next_tick += 1;
+        let event = client.tick(|s| {
+            seq += 1;
+            let _ = setpoint_pub.publish(&Setpoint {
+                version: MESSAGE_VERSION,
+                flags: s.flags.0,
+                seq,
+                tick: s.due_tick,
+                client_stamp_ns: monotonic_now_ns(),
+                motion_id: s.motion_id,
+                q_d_rad: s.q_rad.into(),
+                qdot_d_rad_s: s.qdot_rad_s.into(),
+                qddot_d_rad_s2: s.qddot_rad_s2.into(),
+            });
+        });
+        match event {
+            None => {}
+            Some(MotionEvent::AbortedBySafeStop { motion_id }) => {
+                eprintln!("lfd-client: daemon in safe_stop; motion {motion_id} aborted");
             }
-            while next_tick <= a.tick + lead && streamer.active() {
-                match streamer.step() {
-                    Ok(s) => {
-                        seq += 1;
-                        let mut flags = SetpointFlags::EMPTY;
-                        flags.set(SetpointFlags::START, first_of_motion);
-                        flags.set(SetpointFlags::FINAL, !streamer.active());
-                        first_of_motion = false;
-                        let _ = setpoint_pub.publish(&Setpoint {
-                            version: MESSAGE_VERSION,
-                            flags: flags.0,
-                            seq,
-                            tick: next_tick,
-                            client_stamp_ns: monotonic_now_ns(),
-                            motion_id,
-                            q_d_rad: s.q_rad.into(),
-                            qdot_d_rad_s: s.qdot_rad_s.into(),
-                            qddot_d_rad_s2: s.qddot_rad_s2.into(),
-                        });
-                        next_tick += 1;
-                    }
-                    Err(e) => {
-                        eprintln!("lfd-client: motion aborted: {e}");
-                        break;
-                    }
-                }
+            Some(MotionEvent::AbortedByStreamError { error, .. }) => {
+                eprintln!("lfd-client: motion aborted: {error}");
             }
-        } else if !reported_arrival {
-            let q = nalgebra::SVector::<f64, 7>::from_column_slice(&a.q_rad);
-            let err = (streamer.position_at(&q) - streamer.goal()).norm();
-            eprintln!(
-                "lfd-client: motion {motion_id} finished; end frame {:.2} mm from the goal",
-                err * 1000.0
-            );
-            reported_arrival = true;
+            Some(MotionEvent::Finished {
+                motion_id,
+                distance_to_goal_m,
+            }) => {
+                eprintln!(
+                    "lfd-client: motion {motion_id} finished; end frame {:.2} mm from the goal",
+                    distance_to_goal_m * 1000.0
+                );
+            }
         }
     }
     eprintln!("lfd-client: stopped");

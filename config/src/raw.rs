@@ -135,6 +135,8 @@ pub(crate) struct RawDaemon {
     pub status_rate_hz: Option<f64>,
     pub auto_reset: Option<bool>,
     pub telemetry_every_ticks: Option<u32>,
+    pub replay_log_max_mb: Option<u32>,
+    pub replay_logs_kept: Option<u32>,
 }
 
 #[derive(Debug, Default, Deserialize)]

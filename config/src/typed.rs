@@ -44,6 +44,38 @@ impl PartialEq for ControllerOverrides {
 pub const NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
 
 impl Config {
+    /// The loop core's parameters for `model`: the controller ([`Config::controller_params`]),
+    /// the safety thresholds and setpoint rules of `[daemon]`, and the joint limits of the
+    /// model. The daemon, `lfdctl sim` and `lfdctl replay` all build their core from this.
+    pub fn core_params(
+        &self,
+        model: &lfd_model::BaxterArm,
+    ) -> Result<lfd_loop::CoreParams, ConfigError> {
+        use lfd_loop::JointVector;
+        let controller = self.controller_params(model)?;
+        let joints = model.joints();
+        let d = &self.daemon;
+        Ok(lfd_loop::CoreParams {
+            period_ns: self.timing.period_ns,
+            controller,
+            safety: lfd_loop::safety::SafetyLimits {
+                plant_timeout_ns: d.plant_timeout_ns,
+                setpoint_timeout_ns: d.setpoint_timeout_ns,
+                overrun_fault_streak: d.overrun_fault_streak,
+                auto_reset: d.auto_reset,
+            },
+            setpoint_limits: lfd_loop::setpoints::SetpointLimits {
+                lower_rad: JointVector::from_fn(|i, _| joints[i].lower_rad),
+                upper_rad: JointVector::from_fn(|i, _| joints[i].upper_rad),
+                max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
+            },
+            setpoint_buffer: d.setpoint_buffer,
+            hold_decel_rad_s2: d.hold_decel_rad_s2,
+        })
+    }
+}
+
+impl Config {
     /// The controller's parameters for `model`: gains scaled by the model's inertia at the
     /// neutral pose ([`lfd_control::ControllerParams::for_arm`]), then `[controller]`
     /// overrides, then validation (errors name `controller.<key>[joint]`).
@@ -253,6 +285,11 @@ pub struct DaemonConfig {
     pub auto_reset: bool,
     /// Telemetry CSV decimation: one row every this many ticks (0: no telemetry file).
     pub telemetry_every_ticks: u32,
+    /// Size bound of the replay log of one run, bytes (0: no replay log); past it recording
+    /// stops, so the log stays replayable from the start.
+    pub replay_log_max_bytes: u64,
+    /// Replay logs of earlier runs kept beside the current one (`replay.1.lfdlog`, …).
+    pub replay_logs_kept: u32,
 }
 
 impl DaemonConfig {
@@ -579,6 +616,22 @@ impl Validator<'_> {
                         n,
                         "an integer in [0, 100000] (0: off)",
                     ));
+                }
+            },
+            replay_log_max_bytes: match d.replay_log_max_mb.unwrap_or(256) {
+                n @ 0..=65_536 => u64::from(n) << 20,
+                n => {
+                    return Err(self.err(
+                        "daemon.replay_log_max_mb",
+                        n,
+                        "an integer in [0, 65536] MiB (0: off)",
+                    ));
+                }
+            },
+            replay_logs_kept: match d.replay_logs_kept.unwrap_or(3) {
+                n @ 0..=100 => n,
+                n => {
+                    return Err(self.err("daemon.replay_logs_kept", n, "an integer in [0, 100]"));
                 }
             },
         })

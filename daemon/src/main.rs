@@ -12,13 +12,11 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use lfd_config::Config;
-use lfd_daemon::JointVector;
-use lfd_daemon::core::{CoreParams, LoopCore};
 use lfd_daemon::rt_loop::{self, LoopChannels, LoopConfig, LoopShared};
-use lfd_daemon::safety::SafetyLimits;
-use lfd_daemon::setpoints::SetpointLimits;
 use lfd_daemon::supervisor::{self, SupervisorChannels, SupervisorConfig};
 use lfd_ipc::ServiceNames;
+use lfd_loop::replay::LogHeader;
+use lfd_loop::{CoreParams, LoopCore};
 use lfd_rt::notify::Notifier;
 
 /// Command-line flags.
@@ -37,27 +35,12 @@ struct Cli {
     prefix: Option<String>,
 }
 
+/// Capacity of the replay channel, entries.
+const REPLAY_CHANNEL_ENTRIES: usize = 32_768;
+
 fn core_params(config: &Config) -> anyhow::Result<CoreParams> {
     let model = config.robot.load_model(&config.source)?;
-    let controller = config.controller_params(&model)?;
-    let d = &config.daemon;
-    Ok(CoreParams {
-        period_ns: config.timing.period_ns,
-        controller,
-        safety: SafetyLimits {
-            plant_timeout_ns: d.plant_timeout_ns,
-            setpoint_timeout_ns: d.setpoint_timeout_ns,
-            overrun_fault_streak: d.overrun_fault_streak,
-            auto_reset: d.auto_reset,
-        },
-        setpoint_limits: SetpointLimits {
-            lower_rad: JointVector::from_fn(|i, _| model.joints()[i].lower_rad),
-            upper_rad: JointVector::from_fn(|i, _| model.joints()[i].upper_rad),
-            max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
-        },
-        setpoint_buffer: d.setpoint_buffer,
-        hold_decel_rad_s2: d.hold_decel_rad_s2,
-    })
+    Ok(config.core_params(&model)?)
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -91,8 +74,27 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let (records_tx, records_rx) = crossbeam_channel::bounded(16_384);
     let (snap_req_tx, snap_req_rx) = crossbeam_channel::bounded(2);
     let (snap_tx, snap_rx) = crossbeam_channel::bounded(2);
-    let (req_tx, req_rx) = crossbeam_channel::bounded(16);
-    let (reply_tx, reply_rx) = crossbeam_channel::bounded(16);
+    let (req_tx, req_rx) = crossbeam_channel::bounded(rt_loop::REQUESTS_PER_TICK_MAX);
+    let (reply_tx, reply_rx) = crossbeam_channel::bounded(rt_loop::REQUESTS_PER_TICK_MAX);
+    // About two ticks' inputs per tick in steady state: 16 s of room before a stalled
+    // supervisor makes the loop drop entries.
+    let recording = config.daemon.replay_log_max_bytes > 0;
+    let (replay_tx, replay_rx) = if recording {
+        let (tx, rx) = crossbeam_channel::bounded(REPLAY_CHANNEL_ENTRIES);
+        (Some(tx), Some(rx))
+    } else {
+        (None, None)
+    };
+    let replay_header = recording.then(|| {
+        (
+            LogHeader {
+                writer: format!("lfdd {} prefix {prefix}", env!("CARGO_PKG_VERSION")),
+                params,
+            },
+            config.daemon.replay_log_max_bytes,
+            config.daemon.replay_logs_kept,
+        )
+    });
     let (armed_tx, armed_rx) = crossbeam_channel::bounded(1);
     let shared = Arc::new(LoopShared::default());
     let loop_cfg = LoopConfig {
@@ -120,6 +122,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     snapshots: snap_tx,
                     requests: req_rx,
                     replies: reply_tx,
+                    replay: replay_tx,
                 },
                 armed_tx,
             )
@@ -159,6 +162,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             status_rate_hz: config.daemon.status_rate_hz,
             state_dir,
             telemetry_every_ticks: config.daemon.telemetry_every_ticks,
+            replay: replay_header,
         },
         shared,
         SupervisorChannels {
@@ -167,6 +171,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             snapshots: snap_rx,
             requests: req_tx,
             replies: reply_rx,
+            replay: replay_rx,
         },
         loop_thread,
         &notifier,

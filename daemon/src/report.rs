@@ -40,6 +40,7 @@ pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Valu
         "setpoints_rejected": c.setpoints_rejected,
         "faults": c.faults,
         "records_dropped": c.records_dropped,
+        "replay_dropped": c.replay_dropped,
         "histograms": hist,
     })
 }
@@ -55,7 +56,7 @@ pub fn create_private_dir(dir: &Path) -> io::Result<()> {
 }
 
 /// Creates (truncates) an owner-only (0600) file.
-fn create_private_file(path: &Path) -> io::Result<fs::File> {
+pub fn create_private_file(path: &Path) -> io::Result<fs::File> {
     use std::os::unix::fs::OpenOptionsExt;
     fs::OpenOptions::new()
         .write(true)

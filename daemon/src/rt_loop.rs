@@ -1,10 +1,19 @@
 //! The hard loop thread: iceoryx2 ports around [`LoopCore`], on an absolute-deadline clock.
 //!
-//! Set-up (allowed to allocate): node, ports, RT scheduling, memory lock. Then the loop is
-//! armed and each tick does only: wait for the deadline, read the newest plant state, take
-//! client setpoints, run the core, publish the command, poll for the plant's answer within a
-//! bounded window, publish the arm state, record histograms, and hand a [`TickRecord`] to the
-//! supervisor. No allocation, lock, I/O or logging after arming.
+//! Set-up (allowed to allocate): node, ports, buffers, RT scheduling, memory lock. Then the
+//! loop is armed and each tick runs in phases:
+//!
+//! 1. **wait** for the absolute deadline;
+//! 2. **read inputs**: supervisor requests, the newest plant state, client setpoints — each
+//!    applied to the core as a [`LoopInput`] through [`LoopCore::apply`];
+//! 3. **core tick**;
+//! 4. **publish** the command (and notify an event-waiting plant) — the deadline-critical part
+//!    ends here;
+//! 5. **plant answer**: poll for it within a bounded window (lockstep round trip);
+//! 6. **bookkeeping**: arm state, histograms, counters, the [`TickRecord`] and the tick's replay
+//!    entries to the supervisor, snapshots.
+//!
+//! No allocation, lock, I/O or logging after arming.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -16,9 +25,10 @@ use lfd_ipc::{
 };
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
 
-use crate::core::{LoopCore, PlantSample};
+use lfd_loop::replay::{EntryCounter, LogEntry};
+use lfd_loop::{DaemonState, LoopCore, LoopEffect, LoopInput, N, Reference, TickOutput};
+
 use crate::telemetry::{LoopStats, TickRecord};
-use crate::{JointVector, N, Reference};
 
 /// How the loop thread is run.
 #[derive(Debug, Clone)]
@@ -38,6 +48,21 @@ pub struct LoopConfig {
     /// Fault injection for the watchdog test: stop ticking (the thread stays alive) after this
     /// many ticks.
     pub stall_after_ticks: Option<u64>,
+}
+
+/// Requests the supervisor's channel holds at most (its capacity), so at most this many reach
+/// the core in one tick.
+pub const REQUESTS_PER_TICK_MAX: usize = 16;
+
+/// Longest a controlled stop waits for the hold reference to come to rest before the last
+/// braking command, s.
+pub const STOP_SETTLE_MAX_S: f64 = 2.0;
+
+impl LoopConfig {
+    /// [`STOP_SETTLE_MAX_S`] in ticks of this loop's period.
+    pub fn stop_settle_ticks(&self) -> u64 {
+        (STOP_SETTLE_MAX_S * 1e9 / self.period_ns as f64).ceil() as u64
+    }
 }
 
 /// A request from the supervisor, answered through [`LoopChannels::replies`].
@@ -75,6 +100,10 @@ pub struct LoopChannels {
     pub requests: Receiver<LoopRequest>,
     /// Their answers.
     pub replies: Sender<LoopReply>,
+    /// Every input the core consumed, with its answer, for the replay log (`None`: not
+    /// recorded). Lossy like `records`, but a drop is visible in the log (the next tick entry
+    /// counts the inputs before it) and in `replay_dropped`.
+    pub replay: Option<Sender<LogEntry>>,
 }
 
 /// State shared with the supervisor through atomics.
@@ -161,10 +190,6 @@ fn open_ports(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
     ))
 }
 
-fn to_vector(a: &[f64; N]) -> JointVector {
-    JointVector::from_column_slice(a)
-}
-
 /// Setpoint client stamps by due tick, for the setpoint-age histogram.
 struct StampRing {
     ticks: Box<[u64]>,
@@ -174,8 +199,8 @@ struct StampRing {
 impl StampRing {
     fn new(n: usize) -> Self {
         StampRing {
-            ticks: vec![u64::MAX; n].into_boxed_slice(),
-            stamps: vec![0; n].into_boxed_slice(),
+            ticks: vec![u64::MAX; n.max(1)].into_boxed_slice(),
+            stamps: vec![0; n.max(1)].into_boxed_slice(),
         }
     }
     fn put(&mut self, tick: u64, stamp: u64) {
@@ -189,277 +214,435 @@ impl StampRing {
     }
 }
 
+/// The armed loop's state between ticks: ports, the core, statistics, sequence numbers, and
+/// the buffers allocated before arming.
+struct ArmedLoop {
+    cfg: LoopConfig,
+    ports: Ports,
+    core: LoopCore,
+    shared: Arc<LoopShared>,
+    ch: LoopChannels,
+    stats: Box<LoopStats>,
+    stamps: StampRing,
+    /// The tick's replay entries, sent in the bookkeeping phase (capacity fixed at arming).
+    entries: Vec<LogEntry>,
+    counter: EntryCounter,
+    /// Setpoints taken from the subscriber per tick at most: the core's buffer holds no more.
+    max_setpoints_per_tick: usize,
+    start_ns: u64,
+    tick: u64,
+    command_seq: u64,
+    arm_seq: u64,
+    last_plant_seq: u64,
+    /// A plant state received while polling for the answer, kept for the next tick.
+    pending: Option<PlantState>,
+    /// The torque last sent: what the plant holds while a tick sends nothing.
+    last_tau: [f64; N],
+    overrun_prev: bool,
+    stop_ticks: u64,
+    deadline: u64,
+    last_woke: u64,
+}
+
+/// What the read-inputs phase found.
+struct Inputs {
+    woke_ns: u64,
+    /// When reading began (compute time starts here).
+    t0_ns: u64,
+    fresh: Option<PlantState>,
+    stopping: bool,
+}
+
+/// What the publish phase did.
+struct Published {
+    sent: bool,
+    sent_at_ns: u64,
+    done_ns: u64,
+}
+
+impl ArmedLoop {
+    /// Applies one input to the core and keeps it for the replay log.
+    fn apply(&mut self, input: LoopInput) -> LoopEffect {
+        let effect = self.core.apply(&input);
+        if self.ch.replay.is_some() {
+            let entry = self.counter.entry(input, self.core.recorded(&effect));
+            if self.entries.len() < self.entries.capacity() {
+                self.entries.push(entry);
+            } else {
+                self.stats.counters.replay_dropped += 1;
+            }
+        }
+        effect
+    }
+
+    /// Phase 2a: requests from the supervisor (reset, stats reset, stop).
+    fn read_requests(&mut self) {
+        while let Ok(req) = self.ch.requests.try_recv() {
+            let reason = match req.command {
+                ControlCommand::Reset => match self.apply(LoopInput::Reset) {
+                    LoopEffect::Reset(Err(r)) => r,
+                    _ => ControlReplyReason::Done,
+                },
+                ControlCommand::StatsReset => {
+                    self.stats.reset();
+                    self.apply(LoopInput::ResetTimingCounters);
+                    ControlReplyReason::Done
+                }
+                ControlCommand::Stop => {
+                    self.shared.stop.store(true, Ordering::SeqCst);
+                    ControlReplyReason::Done
+                }
+            };
+            let _ = self.ch.replies.try_send(LoopReply {
+                request_id: req.request_id,
+                reason,
+                state: self.core.state().code(),
+                fault: self.core.safety().reason().code(),
+            });
+        }
+    }
+
+    /// Phase 2b: the newest plant state since the last tick, if it is new.
+    fn read_plant(&mut self) -> Option<PlantState> {
+        if let Ok(Some(s)) = self.ports.state.receive_latest() {
+            self.pending = Some(s);
+        }
+        match self.pending.take() {
+            // A plant restarted (its seq starts again) is a new plant.
+            Some(s) if s.seq != self.last_plant_seq => {
+                self.last_plant_seq = s.seq;
+                Some(s)
+            }
+            _ => None,
+        }
+    }
+
+    /// Phase 2c: client setpoints (bounded per tick; none taken while stopping).
+    fn read_setpoints(&mut self) {
+        for _ in 0..self.max_setpoints_per_tick {
+            match self.ports.setpoints.receive() {
+                Ok(Some(sp)) => {
+                    let input = LoopInput::Setpoint {
+                        due_tick: sp.tick,
+                        reference: Reference {
+                            q_rad: sp.q_d_rad.into(),
+                            qdot_rad_s: sp.qdot_d_rad_s.into(),
+                            qddot_rad_s2: sp.qddot_d_rad_s2.into(),
+                        },
+                        last_of_motion: sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL),
+                        now_tick: self.tick,
+                    };
+                    if let LoopEffect::Setpoint(Ok(())) = self.apply(input) {
+                        self.stamps.put(sp.tick, sp.client_stamp_ns);
+                    }
+                }
+                Ok(None) => break,
+                // A sample of another message version never reaches the core.
+                Err(_) => continue,
+            }
+        }
+    }
+
+    /// Phase 2: everything the core consumes this tick.
+    fn read_inputs(&mut self, woke_ns: u64) -> Inputs {
+        self.read_requests();
+        let stopping = self.shared.stop.load(Ordering::Relaxed);
+        if stopping {
+            self.apply(LoopInput::Hold);
+        }
+        let t0_ns = monotonic_ns();
+        let fresh = self.read_plant();
+        if !stopping {
+            self.read_setpoints();
+        }
+        Inputs {
+            woke_ns,
+            t0_ns,
+            fresh,
+            stopping,
+        }
+    }
+
+    /// Phase 3: the core's tick.
+    fn tick_core(&mut self, inputs: &Inputs) -> TickOutput {
+        let plant = inputs
+            .fresh
+            .map(|s| lfd_loop::input::plant_sample(&s.q_rad, &s.qdot_rad_s));
+        let input = LoopInput::Tick {
+            tick: self.tick,
+            now_ns: inputs.woke_ns,
+            plant,
+            overrun: self.overrun_prev,
+        };
+        match self.apply(input) {
+            LoopEffect::Tick(out) => out,
+            _ => unreachable!("a tick input yields a tick output"),
+        }
+    }
+
+    fn send_command(&mut self, plant_tick: u64, brake: bool, tau_nm: [f64; N]) -> Option<u64> {
+        self.command_seq += 1;
+        let mut flags = CommandFlags::EMPTY;
+        flags.set(CommandFlags::BRAKE, brake);
+        let sent_at = monotonic_ns();
+        let cmd = TorqueCommand {
+            version: MESSAGE_VERSION,
+            flags: flags.0,
+            seq: self.command_seq,
+            tick: plant_tick,
+            sent_at_ns: sent_at,
+            tau_nm,
+        };
+        self.ports.command.publish(&cmd).ok().map(|_| sent_at)
+    }
+
+    /// Phase 4: the command, answering the plant state of this tick.
+    fn publish(&mut self, inputs: &Inputs, out: &TickOutput) -> Published {
+        let mut sent_at_ns = 0;
+        let mut sent = false;
+        if out.publish
+            && let Some(s) = inputs.fresh
+            && let Some(at) = self.send_command(s.tick, out.brake, out.tau_nm.into())
+        {
+            let _ = self.ports.command_event.notify();
+            self.last_tau = out.tau_nm.into();
+            sent = true;
+            sent_at_ns = at;
+        }
+        Published {
+            sent,
+            sent_at_ns,
+            done_ns: monotonic_ns(),
+        }
+    }
+
+    /// Phase 5: poll for the plant's answer within the window (lockstep: it comes in µs);
+    /// returns the round trip, 0 when it did not come.
+    fn await_plant(&mut self, published: &Published) -> u64 {
+        if !published.sent {
+            return 0;
+        }
+        let window_end = published.done_ns + self.cfg.plant_wait_ns;
+        loop {
+            if let Ok(Some(s)) = self.ports.state.receive_latest() {
+                let rtt = if s.command_seq == self.command_seq {
+                    let rtt = monotonic_ns().saturating_sub(published.sent_at_ns);
+                    self.stats.plant_rtt_ns.record(rtt);
+                    rtt
+                } else {
+                    0
+                };
+                self.pending = Some(s);
+                return rtt;
+            }
+            if monotonic_ns() >= window_end {
+                return 0;
+            }
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Phase 6: everything after the deadline-critical part.
+    fn bookkeeping(
+        &mut self,
+        inputs: &Inputs,
+        out: &TickOutput,
+        published: &Published,
+        rtt_ns: u64,
+        wake_error_ns: u64,
+    ) {
+        let tick = self.tick;
+        let woke = inputs.woke_ns;
+        let compute_ns = published.done_ns - inputs.t0_ns;
+        self.stats.compute_ns.record(compute_ns);
+        if let Some(stamp) = self.stamps.get(tick)
+            && out.state == DaemonState::Tracking
+        {
+            self.stats
+                .setpoint_age_ns
+                .record(woke.saturating_sub(stamp));
+        }
+        if let Some(p) = self.core.last_plant() {
+            self.arm_seq += 1;
+            let _ = self.ports.arm_state.publish(&ArmState {
+                version: MESSAGE_VERSION,
+                daemon_state: out.state.code(),
+                seq: self.arm_seq,
+                tick,
+                stamp_ns: monotonic_ns(),
+                q_rad: p.q_rad.into(),
+                qdot_rad_s: p.qdot_rad_s.into(),
+                tau_nm: self.last_tau,
+            });
+        }
+        let c = *self.core.counters();
+        let counters = &mut self.stats.counters;
+        counters.ticks = tick;
+        counters.setpoints_accepted = c.setpoints_accepted;
+        counters.setpoints_rejected = c.setpoints_rejected.iter().sum();
+        counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
+        counters.faults = self.core.safety().faults_total();
+        counters.plant_late = c.plant_late;
+        counters.setpoint_underruns = c.setpoint_underruns;
+        counters.uptime_ns = woke - self.start_ns;
+        let record = TickRecord {
+            tick,
+            woke_ns: woke,
+            state: out.state.code(),
+            fault: self.core.safety().reason().code(),
+            q_rad: self.core.last_plant().map_or([0.0; N], |p| p.q_rad.into()),
+            q_d_rad: out.reference.q_rad.into(),
+            e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
+            tau_nm: self.last_tau,
+            compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
+            // O(N) running sums kept by the CMAC: cheap enough for every tick.
+            weight_norms: self.core.controller().cmac().column_norms_tracked().into(),
+            wake_error_ns,
+            compute_ns,
+            plant_rtt_ns: rtt_ns,
+        };
+        if self.ch.records.try_send(record).is_err() {
+            self.stats.counters.records_dropped += 1;
+        }
+        if let Some(tx) = &self.ch.replay {
+            for e in self.entries.drain(..) {
+                if tx.try_send(e).is_err() {
+                    self.stats.counters.replay_dropped += 1;
+                }
+            }
+        }
+        if let Ok(mut buf) = self.ch.snapshot_requests.try_recv() {
+            buf.copy_from(&self.stats);
+            let _ = self.ch.snapshots.try_send(buf);
+        }
+    }
+
+    /// Phase 1: wait for the deadline; records wake-up error and period.
+    fn wait(&mut self) -> (u64, u64) {
+        let woke = wait_until(self.cfg.wait, self.deadline);
+        let wake_error = woke.saturating_sub(self.deadline);
+        self.stats.wake_error_ns.record(wake_error);
+        self.stats.period_ns.record(woke - self.last_woke);
+        self.last_woke = woke;
+        (woke, wake_error)
+    }
+
+    /// Fault injection (`stall_after_ticks`): the loop hangs, the thread stays alive, until
+    /// stopped — the supervisor's watchdog must notice.
+    fn stall(&self) {
+        while !self.shared.stop.load(Ordering::Relaxed) {
+            lfd_rt::clock::sleep_until_ns(monotonic_ns() + 1_000_000);
+        }
+    }
+
+    /// A controlled stop ends once the hold reference has come to rest (at most
+    /// [`STOP_SETTLE_MAX_S`]), with one last braking command so the plant holds without
+    /// waiting for its timeout. Returns whether the loop is done.
+    fn stop_settled(&mut self, inputs: &Inputs, out: &TickOutput) -> bool {
+        if !inputs.stopping {
+            return false;
+        }
+        self.stop_ticks += 1;
+        let at_rest = out.reference.qdot_rad_s.iter().all(|v| *v == 0.0);
+        if !(at_rest || self.stop_ticks > self.cfg.stop_settle_ticks()) {
+            return false;
+        }
+        if let Some(s) = self.pending.or(inputs.fresh) {
+            let _ = self.send_command(s.tick, true, [0.0; N]);
+        }
+        true
+    }
+
+    /// The next deadline; if a whole period was lost, skip ahead (counted) rather than burst.
+    fn advance_deadline(&mut self) {
+        let period = self.cfg.period_ns;
+        self.deadline += period;
+        let now = monotonic_ns();
+        self.overrun_prev = now > self.deadline;
+        if now > self.deadline + period {
+            let behind = (now - self.deadline) / period;
+            self.stats.counters.overruns += behind;
+            self.deadline += behind * period;
+        }
+    }
+
+    /// One tick, all phases; returns whether the loop is done.
+    fn run_tick(&mut self) -> bool {
+        let (woke, wake_error_ns) = self.wait();
+        self.tick += 1;
+        self.shared.heartbeat.store(self.tick, Ordering::Relaxed);
+        if self.cfg.stall_after_ticks.is_some_and(|n| self.tick > n) {
+            self.stall();
+            return true;
+        }
+        let inputs = self.read_inputs(woke);
+        let out = self.tick_core(&inputs);
+        let published = self.publish(&inputs, &out);
+        if published.done_ns > self.deadline + self.cfg.period_ns {
+            self.stats.counters.deadline_misses += 1;
+        }
+        let rtt_ns = self.await_plant(&published);
+        self.bookkeeping(&inputs, &out, &published, rtt_ns, wake_error_ns);
+        if self.stop_settled(&inputs, &out) {
+            return true;
+        }
+        self.advance_deadline();
+        false
+    }
+}
+
 /// Runs the loop on the calling thread until `shared.stop` is set and the arm is held, then
 /// returns the final statistics. `armed_tx` receives the set-up outcome (or the error) once.
 pub fn run(
     cfg: LoopConfig,
-    mut core: LoopCore,
+    core: LoopCore,
     shared: Arc<LoopShared>,
     ch: LoopChannels,
     armed_tx: Sender<Result<Armed, LoopError>>,
 ) -> Box<LoopStats> {
-    let mut stats = Box::<LoopStats>::default();
     let (ports, cleaned) = match open_ports(&cfg) {
         Ok(p) => p,
         Err(e) => {
             let _ = armed_tx.send(Err(e));
             shared.finished.store(true, Ordering::SeqCst);
-            return stats;
+            return Box::default();
         }
     };
+    let buffer = core.params().setpoint_buffer;
+    // A tick consumes at most: the requests, a hold, every setpoint it may take, the tick.
+    let entries_per_tick = buffer + REQUESTS_PER_TICK_MAX + 2;
     let setup = cfg.realtime.apply();
-    let mut stamps = StampRing::new(256);
+    let start_ns = monotonic_ns();
+    let mut l = ArmedLoop {
+        deadline: start_ns + cfg.period_ns,
+        last_woke: start_ns,
+        cfg,
+        ports,
+        core,
+        shared,
+        ch,
+        stats: Box::default(),
+        stamps: StampRing::new(buffer),
+        entries: Vec::with_capacity(entries_per_tick),
+        counter: EntryCounter::default(),
+        max_setpoints_per_tick: buffer,
+        start_ns,
+        tick: 0,
+        command_seq: 0,
+        arm_seq: 0,
+        last_plant_seq: 0,
+        pending: None,
+        last_tau: [0.0; N],
+        overrun_prev: false,
+        stop_ticks: 0,
+    };
     let _ = armed_tx.send(Ok(Armed {
         setup,
         cleaned_dead_nodes: cleaned,
     }));
-    shared.armed.store(true, Ordering::SeqCst);
-
+    l.shared.armed.store(true, Ordering::SeqCst);
     // ---- armed: nothing below allocates ----
-    let period = cfg.period_ns;
-    let start_ns = monotonic_ns();
-    let mut deadline = start_ns + period;
-    let mut last_woke = start_ns;
-    let mut tick: u64 = 0;
-    let mut command_seq: u64 = 0;
-    let mut arm_seq: u64 = 0;
-    let mut last_plant_seq: u64 = 0;
-    let mut pending: Option<PlantState> = None;
-    let mut last_command_seq_sent: u64 = 0;
-    let mut last_sent_ns: u64 = 0;
-    let mut overrun_prev = false;
-    let mut stop_ticks: u32 = 0;
-    // The torque last sent: what the plant holds while a tick sends nothing.
-    let mut last_tau = [0.0; N];
-
-    loop {
-        let woke = wait_until(cfg.wait, deadline);
-        tick += 1;
-        shared.heartbeat.store(tick, Ordering::Relaxed);
-        if let Some(n) = cfg.stall_after_ticks
-            && tick > n
-        {
-            // Fault injection: the loop hangs (the supervisor must notice).
-            while !shared.stop.load(Ordering::Relaxed) {
-                std::hint::spin_loop();
-                lfd_rt::clock::sleep_until_ns(monotonic_ns() + 1_000_000);
-            }
-            break;
-        }
-        let wake_error = woke.saturating_sub(deadline);
-        stats.wake_error_ns.record(wake_error);
-        stats.period_ns.record(woke - last_woke);
-        last_woke = woke;
-
-        // Requests from the supervisor (reset, stats reset, stop).
-        while let Ok(req) = ch.requests.try_recv() {
-            let reason = match req.command {
-                ControlCommand::Reset => match core.request_reset() {
-                    Ok(()) => ControlReplyReason::Done,
-                    Err(r) => r,
-                },
-                ControlCommand::StatsReset => {
-                    stats.reset();
-                    core.reset_timing_counters();
-                    ControlReplyReason::Done
-                }
-                ControlCommand::Stop => {
-                    shared.stop.store(true, Ordering::SeqCst);
-                    ControlReplyReason::Done
-                }
-            };
-            let _ = ch.replies.try_send(LoopReply {
-                request_id: req.request_id,
-                reason,
-                state: core.state().code(),
-                fault: core.safety().reason().code(),
-            });
-        }
-        let stopping = shared.stop.load(Ordering::Relaxed);
-        if stopping {
-            core.request_hold();
-        }
-
-        // The newest plant state since the last tick.
-        let t0 = monotonic_ns();
-        if let Ok(Some(s)) = ports.state.receive_latest() {
-            pending = Some(s);
-        }
-        let fresh = match pending.take() {
-            Some(s) if s.seq != last_plant_seq => {
-                last_plant_seq = s.seq;
-                Some(s)
-            }
-            _ => None,
-        };
-        // A plant restarted (its seq starts again) is a new plant.
-        let sample = fresh.map(|s| PlantSample {
-            q_rad: to_vector(&s.q_rad),
-            qdot_rad_s: to_vector(&s.qdot_rad_s),
-        });
-
-        // Client setpoints (bounded per tick; none taken while stopping).
-        for _ in 0..if stopping { 0 } else { 64 } {
-            match ports.setpoints.receive() {
-                Ok(Some(sp)) => {
-                    let r = Reference {
-                        q_rad: to_vector(&sp.q_d_rad),
-                        qdot_rad_s: to_vector(&sp.qdot_d_rad_s),
-                        qddot_rad_s2: to_vector(&sp.qddot_d_rad_s2),
-                    };
-                    let last = sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL);
-                    if core.offer_setpoint(sp.tick, r, last, tick).is_ok() {
-                        stamps.put(sp.tick, sp.client_stamp_ns);
-                    }
-                }
-                Ok(None) => break,
-                Err(_) => {
-                    // Wrong version: counted as a rejection by the core's view of the stream.
-                    continue;
-                }
-            }
-        }
-
-        let out = core.tick(tick, woke, sample.as_ref(), overrun_prev);
-        if let Some(stamp) = stamps.get(tick)
-            && out.state == lfd_ipc::DaemonState::Tracking
-        {
-            stats.setpoint_age_ns.record(woke.saturating_sub(stamp));
-        }
-        let mut sent = false;
-        if out.publish
-            && let Some(s) = fresh
-        {
-            command_seq += 1;
-            let mut flags = CommandFlags::EMPTY;
-            flags.set(CommandFlags::BRAKE, out.brake);
-            let sent_at = monotonic_ns();
-            let cmd = TorqueCommand {
-                version: MESSAGE_VERSION,
-                flags: flags.0,
-                seq: command_seq,
-                tick: s.tick,
-                sent_at_ns: sent_at,
-                tau_nm: out.tau_nm.into(),
-            };
-            sent = ports.command.publish(&cmd).is_ok();
-            if sent {
-                let _ = ports.command_event.notify();
-                last_tau = cmd.tau_nm;
-            }
-            last_command_seq_sent = command_seq;
-            last_sent_ns = sent_at;
-        }
-        let t_done = monotonic_ns();
-        stats.compute_ns.record(t_done - t0);
-        let next_deadline = deadline + period;
-        if t_done > next_deadline {
-            stats.counters.deadline_misses += 1;
-        }
-
-        // Poll for the plant's answer within the window (lockstep: it comes in µs).
-        let mut rtt = 0;
-        if sent {
-            let window_end = t_done + cfg.plant_wait_ns;
-            loop {
-                if let Ok(Some(s)) = ports.state.receive_latest() {
-                    let now = monotonic_ns();
-                    if s.command_seq == last_command_seq_sent {
-                        rtt = now.saturating_sub(last_sent_ns);
-                        stats.plant_rtt_ns.record(rtt);
-                    }
-                    pending = Some(s);
-                    break;
-                }
-                if monotonic_ns() >= window_end {
-                    break;
-                }
-                std::hint::spin_loop();
-            }
-        }
-
-        // Republish the arm state for clients.
-        if let Some(p) = core.last_plant() {
-            arm_seq += 1;
-            let _ = ports.arm_state.publish(&ArmState {
-                version: MESSAGE_VERSION,
-                daemon_state: out.state.code(),
-                seq: arm_seq,
-                tick,
-                stamp_ns: monotonic_ns(),
-                q_rad: p.q_rad.into(),
-                qdot_rad_s: p.qdot_rad_s.into(),
-                tau_nm: last_tau,
-            });
-        }
-
-        // Counters and the record for the supervisor.
-        let c = core.counters();
-        stats.counters.ticks = tick;
-        stats.counters.setpoints_accepted = c.setpoints_accepted;
-        stats.counters.setpoints_rejected = c.setpoints_rejected.iter().sum();
-        stats.counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
-        stats.counters.faults = core.safety().faults_total();
-        stats.counters.plant_late = c.plant_late;
-        stats.counters.setpoint_underruns = c.setpoint_underruns;
-        stats.counters.uptime_ns = woke - start_ns;
-        // O(N) running sums kept by the CMAC: cheap enough for every tick.
-        let weight_norms: [f64; N] = core.controller().cmac().column_norms_tracked().into();
-        let q = core.last_plant().map_or([0.0; N], |p| p.q_rad.into());
-        let record = TickRecord {
-            tick,
-            woke_ns: woke,
-            state: out.state.code(),
-            fault: core.safety().reason().code(),
-            q_rad: q,
-            q_d_rad: out.reference.q_rad.into(),
-            e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
-            tau_nm: last_tau,
-            compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
-            weight_norms,
-            wake_error_ns: wake_error,
-            compute_ns: t_done - t0,
-            plant_rtt_ns: rtt,
-        };
-        if ch.records.try_send(record).is_err() {
-            stats.counters.records_dropped += 1;
-        }
-        if let Ok(mut buf) = ch.snapshot_requests.try_recv() {
-            buf.copy_from(&stats);
-            let _ = ch.snapshots.try_send(buf);
-        }
-
-        // A controlled stop ends once the hold reference has come to rest (at most 2 s), with
-        // one last braking command so the plant holds without waiting for its timeout.
-        if stopping {
-            stop_ticks += 1;
-            let at_rest = out.reference.qdot_rad_s.iter().all(|v| *v == 0.0);
-            if at_rest || stop_ticks > 2000 {
-                if let Some(s) = pending.or(fresh) {
-                    command_seq += 1;
-                    let _ = ports.command.publish(&TorqueCommand {
-                        version: MESSAGE_VERSION,
-                        flags: CommandFlags::BRAKE.0,
-                        seq: command_seq,
-                        tick: s.tick,
-                        sent_at_ns: monotonic_ns(),
-                        tau_nm: [0.0; N],
-                    });
-                }
-                break;
-            }
-        }
-
-        // Next deadline; if a whole period was lost, skip ahead (counted) rather than burst.
-        deadline = next_deadline;
-        let now = monotonic_ns();
-        overrun_prev = now > deadline;
-        if now > deadline + period {
-            let behind = (now - deadline) / period;
-            stats.counters.overruns += behind;
-            deadline += behind * period;
-        }
-    }
-    shared.finished.store(true, Ordering::SeqCst);
-    stats
+    while !l.run_tick() {}
+    l.shared.finished.store(true, Ordering::SeqCst);
+    l.stats
 }

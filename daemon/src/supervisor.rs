@@ -16,6 +16,9 @@ use lfd_ipc::{
 use lfd_rt::notify::Notifier;
 use lfd_rt::{LatencySummary, monotonic_ns};
 
+use lfd_loop::replay::{LogEntry, LogHeader};
+
+use crate::record::ReplayRecorder;
 use crate::report::{TelemetryWriter, write_snapshot};
 use crate::rt_loop::{LoopReply, LoopRequest, LoopShared};
 use crate::telemetry::{LoopStats, TickRecord};
@@ -33,6 +36,8 @@ pub struct SupervisorConfig {
     pub state_dir: PathBuf,
     /// Telemetry decimation (0: off).
     pub telemetry_every_ticks: u32,
+    /// The replay log's header, size bound (bytes) and earlier logs kept; `None`: no log.
+    pub replay: Option<(LogHeader, u64, u32)>,
 }
 
 /// The supervisor side of the channels.
@@ -48,6 +53,8 @@ pub struct SupervisorChannels {
     pub requests: Sender<LoopRequest>,
     /// The loop's answers.
     pub replies: Receiver<LoopReply>,
+    /// The inputs the core consumed, for the replay log.
+    pub replay: Option<Receiver<LogEntry>>,
 }
 
 /// What the daemon did, for the exit message.
@@ -101,6 +108,24 @@ fn state_name(code: u32) -> &'static str {
     DaemonState::try_from(code).map_or("unknown", |s| s.as_str())
 }
 
+/// Moves every waiting replay entry into the log file; a write error disables the log
+/// (reported), the loop is never affected.
+fn drain_replay(
+    rx: &Option<Receiver<LogEntry>>,
+    recorder: &mut Option<ReplayRecorder>,
+    write_errors: &mut Vec<String>,
+) {
+    let Some(rx) = rx else { return };
+    while let Ok(e) = rx.try_recv() {
+        if let Some(r) = recorder.as_mut()
+            && let Err(err) = r.push(&e)
+        {
+            write_errors.push(format!("replay log write failed, disabled: {err}"));
+            *recorder = None;
+        }
+    }
+}
+
 /// Runs until the loop has finished (after a signal or `lfdctl` stop), then writes the final
 /// statistics and flushes telemetry.
 pub fn run(
@@ -126,6 +151,18 @@ pub fn run(
         }
     } else {
         None
+    };
+    let mut recorder = match &cfg.replay {
+        Some((header, max_bytes, kept)) => {
+            match ReplayRecorder::create(&cfg.state_dir, header, *max_bytes, *kept) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    write_errors.push(format!("replay log disabled: {e}"));
+                    None
+                }
+            }
+        }
+        None => None,
     };
     // Two snapshot buffers circulate; allocated here, never on the loop.
     let mut spare: Vec<Box<LoopStats>> = vec![Box::default(), Box::default()];
@@ -160,6 +197,7 @@ pub fn run(
             }
             last = r;
         }
+        drain_replay(&ch.replay, &mut recorder, &mut write_errors);
         // Snapshots.
         while let Ok(s) = ch.snapshots.try_recv() {
             latest_stats.copy_from(&s);
@@ -243,6 +281,12 @@ pub fn run(
                 write_errors.push(format!("telemetry flush failed, disabled: {e}"));
                 telemetry = None;
             }
+            if let Some(r) = recorder.as_mut()
+                && let Err(e) = r.flush()
+            {
+                write_errors.push(format!("replay log write failed, disabled: {e}"));
+                recorder = None;
+            }
             if let Err(e) =
                 write_snapshot(&cfg.state_dir, &latest_stats, last.state, last.fault, false)
                 && write_errors.len() < 10
@@ -256,10 +300,24 @@ pub fn run(
         std::thread::sleep(Duration::from_millis(2));
     }
 
-    let stats = loop_thread.join().unwrap_or_else(|_| {
+    let mut stats = loop_thread.join().unwrap_or_else(|_| {
         write_errors.push("the loop thread panicked; last snapshot kept".to_owned());
         latest_stats.clone()
     });
+    drain_replay(&ch.replay, &mut recorder, &mut write_errors);
+    if let Some(r) = recorder.as_mut() {
+        stats.counters.replay_dropped += r.dropped_at_bound;
+        if r.dropped_at_bound > 0 {
+            write_errors.push(format!(
+                "replay log {} reached its size bound; {} later inputs not recorded",
+                r.path().display(),
+                r.dropped_at_bound
+            ));
+        }
+        if let Err(e) = r.sync() {
+            write_errors.push(format!("replay log flush: {e}"));
+        }
+    }
     while let Ok(r) = ch.records.try_recv() {
         if let Some(w) = telemetry.as_mut() {
             let _ = w.record(&r, start_ns);

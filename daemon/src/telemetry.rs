@@ -79,6 +79,9 @@ pub struct LoopCounters {
     pub setpoint_underruns: u64,
     /// Tick records dropped because the supervisor fell behind.
     pub records_dropped: u64,
+    /// Replay-log entries dropped (the supervisor fell behind, or the log reached its size
+    /// bound): the log is replayable only up to the first.
+    pub replay_dropped: u64,
     /// Nanoseconds since arming.
     pub uptime_ns: u64,
 }
@@ -96,7 +99,7 @@ impl LoopStats {
 
     /// Forgets histograms and the loop's timing counters (`lfdctl stats --reset`); `plant_late`
     /// and `setpoint_underruns` are the core's, copied every tick, and reset there
-    /// ([`crate::core::LoopCore::reset_timing_counters`]).
+    /// (`lfd_loop::LoopCore::reset_timing_counters`).
     pub fn reset(&mut self) {
         self.wake_error_ns.reset();
         self.compute_ns.reset();

@@ -111,7 +111,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
                 .robot
                 .load_model(&config.source)
                 .map_err(anyhow::Error::from)
-                .and_then(|m| sim::run(a, &m))
+                .and_then(|m| sim::run(a, &config, &m))
                 .map(|()| true)
         }
         Command::Soak(a) => soak::run(a, config_path),

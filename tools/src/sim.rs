@@ -1,15 +1,15 @@
 //! `lfdctl sim track`: the paper's controller experiment (section IV-C, Fig. 11) in one process
-//! on a simulated clock — CMAC-BLF controller, Baxter plant with its unknown dynamics, setpoint
-//! generator, lockstep at 1 kHz, far faster than real time.
+//! on a simulated clock — lfdd's loop core (CMAC-BLF, safety, hold, setpoint buffer) against
+//! the plant with its unknown dynamics, lockstep at the control period, far faster than real
+//! time.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use lfd_control::ControllerParams;
+use lfd_config::Config;
 use lfd_experiment::{Experiment, TrackingConfig, TrackingReport, run_tracking};
 use lfd_model::BaxterArm;
-use lfd_sim::PlantParams;
 use serde_json::{Map, Value, json};
 
 use crate::svg::{Figure, Panel};
@@ -55,48 +55,35 @@ struct TrackArgs {
     plot: Option<PathBuf>,
 }
 
-/// Runs `lfdctl sim` with the built-in plant and controller defaults.
-pub fn run(args: &SimArgs, model: &BaxterArm) -> anyhow::Result<()> {
-    run_with(
-        args,
-        model,
-        &PlantParams::default(),
-        &ControllerParams::baxter_left(),
-    )
-}
-
-/// Runs `lfdctl sim` with the given plant and controller parameters (e.g. from the config;
-/// the plant's initial pose is replaced by the neutral pose the experiment starts from).
-pub fn run_with(
-    args: &SimArgs,
-    model: &BaxterArm,
-    plant: &PlantParams,
-    controller: &ControllerParams<7>,
-) -> anyhow::Result<()> {
+/// Runs `lfdctl sim` on the loop core and plant of `config` (the plant's initial pose is
+/// replaced by the neutral pose the experiment starts from).
+pub fn run(args: &SimArgs, config: &Config, model: &BaxterArm) -> anyhow::Result<()> {
     let SimCommand::Track(t) = &args.command;
     let experiment = match t.experiment {
         ExperimentArg::PaperJoints => Experiment::PaperJoints,
         ExperimentArg::AllJoints => Experiment::AllJoints,
     };
-    let config = |learning: bool| {
-        let mut c = TrackingConfig::new(experiment, learning);
+    let core = config.core_params(model)?;
+    let tracking = |learning: bool| {
+        let mut core = core;
+        core.controller.learning = learning;
+        let mut c = TrackingConfig::new(experiment, core);
         let initial = c.plant.initial_q_rad;
-        c.plant = *plant;
+        c.plant = config.plant;
         c.plant.initial_q_rad = initial;
-        c.controller = *controller;
-        c.controller.learning = learning;
         c.duration_s = t.duration_s;
+        c.lead_ticks = u64::from(config.client.lead_ticks);
         c
     };
     let learning = !t.no_learning;
     let started = Instant::now();
-    let report = run_tracking(model, &config(learning)).context("sim track")?;
+    let report = run_tracking(model, &tracking(learning)).context("sim track")?;
     let wall_s = started.elapsed().as_secs_f64();
 
     let mut written = Vec::new();
     if let Some(dir) = &t.plot {
         // Fig. 11 compares both runs; do the one not asked for as well.
-        let other = run_tracking(model, &config(!learning)).context("sim track")?;
+        let other = run_tracking(model, &tracking(!learning)).context("sim track")?;
         let (on, off) = if learning {
             (&report, &other)
         } else {
@@ -156,6 +143,17 @@ fn report_json(r: &TrackingReport) -> Value {
         "faults": r.faults,
         "first_fault": r.first_fault.map(|(t, f)| json!({"t_s": t, "fault": format!("{f:?}")})),
         "saturated_ticks": r.saturated_ticks,
+        "core": {
+            "final_state": r.final_state.as_str(),
+            "safe_stops": r.safe_stops,
+            "first_safe_stop": r.first_safe_stop.map(|(t, f)| json!({"t_s": t, "reason": f.as_str()})),
+            "hold_entries": r.core.hold_entries,
+            "setpoints_accepted": r.core.setpoints_accepted,
+            "setpoints_rejected": r.core.setpoints_rejected.iter().sum::<u64>(),
+            "last_setpoint_reject": r.core.last_reject.map(|x| x.as_str()),
+            "setpoint_underruns": r.core.setpoint_underruns,
+            "plant_late": r.core.plant_late,
+        },
     })
 }
 
@@ -182,6 +180,15 @@ fn print_report(r: &TrackingReport, wall_s: f64) {
         Some(s) => println!("weights converged (all column norms within 5 %) after {s:.2} s"),
         None => println!("weights: learning off"),
     }
+    println!(
+        "loop core: ends {}, {} safe stop(s), {} hold entries, {} setpoints accepted, {} rejected, {} underruns",
+        r.final_state.as_str(),
+        r.safe_stops,
+        r.core.hold_entries,
+        r.core.setpoints_accepted,
+        r.core.setpoints_rejected.iter().sum::<u64>(),
+        r.core.setpoint_underruns
+    );
     println!(
         "constraint violations (|e1| ≥ k_b): {}   fault ticks: {}{}",
         r.constraint_violations,

@@ -86,12 +86,11 @@
 //! which command was applied. The timeout and brake rules are the same, except that ticks keep
 //! advancing while braked.
 
-mod codes;
 mod messages;
 mod names;
 mod ports;
 
-pub use codes::{
+pub use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     SetpointRejectReason,
 };

@@ -10,12 +10,12 @@ use core::fmt;
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::codes::{
+use crate::names::Topic;
+use crate::ports::Qos;
+use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     SetpointRejectReason,
 };
-use crate::names::Topic;
-use crate::ports::Qos;
 
 /// Number of joints of the Baxter arm (s0, s1, e0, e1, w0, w1, w2).
 pub const N_JOINTS: usize = 7;

@@ -1,22 +1,21 @@
 //! The paper's 40 s closed loop (controller + plant + setpoints at 1 kHz) on the simulated
-//! clock: target ≤ 0.4 s of wall time (≥ 100× real time), issue 4.
-
-use std::path::Path;
+//! clock, through the loop core: target ≤ 0.4 s of wall time (≥ 100× real time).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_experiment::{Experiment, TrackingConfig, run_tracking};
-use lfd_model::{ArmSpec, BaxterArm};
 
 fn closed_loop(c: &mut Criterion) {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/baxter/baxter.urdf");
-    let model = BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap();
+    let config = lfd_config::Config::default();
+    let model = config.robot.load_model(&config.source).unwrap();
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
     for (name, learning) in [
         ("paper_joints_40s_learning", true),
         ("paper_joints_40s_frozen", false),
     ] {
-        let config = TrackingConfig::new(Experiment::PaperJoints, learning);
+        let mut core = config.core_params(&model).unwrap();
+        core.controller.learning = learning;
+        let config = TrackingConfig::new(Experiment::PaperJoints, core);
         group.bench_function(name, |b| b.iter(|| run_tracking(&model, &config).unwrap()));
     }
     group.finish();

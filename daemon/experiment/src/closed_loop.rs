@@ -1,29 +1,34 @@
-//! The closed loop on a simulated clock: setpoint → [`BarrierLyapunov`] tick → [`Plant`] step,
-//! lockstep at the control period, as fast as the CPU allows; metrics and decimated series.
+//! The paper's experiments driven through the one loop core on a simulated clock: each tick
+//! the [`Plant`]'s state goes into [`LoopCore::tick`] with the setpoints the experiment's
+//! generator offers `lead_ticks` ahead (as lfd-client streams them), and the core's torque —
+//! or its brake — goes back into the plant. Safety, hold, the setpoint buffer and every fault
+//! path run exactly as in lfdd; only the drivers differ. As fast as the CPU allows.
 
 use std::fmt;
 
-use lfd_control::{BarrierLyapunov, ControllerParams, Fault, ParamError};
+use lfd_control::{Fault, ParamError};
+use lfd_loop::{CoreCounters, CoreParams, DaemonState, FaultReason, LoopCore, Reference};
 use lfd_model::BaxterArm;
 use lfd_sim::{Plant, PlantParams, SimError, StepError};
 
 use crate::setpoint::{Experiment, NEUTRAL_POSE_RAD, SetpointGenerator};
 
 /// Everything a tracking run needs. [`TrackingConfig::new`] gives the defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct TrackingConfig {
     /// The trajectory.
     pub experiment: Experiment,
-    /// Simulated duration, s.
+    /// Simulated duration of the trajectory (from its first setpoint), s.
     pub duration_s: f64,
-    /// Control period, s (1 kHz).
-    pub period_s: f64,
     /// Ramp from the initial pose onto the trajectory, s.
     pub ramp_s: f64,
     /// Plant: its unknown dynamics (payload, friction, mass errors, disturbance) are on by default.
     pub plant: PlantParams,
-    /// Controller gains; `controller.learning` switches eq. 44 on or off.
-    pub controller: ControllerParams<7>,
+    /// The loop core: period, controller (`core.controller.learning` switches eq. 44 on or
+    /// off), safety thresholds, setpoint rules.
+    pub core: CoreParams,
+    /// Setpoints are offered this many ticks before they are due (lfd-client's lead).
+    pub lead_ticks: u64,
     /// Record one sample of the time series every this many ticks.
     pub record_every_ticks: usize,
     /// Window at the end of the run over which the max error is taken, s.
@@ -31,11 +36,10 @@ pub struct TrackingConfig {
 }
 
 impl TrackingConfig {
-    /// The defaults: 40 s at 1 kHz, 2 s ramp, [`PlantParams::default`] (all unknown dynamics
-    /// on), [`ControllerParams::baxter_left`] with `learning`, samples every 10 ms, last 10 s.
-    pub fn new(experiment: Experiment, learning: bool) -> Self {
-        let mut controller = ControllerParams::baxter_left();
-        controller.learning = learning;
+    /// The defaults around `core`: 40 s, 2 s ramp, [`PlantParams::default`] (all unknown
+    /// dynamics on) starting at the neutral pose, setpoints 5 ticks ahead, samples every 10
+    /// ticks, max error over the last 10 s.
+    pub fn new(experiment: Experiment, core: CoreParams) -> Self {
         let plant = PlantParams {
             initial_q_rad: NEUTRAL_POSE_RAD,
             ..PlantParams::default()
@@ -43,13 +47,18 @@ impl TrackingConfig {
         Self {
             experiment,
             duration_s: 40.0,
-            period_s: 1e-3,
             ramp_s: 2.0,
             plant,
-            controller,
+            core,
+            lead_ticks: 5,
             record_every_ticks: 10,
             final_window_s: 10.0,
         }
+    }
+
+    /// The control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.core.period_ns as f64 * 1e-9
     }
 }
 
@@ -139,7 +148,7 @@ pub struct TrackingReport {
     pub experiment: Experiment,
     /// Whether eq. 44 was on.
     pub learning: bool,
-    /// Simulated duration, s.
+    /// Simulated duration of the trajectory, s.
     pub duration_s: f64,
     /// Per-joint figures, s0 … w2.
     pub joints: Vec<JointReport>,
@@ -152,10 +161,18 @@ pub struct TrackingReport {
     pub constraint_violations: u64,
     /// Ticks at which the controller reported a fault.
     pub faults: u64,
-    /// The first fault and its time, s.
+    /// The first controller fault and its time, s.
     pub first_fault: Option<(f64, Fault)>,
     /// Ticks at which some joint's torque was saturated.
     pub saturated_ticks: u64,
+    /// Times the core entered SafeStop (a controller fault, a non-finite plant state, …).
+    pub safe_stops: u64,
+    /// The first SafeStop's reason and time, s.
+    pub first_safe_stop: Option<(f64, FaultReason)>,
+    /// The loop core's own counters (setpoints accepted and rejected, underruns, hold entries).
+    pub core: CoreCounters,
+    /// State of the core at the end of the run.
+    pub final_state: DaemonState,
     /// Decimated series.
     pub series: TimeSeries,
 }
@@ -163,11 +180,7 @@ pub struct TrackingReport {
 /// Relative band of [`TrackingReport::weights_converged_s`].
 pub const CONVERGENCE_BAND: f64 = 0.05;
 
-/// Runs `config` on the plant built from the nominal `model`.
-pub fn run_tracking(
-    model: &BaxterArm,
-    config: &TrackingConfig,
-) -> Result<TrackingReport, ExperimentError> {
+fn check(config: &TrackingConfig) -> Result<(), ExperimentError> {
     let bad = |field, value, allowed| {
         Err(ExperimentError::Config {
             field,
@@ -175,11 +188,12 @@ pub fn run_tracking(
             allowed,
         })
     };
-    if !(config.period_s.is_finite() && config.period_s > 0.0 && config.period_s <= 0.01) {
-        return bad("period_s", config.period_s, "(0, 0.01]");
+    let period_s = config.period_s();
+    if !(period_s > 0.0 && period_s <= 0.01) {
+        return bad("core.period_ns", config.core.period_ns as f64, "(0, 1e7]");
     }
-    if !(config.duration_s.is_finite() && config.duration_s >= config.period_s) {
-        return bad("duration_s", config.duration_s, "finite and >= period_s");
+    if !(config.duration_s.is_finite() && config.duration_s >= period_s) {
+        return bad("duration_s", config.duration_s, "finite and >= the period");
     }
     if !(config.ramp_s.is_finite() && config.ramp_s >= 0.0) {
         return bad("ramp_s", config.ramp_s, "finite and >= 0");
@@ -190,90 +204,143 @@ pub fn run_tracking(
     if config.record_every_ticks == 0 {
         return bad("record_every_ticks", 0.0, ">= 1");
     }
-    let mut controller =
-        BarrierLyapunov::new(config.controller).map_err(ExperimentError::Controller)?;
-    let mut plant = Plant::new(model, &config.plant).map_err(ExperimentError::Plant)?;
-    let setpoints = SetpointGenerator::new(config.experiment, *plant.q(), config.ramp_s);
-    let k_b = config.controller.k_b_rad;
-
-    let ticks = (config.duration_s / config.period_s).round() as usize;
-    let window_start =
-        ticks.saturating_sub((config.final_window_s / config.period_s).round() as usize);
-    let samples = ticks / config.record_every_ticks + 1;
-    let mut series = TimeSeries {
-        t_s: Vec::with_capacity(samples),
-        q_rad: Vec::with_capacity(samples),
-        q_d_rad: Vec::with_capacity(samples),
-        e1_rad: Vec::with_capacity(samples),
-        compensation_nm: Vec::with_capacity(samples),
-        tau_nm: Vec::with_capacity(samples),
-        weight_column_norms: Vec::with_capacity(samples),
-    };
-    let mut sq_sum = [0.0f64; 7];
-    let mut sq_window = [0.0f64; 7];
-    let mut max_all = [0.0f64; 7];
-    let mut max_window = [0.0f64; 7];
-    let (mut violations, mut faults, mut saturated_ticks) = (0u64, 0u64, 0u64);
-    let mut first_fault = None;
-
-    for k in 0..ticks {
-        let t = k as f64 * config.period_s;
-        let sp = setpoints.sample(t);
-        let (q, qdot) = (*plant.q(), *plant.qdot());
-        let out = controller.tick(
-            &q,
-            &qdot,
-            &sp.q_rad,
-            &sp.qdot_rad_s,
-            &sp.qddot_rad_s2,
-            config.period_s,
+    let buffer = config.core.setpoint_buffer as u64;
+    if config.lead_ticks >= buffer {
+        return bad(
+            "lead_ticks",
+            config.lead_ticks as f64,
+            "below core.setpoint_buffer",
         );
+    }
+    Ok(())
+}
+
+/// Per-joint error sums over the run and over its final window.
+#[derive(Default)]
+struct ErrorStats {
+    sq_sum: [f64; 7],
+    sq_window: [f64; 7],
+    max_all: [f64; 7],
+    max_window: [f64; 7],
+}
+
+impl ErrorStats {
+    fn add(&mut self, e1: &[f64; 7], in_window: bool) {
         for j in 0..7 {
-            let e = out.e1_rad[j].abs();
-            sq_sum[j] += e * e;
-            max_all[j] = max_all[j].max(e);
-            if k >= window_start {
-                sq_window[j] += e * e;
-                max_window[j] = max_window[j].max(e);
+            let e = e1[j].abs();
+            self.sq_sum[j] += e * e;
+            self.max_all[j] = self.max_all[j].max(e);
+            if in_window {
+                self.sq_window[j] += e * e;
+                self.max_window[j] = self.max_window[j].max(e);
             }
         }
-        if (0..7).any(|j| out.e1_rad[j].abs() >= k_b[j]) {
-            violations += 1;
+    }
+}
+
+/// Runs `config` on the plant built from the nominal `model`, through a [`LoopCore`].
+///
+/// Tick 0 shows the core the plant (it starts holding, braked); from tick 1 the trajectory's
+/// setpoints are due, one per tick, each offered `lead_ticks` ahead, the last one marked as the
+/// end of the motion. Metrics are taken over the trajectory's ticks.
+pub fn run_tracking(
+    model: &BaxterArm,
+    config: &TrackingConfig,
+) -> Result<TrackingReport, ExperimentError> {
+    check(config)?;
+    let period_s = config.period_s();
+    let mut core = LoopCore::new(config.core).map_err(ExperimentError::Controller)?;
+    let mut plant = Plant::new(model, &config.plant).map_err(ExperimentError::Plant)?;
+    let setpoints = SetpointGenerator::new(config.experiment, *plant.q(), config.ramp_s);
+    let k_b = config.core.controller.k_b_rad;
+
+    let ticks = (config.duration_s / period_s).round() as u64;
+    let window_start = ticks.saturating_sub((config.final_window_s / period_s).round() as u64);
+    let samples = ticks as usize / config.record_every_ticks + 1;
+    let mut series = TimeSeries::with_capacity(samples);
+    let mut errors = ErrorStats::default();
+    let (mut violations, mut faults, mut saturated_ticks) = (0u64, 0u64, 0u64);
+    let mut first_fault = None;
+    let mut first_safe_stop = None;
+
+    // The trajectory's first setpoint is due at tick 1; setpoint i is due at tick 1 + i.
+    const FIRST_DUE: u64 = 1;
+    let last_due = FIRST_DUE + ticks - 1;
+    let mut next_offer = FIRST_DUE;
+    for k in 0..=last_due {
+        let now_ns = k * config.core.period_ns;
+        // Setpoints are offered once the core has seen the plant, as a client streams them
+        // once the daemon holds.
+        if k >= FIRST_DUE {
+            while next_offer <= (k + config.lead_ticks).min(last_due) {
+                let sp = setpoints.sample((next_offer - FIRST_DUE) as f64 * period_s);
+                let reference = Reference {
+                    q_rad: sp.q_rad,
+                    qdot_rad_s: sp.qdot_rad_s,
+                    qddot_rad_s2: sp.qddot_rad_s2,
+                };
+                // A rejection is counted by the core and reported; the run goes on.
+                let _ = core.offer_setpoint(next_offer, reference, next_offer == last_due, k);
+                next_offer += 1;
+            }
         }
-        if let Some(f) = out.fault {
-            faults += 1;
-            first_fault.get_or_insert((t, f));
+        let sample = lfd_loop::PlantSample {
+            q_rad: *plant.q(),
+            qdot_rad_s: *plant.qdot(),
+        };
+        let out = core.tick(k, now_ns, Some(&sample), false);
+        if let lfd_loop::safety::Transition::SafeStop(reason) = out.transition {
+            first_safe_stop.get_or_insert((k as f64 * period_s, reason));
         }
-        if out.saturated.iter().any(|&s| s) {
-            saturated_ticks += 1;
+        if k >= FIRST_DUE {
+            let i = k - FIRST_DUE;
+            let t = i as f64 * period_s;
+            let e1: [f64; 7] = match out.control {
+                Some(c) => c.e1_rad.into(),
+                None => (sample.q_rad - out.reference.q_rad).into(),
+            };
+            errors.add(&e1, i >= window_start);
+            if (0..7).any(|j| e1[j].abs() >= k_b[j]) {
+                violations += 1;
+            }
+            if let Some(f) = out.control.and_then(|c| c.fault) {
+                faults += 1;
+                first_fault.get_or_insert((t, f));
+            }
+            if out.control.is_some_and(|c| c.saturated.iter().any(|&s| s)) {
+                saturated_ticks += 1;
+            }
+            if i.is_multiple_of(config.record_every_ticks as u64) {
+                series.push(
+                    t,
+                    &sample.q_rad.into(),
+                    &out.reference.q_rad.into(),
+                    &e1,
+                    &out,
+                    &core,
+                );
+            }
         }
-        if k % config.record_every_ticks == 0 {
-            series.t_s.push(t);
-            series.q_rad.push(q.into());
-            series.q_d_rad.push(sp.q_rad.into());
-            series.e1_rad.push(out.e1_rad.into());
-            series.compensation_nm.push(out.compensation_nm.into());
-            series.tau_nm.push(out.tau_nm.into());
-            series
-                .weight_column_norms
-                .push(controller.cmac().column_norms_tracked().into());
-        }
+        plant.set_brake(out.brake);
         plant
-            .step(&out.tau_nm, config.period_s)
-            .map_err(|error| ExperimentError::Step { t_s: t, error })?;
+            .step(&out.tau_nm, period_s)
+            .map_err(|error| ExperimentError::Step {
+                t_s: k as f64 * period_s,
+                error,
+            })?;
     }
 
     let n_window = (ticks - window_start).max(1) as f64;
     let joints = (0..7)
         .map(|j| JointReport {
             name: model.joints()[j].name.clone(),
-            max_abs_error_rad_last_10s: max_window[j],
-            rms_error_rad: (sq_sum[j] / ticks.max(1) as f64).sqrt(),
-            rms_error_rad_last_10s: (sq_window[j] / n_window).sqrt(),
-            max_abs_error_rad: max_all[j],
+            max_abs_error_rad_last_10s: errors.max_window[j],
+            rms_error_rad: (errors.sq_sum[j] / ticks.max(1) as f64).sqrt(),
+            rms_error_rad_last_10s: (errors.sq_window[j] / n_window).sqrt(),
+            max_abs_error_rad: errors.max_all[j],
         })
         .collect();
-    let learning = config.controller.learning;
+    let learning = config.core.controller.learning;
     let norms = &series.weight_column_norms;
     let weights_converged_s =
         learning.then(|| converged_time_s(&series.t_s, norms, 0..7, CONVERGENCE_BAND));
@@ -282,8 +349,8 @@ pub fn run_tracking(
     });
     Ok(TrackingReport {
         experiment: config.experiment,
-        learning: config.controller.learning,
-        duration_s: ticks as f64 * config.period_s,
+        learning,
+        duration_s: ticks as f64 * period_s,
         joints,
         weights_converged_s,
         column_converged_s,
@@ -291,8 +358,46 @@ pub fn run_tracking(
         faults,
         first_fault,
         saturated_ticks,
+        safe_stops: core.safety().faults_total(),
+        first_safe_stop,
+        core: *core.counters(),
+        final_state: core.state(),
         series,
     })
+}
+
+impl TimeSeries {
+    fn with_capacity(n: usize) -> Self {
+        TimeSeries {
+            t_s: Vec::with_capacity(n),
+            q_rad: Vec::with_capacity(n),
+            q_d_rad: Vec::with_capacity(n),
+            e1_rad: Vec::with_capacity(n),
+            compensation_nm: Vec::with_capacity(n),
+            tau_nm: Vec::with_capacity(n),
+            weight_column_norms: Vec::with_capacity(n),
+        }
+    }
+
+    fn push(
+        &mut self,
+        t_s: f64,
+        q: &[f64; 7],
+        q_d: &[f64; 7],
+        e1: &[f64; 7],
+        out: &lfd_loop::TickOutput,
+        core: &LoopCore,
+    ) {
+        self.t_s.push(t_s);
+        self.q_rad.push(*q);
+        self.q_d_rad.push(*q_d);
+        self.e1_rad.push(*e1);
+        self.compensation_nm
+            .push(out.control.map_or([0.0; 7], |c| c.compensation_nm.into()));
+        self.tau_nm.push(out.tau_nm.into());
+        self.weight_column_norms
+            .push(core.controller().cmac().column_norms_tracked().into());
+    }
 }
 
 /// The time after which the `columns` of `norms` all stay within `band` (relative) of their

@@ -1,11 +1,11 @@
-//! In-process closed loop on a simulated clock: the CMAC-BLF controller (`lfd-control`), the
-//! Baxter plant simulation with its unknown dynamics (`lfd-sim`) and setpoint generators,
-//! lockstep at 1 kHz and much faster than real time — for tests and the paper's controller
-//! experiment (section IV-C, Fig. 11).
+//! The paper's controller experiment (section IV-C, Fig. 11) in one process on a simulated
+//! clock: the setpoint generators, the plant simulation with its unknown dynamics (`lfd-sim`)
+//! and the one loop core of lfdd (`lfd-loop`: safety, hold, setpoint buffer, CMAC-BLF),
+//! lockstep at the control period and much faster than real time.
 //!
 //! [`run_tracking`] runs one [`TrackingConfig`] and returns a [`TrackingReport`]: per-joint
 //! max |e1| over the last 10 s and RMS error, when Ŵ's column norms converged, constraint
-//! violations, faults, and decimated time series for plots.
+//! violations, faults, the core's counters, and decimated time series for plots.
 
 mod closed_loop;
 mod setpoint;

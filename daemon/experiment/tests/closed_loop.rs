@@ -1,26 +1,35 @@
 //! The paper's controller experiment (section IV-C) on the simulated clock, with the plant's
 //! unknown dynamics at their defaults (payload, friction, mass/COM errors, disturbance).
 
-use std::path::Path;
 use std::sync::OnceLock;
 
 use lfd_control::{BAXTER_LEFT_NOMINAL_INERTIA_KGM2, ControllerParams};
 use lfd_experiment::{Experiment, NEUTRAL_POSE_RAD, TrackingConfig, TrackingReport, run_tracking};
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_model::BaxterArm;
 use lfd_sim::PlantParams;
 use nalgebra::SVector;
 
+/// The arm lfdd controls with its embedded default configuration (URDF plus its effort
+/// overrides).
 fn model() -> &'static BaxterArm {
     static MODEL: OnceLock<BaxterArm> = OnceLock::new();
     MODEL.get_or_init(|| {
-        let urdf =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/baxter/baxter.urdf");
-        BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap()
+        let config = lfd_config::Config::default();
+        config.robot.load_model(&config.source).unwrap()
     })
 }
 
+/// The experiment on the loop core lfdd builds from its embedded default configuration.
+fn tracking_config(experiment: Experiment, learning: bool) -> TrackingConfig {
+    let mut core = lfd_config::Config::default()
+        .core_params(model())
+        .expect("the embedded defaults are valid");
+    core.controller.learning = learning;
+    TrackingConfig::new(experiment, core)
+}
+
 fn run(experiment: Experiment, learning: bool) -> TrackingReport {
-    let config = TrackingConfig::new(experiment, learning);
+    let config = tracking_config(experiment, learning);
     // The unknown dynamics really are on: the defaults of the plant, nothing weakened.
     assert_eq!(
         config.plant.payload_mass_kg,
@@ -161,7 +170,7 @@ fn nominal_inertias_match_the_model() {
 #[test]
 fn paper_joints_robust_to_the_disturbance_realization() {
     for seed in 1..=4u64 {
-        let mut config = TrackingConfig::new(Experiment::PaperJoints, true);
+        let mut config = tracking_config(Experiment::PaperJoints, true);
         config.plant.disturbance.seed = seed;
         let r = run_tracking(model(), &config).unwrap();
         for j in [W0, W1] {
@@ -178,4 +187,42 @@ fn paper_joints_robust_to_the_disturbance_realization() {
             );
         }
     }
+}
+
+/// The run goes through lfdd's loop core: it waits for the plant, holds, tracks every setpoint
+/// (none rejected, none missing) and ends holding the last one, as the daemon would.
+#[test]
+fn the_loop_core_runs_the_experiment_as_lfdd_would() {
+    let r = paper(true);
+    assert_eq!(r.safe_stops, 0, "{:?}", r.first_safe_stop);
+    assert_eq!(r.final_state, lfd_loop::DaemonState::Holding);
+    assert_eq!(r.core.setpoints_rejected.iter().sum::<u64>(), 0);
+    assert_eq!(r.core.setpoints_accepted, 40_000);
+    assert_eq!(r.core.setpoint_underruns, 0);
+    assert_eq!(r.core.plant_late, 0);
+    // Entering Holding when the plant is seen, and again when the motion's final setpoint
+    // is taken.
+    assert_eq!(r.core.hold_entries, 2);
+}
+
+/// A bound the arm cannot stay inside trips the core's safety: SafeStop with the BLF reason,
+/// the plant braked from then on (the arm stops where it was, far from the trajectory).
+#[test]
+fn a_broken_constraint_stops_the_arm_through_the_core() {
+    let mut config = tracking_config(Experiment::PaperJoints, true);
+    config.duration_s = 3.0;
+    // w0 follows the ramp onto 1.0 + 0.5 sin(·) rad: 1 mrad of room is broken at once.
+    config.core.controller.k_b_rad[W0] = 1e-3;
+    config.core.setpoint_limits.max_jump_rad[W0] = 1e-3;
+    let r = run_tracking(model(), &config).unwrap();
+    assert_eq!(r.safe_stops, 1);
+    let (t, reason) = r.first_safe_stop.unwrap();
+    assert_eq!(reason, lfd_loop::FaultReason::BlfBoundReached);
+    assert!(t < 1.0, "stopped at {t} s");
+    assert_eq!(r.final_state, lfd_loop::DaemonState::SafeStop);
+    // Setpoints offered after the stop are refused, not tracked.
+    assert!(r.core.setpoints_rejected.iter().sum::<u64>() > 1000);
+    let last = r.series.q_rad.len() - 1;
+    let moved = (r.series.q_rad[last][W0] - r.series.q_rad[last - 50][W0]).abs();
+    assert!(moved < 1e-9, "braked arm moved {moved} rad");
 }

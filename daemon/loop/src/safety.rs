@@ -1,4 +1,4 @@
-//! The daemon's safety state machine (DESIGN.md, "Safety state machine").
+//! The loop's safety state machine.
 //!
 //! ```text
 //! WaitingForPlant ──first valid state──► Holding ──setpoint due──► Tracking
@@ -14,7 +14,7 @@
 //! cleanup), and except when `auto_reset` is configured, which applies the same rule to every
 //! fault whose cause is gone.
 
-use lfd_ipc::{ControlReplyReason, DaemonState, FaultReason};
+use crate::codes::{ControlReplyReason, DaemonState, FaultReason};
 
 /// Consecutive good plant ticks after which `plant-lost` clears by itself.
 pub const PLANT_BACK_TICKS: u32 = 100;

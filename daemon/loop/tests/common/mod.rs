@@ -1,10 +1,10 @@
 //! A loop core on Baxter's default parameters and a toy plant for driving it.
 
 use lfd_control::{BAXTER_LEFT_LIMITS, ControllerParams};
-use lfd_daemon::core::{CoreParams, LoopCore, PlantSample};
-use lfd_daemon::safety::SafetyLimits;
-use lfd_daemon::setpoints::SetpointLimits;
-use lfd_daemon::{JointVector, N};
+use lfd_loop::core::{CoreParams, LoopCore, PlantSample};
+use lfd_loop::safety::SafetyLimits;
+use lfd_loop::setpoints::SetpointLimits;
+use lfd_loop::{JointVector, N};
 
 pub const PERIOD_NS: u64 = 1_000_000;
 

@@ -3,10 +3,10 @@
 mod common;
 
 use common::{PERIOD_NS, ToyPlant, core, neutral};
-use lfd_daemon::core::PlantSample;
-use lfd_daemon::safety::Transition;
-use lfd_daemon::{JointVector, Reference};
-use lfd_ipc::{DaemonState, FaultReason, SetpointRejectReason};
+use lfd_loop::codes::{DaemonState, FaultReason, SetpointRejectReason};
+use lfd_loop::core::PlantSample;
+use lfd_loop::safety::Transition;
+use lfd_loop::{JointVector, Reference};
 
 fn setpoint(t_s: f64) -> Reference {
     // w0 moves 0.2·sin(2πt/2); everything else at neutral.
@@ -29,7 +29,7 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
     assert_eq!(out.state, DaemonState::WaitingForPlant);
 
     let mut k = 1;
-    let run = |core: &mut lfd_daemon::core::LoopCore, plant: &mut ToyPlant, k: u64| {
+    let run = |core: &mut lfd_loop::core::LoopCore, plant: &mut ToyPlant, k: u64| {
         let out = core.tick(k, now(k), Some(&plant.sample()), false);
         plant.step(&out.tau_nm, out.brake);
         out

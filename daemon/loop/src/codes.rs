@@ -93,7 +93,7 @@ macro_rules! code_enum {
 }
 
 code_enum! {
-    /// The daemon's safety state machine (DESIGN.md "Safety state machine").
+    /// The daemon's safety state machine ([`crate::safety`]).
     DaemonState {
         /// Started, no plant state received yet.
         WaitingForPlant = 0 => "waiting_for_plant",
@@ -135,7 +135,7 @@ code_enum! {
 }
 
 code_enum! {
-    /// Why a setpoint was rejected by the daemon (issue 7, scenario 4).
+    /// Why a setpoint was rejected by the daemon.
     SetpointRejectReason {
         /// Not rejected.
         None = 0 => "none",
@@ -149,13 +149,13 @@ code_enum! {
         Stale = 4 => "stale",
         /// Its due tick lies further ahead than the buffer covers.
         Future = 5 => "future",
-        /// The message version field does not match [`crate::MESSAGE_VERSION`].
+        /// The message version field does not match `lfd_ipc::MESSAGE_VERSION`.
         WrongVersion = 6 => "wrong-version",
     }
 }
 
 code_enum! {
-    /// The answer to a [`crate::GoalRequest`].
+    /// The answer to a goal request (`lfd_ipc::GoalRequest`).
     GoalReplyReason {
         /// The goal was accepted; motion starts or is retargeted.
         Accepted = 0 => "accepted",
@@ -169,13 +169,13 @@ code_enum! {
         InvalidDuration = 4 => "invalid-duration",
         /// The client is not ready (no model loaded, daemon not tracking).
         NotReady = 5 => "not-ready",
-        /// The message version field does not match [`crate::MESSAGE_VERSION`].
+        /// The message version field does not match `lfd_ipc::MESSAGE_VERSION`.
         WrongVersion = 6 => "wrong-version",
     }
 }
 
 code_enum! {
-    /// What a [`crate::ControlRequest`] asks the daemon to do.
+    /// What a control request (`lfd_ipc::ControlRequest`) asks the daemon to do.
     ControlCommand {
         /// Leave SafeStop for Holding when the fault's cause is gone (`lfdctl reset`).
         Reset = 0 => "reset",
@@ -187,7 +187,7 @@ code_enum! {
 }
 
 code_enum! {
-    /// The answer to a [`crate::ControlRequest`].
+    /// The answer to a control request (`lfd_ipc::ControlRequest`).
     ControlReplyReason {
         /// Done.
         Done = 0 => "done",
@@ -197,7 +197,7 @@ code_enum! {
         NotInSafeStop = 2 => "not-in-safe-stop",
         /// The request carried an unknown command code.
         UnknownCommand = 3 => "unknown-command",
-        /// The message version field does not match [`crate::MESSAGE_VERSION`].
+        /// The message version field does not match `lfd_ipc::MESSAGE_VERSION`.
         WrongVersion = 4 => "wrong-version",
     }
 }
@@ -234,7 +234,7 @@ mod tests {
 
     #[test]
     fn names_match_the_status_json_contract() {
-        // issue 5: {"state":"waiting_for_plant|holding|tracking|safe_stop"}
+        // The status JSON contract: {"state":"waiting_for_plant|holding|tracking|safe_stop"}
         let names: Vec<_> = DaemonState::ALL.iter().map(|s| s.as_str()).collect();
         assert_eq!(
             names,

@@ -1,7 +1,7 @@
 //! The reference when no setpoint drives the arm: stand still, or come to rest smoothly.
 //!
-//! Falling back to hold from a moving reference must not step the joint velocity (issue 7,
-//! scenario 3), so each joint keeps its reference velocity and decelerates at a bounded rate
+//! Falling back to hold from a moving reference must not step the joint velocity (a velocity step
+//! would jolt the arm), so each joint keeps its reference velocity and decelerates at a bounded rate
 //! until it stops; position and velocity stay continuous, only the acceleration steps.
 
 use crate::{JointVector, N, Reference};

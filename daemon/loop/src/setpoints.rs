@@ -7,7 +7,7 @@
 //! from the measured position when it has none), is already overdue or lies beyond the ring
 //! is rejected with a [`SetpointRejectReason`] and never reaches the controller.
 
-use lfd_ipc::SetpointRejectReason;
+use crate::codes::SetpointRejectReason;
 
 use crate::{JointVector, N, Reference};
 

@@ -2,11 +2,12 @@
 //!
 //! [`LoopCore::tick`] is the whole per-tick decision: choose the reference (client setpoint
 //! due this tick, or the hold reference), run the CMAC-BLF controller (eq. 31, 38, 44), feed
-//! the safety state machine, and produce the command. The IPC adapter in `lfdd` and the
-//! in-process tests drive the same code; nothing here allocates after construction.
+//! the safety state machine, and produce the command. lfdd's loop thread, the simulated
+//! experiments, `lfdctl replay` and the in-process tests drive this same code; nothing here
+//! allocates after construction.
 
+use crate::codes::{DaemonState, FaultReason, SetpointRejectReason};
 use lfd_control::{BarrierLyapunov, ControllerOutput, ControllerParams, Fault, ParamError};
-use lfd_ipc::{DaemonState, FaultReason, SetpointRejectReason};
 
 use crate::hold::HoldReference;
 use crate::safety::{Safety, SafetyLimits, TickObservation, Transition};
@@ -14,7 +15,7 @@ use crate::setpoints::{SetpointBuffer, SetpointLimits};
 use crate::{JointVector, N, Reference};
 
 /// Parameters of the core, reduced from the configuration before arming.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoreParams {
     /// Loop period.
     pub period_ns: u64,
@@ -84,6 +85,8 @@ pub struct CoreCounters {
     pub setpoint_underruns: u64,
     /// Ticks whose torque was saturated on some joint.
     pub saturated_ticks: u64,
+    /// Times the core entered Holding (from waiting, a motion's end, a lost stream, a reset).
+    pub hold_entries: u64,
 }
 
 /// The daemon's per-tick logic.
@@ -125,6 +128,11 @@ impl LoopCore {
             counters: CoreCounters::default(),
             params,
         })
+    }
+
+    /// The parameters the core was built from.
+    pub fn params(&self) -> &CoreParams {
+        &self.params
     }
 
     /// The state machine's state.
@@ -197,7 +205,7 @@ impl LoopCore {
     }
 
     /// `lfdctl reset`.
-    pub fn request_reset(&mut self) -> Result<(), lfd_ipc::ControlReplyReason> {
+    pub fn request_reset(&mut self) -> Result<(), crate::codes::ControlReplyReason> {
         let t = self.safety.request_reset()?;
         self.apply_transition(t);
         Ok(())
@@ -210,6 +218,9 @@ impl LoopCore {
     }
 
     fn apply_transition(&mut self, t: Transition) {
+        if matches!(t, Transition::HoldAtMeasured | Transition::HoldFromMotion) {
+            self.counters.hold_entries += 1;
+        }
         match t {
             Transition::HoldAtMeasured => {
                 let q = self.last_plant.map_or(JointVector::zeros(), |p| p.q_rad);

@@ -1,0 +1,69 @@
+//! The one closed loop of lfd, with no IPC and no clock.
+//!
+//! lfdd drives it from iceoryx2 ports on CLOCK_MONOTONIC; `lfdctl sim track`, the paper's
+//! experiments, `lfdctl replay` and the in-process tests drive the same code on a simulated
+//! clock. Every rule of the loop lives here, once:
+//!
+//! * [`setpoints`]: the preallocated buffer of client setpoints keyed by the tick they are
+//!   due, with the validation that rejects bad ones (counted, with a reason).
+//! * [`hold`]: the reference used when not tracking — hold a position, or bring a moving
+//!   reference to rest with bounded deceleration so no joint velocity steps.
+//! * [`safety`]: the state machine WaitingForPlant → Holding ⇄ Tracking → SafeStop.
+//! * [`core`]: one tick — reference, controller, safety, command.
+//! * [`input`]: every input of the core as one value, applied through
+//!   [`LoopCore::apply`] — the one door lfdd and replay both use.
+//! * [`replay`]: the binary log of those inputs and their answers, and its replay.
+//! * [`codes`]: the state, fault and reason codes the loop reports (carried in messages as
+//!   `u32`).
+//!
+//! Nothing here allocates after construction.
+
+pub mod codes;
+pub mod core;
+pub mod hold;
+pub mod input;
+pub mod replay;
+pub mod safety;
+pub mod setpoints;
+
+pub use codes::{
+    CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
+    SetpointRejectReason,
+};
+pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
+pub use input::{LoopEffect, LoopInput, Recorded};
+
+/// Joints of the arm the loop controls.
+pub const N: usize = 7;
+
+/// A joint-space vector.
+pub type JointVector = nalgebra::SVector<f64, N>;
+
+/// One reference sample for the controller: q_d, q̇_d, q̈_d.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Desired position (rad).
+    pub q_rad: JointVector,
+    /// Desired velocity (rad/s).
+    pub qdot_rad_s: JointVector,
+    /// Desired acceleration (rad/s²).
+    pub qddot_rad_s2: JointVector,
+}
+
+impl Reference {
+    /// Standing still at `q`.
+    pub fn at_rest(q: JointVector) -> Reference {
+        Reference {
+            q_rad: q,
+            qdot_rad_s: JointVector::zeros(),
+            qddot_rad_s2: JointVector::zeros(),
+        }
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q_rad.iter().all(|v| v.is_finite())
+            && self.qdot_rad_s.iter().all(|v| v.is_finite())
+            && self.qddot_rad_s2.iter().all(|v| v.is_finite())
+    }
+}

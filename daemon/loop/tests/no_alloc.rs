@@ -1,0 +1,107 @@
+//! The loop core allocates nothing after warm-up: its tick, its setpoint intake, and the
+//! apply-and-record path lfdd drives it through.
+
+mod common;
+
+use common::{PERIOD_NS, ToyPlant, core, neutral};
+use lfd_loop::replay::{EntryCounter, LogEntry};
+use lfd_loop::{LoopEffect, LoopInput, Reference};
+
+use lfd_rt::alloc_count::CountingAllocator;
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn tick_and_setpoint_intake_do_not_allocate() {
+    let mut core = core();
+    let mut plant = ToyPlant::new(neutral());
+    let mut k = 0u64;
+    let run = |core: &mut lfd_loop::core::LoopCore,
+               plant: &mut ToyPlant,
+               n: u64,
+               stream: bool,
+               k: &mut u64| {
+        for _ in 0..n {
+            *k += 1;
+            if stream {
+                let mut r = Reference::at_rest(neutral());
+                r.q_rad[5] += 0.001 * ((*k % 100) as f64 / 100.0);
+                let _ = core.offer_setpoint(*k + 3, r, false, *k);
+            }
+            let out = core.tick(*k, *k * PERIOD_NS, Some(&plant.sample()), false);
+            plant.step(&out.tau_nm, out.brake);
+        }
+    };
+    // Warm-up: every state path once.
+    run(&mut core, &mut plant, 500, true, &mut k);
+    run(&mut core, &mut plant, 100, false, &mut k);
+    let before = CountingAllocator::this_thread();
+    run(&mut core, &mut plant, 3000, true, &mut k);
+    run(&mut core, &mut plant, 300, false, &mut k);
+    for _ in 0..20 {
+        k += 1;
+        let _ = core.tick(k, k * PERIOD_NS, None, false);
+    }
+    let after = CountingAllocator::this_thread();
+    assert_eq!(after - before, 0, "allocations on the loop path");
+}
+
+/// lfdd's path: every input through `LoopCore::apply`, each answer turned into a replay entry
+/// in a buffer reserved before arming.
+#[test]
+fn applying_and_recording_inputs_do_not_allocate() {
+    let mut core = core();
+    let mut plant = ToyPlant::new(neutral());
+    let mut counter = EntryCounter::default();
+    let mut entries: Vec<LogEntry> = Vec::with_capacity(16);
+    let mut run = |core: &mut lfd_loop::LoopCore, from: u64, to: u64, stream: bool| {
+        for k in from..to {
+            entries.clear();
+            let mut apply = |core: &mut lfd_loop::LoopCore, input: LoopInput| {
+                let effect = core.apply(&input);
+                entries.push(counter.entry(input, core.recorded(&effect)));
+                effect
+            };
+            if k % 500 == 0 {
+                apply(core, LoopInput::Reset);
+                apply(core, LoopInput::ResetTimingCounters);
+            }
+            if stream {
+                let mut r = Reference::at_rest(neutral());
+                r.q_rad[5] += 0.001 * ((k % 100) as f64 / 100.0);
+                apply(
+                    core,
+                    LoopInput::Setpoint {
+                        due_tick: k + 3,
+                        reference: r,
+                        last_of_motion: false,
+                        now_tick: k,
+                    },
+                );
+            } else {
+                apply(core, LoopInput::Hold);
+            }
+            let input = LoopInput::Tick {
+                tick: k,
+                now_ns: k * PERIOD_NS,
+                plant: Some(plant.sample()),
+                overrun: false,
+            };
+            if let LoopEffect::Tick(out) = apply(core, input) {
+                plant.step(&out.tau_nm, out.brake);
+            }
+        }
+    };
+    run(&mut core, 1, 600, true);
+    run(&mut core, 600, 700, false);
+    let before = CountingAllocator::this_thread();
+    run(&mut core, 700, 3700, true);
+    run(&mut core, 3700, 4000, false);
+    let after = CountingAllocator::this_thread();
+    assert_eq!(
+        after - before,
+        0,
+        "allocations on lfdd's apply-and-record path"
+    );
+}
