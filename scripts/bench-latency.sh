@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Latency benchmark of the real processes (issue 5, "Tests and targets"): for each daemon wait
+# Latency benchmark of the real processes (targets in BENCHMARKS.md): for each daemon wait
 # strategy it runs lfd-plant + lfdd holding (no client) for N seconds, stops them with SIGTERM
 # and collects the daemon's final stats.json, the plant's own step timing and the CPU use of
 # each process; cyclictest (rt-tests) runs first, alone, in the same invocation, as the
@@ -17,6 +17,9 @@
 #   spin    daemon `spin`             SCHED_OTHER   | plant `spin`          SCHED_OTHER
 #   event   (only when named in --runs) daemon `sleep` FIFO 80 | plant `sleep` FIFO 80: the
 #           plant blocks on the `command_event` listener and lfdd's notify wakes it
+#   <run>-norec  the same as <run> with lfdd's replay log off ([daemon] replay_log_max_mb = 0);
+#           name runs more than once to interleave them, e.g. --runs "hybrid hybrid-norec hybrid
+#           hybrid-norec" measures what recording costs the loop, A B A B in one invocation
 #   spin-fifo (only with --spin-fifo) daemon `spin` SCHED_FIFO 80 with kernel RT throttling
 #           off (sched_rt_runtime_us = -1, restored on exit) | plant `hybrid` 100 µs FIFO 80.
 # A thread that never sleeps under SCHED_FIFO is suspended by the kernel for 50 ms of every
@@ -64,9 +67,9 @@ while [[ $# -gt 0 ]]; do
 done
 [[ "$seconds" =~ ^[0-9]+$ && "$seconds" -ge 2 ]] || { echo "bench-latency: --seconds must be an integer >= 2" >&2; exit 2; }
 [[ "$window_us" =~ ^[0-9]+$ && "$window_us" -ge 1 && "$window_us" -lt 1000 ]] || { echo "bench-latency: --spin-window-us must be an integer in 1..999" >&2; exit 2; }
-if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo "* ]]; then runs="$runs spin-fifo"; fi
+if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo"* ]]; then runs="$runs spin-fifo"; fi
 for r in $runs; do
-    case "$r" in sleep|hybrid|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo event)" >&2; exit 2 ;; esac
+    case "${r%-norec}" in sleep|hybrid|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo event, each optionally -norec)" >&2; exit 2 ;; esac
 done
 command -v jq >/dev/null || { echo "bench-latency: needs jq" >&2; exit 2; }
 
@@ -154,8 +157,9 @@ fi
 
 # ---- one run of plant + daemon ----
 write_config() { # run cfg_file state_dir
-    local run="$1" cfg="$2" state="$3"
+    local run="${1%-norec}" cfg="$2" state="$3" replay_mb=256
     local d_wait d_prio p_wait p_prio
+    [[ "$1" == *-norec ]] && replay_mb=0
     case "$run" in
         sleep) d_wait=sleep; d_prio=80; p_wait=hybrid; p_prio=80 ;;
         hybrid) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80 ;;
@@ -167,6 +171,7 @@ write_config() { # run cfg_file state_dir
 # bench-latency run '$run' (generated)
 [daemon]
 state_dir = "$state"
+replay_log_max_mb = $replay_mb
 
 [daemon.wait]
 strategy = "$d_wait"
@@ -186,7 +191,7 @@ cpu = $plant_cpu
 priority = $p_prio
 lock_memory = true
 EOF
-    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant $([[ $p_wait == sleep ]] && echo event || echo "$p_wait")$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER)"
+    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant $([[ $p_wait == sleep ]] && echo event || echo "$p_wait")$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER), replay log $([[ $replay_mb -gt 0 ]] && echo on || echo off)"
 }
 
 wait_for() { # timeout_s command...
@@ -198,12 +203,14 @@ wait_for() { # timeout_s command...
 }
 
 rows=()
+run_index=0
 for run in $runs; do
-    rdir="$out_dir/$run"
+    run_index=$((run_index + 1))
+    rdir="$out_dir/$run_index-$run"
     mkdir -p "$rdir"
-    prefix="lfdbench_$$_${run//-/_}"
+    prefix="lfdbench_$$_${run_index}_${run//-/_}"
     write_config "$run" "$rdir/config.toml" "$rdir/state"
-    if [[ "$run" == spin-fifo ]]; then
+    if [[ "${run%-norec}" == spin-fifo ]]; then
         echo -1 > "$rt_runtime_file"
     fi
     load_before="$(loadavg)"; others_before="$(busy_others)"
@@ -224,7 +231,7 @@ for run in $runs; do
     kill -TERM "$daemon_pid"; wait "$daemon_pid" || echo "bench-latency: lfdd exited with $?" >&2
     kill -TERM "$plant_pid"; wait "$plant_pid" || echo "bench-latency: lfd-plant exited with $?" >&2
     others_after="$(busy_others)" # after ours have exited, so they are not counted
-    if [[ "$run" == spin-fifo ]]; then echo "$rt_runtime_saved" > "$rt_runtime_file"; fi
+    if [[ "${run%-norec}" == spin-fifo ]]; then echo "$rt_runtime_saved" > "$rt_runtime_file"; fi
     wall_s=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print (b - a) / 1e9 }')
     d_cpu=$(awk -v a="$d0" -v b="$d1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')
     p_cpu=$(awk -v a="$p0" -v b="$p1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')

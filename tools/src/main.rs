@@ -1,7 +1,8 @@
 //! lfdctl: the one command-line tool of lfd.
 //!
 //! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
-//! model), `sim` (the closed loop on a simulated clock). Against a running stack on
+//! model), `sim` (the closed loop on a simulated clock), `replay` (a daemon's logged inputs
+//! through the loop core again). Against a running stack on
 //! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`.
 
 mod daemon_cmds;
@@ -11,6 +12,7 @@ mod goal;
 mod ipc_client;
 mod learn;
 mod model;
+mod replay;
 mod sim;
 mod soak;
 mod svg;
@@ -54,6 +56,8 @@ enum Command {
     Model(model::ModelArgs),
     /// The controller on a simulated clock: the paper's Fig. 11 experiment and more.
     Sim(sim::SimArgs),
+    /// Replay a daemon's logged inputs through the loop core and compare every tick.
+    Replay(replay::ReplayArgs),
     /// Repeated pick-and-place cycles to random reachable goals against a real stack.
     Soak(soak::SoakArgs),
     /// The daemon's state, counters and latency percentiles.
@@ -115,6 +119,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
                 .map(|()| true)
         }
         Command::Soak(a) => soak::run(a, config_path),
+        Command::Replay(a) => replay::run(a),
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
             let config = load_config(config_path)?;
