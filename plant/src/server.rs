@@ -25,7 +25,8 @@ pub enum CommandWait {
         spin_window_ns: u64,
     },
     /// Block on the `command_event` event service; the daemon must `notify()` it after each
-    /// command. No busy CPU; wake-up latency as the kernel gives it (DESIGN.md: ~65 µs p50).
+    /// command. No busy CPU; wake-up latency as the kernel gives it (tens of µs here: the
+    /// `event` run in BENCHMARKS.md).
     Event,
 }
 

@@ -1,4 +1,4 @@
-//! Criterion benches of the IK on Baxter's left arm. Targets (issue 6): cold solve under
+//! Criterion benches of the IK on Baxter's left arm. Targets: cold solve under
 //! TRAC-IK's protocol faster than its 0.43 ms mean; warm-started streaming solve (1 mm
 //! step) ≤ 20 µs. The success-rate table is printed by the `trac_ik_protocol` example.
 //!

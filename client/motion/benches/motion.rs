@@ -1,6 +1,6 @@
 //! Criterion benches of the motion model: one DMP step per axis, and the whole learning from the
 //! five shipped-like demonstrations × 3 axes (FGMM(2) with its default conditional-mean regression,
-//! the issue's ≤ 5 ms target; GMM(2) and FGMM(2) with the paper's eq. 18–21 for reference).
+//! target ≤ 5 ms; GMM(2) and FGMM(2) with the paper's eq. 18–21 for reference).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_motion::learning::{FgmmRegression, LearnOptions, Method, learn};

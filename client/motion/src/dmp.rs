@@ -72,7 +72,8 @@ impl Default for DmpParams {
 
 impl DmpParams {
     /// The gains exactly as printed in the paper (d1 = 25, d2 = (25/2)² = 156.25): these are
-    /// swapped with respect to critical damping and leave the motion drifting (DESIGN.md pitfalls).
+    /// swapped with respect to critical damping (damping ratio ≈ 15.6, heavily overdamped) and
+    /// leave the motion drifting.
     pub fn paper_printed() -> Self {
         Self {
             d1: 25.0,

@@ -1,4 +1,4 @@
-//! Table II on the demonstrations shipped with the project (issue 3's accuracy target): FGMM(2)
+//! Table II on the demonstrations shipped with the project (the accuracy target): FGMM(2)
 //! beats GMM(2) on every axis and is at least as good as GMM(3) on two of the three.
 
 use lfd_motion::demo::Demo;

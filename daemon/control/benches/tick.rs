@@ -1,4 +1,4 @@
-//! One controller tick for Baxter's 7 joints (target ≤ 2 µs, issue 4), learning on and off.
+//! One controller tick for Baxter's 7 joints (target ≤ 2 µs), learning on and off.
 //! The setpoints (the paper's w0/w1 sinusoids) are precomputed so only the tick is timed.
 
 use criterion::{Criterion, criterion_group, criterion_main};

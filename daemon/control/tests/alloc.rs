@@ -1,5 +1,6 @@
-//! Proves that one controller tick allocates nothing after warm-up (DESIGN.md RT rules). In its
-//! own test binary so the counting allocator affects nothing else.
+//! Proves that one controller tick allocates nothing after warm-up, as the real-time loop
+//! requires (no allocation after arming). In its own test binary so the counting allocator
+//! affects nothing else.
 
 use lfd_control::{BarrierLyapunov, ControllerParams, SwitchingTerm};
 use nalgebra::SVector;

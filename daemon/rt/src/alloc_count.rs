@@ -1,5 +1,5 @@
 //! A counting global allocator: the proof that a real-time path allocates nothing after arming
-//! (DESIGN.md's RT rules) is a test that installs it and compares the counts around the path.
+//! is a test that installs it and compares the counts around the path.
 //!
 //! ```
 //! use lfd_rt::alloc_count::CountingAllocator;

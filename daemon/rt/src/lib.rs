@@ -2,7 +2,7 @@
 //!
 //! * [`clock`]: CLOCK_MONOTONIC in nanoseconds and waiting for an absolute deadline by
 //!   `clock_nanosleep(TIMER_ABSTIME)`, optionally spinning the last microseconds — never
-//!   relative sleeps, never an event loop as the clock (DESIGN.md's timing model).
+//!   relative sleeps (they drift), never an event loop as the clock.
 //! * [`setup`]: mlockall, SCHED_FIFO and CPU pinning before arming, each applied when
 //!   permitted and reported as a warning when not.
 //! * [`latency`]: fixed-bound hdrhistograms that never resize, their summaries and the

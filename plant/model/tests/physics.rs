@@ -26,7 +26,7 @@ fn mass_matrix_is_symmetric_positive_definite() {
             "M not symmetric at {q}"
         );
         let eig = m.symmetric_eigenvalues();
-        // DESIGN.md: the wrist's smallest eigenvalue is ~0.0035 kg·m²; it never drops far.
+        // The smallest eigenvalue (the wrist's) is about 0.0035 kg·m² over the joint range.
         assert!(eig.min() > 1e-3, "min eigenvalue {} at {q}", eig.min());
     }
 }
@@ -352,7 +352,7 @@ fn baxter_model_facts() {
             .iter()
             .any(|l| l == "l_gripper_l_finger_tip")
     );
-    // DESIGN.md: gravity on s1 reaches about 56.6 N·m.
+    // Gravity on s1 peaks at about 56.6 N·m over the joint range (arm stretched horizontally).
     let mut rng = SplitMix64::new(11);
     let peak = (0..20_000)
         .map(|_| model.gravity(&rng.config(&model))[1].abs())

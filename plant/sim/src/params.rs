@@ -39,7 +39,7 @@ impl Default for DisturbanceParams {
 }
 
 /// What the plant simulates beyond the URDF rigid-body model, i.e. what the controller is
-/// not told (DESIGN.md: "joint damping and friction, payload, mass errors, disturbance").
+/// not told: joint damping and friction, payload, mass errors and a disturbance.
 ///
 /// The true plant is the URDF model with the payload added to the end frame, each body's
 /// mass scaled by `mass_scale[i]` and its centre of mass moved by `com_offset_m[i]`; on top
