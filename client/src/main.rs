@@ -3,7 +3,8 @@
 //! Thin: load the configuration, the arm model and the learned motion model (a model file,
 //! or FGMM(2) learned from the shipped demonstrations), then run a 1 kHz loop on an absolute
 //! clock that moves messages between iceoryx2 and [`MotionClient`]: the daemon's arm state
-//! in, goal requests (`lfdctl goal`) in and their replies out, the setpoints it streams
+//! in, goal requests (`lfdctl goal`, the request-response service `<prefix>/goal`) in and
+//! each answered at once with its [`GoalReply`], the setpoints it streams
 //! `lead_ticks` ahead of the daemon's tick out, and a log line for each goal and motion
 //! event. Every decision about goals and due ticks lives in [`MotionClient`], where it is
 //! tested without IPC or a clock.
@@ -20,8 +21,8 @@ use lfd_client::{
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{
-    ArmState, DaemonState, GoalFlags, GoalReply, GoalReplyReason, GoalRequest, IpcService,
-    MESSAGE_VERSION, ServiceNames, Setpoint, monotonic_now_ns,
+    ActiveRequest, ArmState, DaemonState, GoalFlags, GoalReply, GoalReplyReason, GoalRequest,
+    IpcService, MESSAGE_VERSION, ServiceNames, Setpoint, monotonic_now_ns,
 };
 use lfd_motion::CartesianDmp;
 use lfd_motion::demo::Demo;
@@ -69,8 +70,8 @@ fn cartesian_dmp(m: &LearnedModel) -> anyhow::Result<CartesianDmp<3>> {
     Ok(CartesianDmp::new(m.dmp, &weights)?)
 }
 
-fn reply(publisher: &lfd_ipc::Publisher<IpcService, GoalReply>, id: u64, reason: GoalReplyReason) {
-    let _ = publisher.publish(&GoalReply::new(id, reason, monotonic_now_ns()));
+fn reply(request: ActiveRequest<IpcService, GoalRequest>, reason: GoalReplyReason) {
+    let _ = request.respond(&GoalReply::new(reason, monotonic_now_ns()));
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -131,8 +132,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e.into()),
     };
-    let goal_sub = lfd_ipc::open_subscriber::<IpcService, GoalRequest>(&node, &names)?;
-    let goal_pub = lfd_ipc::open_publisher::<IpcService, GoalReply>(&node, &names)?;
+    let goals = lfd_ipc::open_server::<IpcService, GoalRequest>(&node, &names)?;
     eprintln!(
         "lfd-client: ready on prefix '{prefix}' ({:?} model, {} components, τ_s {} s)",
         learned.method, learned.components, c.tau_s
@@ -158,7 +158,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 q_rad: JointVector::from(a.q_rad),
             });
         }
-        while let Ok(Some(g)) = goal_sub.receive() {
+        while let Ok(Some(request)) = goals.receive() {
+            let g = *request.request();
             let goal = GoalCommand {
                 xyz_m: Vector3::from(g.xyz_m),
                 tau_s: g.tau_s(),
@@ -170,7 +171,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                         "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {})",
                         goal.xyz_m[0], goal.xyz_m[1], goal.xyz_m[2], accepted.motion_id
                     );
-                    reply(&goal_pub, g.request_id, GoalReplyReason::Accepted);
+                    reply(request, GoalReplyReason::Accepted);
                 }
                 Err(reason) => {
                     eprintln!(
@@ -178,7 +179,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                         g.xyz_m,
                         reason.as_str()
                     );
-                    reply(&goal_pub, g.request_id, reason);
+                    reply(request, reason);
                 }
             }
         }

@@ -1,6 +1,12 @@
 //! The non-real-time side of `lfdd`: signals, systemd notification, status at 10 Hz, answers
 //! to `lfdctl`, telemetry and snapshot files. It talks to the loop thread only through
 //! atomics and bounded channels, polling with `try_recv` (it never blocks the loop).
+//!
+//! `lfdctl`'s control requests arrive on the iceoryx2 request-response service
+//! `<prefix>/control`. The supervisor forwards each one to the loop as a [`LoopRequest`]
+//! carrying a local id, keeps the iceoryx2 request until the loop's [`LoopReply`] with that id
+//! comes back (a tick later) and answers it then; the loop thread never touches the
+//! request-response ports.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -10,8 +16,8 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
-    ControlReply, ControlReplyReason, ControlRequest, DaemonState, DaemonStatus, FaultReason,
-    IpcError, IpcService, MESSAGE_VERSION, ServiceNames,
+    ActiveRequest, ControlReply, ControlReplyReason, ControlRequest, DaemonState, DaemonStatus,
+    FaultReason, IpcError, IpcService, MESSAGE_VERSION, ServiceNames,
 };
 use lfd_rt::notify::Notifier;
 use lfd_rt::{LatencySummary, monotonic_ns};
@@ -20,7 +26,7 @@ use lfd_loop::replay::{LogEntry, LogHeader};
 
 use crate::record::ReplayRecorder;
 use crate::report::{TelemetryWriter, write_snapshot};
-use crate::rt_loop::{LoopReply, LoopRequest, LoopShared};
+use crate::rt_loop::{self, LoopReply, LoopRequest, LoopShared};
 use crate::telemetry::{LoopStats, TickRecord};
 
 /// How the supervisor runs.
@@ -137,8 +143,11 @@ pub fn run(
 ) -> Result<FinalReport, IpcError> {
     let node = lfd_ipc::create_node::<IpcService>(&cfg.node_name)?;
     let status_pub = lfd_ipc::open_publisher::<IpcService, DaemonStatus>(&node, &cfg.names)?;
-    let control_sub = lfd_ipc::open_subscriber::<IpcService, ControlRequest>(&node, &cfg.names)?;
-    let reply_pub = lfd_ipc::open_publisher::<IpcService, ControlReply>(&node, &cfg.names)?;
+    let control = lfd_ipc::open_server::<IpcService, ControlRequest>(&node, &cfg.names)?;
+    // Requests handed to the loop, by local id, until its reply comes back.
+    let mut in_loop: Vec<(u64, ActiveRequest<IpcService, ControlRequest>)> =
+        Vec::with_capacity(rt_loop::REQUESTS_PER_TICK_MAX);
+    let mut next_request_id: u64 = 0;
 
     let mut write_errors = Vec::new();
     let mut telemetry = if cfg.telemetry_every_ticks > 0 {
@@ -204,17 +213,22 @@ pub fn run(
             spare.push(s);
         }
         // Control requests from lfdctl → loop; answers back.
-        while let Ok(Some(req)) = control_sub.receive() {
-            match req.command() {
+        while let Ok(Some(req)) = control.receive() {
+            match req.request().command() {
                 Ok(command) => {
-                    let _ = ch.requests.try_send(LoopRequest {
-                        request_id: req.request_id,
+                    next_request_id += 1;
+                    let loop_request = LoopRequest {
+                        request_id: next_request_id,
                         command,
-                    });
+                    };
+                    // A full channel drops the request unanswered, as the loop would not see it
+                    // this tick either; lfdctl then reports that lfdd did not answer.
+                    if ch.requests.try_send(loop_request).is_ok() {
+                        in_loop.push((next_request_id, req));
+                    }
                 }
                 Err(_) => {
-                    let _ = reply_pub.publish(&ControlReply::new(
-                        req.request_id,
+                    let _ = req.respond(&ControlReply::new(
                         ControlReplyReason::UnknownCommand,
                         DaemonState::try_from(last.state).unwrap_or(DaemonState::WaitingForPlant),
                         FaultReason::try_from(last.fault).unwrap_or(FaultReason::None),
@@ -224,15 +238,20 @@ pub fn run(
             }
         }
         while let Ok(r) = ch.replies.try_recv() {
-            let _ = reply_pub.publish(&ControlReply {
-                version: MESSAGE_VERSION,
-                reason: r.reason.code(),
-                state: r.state,
-                fault: r.fault,
-                request_id: r.request_id,
-                stamp_ns: monotonic_ns(),
-            });
+            if let Some(i) = in_loop.iter().position(|(id, _)| *id == r.request_id) {
+                let (_, req) = in_loop.swap_remove(i);
+                let _ = req.respond(&ControlReply {
+                    version: MESSAGE_VERSION,
+                    reason: r.reason.code(),
+                    state: r.state,
+                    fault: r.fault,
+                    stamp_ns: monotonic_ns(),
+                });
+            }
         }
+        // A requester that gave up (lfdctl timed out or exited) needs no answer; a reply the
+        // loop could not send must not keep its request forever.
+        in_loop.retain(|(_, req)| req.is_connected());
         let now = Instant::now();
         if now >= next_status {
             next_status = now + status_period;

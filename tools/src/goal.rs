@@ -42,15 +42,13 @@ pub fn send_goal(
     conn.request(
         "lfd-client",
         "goal",
-        |id| GoalRequest {
+        &GoalRequest {
             version: MESSAGE_VERSION,
             flags: flags.0,
-            request_id: id,
             stamp_ns: monotonic_now_ns(),
             xyz_m: xyz,
             tau_s: tau_s.unwrap_or(0.0),
         },
-        |r: &GoalReply| r.request_id,
     )
 }
 

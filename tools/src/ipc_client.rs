@@ -1,11 +1,12 @@
-//! lfdctl's side of the IPC: reading the daemon's status and request/reply exchanges.
+//! lfdctl's side of the IPC: reading the daemon's status and request-response exchanges
+//! (iceoryx2 request-response services `<prefix>/control` and `<prefix>/goal`).
 
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_ipc::{
-    ControlCommand, ControlReply, ControlRequest, DaemonStatus, IpcService, Message, ServiceNames,
-    monotonic_now_ns,
+    ControlCommand, ControlReply, ControlRequest, DaemonStatus, IpcService, Message,
+    RequestMessage, ServiceNames, monotonic_now_ns,
 };
 
 /// A node and the service names of one stack.
@@ -61,26 +62,23 @@ impl Connection {
         self.request(
             "lfdd",
             command.as_str(),
-            |id| ControlRequest::new(id, command, monotonic_now_ns()),
-            |r: &ControlReply| r.request_id,
+            &ControlRequest::new(command, monotonic_now_ns()),
         )
     }
 
-    /// One request/reply exchange with `peer`: subscribes to the replies first (so the answer
-    /// cannot be missed), waits up to 1.5 s for the peer to subscribe to the requests, sends
-    /// once (the peer answers each request once) and waits 3 s for the reply carrying the
-    /// request's id.
-    pub fn request<Req: Message, Rep: Message>(
+    /// One request-response exchange with `peer`: waits up to 1.5 s for the peer's server on
+    /// the request's service, sends once (the peer answers each request once) and waits 3 s
+    /// for the answer. iceoryx2 routes the answer to this request, so nothing is opened
+    /// beforehand and no id is matched here.
+    pub fn request<Req: RequestMessage>(
         &self,
         peer: &str,
         what: &str,
-        make: impl FnOnce(u64) -> Req,
-        reply_id: impl Fn(&Rep) -> u64,
-    ) -> anyhow::Result<Rep> {
-        let replies = lfd_ipc::open_subscriber::<IpcService, Rep>(&self.node, &self.names)?;
-        let requests = lfd_ipc::open_publisher::<IpcService, Req>(&self.node, &self.names)?;
+        request: &Req,
+    ) -> anyhow::Result<Req::Response> {
+        let client = lfd_ipc::open_client::<IpcService, Req>(&self.node, &self.names)?;
         let end = Instant::now() + Duration::from_millis(1500);
-        while requests.subscriber_count() == 0 {
+        while client.server_count() == 0 {
             if Instant::now() >= end {
                 bail!(
                     "no {peer} listens for requests on prefix '{}'; is it running?",
@@ -89,14 +87,11 @@ impl Connection {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        let id = monotonic_now_ns() ^ (u64::from(std::process::id()) << 40);
-        requests.publish(&make(id))?;
+        let pending = client.send(request)?;
         let end = Instant::now() + Duration::from_secs(3);
         while Instant::now() < end {
-            while let Some(r) = replies.receive()? {
-                if reply_id(&r) == id {
-                    return Ok(r);
-                }
+            if let Some(r) = pending.receive()? {
+                return Ok(r);
             }
             std::thread::sleep(Duration::from_millis(1));
         }

@@ -8,23 +8,27 @@
 //!   sequence number and CLOCK_MONOTONIC stamps in ns ([`monotonic_now_ns`]). Codes are
 //!   `u32` ([`DaemonState`], [`FaultReason`], …) decoded with `TryFrom<u32>`: an unknown code is
 //!   a [`CodeError`], never undefined behaviour.
-//! * [`ServiceNames`]: `<prefix>/state`, `<prefix>/command`, `<prefix>/setpoint`,
-//!   `<prefix>/goal`, `<prefix>/goal_reply`, `<prefix>/arm_state`, `<prefix>/status`,
-//!   `<prefix>/control`, `<prefix>/control_reply`, and the event services
-//!   `<prefix>/command_event`, `<prefix>/state_event`; prefix checked by [`validate_prefix`].
+//! * [`ServiceNames`]: the topics `<prefix>/state`, `<prefix>/command`, `<prefix>/setpoint`,
+//!   `<prefix>/arm_state`, `<prefix>/status`, the request-response services `<prefix>/goal` and
+//!   `<prefix>/control`, and the event services `<prefix>/command_event`,
+//!   `<prefix>/state_event`; prefix checked by [`validate_prefix`].
 //! * [`open_publisher`] / [`open_subscriber`] / [`open_notifier`] / [`open_listener`]: typed
 //!   ports whose service settings come from [`Message::QOS`], the one place they are defined.
 //!   [`create_node`] and [`cleanup_dead_nodes`] set up a node and remove the stale resources of
 //!   killed processes.
+//! * [`open_server`] / [`open_client`]: typed iceoryx2 request-response ports for
+//!   [`RequestMessage`]s ([`GoalRequest`] → [`GoalReply`], [`ControlRequest`] →
+//!   [`ControlReply`]), settings from [`RequestMessage::QOS`]. Not used by lfdd's loop thread.
 //!
-//! # Version and layout safety (issue 7, scenario 6)
+//! # Version and layout safety
 //!
-//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v1"`).
+//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v2"`).
 //! iceoryx2 stores type name, size and alignment in the service and compares them when another
 //! process opens it, so a process built with a different [`MESSAGE_VERSION`] or a different
 //! layout gets [`IpcError::IncompatibleMessage`] ("the peer was built with a different message
-//! version or layout") from `open_publisher`/`open_subscriber` and never reads a sample. The
-//! `version` field is checked again on every receive ([`IpcError::VersionMismatch`]).
+//! version or layout") from `open_publisher`/`open_subscriber`/`open_server`/`open_client` and
+//! never reads a sample. The `version` field is checked again on every receive, requests and
+//! responses included ([`IpcError::VersionMismatch`]).
 //!
 //! # Topics
 //!
@@ -33,14 +37,25 @@
 //! | `state` | [`PlantState`] | lfd-plant → lfdd | 1 |
 //! | `command` | [`TorqueCommand`] | lfdd (at most one) → lfd-plant | 0 |
 //! | `setpoint` | [`Setpoint`] | lfd-client (one) → lfdd | 0 |
-//! | `goal` / `goal_reply` | [`GoalRequest`] / [`GoalReply`] | lfdctl ↔ lfd-client | 0 |
 //! | `arm_state` | [`ArmState`] | lfdd → clients | 1 |
 //! | `status` | [`DaemonStatus`] | lfdd → lfdctl (10 Hz) | 1 |
-//! | `control` / `control_reply` | [`ControlRequest`] / [`ControlReply`] | lfdctl ↔ lfdd | 0 |
 //!
 //! `command` allows a single publisher: a second daemon on the same prefix fails to open it with
-//! [`IpcError::PublisherLimit`]. Requests and replies are matched by `request_id`; a requester
-//! subscribes to the reply topic *before* publishing its request and ignores other ids.
+//! [`IpcError::PublisherLimit`].
+//!
+//! # Request-response services
+//!
+//! | service | request → response | clients → server |
+//! |---|---|---|
+//! | `goal` | [`GoalRequest`] → [`GoalReply`] | lfdctl → lfd-client |
+//! | `control` | [`ControlRequest`] → [`ControlReply`] | lfdctl → lfdd's supervisor |
+//!
+//! iceoryx2 routes each response to the request it answers, so the payloads carry no request
+//! id and a client needs nothing opened before it asks. A request reaches only the servers
+//! connected when it is sent (none are kept for a later server), so a client first waits for a
+//! server ([`Client::server_count`]) and then sends once; the server answers each request once.
+//! lfdd's supervisor keeps a control request until its loop thread has handled it (a tick
+//! later) and answers then; the loop thread itself never touches these ports.
 //!
 //! # Lockstep protocol (plant ↔ daemon), the default coupling
 //!
@@ -89,6 +104,7 @@
 mod messages;
 mod names;
 mod ports;
+mod request_response;
 
 pub use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
@@ -97,7 +113,8 @@ pub use lfd_loop::codes::{
 pub use messages::{
     ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags, GoalReply,
     GoalRequest, HISTOGRAM_NAMES, JointArray, LatencySummary, MESSAGE_VERSION, Message, N_JOINTS,
-    NO_COMMAND, PlantFlags, PlantState, Setpoint, SetpointFlags, TorqueCommand,
+    NO_COMMAND, PlantFlags, PlantState, RequestMessage, ResponseMessage, Setpoint, SetpointFlags,
+    TorqueCommand,
 };
 pub use names::{
     DEFAULT_PREFIX, MAX_PREFIX_LEN, PrefixError, ServiceNames, Topic, resolve_prefix,
@@ -105,8 +122,11 @@ pub use names::{
 };
 pub use ports::{
     CleanupReport, EVENT_MAX_PORTS, IpcError, IpcService, Listener, MAX_NODES, Notifier, Publisher,
-    Qos, Subscriber, cleanup_dead_nodes, create_node, open_listener, open_notifier, open_publisher,
-    open_subscriber,
+    Qos, RequestResponseQos, Subscriber, cleanup_dead_nodes, create_node, open_listener,
+    open_notifier, open_publisher, open_subscriber,
+};
+pub use request_response::{
+    ActiveRequest, Client, PendingResponse, Server, open_client, open_server,
 };
 
 /// Re-export of the iceoryx2 version this contract is built on, for binaries that need

@@ -3,7 +3,7 @@
 //!
 //! Each struct is laid out with its `u32` fields in pairs and `u64`/`f64` after them, so there
 //! is no implicit padding. Its iceoryx2 type name carries [`MESSAGE_VERSION`]
-//! (`"lfd::PlantState@v1"`): iceoryx2 compares type name, size and alignment when a service is
+//! (`"lfd::PlantState@v2"`): iceoryx2 compares type name, size and alignment when a service is
 //! opened, so a peer built with another version or layout is refused at open time.
 
 use core::fmt;
@@ -11,7 +11,7 @@ use core::fmt;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::names::Topic;
-use crate::ports::Qos;
+use crate::ports::{Qos, RequestResponseQos};
 use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     SetpointRejectReason,
@@ -22,7 +22,7 @@ pub const N_JOINTS: usize = 7;
 
 /// Version of the message layouts. Bump it with any change to any message; it is also part of
 /// every iceoryx2 type name (`@v<MESSAGE_VERSION>`), checked by a unit test.
-pub const MESSAGE_VERSION: u32 = 1;
+pub const MESSAGE_VERSION: u32 = 2;
 
 /// "No command applied yet" in [`PlantState::command_seq`] / [`PlantState::command_tick`].
 pub const NO_COMMAND: u64 = u64::MAX;
@@ -130,7 +130,7 @@ flag_set! {
     }
 }
 
-/// Implemented by every message: its topic, service QoS and version field.
+/// Implemented by every publish-subscribe message: its topic, service QoS and version field.
 pub trait Message: fmt::Debug + Copy + ZeroCopySend + 'static {
     /// The service it is exchanged on.
     const TOPIC: Topic;
@@ -140,10 +140,29 @@ pub trait Message: fmt::Debug + Copy + ZeroCopySend + 'static {
     fn version(&self) -> u32;
 }
 
+/// Implemented by the request of a request-response service ([`GoalRequest`],
+/// [`ControlRequest`]): its service, settings, answer type and version field.
+pub trait RequestMessage: fmt::Debug + Copy + ZeroCopySend + 'static {
+    /// The answer a server sends back ([`GoalReply`], [`ControlReply`]).
+    type Response: ResponseMessage;
+    /// The request-response service it is exchanged on.
+    const SERVICE: Topic;
+    /// The service settings every process must agree on.
+    const QOS: RequestResponseQos;
+    /// The `version` field as received.
+    fn version(&self) -> u32;
+}
+
+/// Implemented by the answer of a request-response service.
+pub trait ResponseMessage: fmt::Debug + Copy + ZeroCopySend + 'static {
+    /// The `version` field as received.
+    fn version(&self) -> u32;
+}
+
 /// Percentile summary of one latency histogram, in nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::LatencySummary@v1")]
+#[type_name("lfd::LatencySummary@v2")]
 pub struct LatencySummary {
     /// Number of recorded values.
     pub count: u64,
@@ -167,7 +186,7 @@ pub struct LatencySummary {
 /// (see the crate docs for the protocol).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v1")]
+#[type_name("lfd::PlantState@v2")]
 pub struct PlantState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -200,7 +219,7 @@ pub struct PlantState {
 /// Daemon → plant: the torque for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::TorqueCommand@v1")]
+#[type_name("lfd::TorqueCommand@v2")]
 pub struct TorqueCommand {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -219,7 +238,7 @@ pub struct TorqueCommand {
 /// Client → daemon: the desired joint trajectory point for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::Setpoint@v1")]
+#[type_name("lfd::Setpoint@v2")]
 pub struct Setpoint {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -244,14 +263,12 @@ pub struct Setpoint {
 /// lfdctl → client: move the end frame to a Cartesian goal.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalRequest@v1")]
+#[type_name("lfd::GoalRequest@v2")]
 pub struct GoalRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// [`GoalFlags`] bits.
     pub flags: u32,
-    /// Chosen by the requester; echoed in the [`GoalReply`].
-    pub request_id: u64,
     /// CLOCK_MONOTONIC when sent.
     pub stamp_ns: u64,
     /// Goal position of the end frame in the URDF root frame.
@@ -263,7 +280,7 @@ pub struct GoalRequest {
 /// Client → lfdctl: the answer to a [`GoalRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalReply@v1")]
+#[type_name("lfd::GoalReply@v2")]
 pub struct GoalReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -273,8 +290,6 @@ pub struct GoalReply {
     pub reason: u32,
     /// Zero.
     pub reserved: u32,
-    /// The request's id.
-    pub request_id: u64,
     /// CLOCK_MONOTONIC when sent.
     pub stamp_ns: u64,
 }
@@ -282,7 +297,7 @@ pub struct GoalReply {
 /// Daemon → clients: the arm state republished each tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ArmState@v1")]
+#[type_name("lfd::ArmState@v2")]
 pub struct ArmState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -305,7 +320,7 @@ pub struct ArmState {
 /// Daemon → lfdctl: state, counters and latency percentiles (10 Hz).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::DaemonStatus@v1")]
+#[type_name("lfd::DaemonStatus@v2")]
 pub struct DaemonStatus {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -348,14 +363,12 @@ pub struct DaemonStatus {
 /// lfdctl → daemon: reset, stats reset, stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlRequest@v1")]
+#[type_name("lfd::ControlRequest@v2")]
 pub struct ControlRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// A [`ControlCommand`] code.
     pub command: u32,
-    /// Chosen by the requester; echoed in the [`ControlReply`].
-    pub request_id: u64,
     /// CLOCK_MONOTONIC when sent.
     pub stamp_ns: u64,
 }
@@ -363,7 +376,7 @@ pub struct ControlRequest {
 /// Daemon → lfdctl: the answer to a [`ControlRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlReply@v1")]
+#[type_name("lfd::ControlReply@v2")]
 pub struct ControlReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -373,8 +386,6 @@ pub struct ControlReply {
     pub state: u32,
     /// The fault after handling the request ([`FaultReason`] code).
     pub fault: u32,
-    /// The request's id.
-    pub request_id: u64,
     /// CLOCK_MONOTONIC when sent.
     pub stamp_ns: u64,
 }
@@ -456,7 +467,6 @@ impl Default for GoalRequest {
         Self {
             version: MESSAGE_VERSION,
             flags: 0,
-            request_id: 0,
             stamp_ns: 0,
             xyz_m: [0.0; 3],
             tau_s: 0.0,
@@ -479,14 +489,13 @@ impl GoalRequest {
 }
 
 impl GoalReply {
-    /// A reply to `request_id`; `accepted` follows from `reason`.
-    pub fn new(request_id: u64, reason: GoalReplyReason, stamp_ns: u64) -> Self {
+    /// A reply; `accepted` follows from `reason`.
+    pub fn new(reason: GoalReplyReason, stamp_ns: u64) -> Self {
         Self {
             version: MESSAGE_VERSION,
             accepted: u32::from(reason == GoalReplyReason::Accepted),
             reason: reason.code(),
             reserved: 0,
-            request_id,
             stamp_ns,
         }
     }
@@ -585,11 +594,10 @@ impl DaemonStatus {
 
 impl ControlRequest {
     /// A request carrying `command`.
-    pub fn new(request_id: u64, command: ControlCommand, stamp_ns: u64) -> Self {
+    pub fn new(command: ControlCommand, stamp_ns: u64) -> Self {
         Self {
             version: MESSAGE_VERSION,
             command: command.code(),
-            request_id,
             stamp_ns,
         }
     }
@@ -601,9 +609,8 @@ impl ControlRequest {
 }
 
 impl ControlReply {
-    /// A reply to `request_id`.
+    /// A reply.
     pub fn new(
-        request_id: u64,
         reason: ControlReplyReason,
         state: DaemonState,
         fault: FaultReason,
@@ -614,7 +621,6 @@ impl ControlReply {
             reason: reason.code(),
             state: state.code(),
             fault: fault.code(),
-            request_id,
             stamp_ns,
         }
     }
@@ -684,26 +690,6 @@ impl_message!(
     }
 );
 impl_message!(
-    GoalRequest,
-    Topic::Goal,
-    Qos {
-        history_size: 0,
-        buffer_size: 8,
-        max_publishers: 8,
-        max_subscribers: 4,
-    }
-);
-impl_message!(
-    GoalReply,
-    Topic::GoalReply,
-    Qos {
-        history_size: 0,
-        buffer_size: 8,
-        max_publishers: 1,
-        max_subscribers: 8,
-    }
-);
-impl_message!(
     ArmState,
     Topic::ArmState,
     Qos {
@@ -723,24 +709,48 @@ impl_message!(
         max_subscribers: 8,
     }
 );
-impl_message!(
-    ControlRequest,
-    Topic::Control,
-    Qos {
-        history_size: 0,
-        buffer_size: 8,
-        max_publishers: 8,
-        max_subscribers: 4,
+
+macro_rules! impl_request {
+    ($req:ty => $resp:ty, $service:expr, $qos:expr) => {
+        impl RequestMessage for $req {
+            type Response = $resp;
+            const SERVICE: Topic = $service;
+            const QOS: RequestResponseQos = $qos;
+            fn version(&self) -> u32 {
+                self.version
+            }
+        }
+        impl ResponseMessage for $resp {
+            fn version(&self) -> u32 {
+                self.version
+            }
+        }
+    };
+}
+
+// The request-response services, settings in ONE place. A request reaches only the servers
+// connected when it is sent (nothing is kept for a later server), and each is answered once.
+impl_request!(
+    GoalRequest => GoalReply,
+    Topic::Goal,
+    // One lfd-client answers (two allowed, so a restarted client's stale port never blocks
+    // its successor before the dead node is cleaned); a few lfdctl at once.
+    RequestResponseQos {
+        max_servers: 2,
+        max_clients: 8,
+        max_active_requests_per_client: 2,
+        max_response_buffer_size: 2,
     }
 );
-impl_message!(
-    ControlReply,
-    Topic::ControlReply,
-    Qos {
-        history_size: 0,
-        buffer_size: 8,
-        max_publishers: 1,
-        max_subscribers: 8,
+impl_request!(
+    ControlRequest => ControlReply,
+    Topic::Control,
+    // lfdd's supervisor answers, holding each request until the loop has handled it.
+    RequestResponseQos {
+        max_servers: 2,
+        max_clients: 8,
+        max_active_requests_per_client: 2,
+        max_response_buffer_size: 2,
     }
 );
 
@@ -783,13 +793,13 @@ mod tests {
         assert_eq!(size_of::<PlantState>(), 8 + 8 * 8 + 3 * j);
         assert_eq!(size_of::<TorqueCommand>(), 8 + 3 * 8 + j);
         assert_eq!(size_of::<Setpoint>(), 8 + 4 * 8 + 3 * j);
-        assert_eq!(size_of::<GoalRequest>(), 8 + 2 * 8 + 4 * 8);
-        assert_eq!(size_of::<GoalReply>(), 16 + 2 * 8);
+        assert_eq!(size_of::<GoalRequest>(), 8 + 8 + 4 * 8);
+        assert_eq!(size_of::<GoalReply>(), 16 + 8);
         assert_eq!(size_of::<ArmState>(), 8 + 3 * 8 + 3 * j);
         assert_eq!(size_of::<LatencySummary>(), 7 * 8);
         assert_eq!(size_of::<DaemonStatus>(), 16 + 9 * 8 + 5 * 7 * 8);
-        assert_eq!(size_of::<ControlRequest>(), 8 + 2 * 8);
-        assert_eq!(size_of::<ControlReply>(), 16 + 2 * 8);
+        assert_eq!(size_of::<ControlRequest>(), 8 + 8);
+        assert_eq!(size_of::<ControlReply>(), 16 + 8);
     }
 
     #[test]
@@ -797,11 +807,14 @@ mod tests {
         assert_eq!(PlantState::default().version(), MESSAGE_VERSION);
         assert_eq!(TorqueCommand::default().version(), MESSAGE_VERSION);
         assert_eq!(Setpoint::default().version(), MESSAGE_VERSION);
-        assert_eq!(GoalRequest::default().version(), MESSAGE_VERSION);
+        assert_eq!(
+            RequestMessage::version(&GoalRequest::default()),
+            MESSAGE_VERSION
+        );
         assert_eq!(ArmState::default().version(), MESSAGE_VERSION);
         assert_eq!(DaemonStatus::default().version(), MESSAGE_VERSION);
         assert_eq!(
-            ControlRequest::new(1, ControlCommand::Reset, 0).version(),
+            RequestMessage::version(&ControlRequest::new(ControlCommand::Reset, 0)),
             MESSAGE_VERSION
         );
     }
@@ -835,9 +848,9 @@ mod tests {
             DaemonStatus::default().state().unwrap(),
             DaemonState::WaitingForPlant
         );
-        let reply = GoalReply::new(3, GoalReplyReason::Unreachable, 0);
+        let reply = GoalReply::new(GoalReplyReason::Unreachable, 0);
         assert_eq!(reply.accepted, 0);
         assert_eq!(reply.reason().unwrap(), GoalReplyReason::Unreachable);
-        assert_eq!(GoalReply::new(3, GoalReplyReason::Accepted, 0).accepted, 1);
+        assert_eq!(GoalReply::new(GoalReplyReason::Accepted, 0).accepted, 1);
     }
 }

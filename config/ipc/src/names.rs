@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub const DEFAULT_PREFIX: &str = "lfd";
 
 /// Longest accepted prefix, in bytes. iceoryx2 allows 255-byte service names; the longest
-/// suffix here is `/control_reply` (14 bytes), so 64 leaves ample room.
+/// suffix here is `/command_event` (14 bytes), so 64 leaves ample room.
 pub const MAX_PREFIX_LEN: usize = 64;
 
 /// Why a prefix was refused.
@@ -124,18 +124,16 @@ pub enum Topic {
     Command,
     /// [`crate::Setpoint`], client → daemon.
     Setpoint,
-    /// [`crate::GoalRequest`], lfdctl → client.
+    /// Request-response service: [`crate::GoalRequest`] lfdctl → client, answered by a
+    /// [`crate::GoalReply`].
     Goal,
-    /// [`crate::GoalReply`], client → lfdctl.
-    GoalReply,
     /// [`crate::ArmState`], daemon → clients.
     ArmState,
     /// [`crate::DaemonStatus`], daemon → lfdctl (10 Hz).
     Status,
-    /// [`crate::ControlRequest`], lfdctl → daemon.
+    /// Request-response service: [`crate::ControlRequest`] lfdctl → daemon, answered by a
+    /// [`crate::ControlReply`].
     Control,
-    /// [`crate::ControlReply`], daemon → lfdctl.
-    ControlReply,
     /// Event service: the daemon notifies after publishing a command (plant `event` wait).
     CommandEvent,
     /// Event service: the plant notifies after publishing a state.
@@ -144,16 +142,14 @@ pub enum Topic {
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 11] = [
+    pub const ALL: [Topic; 9] = [
         Topic::State,
         Topic::Command,
         Topic::Setpoint,
         Topic::Goal,
-        Topic::GoalReply,
         Topic::ArmState,
         Topic::Status,
         Topic::Control,
-        Topic::ControlReply,
         Topic::CommandEvent,
         Topic::StateEvent,
     ];
@@ -165,11 +161,9 @@ impl Topic {
             Topic::Command => "command",
             Topic::Setpoint => "setpoint",
             Topic::Goal => "goal",
-            Topic::GoalReply => "goal_reply",
             Topic::ArmState => "arm_state",
             Topic::Status => "status",
             Topic::Control => "control",
-            Topic::ControlReply => "control_reply",
             Topic::CommandEvent => "command_event",
             Topic::StateEvent => "state_event",
         }
@@ -214,6 +208,7 @@ mod tests {
         assert_eq!(names.name(Topic::Setpoint), "lfd/setpoint");
         assert_eq!(names.name(Topic::Goal), "lfd/goal");
         assert_eq!(names.name(Topic::Status), "lfd/status");
+        assert_eq!(names.name(Topic::Control), "lfd/control");
         let nested = ServiceNames::new("site-a/arm_1").unwrap();
         assert_eq!(nested.name(Topic::ArmState), "site-a/arm_1/arm_state");
     }

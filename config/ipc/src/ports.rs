@@ -12,6 +12,7 @@ use core::fmt;
 use core::time::Duration;
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
+use iceoryx2::port::client::RequestSendError;
 use iceoryx2::port::listener::Listener as IoxListener;
 use iceoryx2::port::notifier::Notifier as IoxNotifier;
 use iceoryx2::port::publisher::{Publisher as IoxPublisher, PublisherCreateError};
@@ -23,8 +24,13 @@ use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
+use iceoryx2::service::builder::request_response::{
+    RequestResponseCreateError, RequestResponseOpenError,
+};
 use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::port_factory::server::ServerCreateError;
 
 use crate::messages::{MESSAGE_VERSION, Message};
 use crate::names::{ServiceNames, Topic};
@@ -50,6 +56,23 @@ pub struct Qos {
     pub max_publishers: usize,
     /// Most subscribers at once.
     pub max_subscribers: usize,
+}
+
+/// Service settings of one request-response service ([`RequestMessage::QOS`](
+/// crate::RequestMessage::QOS)). Every process uses the same values, so whichever process
+/// creates the service, the others can open it. Requests and responses never overflow
+/// silently into the wrong hands: a request reaches only the servers connected when it is
+/// sent, and its responses only the client that sent it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RequestResponseQos {
+    /// Most servers at once (lfdd's supervisor, or lfd-client).
+    pub max_servers: usize,
+    /// Most clients at once (lfdctl invocations, tests).
+    pub max_clients: usize,
+    /// Requests one client may have unanswered at once.
+    pub max_active_requests_per_client: usize,
+    /// Responses buffered per pending request.
+    pub max_response_buffer_size: usize,
 }
 
 /// Settings of the two event services (at most two notifiers and two listeners each).
@@ -160,6 +183,49 @@ pub enum IpcError {
         /// iceoryx2's reason.
         reason: ReceiveError,
     },
+    /// The request-response service exists with other settings (server, client, active
+    /// request or buffer limits, overflow): the peer was built from another lfd-ipc version.
+    IncompatibleRequestResponseQos {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: RequestResponseOpenError,
+    },
+    /// Any other failure to open a request-response service.
+    RequestResponseOpen {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: RequestResponseOpenError,
+    },
+    /// Any failure to create a request-response service.
+    RequestResponseCreate {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: RequestResponseCreateError,
+    },
+    /// A server port could not be created (e.g. the service has its maximum of servers).
+    ServerCreate {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: ServerCreateError,
+    },
+    /// A client port could not be created (e.g. the service has its maximum of clients).
+    ClientCreate {
+        /// The full service name.
+        service: String,
+        /// iceoryx2's reason.
+        reason: ClientCreateError,
+    },
+    /// A request could not be sent.
+    RequestSend {
+        /// The service (runtime errors carry no allocated name).
+        topic: Topic,
+        /// iceoryx2's reason.
+        reason: RequestSendError,
+    },
     /// A received message carries another `version` than [`MESSAGE_VERSION`]; it was dropped.
     VersionMismatch {
         /// The topic (runtime errors carry no allocated name).
@@ -243,6 +309,29 @@ impl fmt::Display for IpcError {
                 "cannot receive on '<prefix>/{}': {reason:?}",
                 topic.suffix()
             ),
+            IpcError::IncompatibleRequestResponseQos { service, reason } => write!(
+                f,
+                "request-response service '{}' exists with different service settings \
+                 ({reason:?}): the peer was built from another lfd-ipc version",
+                service
+            ),
+            IpcError::RequestResponseOpen { service, reason } => {
+                write!(f, "cannot open service '{}': {reason:?}", service)
+            }
+            IpcError::RequestResponseCreate { service, reason } => {
+                write!(f, "cannot create service '{}': {reason:?}", service)
+            }
+            IpcError::ServerCreate { service, reason } => {
+                write!(f, "cannot create a server on '{}': {reason:?}", service)
+            }
+            IpcError::ClientCreate { service, reason } => {
+                write!(f, "cannot create a client on '{}': {reason:?}", service)
+            }
+            IpcError::RequestSend { topic, reason } => write!(
+                f,
+                "cannot send a request on '<prefix>/{}': {reason:?}",
+                topic.suffix()
+            ),
             IpcError::VersionMismatch { topic, received } => write!(
                 f,
                 "message on '<prefix>/{}' has version {received}, this process speaks version \
@@ -287,7 +376,7 @@ pub fn cleanup_dead_nodes<S: Service>(node: &Node<S>) -> CleanupReport {
     }
 }
 
-fn service_name(names: &ServiceNames, topic: Topic) -> Result<ServiceName, IpcError> {
+pub(crate) fn service_name(names: &ServiceNames, topic: Topic) -> Result<ServiceName, IpcError> {
     let full = names.name(topic);
     ServiceName::new(&full).map_err(|_| IpcError::InvalidServiceName { len: full.len() })
 }

@@ -1,5 +1,6 @@
-//! Two nodes in one process (unique prefix per test): every message round-trips unchanged; a
-//! mismatched type on the same service is refused with the clear error; a second publisher on
+//! Two nodes in one process (unique prefix per test): every message round-trips unchanged, and
+//! every request and its response through a request-response service; a mismatched type on the
+//! same service is refused with the clear error; a second publisher on
 //! `command` is refused; a killed publisher's resources are cleaned up so it can be replaced.
 
 use std::io::{BufRead, BufReader};
@@ -110,24 +111,6 @@ fn every_message_round_trips() {
 
     round_trip(
         &n,
-        &[GoalRequest {
-            flags: GoalFlags::HAS_TAU.0,
-            request_id: 5,
-            stamp_ns: 1,
-            xyz_m: [0.6, 0.2, 0.1],
-            tau_s: 2.0,
-            ..Default::default()
-        }],
-    );
-    round_trip(
-        &n,
-        &[
-            GoalReply::new(5, GoalReplyReason::Accepted, 2),
-            GoalReply::new(6, GoalReplyReason::OutsideWorkspace, 3),
-        ],
-    );
-    round_trip(
-        &n,
         &[ArmState {
             daemon_state: DaemonState::Tracking.code(),
             seq: 1,
@@ -162,19 +145,183 @@ fn every_message_round_trips() {
             ..Default::default()
         }],
     );
-    round_trip(
+}
+
+/// One request-response exchange per request: the server sees the request unchanged, the client
+/// gets exactly the response sent for it.
+fn exchange<Req>(names: &ServiceNames, requests: &[(Req, Req::Response)])
+where
+    Req: RequestMessage + PartialEq,
+    Req::Response: PartialEq,
+{
+    let node_a = create_node::<IpcService>("ipc_test_a").unwrap();
+    let node_b = create_node::<IpcService>("ipc_test_b").unwrap();
+    let server = open_server::<IpcService, Req>(&node_b, names).unwrap();
+    let client = open_client::<IpcService, Req>(&node_a, names).unwrap();
+    assert_eq!(client.server_count(), 1);
+    assert_eq!(server.client_count(), 1);
+    for (req, resp) in requests {
+        let pending = client.send(req).unwrap();
+        assert_eq!(pending.server_connections(), 1);
+        assert_eq!(pending.receive().unwrap(), None);
+        let active = server.receive().unwrap().expect("request delivered");
+        assert_eq!(active.request(), req);
+        assert!(active.is_connected());
+        active.respond(resp).unwrap();
+        let got = pending.receive().unwrap().expect("response delivered");
+        assert_eq!(&got, resp);
+        assert_eq!(pending.receive().unwrap(), None);
+    }
+    assert!(server.receive().unwrap().is_none());
+}
+
+#[test]
+fn every_request_and_response_round_trips() {
+    let n = names("rr");
+    exchange(
         &n,
-        &[ControlRequest::new(77, ControlCommand::StatsReset, 1)],
+        &[
+            (
+                GoalRequest {
+                    flags: GoalFlags::HAS_TAU.0,
+                    stamp_ns: 1,
+                    xyz_m: [0.6, 0.2, 0.1],
+                    tau_s: 2.0,
+                    ..Default::default()
+                },
+                GoalReply::new(GoalReplyReason::Accepted, 2),
+            ),
+            (
+                GoalRequest::default(),
+                GoalReply::new(GoalReplyReason::OutsideWorkspace, 3),
+            ),
+        ],
     );
-    round_trip(
+    exchange(
         &n,
-        &[ControlReply::new(
-            77,
-            ControlReplyReason::CauseStillPresent,
-            DaemonState::SafeStop,
-            FaultReason::SetpointLost,
-            2,
+        &[(
+            ControlRequest::new(ControlCommand::StatsReset, 1),
+            ControlReply::new(
+                ControlReplyReason::CauseStillPresent,
+                DaemonState::SafeStop,
+                FaultReason::SetpointLost,
+                2,
+            ),
         )],
+    );
+}
+
+#[test]
+fn answers_go_to_the_client_that_asked_even_out_of_order() {
+    let n = names("rr_order");
+    let node = create_node::<IpcService>("ipc_test").unwrap();
+    let server = open_server::<IpcService, ControlRequest>(&node, &n).unwrap();
+    let client_a = open_client::<IpcService, ControlRequest>(&node, &n).unwrap();
+    let client_b = open_client::<IpcService, ControlRequest>(&node, &n).unwrap();
+    let pending_a = client_a
+        .send(&ControlRequest::new(ControlCommand::Reset, 1))
+        .unwrap();
+    let pending_b = client_b
+        .send(&ControlRequest::new(ControlCommand::Stop, 2))
+        .unwrap();
+    let first = server.receive().unwrap().unwrap();
+    let second = server.receive().unwrap().unwrap();
+    let reply = |reason| ControlReply::new(reason, DaemonState::Holding, FaultReason::None, 3);
+    // Held, then answered in the opposite order (lfdd's supervisor answers when its loop has
+    // handled a request).
+    second
+        .respond(&reply(ControlReplyReason::CauseStillPresent))
+        .unwrap();
+    first.respond(&reply(ControlReplyReason::Done)).unwrap();
+    assert_eq!(
+        pending_a.receive().unwrap().unwrap().reason(),
+        Ok(ControlReplyReason::Done)
+    );
+    assert_eq!(
+        pending_b.receive().unwrap().unwrap().reason(),
+        Ok(ControlReplyReason::CauseStillPresent)
+    );
+}
+
+#[test]
+fn a_request_without_a_server_reaches_nobody_and_a_dropped_request_disconnects() {
+    let n = names("rr_none");
+    let node = create_node::<IpcService>("ipc_test").unwrap();
+    let client = open_client::<IpcService, GoalRequest>(&node, &n).unwrap();
+    assert_eq!(client.server_count(), 0);
+    let pending = client.send(&GoalRequest::default()).unwrap();
+    assert_eq!(pending.server_connections(), 0);
+    assert_eq!(pending.receive().unwrap(), None);
+    drop(pending);
+
+    let server = open_server::<IpcService, GoalRequest>(&node, &n).unwrap();
+    assert!(
+        server.receive().unwrap().is_none(),
+        "not kept for a later server"
+    );
+    let pending = client.send(&GoalRequest::default()).unwrap();
+    assert_eq!(pending.server_connections(), 1);
+    drop(server.receive().unwrap().expect("delivered"));
+    assert_eq!(pending.receive().unwrap(), None);
+    assert!(
+        !pending.is_connected(),
+        "unanswered and dropped: no answer will come"
+    );
+}
+
+#[test]
+fn a_wrong_request_version_is_dropped_unanswered() {
+    let n = names("rr_ver");
+    let node = create_node::<IpcService>("ipc_test").unwrap();
+    let server = open_server::<IpcService, ControlRequest>(&node, &n).unwrap();
+    let client = open_client::<IpcService, ControlRequest>(&node, &n).unwrap();
+    let pending = client
+        .send(&ControlRequest {
+            version: MESSAGE_VERSION + 1,
+            ..ControlRequest::new(ControlCommand::Reset, 0)
+        })
+        .unwrap();
+    let err = server.receive().unwrap_err();
+    assert!(
+        matches!(err, IpcError::VersionMismatch { received, .. } if received == MESSAGE_VERSION + 1)
+    );
+    assert!(server.receive().unwrap().is_none());
+    assert!(!pending.is_connected());
+}
+
+/// What a `ControlRequest` of a future message version looks like to this build.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("lfd::ControlRequest@v3")]
+struct ControlRequestV3 {
+    version: u32,
+    command: u32,
+}
+
+impl RequestMessage for ControlRequestV3 {
+    type Response = ControlReply;
+    const SERVICE: Topic = Topic::Control;
+    const QOS: RequestResponseQos = ControlRequest::QOS;
+    fn version(&self) -> u32 {
+        self.version
+    }
+}
+
+#[test]
+fn a_request_response_peer_with_another_message_version_is_refused() {
+    let n = names("rr_mismatch");
+    let node_a = create_node::<IpcService>("ipc_test_daemon").unwrap();
+    let node_b = create_node::<IpcService>("ipc_test_ctl").unwrap();
+    let _server = open_server::<IpcService, ControlRequest>(&node_a, &n).unwrap();
+    let err = open_client::<IpcService, ControlRequestV3>(&node_b, &n).unwrap_err();
+    assert!(
+        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::ControlRequest@v3"),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string()
+            .contains("different message version or layout"),
+        "{err}"
     );
 }
 
@@ -236,7 +383,7 @@ fn a_wrong_version_field_is_dropped_on_receive() {
 /// What a `PlantState` of a future message version looks like to this build.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v2")]
+#[type_name("lfd::PlantState@v3")]
 struct PlantStateV2 {
     version: u32,
     flags: u32,
@@ -254,7 +401,7 @@ impl Message for PlantStateV2 {
 /// Same type name and version, different layout (a field added without bumping the version).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v1")]
+#[type_name("lfd::PlantState@v2")]
 struct PlantStateSameNameOtherLayout {
     version: u32,
     flags: u32,
@@ -278,7 +425,7 @@ fn a_peer_with_another_message_version_or_layout_is_refused() {
 
     let err = open_subscriber::<IpcService, PlantStateV2>(&node_b, &n).unwrap_err();
     assert!(
-        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::PlantState@v2"),
+        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::PlantState@v3"),
         "{err:?}"
     );
     let text = err.to_string();
