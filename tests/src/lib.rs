@@ -2,55 +2,49 @@
 //! `lfdctl`) as separate processes on a unique iceoryx2 prefix and a private state directory,
 //! waits for conditions by polling with deadlines (never by sleeping and hoping), and kills
 //! whatever is left when a test ends.
+//!
+//! The launching, waiting and telemetry parsing are `lfd-stack`'s (the same code `lfdctl demo`
+//! and `lfdctl soak` run); this crate adds the tests' policy: one stack at a time per test
+//! binary ([`Stack::new`]), polite scheduling unless a test asks for real time
+//! ([`POLITE_TOML`]), a private temporary folder per stack, and panics with the logs instead of
+//! errors.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{ExitStatus, Output, Stdio};
+use std::time::Duration;
+
+pub use lfd_stack::{JOINTS, Row, Telemetry};
 
 /// The directory the workspace's binaries are built into (next to this test's `deps/`).
 pub fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    // target/<profile>/deps/<test> → target/<profile>
-    exe.parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>/deps")
-        .to_path_buf()
+    lfd_stack::test_bin_dir().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Path of one of the workspace's binaries; panics with a clear message if it was not built.
 pub fn bin(name: &str) -> PathBuf {
     let p = bin_dir().join(name);
-    assert!(
-        p.exists(),
-        "{} is not built; run `cargo build --workspace --bins` (scripts/test.sh does)",
-        p.display()
-    );
+    assert!(p.exists(), "{}", not_built(&p));
     p
 }
 
-/// Polls `f` every 5 ms until it returns `Some` or `timeout` passes.
-pub fn wait_for<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T> {
-    let end = Instant::now() + timeout;
-    loop {
-        if let Some(v) = f() {
-            return Some(v);
-        }
-        if Instant::now() >= end {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+fn not_built(path: &Path) -> String {
+    format!(
+        "{} is not built; run `cargo build --workspace --bins` (scripts/test.sh does)",
+        path.display()
+    )
 }
 
-/// One stack of processes on its own prefix and state directory.
+/// Polls `f` every 5 ms until it returns `Some` or `timeout` passes.
+pub fn wait_for<T>(timeout: Duration, f: impl FnMut() -> Option<T>) -> Option<T> {
+    lfd_stack::wait_for(timeout, lfd_stack::DEFAULT_POLL, f)
+}
+
+/// One stack of processes on its own prefix and state directory, in a private temporary
+/// folder (config, logs, state) that is removed when the stack is dropped, unless the test is
+/// panicking (the folder is then left for a look at the logs).
 pub struct Stack {
-    /// The iceoryx2 prefix.
-    pub prefix: String,
-    /// State directory base (the daemon appends the prefix).
-    pub state_base: PathBuf,
-    /// Config file all processes use.
-    pub config: PathBuf,
-    children: Vec<(String, Child)>,
+    stack: lfd_stack::Stack,
+    dir: PathBuf,
     _serial: Option<std::sync::MutexGuard<'static, ()>>,
 }
 
@@ -78,7 +72,7 @@ impl Stack {
     /// too).
     pub fn new(tag: &str, extra_toml: &str) -> Stack {
         let serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
-        Self::with_guard(tag, extra_toml, Some(serial))
+        Self::create(tag, extra_toml, true, Some(serial))
     }
 
     /// A stack with the real-time settings of the embedded defaults (SCHED_FIFO, pinning,
@@ -87,46 +81,67 @@ impl Stack {
     /// host stall would turn into a spurious plant-lost.
     pub fn new_realtime(tag: &str, extra_toml: &str) -> Stack {
         let serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
-        let mut s = Self::with_guard(tag, extra_toml, Some(serial));
-        let text = std::fs::read_to_string(&s.config).expect("config");
-        std::fs::write(&s.config, text.replace(POLITE_TOML, "")).expect("config");
-        s.children.clear();
-        s
+        Self::create(tag, extra_toml, false, Some(serial))
     }
 
     /// A second stack inside a test that already holds the serialization (side-by-side tests).
     pub fn new_unserialized(tag: &str, extra_toml: &str) -> Stack {
-        Self::with_guard(tag, extra_toml, None)
+        Self::create(tag, extra_toml, true, None)
     }
 
-    fn with_guard(
+    fn create(
         tag: &str,
         extra_toml: &str,
+        polite: bool,
         serial: Option<std::sync::MutexGuard<'static, ()>>,
     ) -> Stack {
         let prefix = lfd_ipc::unique_prefix(tag);
-        let base = std::env::temp_dir().join(format!("lfd-e2e-{prefix}"));
-        std::fs::create_dir_all(&base).expect("temp dir");
-        let state_base = base.join("state");
-        let config = base.join("lfd.toml");
+        let dir = std::env::temp_dir().join(format!("lfd-e2e-{prefix}"));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let state_base = dir.join("state");
+        let config = dir.join("lfd.toml");
         let toml = format!(
-            "{POLITE_TOML}\n{extra_toml}\n[daemon]\nstate_dir = \"{}\"\n",
+            "{}\n{extra_toml}\n[daemon]\nstate_dir = \"{}\"\n",
+            if polite { POLITE_TOML } else { "" },
             state_base.display()
         );
-        let toml = merge_daemon_section(&toml);
-        std::fs::write(&config, toml).expect("write config");
-        Stack {
+        std::fs::write(&config, merge_daemon_section(&toml)).expect("write config");
+        let stack = lfd_stack::Stack::new(lfd_stack::StackOptions {
             prefix,
+            bin_dir: bin_dir(),
+            log_dir: dir.clone(),
+            config: Some(config),
             state_base,
-            config,
-            children: Vec::new(),
+            state_directory_env: None,
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+        Stack {
+            stack,
+            dir,
             _serial: serial,
         }
     }
 
+    /// The iceoryx2 prefix.
+    pub fn prefix(&self) -> &str {
+        self.stack.prefix()
+    }
+
+    /// The config file all processes use.
+    pub fn config(&self) -> &Path {
+        self.stack
+            .config()
+            .expect("e2e stacks always have a config")
+    }
+
+    /// The stack's private temporary folder (config, logs, state; a place for sockets).
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// The daemon's state directory.
     pub fn state_dir(&self) -> PathBuf {
-        self.state_base.join(&self.prefix)
+        self.stack.state_dir()
     }
 
     /// Starts `name` with `--config` and `--prefix` and extra arguments.
@@ -136,50 +151,31 @@ impl Stack {
 
     /// Like [`Stack::spawn`] with environment variables.
     pub fn spawn_env(&mut self, name: &str, args: &[&str], env: &[(&str, &str)]) -> u32 {
-        let log_path = self.log_path(name);
-        let log = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&log_path)
-            .expect("log file");
-        let mut cmd = Command::new(bin(name));
-        cmd.arg("--config")
-            .arg(&self.config)
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::from(log.try_clone().expect("log file")))
-            .stderr(Stdio::from(log));
-        for (k, v) in env {
-            cmd.env(k, v);
-        }
-        let child = cmd
-            .spawn()
-            .unwrap_or_else(|e| panic!("spawning {name}: {e}"));
-        let pid = child.id();
-        self.children.push((name.to_owned(), child));
-        pid
+        self.stack
+            .spawn_env(name, args, env)
+            .unwrap_or_else(|e| match e {
+                lfd_stack::Error::MissingBinary { path, .. } => panic!("{}", not_built(&path)),
+                e => panic!("{e}"),
+            })
     }
 
     /// Where `name`'s standard output and error go (appended across restarts).
     pub fn log_path(&self, name: &str) -> PathBuf {
-        self.config.with_file_name(format!("{name}.log"))
+        self.stack.log_path(name)
     }
 
-    /// Everything `name` printed so far.
+    /// Everything `name` printed so far (or why its log could not be read).
     pub fn log(&self, name: &str) -> String {
-        std::fs::read_to_string(self.log_path(name)).unwrap_or_default()
+        self.stack.log(name).unwrap_or_else(|e| format!("<{e}>"))
     }
 
     /// Runs `lfdctl` with this stack's config and prefix to completion.
     pub fn lfdctl(&self, args: &[&str]) -> Output {
-        Command::new(bin("lfdctl"))
-            .args(args)
-            .arg("--config")
-            .arg(&self.config)
-            .arg("--prefix")
-            .arg(&self.prefix)
+        let mut cmd = self.stack.command("lfdctl").unwrap_or_else(|e| match e {
+            lfd_stack::Error::MissingBinary { path, .. } => panic!("{}", not_built(&path)),
+            e => panic!("{e}"),
+        });
+        cmd.args(args)
             .stdin(Stdio::null())
             .output()
             .expect("running lfdctl")
@@ -203,41 +199,73 @@ impl Stack {
         wait_for(timeout, || self.status().filter(|s| pred(s)))
     }
 
-    /// Sends `sig` to the first process named `name` still owned by the stack.
+    /// Sends `sig` to the earliest-started process named `name` the stack still owns; panics
+    /// if there is none or it has exited.
     pub fn signal(&mut self, name: &str, sig: i32) {
-        let (_, child) = self
-            .children
-            .iter_mut()
-            .find(|(n, _)| n == name)
-            .unwrap_or_else(|| panic!("no process {name}"));
-        // SAFETY: kill(2) with a pid we spawned and own.
-        unsafe { libc::kill(child.id() as i32, sig) };
+        self.stack
+            .signal(name, sig)
+            .unwrap_or_else(|e| panic!("{e}"));
     }
 
-    /// Waits for `name` to exit and returns its status; removes it from the stack.
+    /// Waits for `name` to exit and returns its status; removes it from the stack. `None` if
+    /// it still runs at the deadline or the stack has no such process.
     pub fn wait_exit(&mut self, name: &str, timeout: Duration) -> Option<ExitStatus> {
-        let i = self.children.iter().position(|(n, _)| n == name)?;
-        let end = Instant::now() + timeout;
-        loop {
-            if let Ok(Some(status)) = self.children[i].1.try_wait() {
-                self.children.remove(i);
-                return Some(status);
-            }
-            if Instant::now() >= end {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(5));
+        match self.stack.wait_exit(name, timeout) {
+            Ok(status) => status,
+            Err(lfd_stack::Error::NoProcess { .. }) => None,
+            Err(e) => panic!("{e}"),
         }
     }
 
-    /// Kills `name` with SIGKILL and reaps it.
+    /// Kills `name` with SIGKILL and reaps it; `None` if the stack has no such process.
     pub fn kill(&mut self, name: &str) -> Option<ExitStatus> {
-        self.signal(name, libc::SIGKILL);
-        self.wait_exit(name, Duration::from_secs(5))
+        match self.stack.kill(name) {
+            Ok(status) => Some(status),
+            Err(lfd_stack::Error::NoProcess { .. }) => None,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// `lfdctl goal X Y Z --json [extra]`, retried while the client is still starting.
+    pub fn goal(&self, xyz: [f64; 3], extra: &[&str]) -> Option<serde_json::Value> {
+        let (x, y, z) = (xyz[0].to_string(), xyz[1].to_string(), xyz[2].to_string());
+        wait_for(Duration::from_secs(20), || {
+            let mut args = vec!["goal", x.as_str(), y.as_str(), z.as_str(), "--json"];
+            args.extend_from_slice(extra);
+            let out = self.lfdctl(&args);
+            if !out.status.success() && out.stdout.is_empty() {
+                return None;
+            }
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
+            // Not ready yet (daemon still waiting for the plant): try again.
+            (v["reason"] != "not-ready").then_some(v)
+        })
+    }
+
+    /// The daemon's telemetry as it is now (rows flushed so far); panics naming the file (and
+    /// line and field) if it cannot be read.
+    pub fn telemetry(&self) -> Telemetry {
+        self.try_telemetry().unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The daemon's telemetry as it is now, or why not (e.g. not written yet).
+    pub fn try_telemetry(&self) -> lfd_stack::Result<Telemetry> {
+        self.stack.read_telemetry()
     }
 }
 
-/// Folds repeated `[daemon]` headers into one so tests can add daemon keys freely.
+impl Drop for Stack {
+    fn drop(&mut self) {
+        // Processes first, then their folder; the serialization is released last.
+        self.stack.kill_all();
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+/// Folds repeated section headers (e.g. `[daemon]`) into one so tests can add daemon keys
+/// freely.
 fn merge_daemon_section(toml: &str) -> String {
     let mut sections: Vec<(String, Vec<String>)> = vec![(String::new(), Vec::new())];
     for line in toml.lines() {
@@ -271,47 +299,17 @@ fn merge_daemon_section(toml: &str) -> String {
     out
 }
 
-impl Drop for Stack {
-    fn drop(&mut self) {
-        for (_, child) in self.children.iter_mut() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(self.state_base.parent().unwrap_or(&self.state_base));
-        }
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-impl Stack {
-    /// `lfdctl goal X Y Z --json [extra]`, retried while the client is still starting.
-    pub fn goal(&self, xyz: [f64; 3], extra: &[&str]) -> Option<serde_json::Value> {
-        let (x, y, z) = (xyz[0].to_string(), xyz[1].to_string(), xyz[2].to_string());
-        wait_for(Duration::from_secs(20), || {
-            let mut args = vec!["goal", x.as_str(), y.as_str(), z.as_str(), "--json"];
-            args.extend_from_slice(extra);
-            let out = self.lfdctl(&args);
-            if !out.status.success() && out.stdout.is_empty() {
-                return None;
-            }
-            let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
-            // Not ready yet (daemon still waiting for the plant): try again.
-            (v["reason"] != "not-ready").then_some(v)
-        })
-    }
-
-    /// The daemon's telemetry rows (header → column index, rows as strings).
-    pub fn telemetry(&self) -> (Vec<String>, Vec<Vec<String>>) {
-        let text =
-            std::fs::read_to_string(self.state_dir().join("telemetry.csv")).unwrap_or_default();
-        let mut lines = text.lines();
-        let header = lines
-            .next()
-            .map(|h| h.split(',').map(str::to_owned).collect())
-            .unwrap_or_default();
-        let rows = lines
-            .map(|l| l.split(',').map(str::to_owned).collect())
-            .collect();
-        (header, rows)
+    #[test]
+    fn repeated_daemon_sections_are_merged() {
+        let merged = merge_daemon_section(
+            "[daemon]\ntelemetry_every_ticks = 1\n[timing]\nrate_hz = 5\n[daemon]\nstate_dir = \"/s\"\n",
+        );
+        assert_eq!(merged.matches("[daemon]").count(), 1, "{merged}");
+        assert!(merged.contains("[daemon]\ntelemetry_every_ticks = 1\nstate_dir = \"/s\"\n"));
+        assert!(merged.contains("[timing]\nrate_hz = 5\n"));
     }
 }

@@ -137,7 +137,7 @@ fn bad_configuration_exits_2_naming_the_key() {
 #[test]
 fn systemd_ready_then_watchdog_which_stops_when_the_loop_stalls() {
     let mut stack = Stack::new("notify", "");
-    let sock_path = stack.config.with_file_name("notify.sock");
+    let sock_path = stack.dir().join("notify.sock");
     let sock = UnixDatagram::bind(&sock_path).unwrap();
     sock.set_read_timeout(Some(Duration::from_millis(100)))
         .unwrap();

@@ -15,13 +15,12 @@ fn state(s: &serde_json::Value) -> &str {
 
 /// Max |e1| over the telemetry rows with tick in `ticks`, while tracking.
 fn max_error(stack: &Stack, ticks: std::ops::Range<u64>) -> f64 {
-    let (h, rows) = stack.telemetry();
-    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
-    let (tick, st) = (col("tick"), col("state"));
-    let e1: Vec<usize> = (0..7).map(|j| col(&format!("e1_{j}"))).collect();
-    rows.iter()
-        .filter(|r| r[st] == "tracking" && r[tick].parse::<u64>().is_ok_and(|t| ticks.contains(&t)))
-        .flat_map(|r| e1.iter().map(move |&c| r[c].parse::<f64>().unwrap().abs()))
+    let t = stack.telemetry();
+    let (tick, st) = (t.column("tick").unwrap(), t.column("state").unwrap());
+    let e1 = t.joint_columns("e1").unwrap();
+    t.rows()
+        .filter(|r| r.str(st) == "tracking" && r.u64(tick).is_ok_and(|t| ticks.contains(&t)))
+        .flat_map(|r| r.joints(&e1).unwrap().map(f64::abs))
         .fold(0.0, f64::max)
 }
 
@@ -85,11 +84,11 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
     );
     // A starved plant may be declared lost for a moment (it clears itself); the controller
     // itself must never fault: no BLF-bound, saturation or overrun-streak SafeStop.
-    let (h, rows) = stack.telemetry();
-    let fault = h.iter().position(|c| c == "fault").unwrap();
-    let controller_faults: Vec<&str> = rows
-        .iter()
-        .map(|r| r[fault].as_str())
+    let t = stack.telemetry();
+    let fault = t.column("fault").unwrap();
+    let controller_faults: Vec<&str> = t
+        .rows()
+        .map(|r| r.str(fault))
         .filter(|f| !matches!(*f, "none" | "plant-lost" | "setpoint-lost"))
         .collect();
     assert!(

@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use lfd_e2e::{Stack, wait_for};
+use lfd_e2e::{Stack, Telemetry, wait_for};
 use lfd_ipc::{
     ArmState, IpcService, MESSAGE_VERSION, PlantFlags, PlantState, ServiceNames, Setpoint,
 };
@@ -68,23 +68,21 @@ fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_p
 
     // From the daemon's own per-tick record (flushed every second): last answered tick →
     // first SafeStop tick.
-    let (h, rows) = wait_for(Duration::from_secs(3), || {
-        let (h, rows) = stack.telemetry();
-        let st = h.iter().position(|c| c == "state")?;
-        rows.iter()
-            .any(|r| r[st] == "safe_stop")
-            .then_some((h, rows))
+    let t = wait_for(Duration::from_secs(3), || {
+        let t = stack.try_telemetry().ok()?;
+        let st = t.column("state").ok()?;
+        let stopped = t.rows().any(|r| r.str(st) == "safe_stop");
+        stopped.then_some(t)
     })
     .expect("the SafeStop reaches the telemetry file");
-    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let col = |n: &str| t.column(n).unwrap();
     let (tick, st, rtt) = (col("tick"), col("state"), col("plant_rtt_ns"));
-    let stop = rows.iter().position(|r| r[st] == "safe_stop").unwrap();
-    let last_answer = rows[..stop]
-        .iter()
-        .rposition(|r| r[rtt] != "0")
+    let stop = t.rows().position(|r| r.str(st) == "safe_stop").unwrap();
+    let last_answer = (0..stop)
+        .rev()
+        .find(|&k| t.row(k).str(rtt) != "0")
         .expect("answered ticks before");
-    let gap: u64 =
-        rows[stop][tick].parse::<u64>().unwrap() - rows[last_answer][tick].parse::<u64>().unwrap();
+    let gap: u64 = t.row(stop).u64(tick).unwrap() - t.row(last_answer).u64(tick).unwrap();
     assert!(gap <= 20, "plant-lost after {gap} ticks");
 
     // The daemon keeps running; a new plant process is picked up without manual cleanup.
@@ -106,7 +104,7 @@ fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_p
 fn daemon_killed_the_plant_brakes_and_a_restarted_daemon_works_with_the_same_client() {
     let mut stack = full_stack("lfddkill");
     start_motion(&stack);
-    let names = ServiceNames::new(&stack.prefix).unwrap();
+    let names = ServiceNames::new(stack.prefix()).unwrap();
     let node = lfd_ipc::create_node::<IpcService>("e2e-observer").unwrap();
     let states = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names).unwrap();
     std::thread::sleep(Duration::from_millis(300));
@@ -153,19 +151,18 @@ fn client_killed_mid_motion_holds_with_setpoint_lost_and_a_new_client_takes_over
 
     // No joint-velocity step in the reference when the stream stopped: q_d's per-tick change
     // varies by at most the hold deceleration (4 rad/s² · 1 ms · 1 ms) plus the motion's own.
-    let (h, rows) = stack.telemetry();
-    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
-    let st = col("state");
-    let qd: Vec<usize> = (0..7).map(|j| col(&format!("q_d_{j}"))).collect();
-    let hold = rows
-        .iter()
-        .rposition(|r| r[st] == "tracking")
+    let t = stack.telemetry();
+    let st = t.column("state").unwrap();
+    let qd = t.joint_columns("q_d").unwrap();
+    let hold = t
+        .rows()
+        .rposition(|r| r.str(st) == "tracking")
         .expect("tracked")
         + 1;
     let v = |k: usize, j: usize| -> f64 {
-        rows[k][qd[j]].parse::<f64>().unwrap() - rows[k - 1][qd[j]].parse::<f64>().unwrap()
+        t.row(k).f64(qd[j]).unwrap() - t.row(k - 1).f64(qd[j]).unwrap()
     };
-    for k in hold.saturating_sub(30)..(hold + 30).min(rows.len()) {
+    for k in hold.saturating_sub(30)..(hold + 30).min(t.len()) {
         for j in 0..7 {
             let dv = (v(k, j) - v(k - 1, j)).abs();
             assert!(
@@ -199,7 +196,7 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
         })
         .expect("holding");
     // This test is the client: it publishes setpoints itself.
-    let names = ServiceNames::new(&stack.prefix).unwrap();
+    let names = ServiceNames::new(stack.prefix()).unwrap();
     let node = lfd_ipc::create_node::<IpcService>("e2e-bad-client").unwrap();
     let arm = lfd_ipc::open_subscriber::<IpcService, ArmState>(&node, &names).unwrap();
     let setpoints = lfd_ipc::open_publisher::<IpcService, Setpoint>(&node, &names).unwrap();
@@ -259,21 +256,18 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
     }
     // No torque spike: the commanded torque while the bad setpoints arrived stays at the
     // holding torque (gravity), far from the effort limits.
-    let (h, rows) = stack.telemetry();
-    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
-    let tau: Vec<usize> = (0..7).map(|j| col(&format!("tau_{j}"))).collect();
-    let tick = col("tick");
-    let tail: Vec<&Vec<String>> = rows
-        .iter()
-        .filter(|r| r[tick].parse::<u64>().is_ok_and(|t| t >= first_bad_tick))
+    let t = stack.telemetry();
+    let tau = t.joint_columns("tau").unwrap();
+    let tick = t.column("tick").unwrap();
+    let tail: Vec<[f64; 7]> = t
+        .rows()
+        .filter(|r| r.u64(tick).is_ok_and(|t| t >= first_bad_tick))
+        .map(|r| r.joints(&tau).unwrap())
         .collect();
     assert!(tail.len() > 100, "telemetry covers the bad setpoints");
     let spread = |j: usize| {
-        let v: Vec<f64> = tail
-            .iter()
-            .map(|r| r[tau[j]].parse::<f64>().unwrap())
-            .collect();
-        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        let v = || tail.iter().map(|r| r[j]);
+        v().fold(f64::MIN, f64::max) - v().fold(f64::MAX, f64::min)
     };
     for j in 0..7 {
         assert!(
@@ -363,7 +357,8 @@ fn a_differently_built_message_is_refused_never_read() {
         q: [f64; 6],
     }
     let node = lfd_ipc::create_node::<IpcService>("e2e-old-client").unwrap();
-    let name = iceoryx2::prelude::ServiceName::new(&format!("{}/setpoint", stack.prefix)).unwrap();
+    let name =
+        iceoryx2::prelude::ServiceName::new(&format!("{}/setpoint", stack.prefix())).unwrap();
     let r = node
         .service_builder(&name)
         .publish_subscribe::<OldSetpoint>()
@@ -405,14 +400,19 @@ fn sigint_during_motion_stops_gracefully_with_complete_files() {
             "{name}.hgrm has rows"
         );
     }
-    let (h, rows) = stack.telemetry();
+    // Complete: the last row ends its line, and every row has the header's fields (the
+    // parser checks).
+    let path = dir.join("telemetry.csv");
+    let raw = std::fs::read_to_string(&path).unwrap();
+    assert!(raw.ends_with('\n'), "no truncated last row");
+    let t = Telemetry::parse(path, raw).unwrap_or_else(|e| panic!("{e}"));
     assert!(
-        rows.len() as u64 + 5 >= stats["ticks"].as_u64().unwrap(),
+        t.len() as u64 + 5 >= stats["ticks"].as_u64().unwrap(),
         "every tick recorded"
     );
-    assert!(rows.iter().all(|r| r.len() == h.len()), "no truncated row");
+    let st = t.column("state").unwrap();
     assert!(
-        rows.iter().any(|r| r[2] == "tracking"),
+        t.rows().any(|r| r.str(st) == "tracking"),
         "the motion was recorded"
     );
     // The plant is still there; the arm was brought to rest and braked.

@@ -7,13 +7,13 @@
 //! daemon's `.hgrm` latency files and telemetry, and `summary.json`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_config::Config;
 use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService};
 use lfd_motion::learning::{LearnOptions, learn};
+use lfd_stack::{JointTrace, Stack, StackOptions, Stopped, try_wait_for};
 use nalgebra::{SVector, Vector3};
 
 use crate::ipc_client::Connection;
@@ -57,169 +57,25 @@ fn parse_xyz(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
-/// A child process stopped with SIGTERM (SIGKILL after a timeout) and killed on drop; shared
-/// with `lfdctl soak`.
-pub(crate) struct Proc {
-    pub(crate) name: &'static str,
-    child: Child,
-}
+/// How often the demo and the soak poll while they wait for a state.
+pub(crate) const POLL: Duration = Duration::from_millis(10);
 
-impl Proc {
-    pub(crate) fn spawn(
-        bin_dir: &Path,
-        name: &'static str,
-        args: &[&str],
-        env: &[(&str, &Path)],
-        log: &Path,
-    ) -> anyhow::Result<Proc> {
-        let exe = bin_dir.join(name);
-        if !exe.exists() {
-            bail!(
-                "{} not found next to lfdctl; build everything with `cargo build --release --workspace --bins`",
-                exe.display()
-            );
-        }
-        let log =
-            std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
-        let mut cmd = Command::new(&exe);
-        cmd.args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::from(log.try_clone()?))
-            .stderr(Stdio::from(log));
-        for (k, v) in env {
-            cmd.env(k, v);
-        }
-        let child = cmd.spawn().with_context(|| format!("starting {name}"))?;
-        Ok(Proc { name, child })
-    }
-
-    pub(crate) fn exited(&mut self) -> Option<std::process::ExitStatus> {
-        self.child.try_wait().ok().flatten()
-    }
-
-    /// SIGTERM, then wait up to `timeout`; SIGKILL after that.
-    pub(crate) fn stop(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
-        if let Some(s) = self.exited() {
-            return Some(s);
-        }
-        // SAFETY: kill(2) on the pid of a child we own and have not reaped.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
-        let end = Instant::now() + timeout;
-        while Instant::now() < end {
-            if let Some(s) = self.exited() {
-                return Some(s);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        None
+/// Starts `name` in `stack` (`--config`, `--prefix` and `args`); a binary missing next to
+/// lfdctl is reported with how to build it. Shared with `lfdctl soak`.
+pub(crate) fn spawn(stack: &mut Stack, name: &str, args: &[&str]) -> anyhow::Result<()> {
+    match stack.spawn(name, args) {
+        Ok(_) => Ok(()),
+        Err(lfd_stack::Error::MissingBinary { path, .. }) => bail!(
+            "{} not found next to lfdctl; build everything with `cargo build --release --workspace --bins`",
+            path.display()
+        ),
+        Err(e) => Err(e.into()),
     }
 }
 
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if self.exited().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-/// Parsed telemetry rows (t, state, q, q_d, e1); shared with `lfdctl soak`.
-pub(crate) struct Telemetry {
-    pub(crate) t_s: Vec<f64>,
-    pub(crate) tick: Vec<u64>,
-    pub(crate) tracking: Vec<bool>,
-    pub(crate) q: Vec<[f64; 7]>,
-    pub(crate) q_d: Vec<[f64; 7]>,
-    pub(crate) e1: Vec<[f64; 7]>,
-}
-
-pub(crate) fn read_telemetry(path: &Path) -> anyhow::Result<Telemetry> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .context("empty telemetry")?
-        .split(',')
-        .collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let (t_i, tick_i, state_i, q_i, qd_i, e1_i) = (
-        col("t_s")?,
-        col("tick")?,
-        col("state")?,
-        col("q_0")?,
-        col("q_d_0")?,
-        col("e1_0")?,
-    );
-    let mut t = Telemetry {
-        t_s: Vec::new(),
-        tick: Vec::new(),
-        tracking: Vec::new(),
-        q: Vec::new(),
-        q_d: Vec::new(),
-        e1: Vec::new(),
-    };
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != header.len() {
-            bail!(
-                "{}: line {} has {} fields, header {}",
-                path.display(),
-                n + 2,
-                f.len(),
-                header.len()
-            );
-        }
-        let num = |i: usize| -> anyhow::Result<f64> {
-            f[i].parse::<f64>()
-                .with_context(|| format!("{}: line {}: {:?}", path.display(), n + 2, f[i]))
-        };
-        let arr = |start: usize| -> anyhow::Result<[f64; 7]> {
-            let mut a = [0.0; 7];
-            for (j, v) in a.iter_mut().enumerate() {
-                *v = num(start + j)?;
-            }
-            Ok(a)
-        };
-        t.t_s.push(num(t_i)?);
-        t.tick.push(num(tick_i)? as u64);
-        t.tracking.push(f[state_i] == "tracking");
-        t.q.push(arr(q_i)?);
-        t.q_d.push(arr(qd_i)?);
-        t.e1.push(arr(e1_i)?);
-    }
-    Ok(t)
-}
-
-/// Polls `f` every 10 ms until it yields a value or `timeout` passes.
-pub(crate) fn wait_until<T>(
-    timeout: Duration,
-    mut f: impl FnMut() -> anyhow::Result<Option<T>>,
-) -> anyhow::Result<Option<T>> {
-    let end = Instant::now() + timeout;
-    while Instant::now() < end {
-        if let Some(v) = f()? {
-            return Ok(Some(v));
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    Ok(None)
-}
-
-/// The directory of the running `lfdctl`, where its sibling binaries are.
-pub(crate) fn sibling_bin_dir() -> anyhow::Result<PathBuf> {
-    Ok(std::env::current_exe()?
-        .parent()
-        .context("lfdctl's directory")?
-        .to_path_buf())
+/// Whether a stop left the process exited by itself with status 0.
+pub(crate) fn stopped_cleanly(r: lfd_stack::Result<Stopped>) -> bool {
+    r.is_ok_and(|s| s.clean())
 }
 
 /// `dir`, or `./<stem>-<unix seconds>` without it: created, returned absolute.
@@ -241,11 +97,10 @@ pub(crate) fn create_report_dir(dir: Option<&PathBuf>, stem: &str) -> anyhow::Re
 pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
     let config = Config::load(config_path)?;
     let model = config.robot.load_model(&config.source)?;
-    let bin_dir = sibling_bin_dir()?;
+    let bin_dir = lfd_stack::current_exe_dir()?;
     let report = create_report_dir(args.report_dir.as_ref(), "lfd-demo")?;
     let prefix = lfd_ipc::unique_prefix("demo");
     let state_base = report.join("state");
-    let state_dir = state_base.join(&prefix);
 
     // 1. Learn FGMM(2) from the shipped demonstrations (Fig. 9).
     let demos = crate::learn::load_demos(None)?;
@@ -279,40 +134,29 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             format!("{base}\n[daemon]\ntelemetry_every_ticks = 1\n"),
         )?;
     }
-    let cfg_arg = stack_config.to_str().context("config path")?.to_owned();
     let model_arg = model_path.to_str().context("model path")?.to_owned();
-    let common = ["--config", cfg_arg.as_str(), "--prefix", prefix.as_str()];
-    let env = [("STATE_DIRECTORY", state_base.as_path())];
-    let mut plant = Proc::spawn(
-        &bin_dir,
-        "lfd-plant",
-        &common,
-        &env,
-        &report.join("lfd-plant.log"),
-    )?;
-    let mut daemon = Proc::spawn(&bin_dir, "lfdd", &common, &env, &report.join("lfdd.log"))?;
-    let mut client_args = common.to_vec();
-    client_args.extend(["--model", model_arg.as_str()]);
-    let mut client = Proc::spawn(
-        &bin_dir,
-        "lfd-client",
-        &client_args,
-        &env,
-        &report.join("lfd-client.log"),
-    )?;
+    let mut stack = Stack::new(StackOptions {
+        prefix: prefix.clone(),
+        bin_dir,
+        log_dir: report.clone(),
+        config: Some(stack_config),
+        state_base: state_base.clone(),
+        state_directory_env: Some(state_base),
+    })?;
+    let state_dir = stack.state_dir();
+    spawn(&mut stack, "lfd-plant", &[])?;
+    spawn(&mut stack, "lfdd", &[])?;
+    spawn(&mut stack, "lfd-client", &["--model", model_arg.as_str()])?;
 
     let conn = Connection::open(&prefix, "demo")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
     let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&conn.node, &conn.names)?;
-    let holding = wait_until(Duration::from_secs(20), || {
-        for p in [&mut plant, &mut daemon, &mut client] {
-            if let Some(s) = p.exited() {
-                bail!(
-                    "{} exited early ({s}); see {}",
-                    p.name,
-                    report.join(format!("{}.log", p.name)).display()
-                );
-            }
+    let holding = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
+        if let Some((name, s)) = stack.first_exited() {
+            bail!(
+                "{name} exited early ({s}); see {}",
+                stack.log_path(&name).display()
+            );
         }
         Ok(status_sub
             .receive_latest()?
@@ -321,13 +165,13 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     if holding.is_none() {
         bail!(
             "lfdd did not reach holding within 20 s; see {}",
-            report.join("lfdd.log").display()
+            stack.log_path("lfdd").display()
         );
     }
 
     // 3. Goal at the start, moved halfway (Fig. 10).
     let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
-    let accepted = wait_until(Duration::from_secs(20), || {
+    let accepted = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
         match crate::goal::send_goal(&conn, args.goal, args.tau_s, false) {
             Ok(r) if r.accepted == 1 => Ok(Some(())),
             Ok(r) => bail!("the first goal was refused: {:?}", r.reason()),
@@ -337,7 +181,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     if accepted.is_none() {
         bail!(
             "lfd-client did not take the goal; see {}",
-            report.join("lfd-client.log").display()
+            stack.log_path("lfd-client").display()
         );
     }
     let t0 = Instant::now();
@@ -380,10 +224,8 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             }
             retarget_tick = Some(arm_log.last().map_or(0, |a| a.2));
         }
-        for p in [&mut plant, &mut daemon, &mut client] {
-            if let Some(s) = p.exited() {
-                bail!("{} exited during the motion ({s})", p.name);
-            }
+        if let Some((name, s)) = stack.first_exited() {
+            bail!("{name} exited during the motion ({s})");
         }
         if let Some((_, q, _)) = arm_log.last() {
             let x = model
@@ -417,12 +259,10 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let final_status = status_sub.receive_latest()?;
 
     // 4. Stop everything gracefully; lfdd writes its final statistics on SIGTERM.
-    let client_exit = client.stop(Duration::from_secs(5));
-    let daemon_exit = daemon.stop(Duration::from_secs(10));
-    let plant_exit = plant.stop(Duration::from_secs(5));
-    let healthy = [client_exit, daemon_exit, plant_exit]
-        .iter()
-        .all(|s| s.is_some_and(|s| s.success()));
+    let client_exit = stopped_cleanly(stack.stop("lfd-client", Duration::from_secs(5)));
+    let daemon_exit = stopped_cleanly(stack.stop("lfdd", Duration::from_secs(10)));
+    let plant_exit = stopped_cleanly(stack.stop("lfd-plant", Duration::from_secs(5)));
+    let healthy = client_exit && daemon_exit && plant_exit;
 
     // 5. The report.
     let final_q = arm_log.last().map(|a| a.1).unwrap_or([0.0; 7]);
@@ -431,7 +271,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         .translation
         .vector;
     let final_error_m = (final_x - goal2).norm();
-    let telemetry = read_telemetry(&state_dir.join("telemetry.csv"))?;
+    let telemetry = stack.read_telemetry()?.joint_trace()?;
     let mut max_err: f64 = 0.0;
     let mut max_step: f64 = 0.0;
     let mut step_at_change: f64 = 0.0;
@@ -566,7 +406,7 @@ fn plot_generalization(
     fig.save(path)
 }
 
-fn plot_tracking(path: &Path, t: &Telemetry) -> anyhow::Result<()> {
+fn plot_tracking(path: &Path, t: &JointTrace) -> anyhow::Result<()> {
     const NAMES: [&str; 7] = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"];
     let mut fig = Figure::new("Joint tracking during the demo (Fig. 11 style)", 2);
     let rows: Vec<usize> = (0..t.t_s.len()).filter(|&k| t.tracking[k]).collect();

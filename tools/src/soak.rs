@@ -24,7 +24,9 @@ use lfd_ipc::{
 use lfd_motion::learning::{LearnOptions, learn};
 use nalgebra::{SVector, Vector3};
 
-use crate::demo::{Proc, read_telemetry, wait_until};
+use lfd_stack::{Stack, StackOptions, Telemetry, try_wait_for};
+
+use crate::demo::{POLL, spawn, stopped_cleanly};
 use crate::ipc_client::Connection;
 
 /// Place goals are drawn from this box (base frame, m): inside the spread of the shipped
@@ -170,7 +172,7 @@ impl Cycle {
 
 /// The telemetry rows the soak needs: tick, whether tracking, and max |e1| over the joints.
 fn read_tracking_errors(path: &Path) -> anyhow::Result<Vec<(u64, bool, f64)>> {
-    let t = read_telemetry(path)?;
+    let t = Telemetry::read(path)?.joint_trace()?;
     Ok((0..t.tick.len())
         .map(|k| {
             let e1 = t.e1[k].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
@@ -190,17 +192,16 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     }
     let config = Config::load(config_path)?;
     let model = config.robot.load_model(&config.source)?;
-    let bin_dir = crate::demo::sibling_bin_dir()?;
+    let bin_dir = lfd_stack::current_exe_dir()?;
     let report = crate::demo::create_report_dir(args.report_dir.as_ref(), "lfd-soak")?;
     let prefix = lfd_ipc::unique_prefix("soak");
     let state_base = report.join("state");
     // The daemon appends the prefix to its base: the configured one, else $STATE_DIRECTORY.
-    let state_dir = config
+    let state_dir_base = config
         .daemon
         .state_dir
         .clone()
-        .unwrap_or_else(|| state_base.clone())
-        .join(&prefix);
+        .unwrap_or_else(|| state_base.clone());
 
     // The client streams a model learned here, so the soak does not depend on a file.
     let demos = crate::learn::load_demos(None)?;
@@ -209,51 +210,29 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     learning.model.save(&model_path)?;
 
     let model_arg = model_path.to_str().context("model path")?.to_owned();
-    let mut common = vec!["--prefix", prefix.as_str()];
-    let cfg_arg = config_path
-        .map(|p| p.to_str().context("config path"))
-        .transpose()?;
-    if let Some(c) = cfg_arg {
-        common.extend(["--config", c]);
-    }
-    let log = |name: &str| report.join(format!("{name}.log"));
-    let mut plant = Proc::spawn(
-        &bin_dir,
-        "lfd-plant",
-        &common,
-        &[("STATE_DIRECTORY", state_base.as_path())],
-        &log("lfd-plant"),
-    )?;
-    let mut daemon = Proc::spawn(
-        &bin_dir,
-        "lfdd",
-        &common,
-        &[("STATE_DIRECTORY", state_base.as_path())],
-        &log("lfdd"),
-    )?;
-    let mut client_args = common.clone();
-    client_args.extend(["--model", model_arg.as_str()]);
-    let mut client = Proc::spawn(
-        &bin_dir,
-        "lfd-client",
-        &client_args,
-        &[("STATE_DIRECTORY", state_base.as_path())],
-        &log("lfd-client"),
-    )?;
+    let mut stack = Stack::new(StackOptions {
+        prefix: prefix.clone(),
+        bin_dir,
+        log_dir: report.clone(),
+        config: config_path.map(Path::to_path_buf),
+        state_base: state_dir_base,
+        state_directory_env: Some(state_base),
+    })?;
+    let state_dir = stack.state_dir();
+    spawn(&mut stack, "lfd-plant", &[])?;
+    spawn(&mut stack, "lfdd", &[])?;
+    spawn(&mut stack, "lfd-client", &["--model", model_arg.as_str()])?;
 
     let conn = Connection::open(&prefix, "soak")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
     let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&conn.node, &conn.names)?;
     let mut arm: Option<ArmState> = None;
-    let holding = wait_until(Duration::from_secs(20), || {
-        for p in [&mut plant, &mut daemon, &mut client] {
-            if let Some(s) = p.exited() {
-                bail!(
-                    "{} exited early ({s}); see {}",
-                    p.name,
-                    log(p.name).display()
-                );
-            }
+    let holding = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
+        if let Some((name, s)) = stack.first_exited() {
+            bail!(
+                "{name} exited early ({s}); see {}",
+                stack.log_path(&name).display()
+            );
         }
         Ok(status_sub
             .receive_latest()?
@@ -262,7 +241,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let Some(holding) = holding else {
         bail!(
             "lfdd did not reach holding within 20 s; see {}",
-            log("lfdd").display()
+            stack.log_path("lfdd").display()
         );
     };
     let mut status: Option<DaemonStatus> = Some(holding);
@@ -300,7 +279,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             // `reset` is refused while the fault's cause persists (the arm still moving, a
             // torque still saturated): retry for a while, then end the soak with the finding.
             let mut last_answer = String::new();
-            let back = wait_until(Duration::from_secs(10), || {
+            let back = try_wait_for::<_, anyhow::Error>(Duration::from_secs(10), POLL, || {
                 let r = conn.control(ControlCommand::Reset)?;
                 last_answer = ControlReplyReason::try_from(r.reason)
                     .map_or("unknown", |r| r.as_str())
@@ -349,7 +328,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         // reset: retry those for a while; any other refusal is the cycle's result.
         let patience = Duration::from_secs(if index == 0 { 20 } else { 5 });
         let mut last_refusal = String::new();
-        let answer = wait_until(patience, || {
+        let answer = try_wait_for::<_, anyhow::Error>(patience, POLL, || {
             match crate::goal::send_goal(&conn, goal_m, args.tau_s, false) {
                 Ok(r) if r.accepted == 1 => Ok(Some(None)),
                 Ok(r) if r.reason() == Ok(GoalReplyReason::NotReady) => {
@@ -382,10 +361,8 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             if let Some(s) = status_sub.receive_latest()? {
                 status = Some(s);
             }
-            for p in [&mut plant, &mut daemon, &mut client] {
-                if let Some(s) = p.exited() {
-                    process_lost = Some(format!("{} exited during cycle {index} ({s})", p.name));
-                }
+            if let Some((name, s)) = stack.first_exited() {
+                process_lost = Some(format!("{name} exited during cycle {index} ({s})"));
             }
             if let Some(s) = status.filter(|s| s.state() == Ok(DaemonState::SafeStop)) {
                 let reason = s.fault().map_or("unknown", |f| f.as_str());
@@ -472,13 +449,10 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     }
 
     // Stop everything gracefully; lfdd writes stats.json and flushes telemetry on SIGTERM.
-    let client_exit = client.stop(Duration::from_secs(5));
-    let daemon_exit = daemon.stop(Duration::from_secs(10));
-    let plant_exit = plant.stop(Duration::from_secs(5));
-    let healthy = process_lost.is_none()
-        && [client_exit, daemon_exit, plant_exit]
-            .iter()
-            .all(|s| s.is_some_and(|s| s.success()));
+    let client_exit = stopped_cleanly(stack.stop("lfd-client", Duration::from_secs(5)));
+    let daemon_exit = stopped_cleanly(stack.stop("lfdd", Duration::from_secs(10)));
+    let plant_exit = stopped_cleanly(stack.stop("lfd-plant", Duration::from_secs(5)));
+    let healthy = process_lost.is_none() && client_exit && daemon_exit && plant_exit;
 
     // Tracking errors per cycle: telemetry rows while tracking within the cycle's ticks.
     let telemetry_path = state_dir.join("telemetry.csv");
