@@ -39,7 +39,7 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         misses * 10 <= ticks,
         "{misses} deadline misses in {ticks} ticks: {s}"
     );
-    // Issue 6's ≤ 0.01 rad on an undisturbed run (measured 0.0083 rad at this τ_s on a quiet
+    // ≤ 0.01 rad on an undisturbed run (measured 0.0083 rad at this τ_s on a quiet
     // machine; the CMAC starts from zero weights for this one motion). Late ticks and late
     // setpoints (the client is not real-time) let the error grow, so a run that had either
     // is held to twice that.
@@ -63,8 +63,31 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "the setpoints moved around the goal change"
     );
     assert!(at_change <= max_step, "{at_change} > {max_step}");
+    // The run replays bit for bit through the loop core: in the summary, and again from the
+    // report folder with `lfdctl replay` as a user would.
+    assert_eq!(s["replay"]["mismatches"], 0, "{s}");
+    let out = Command::new(bin("lfdctl"))
+        .args(["replay", "--json"])
+        .arg(&dir)
+        .output()
+        .expect("running lfdctl replay");
+    assert!(
+        out.status.success(),
+        "replay failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("replay JSON");
+    assert_eq!(r["mismatches"], 0, "{r}");
+    assert_eq!(r["first_mismatch_tick"], serde_json::Value::Null, "{r}");
+    assert_eq!(
+        r["ticks"], s["ticks"],
+        "every tick of the run is in the log: {r}"
+    );
+    assert!(r["faults"].as_array().is_some(), "{r}");
     for f in [
         "summary.json",
+        "replay.lfdlog",
         "fig9_reproduction.svg",
         "fig10_generalization.svg",
         "fig11_joint_tracking.svg",

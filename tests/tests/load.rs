@@ -1,4 +1,4 @@
-//! Issue 7, scenario 7: stress-ng on both cores while the arm moves. The loop keeps running
+//! Load: stress-ng on both cores while the arm moves. The loop keeps running
 //! on SCHED_FIFO, misses are counted and reported, the BLF bound is never crossed, and
 //! tracking is back within the unloaded line once the load is gone.
 //!

@@ -1,4 +1,4 @@
-//! What the system does when things go wrong (issue 7): real processes, unique prefixes,
+//! What the system does when things go wrong: real processes, unique prefixes,
 //! deadlines on every wait.
 
 use std::time::{Duration, Instant};
@@ -346,11 +346,17 @@ fn a_differently_built_message_is_refused_never_read() {
     stack
         .wait_status(Duration::from_secs(10), |s| state(s) == "waiting_for_plant")
         .expect("daemon up");
-    // A "client" built with another Setpoint layout opens the daemon's setpoint service.
+    // A "client" built with another Setpoint layout, under the same type name, opens the
+    // daemon's setpoint service. The name below must be this build's (a version bump
+    // changes it, and then this test would only show that another name is refused).
+    assert_eq!(
+        format!("lfd::Setpoint@v{}", lfd_ipc::MESSAGE_VERSION),
+        "lfd::Setpoint@v2"
+    );
     use iceoryx2::prelude::ZeroCopySend;
     #[derive(Debug, Clone, Copy, ZeroCopySend)]
     #[repr(C)]
-    #[type_name("lfd::Setpoint@v1")]
+    #[type_name("lfd::Setpoint@v2")]
     struct OldSetpoint {
         version: u32,
         tick: u64,

@@ -317,6 +317,20 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         state_dir.join("telemetry.csv"),
         report.join("telemetry.csv"),
     )?;
+    // The run's inputs, replayed through the loop core at once: the report says whether
+    // this very run is reproducible (`lfdctl replay <report_dir>` repeats it any time).
+    let replay_log = state_dir.join(crate::replay::LOG_NAME);
+    let replay = if replay_log.is_file() {
+        std::fs::copy(&replay_log, report.join(crate::replay::LOG_NAME))?;
+        let (r, _) = crate::replay::replay_file(&replay_log)?;
+        serde_json::json!({
+            "ticks": r.ticks,
+            "mismatches": r.mismatches,
+            "first_mismatch_tick": r.first_mismatch.map(|m| m.tick),
+        })
+    } else {
+        serde_json::Value::Null
+    };
     let summary = serde_json::json!({
         "goal_reached": reached,
         "final_error_m": final_error_m,
@@ -332,6 +346,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "faults": final_status.map(|s| s.faults),
         "goals_resent_after_faults": goals_resent,
         "processes_exited_cleanly": healthy,
+        "replay": replay,
         "report_dir": report.display().to_string(),
     });
     std::fs::write(
@@ -349,6 +364,12 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             stats["deadline_misses"],
             stats["histograms"]["wake_error_ns"]["p99"],
         );
+        if !replay.is_null() {
+            println!(
+                "replay of the run's {} ticks through the loop core: {} mismatches",
+                replay["ticks"], replay["mismatches"]
+            );
+        }
         println!("report: {}", report.display());
     }
     Ok(reached && healthy)

@@ -23,7 +23,8 @@ pub struct ReplayArgs {
     pub json: bool,
 }
 
-const LOG_NAME: &str = "replay.lfdlog";
+/// The current run's log in a state directory (lfdd's `record::REPLAY_LOG`).
+pub const LOG_NAME: &str = "replay.lfdlog";
 
 /// The log `path` names: the file itself, or the newest `replay.lfdlog` in or below the
 /// directory (`DIR/`, `DIR/state/*/`, `DIR/*/`).
@@ -91,22 +92,28 @@ fn report_json(log: &Path, writer: &str, r: &ReplayReport) -> Value {
     })
 }
 
-/// Runs `lfdctl replay`; returns whether every answer matched.
-pub fn run(args: &ReplayArgs) -> anyhow::Result<bool> {
-    let path = find_log(&args.path)?;
-    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+/// Reads the log at `path` and replays it with its own parameters; also returns its writer.
+pub fn replay_file(path: &Path) -> anyhow::Result<(ReplayReport, String)> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     let log = parse_log(&bytes).with_context(|| format!("{}", path.display()))?;
     let report = replay(&log, &log.header.params)
         .map_err(|e| anyhow::anyhow!("{}: the logged parameters: {e}", path.display()))?;
+    Ok((report, log.header.writer))
+}
+
+/// Runs `lfdctl replay`; returns whether every answer matched.
+pub fn run(args: &ReplayArgs) -> anyhow::Result<bool> {
+    let path = find_log(&args.path)?;
+    let (report, writer) = replay_file(&path)?;
     if args.json {
-        println!("{}", report_json(&path, &log.header.writer, &report));
+        println!("{}", report_json(&path, &writer, &report));
     } else {
         println!(
             "{}: {} ticks, {} inputs replayed through the loop core (written by {})",
             path.display(),
             report.ticks,
             report.entries,
-            log.header.writer
+            writer
         );
         match report.first_mismatch {
             None => println!("every tick reproduced bit for bit: 0 mismatches"),
