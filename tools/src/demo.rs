@@ -73,6 +73,13 @@ pub(crate) fn spawn(stack: &mut Stack, name: &str, args: &[&str]) -> anyhow::Res
     }
 }
 
+/// Starts the pick-and-place stack in dependency order: plant, daemon, client on `model`.
+pub(crate) fn spawn_pick_and_place(stack: &mut Stack, model: &str) -> anyhow::Result<()> {
+    spawn(stack, "lfd-plant", &[])?;
+    spawn(stack, "lfdd", &[])?;
+    spawn(stack, "lfd-client", &["--model", model])
+}
+
 /// Whether a stop left the process exited by itself with status 0.
 pub(crate) fn stopped_cleanly(r: lfd_stack::Result<Stopped>) -> bool {
     r.is_ok_and(|s| s.clean())
@@ -144,9 +151,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         state_directory_env: Some(state_base),
     })?;
     let state_dir = stack.state_dir();
-    spawn(&mut stack, "lfd-plant", &[])?;
-    spawn(&mut stack, "lfdd", &[])?;
-    spawn(&mut stack, "lfd-client", &["--model", model_arg.as_str()])?;
+    spawn_pick_and_place(&mut stack, &model_arg)?;
 
     let conn = Connection::open(&prefix, "demo")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;

@@ -26,7 +26,7 @@ use nalgebra::{SVector, Vector3};
 
 use lfd_stack::{Stack, StackOptions, Telemetry, try_wait_for};
 
-use crate::demo::{POLL, spawn, stopped_cleanly};
+use crate::demo::{POLL, stopped_cleanly};
 use crate::ipc_client::Connection;
 
 /// Place goals are drawn from this box (base frame, m): inside the spread of the shipped
@@ -219,9 +219,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         state_directory_env: Some(state_base),
     })?;
     let state_dir = stack.state_dir();
-    spawn(&mut stack, "lfd-plant", &[])?;
-    spawn(&mut stack, "lfdd", &[])?;
-    spawn(&mut stack, "lfd-client", &["--model", model_arg.as_str()])?;
+    crate::demo::spawn_pick_and_place(&mut stack, &model_arg)?;
 
     let conn = Connection::open(&prefix, "soak")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
