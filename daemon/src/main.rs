@@ -36,7 +36,7 @@ struct Cli {
 }
 
 /// Capacity of the replay channel, entries.
-const REPLAY_CHANNEL_ENTRIES: usize = 8192;
+const REPLAY_CHANNEL_ENTRIES: usize = 2048;
 
 fn core_params(config: &Config) -> anyhow::Result<CoreParams> {
     let model = config.robot.load_model(&config.source)?;
@@ -76,8 +76,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let (snap_tx, snap_rx) = crossbeam_channel::bounded(2);
     let (req_tx, req_rx) = crossbeam_channel::bounded(rt_loop::REQUESTS_PER_TICK_MAX);
     let (reply_tx, reply_rx) = crossbeam_channel::bounded(rt_loop::REQUESTS_PER_TICK_MAX);
-    // About two inputs per tick in steady state: 4 s of room before a stalled supervisor
-    // (it drains every 2 ms) makes the loop drop entries.
+    // About two inputs per tick in steady state: 1 s of room before a stalled supervisor
+    // (it drains every 2 ms) makes the loop drop entries, in a ring small enough (0.6 MB)
+    // to stay in the cache the loop thread uses.
     let recording = config.daemon.replay_log_max_bytes > 0;
     let (replay_tx, replay_rx) = if recording {
         let (tx, rx) = crossbeam_channel::bounded(REPLAY_CHANNEL_ENTRIES);

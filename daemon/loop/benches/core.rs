@@ -1,0 +1,112 @@
+//! One tick of the loop core as lfdd runs it — a setpoint offered, then the tick — with and
+//! without turning each input into a replay entry, interleaved by criterion in one run: what
+//! recording adds to the loop thread's own work (the channel send and the file are elsewhere).
+//! `cargo bench -p lfd-loop --bench core`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use lfd_control::{BAXTER_LEFT_LIMITS, ControllerParams};
+use lfd_loop::replay::{EntryCounter, LogEntry};
+use lfd_loop::safety::SafetyLimits;
+use lfd_loop::setpoints::SetpointLimits;
+use lfd_loop::{CoreParams, JointVector, LoopCore, LoopInput, PlantSample, Reference};
+use std::hint::black_box;
+
+const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+
+fn core() -> LoopCore {
+    // The arm here follows the reference by construction, so the update law would integrate a
+    // constant offset into saturation; eq. 44 off keeps every timed tick in tracking (the
+    // CMAC is still evaluated).
+    let mut controller = ControllerParams::baxter_left();
+    controller.learning = false;
+    LoopCore::new(CoreParams {
+        period_ns: 1_000_000,
+        controller,
+        safety: SafetyLimits {
+            plant_timeout_ns: 15_000_000,
+            setpoint_timeout_ns: 20_000_000,
+            overrun_fault_streak: 20,
+            auto_reset: false,
+        },
+        setpoint_limits: SetpointLimits {
+            lower_rad: JointVector::from_fn(|i, _| BAXTER_LEFT_LIMITS[i].lower_rad),
+            upper_rad: JointVector::from_fn(|i, _| BAXTER_LEFT_LIMITS[i].upper_rad),
+            max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
+        },
+        setpoint_buffer: 64,
+        hold_decel_rad_s2: 4.0,
+    })
+    .unwrap()
+}
+
+/// The inputs of tick `k`: a setpoint 3 ticks ahead (w1 oscillating by 2 mrad), then the tick
+/// with the arm 1 mrad off the reference.
+fn inputs(k: u64) -> [LoopInput; 2] {
+    let wave = |t: u64| 0.002 * (1.0 - ((t % 400) as f64 / 200.0 - 1.0).abs());
+    let mut r = Reference::at_rest(JointVector::from(NEUTRAL));
+    r.q_rad[5] += wave(k + 3);
+    let mut q = JointVector::from(NEUTRAL);
+    q[5] += wave(k) + 1e-3;
+    [
+        LoopInput::Setpoint {
+            due_tick: k + 3,
+            reference: r,
+            last_of_motion: false,
+            now_tick: k,
+        },
+        LoopInput::Tick {
+            tick: k,
+            now_ns: k * 1_000_000,
+            plant: Some(PlantSample {
+                q_rad: q,
+                qdot_rad_s: JointVector::zeros(),
+            }),
+            overrun: false,
+        },
+    ]
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("loop_core_tick");
+    for record in [false, true] {
+        let mut core = core();
+        let mut counter = EntryCounter::default();
+        let mut entries: Vec<LogEntry> = Vec::with_capacity(8);
+        let mut k = 0u64;
+        // Past waiting and the first hold, into tracking.
+        for _ in 0..100 {
+            k += 1;
+            for i in inputs(k) {
+                core.apply(&i);
+            }
+        }
+        assert_eq!(
+            core.state(),
+            lfd_loop::DaemonState::Tracking,
+            "{:?} {:?}",
+            core.safety().reason(),
+            core.counters()
+        );
+        let name = if record { "apply_and_record" } else { "apply" };
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                entries.clear();
+                for input in inputs(k) {
+                    let effect = core.apply(black_box(&input));
+                    if record {
+                        entries.push(counter.entry(input, core.recorded(&effect)));
+                    }
+                    black_box(&effect);
+                }
+                black_box(&entries);
+            })
+        });
+        // Still tracking: every timed tick ran the controller.
+        assert_eq!(core.state(), lfd_loop::DaemonState::Tracking);
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
