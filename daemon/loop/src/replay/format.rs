@@ -248,8 +248,8 @@ pub fn encode_entry(e: &mut Encoder, entry: &LogEntry) {
             e.u32(fault.code());
             e.f64s(tau_nm);
         }
-        // An input paired with another input's answer is a recorder bug; write the input with
-        // an answer that will not compare equal, so replay reports it instead of hiding it.
+        // An input paired with another input's answer is a recorder bug: tag 0 makes every
+        // reader refuse the log at this entry rather than replay a wrong pairing.
         (LoopInput::Setpoint { .. }, _) | (LoopInput::Reset, _) | (LoopInput::Tick { .. }, _) => {
             e.u8(0)
         }
