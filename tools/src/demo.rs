@@ -261,7 +261,6 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     if !args.json {
         eprintln!();
     }
-    let final_status = status_sub.receive_latest()?;
 
     // 4. Stop everything gracefully; lfdd writes its final statistics on SIGTERM.
     let client_exit = stopped_cleanly(stack.stop("lfd-client", Duration::from_secs(5)));
@@ -348,7 +347,8 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         "wake_error_p99_ns": stats["histograms"]["wake_error_ns"]["p99"],
         "plant_rtt_p99_ns": stats["histograms"]["plant_rtt_ns"]["p99"],
         "compute_p99_ns": stats["histograms"]["compute_ns"]["p99"],
-        "faults": final_status.map(|s| s.faults),
+        // The daemon's final count (a status sample read here could be older than the stop).
+        "faults": stats["faults"],
         "goals_resent_after_faults": goals_resent,
         "processes_exited_cleanly": healthy,
         "replay": replay,
