@@ -59,8 +59,10 @@ impl Config {
             period_ns: self.timing.period_ns,
             controller,
             safety: lfd_loop::safety::SafetyLimits {
-                plant_timeout_ns: d.plant_timeout_ns,
-                setpoint_timeout_ns: d.setpoint_timeout_ns,
+                // The thresholds are counted in the loop's own ticks (a host stall that freezes
+                // the loop too is not a lost peer): the configured time at the configured rate.
+                plant_timeout_ticks: d.plant_timeout_ns.div_ceil(self.timing.period_ns),
+                setpoint_timeout_ticks: d.setpoint_timeout_ns.div_ceil(self.timing.period_ns),
                 overrun_fault_streak: d.overrun_fault_streak,
                 auto_reset: d.auto_reset,
             },
@@ -267,11 +269,13 @@ pub struct DaemonConfig {
     pub realtime: RealtimeSetup,
     /// Base of the state directory (see [`DaemonConfig::state_dir_for`]).
     pub state_dir: Option<PathBuf>,
-    /// No fresh plant state for this long → fault `plant_lost`.
+    /// No fresh plant state for this long → fault `plant_lost`; the loop counts it in its own
+    /// ticks at the configured rate ([`Config::core_params`]).
     pub plant_timeout_ns: u64,
     /// How long a tick polls for the plant's answer before counting it late.
     pub plant_wait_ns: u64,
-    /// No setpoint due for this long while tracking → hold, `setpoint_lost`.
+    /// No setpoint due for this long while tracking → hold, `setpoint_lost`; counted in ticks
+    /// like `plant_timeout_ns`.
     pub setpoint_timeout_ns: u64,
     /// Setpoints buffered ahead (preallocated ring).
     pub setpoint_buffer: usize,

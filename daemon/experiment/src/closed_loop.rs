@@ -268,7 +268,6 @@ pub fn run_tracking(
     let last_due = FIRST_DUE + ticks - 1;
     let mut next_offer = FIRST_DUE;
     for k in 0..=last_due {
-        let now_ns = k * config.core.period_ns;
         // Setpoints are offered once the core has seen the plant, as a client streams them
         // once the daemon holds.
         if k >= FIRST_DUE {
@@ -288,7 +287,7 @@ pub fn run_tracking(
             q_rad: *plant.q(),
             qdot_rad_s: *plant.qdot(),
         };
-        let out = core.tick(k, now_ns, Some(&sample), false);
+        let out = core.tick(k, Some(&sample), false);
         if let lfd_loop::safety::Transition::SafeStop(reason) = out.transition {
             first_safe_stop.get_or_insert((k as f64 * period_s, reason));
         }

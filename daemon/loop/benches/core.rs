@@ -23,8 +23,8 @@ fn core() -> LoopCore {
         period_ns: 1_000_000,
         controller,
         safety: SafetyLimits {
-            plant_timeout_ns: 15_000_000,
-            setpoint_timeout_ns: 20_000_000,
+            plant_timeout_ticks: 15,
+            setpoint_timeout_ticks: 20,
             overrun_fault_streak: 20,
             auto_reset: false,
         },

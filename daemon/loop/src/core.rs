@@ -99,8 +99,10 @@ pub struct LoopCore {
     setpoints: SetpointBuffer,
     hold: HoldReference,
     last_plant: Option<PlantSample>,
-    last_plant_ns: u64,
-    last_setpoint_ns: u64,
+    /// Consecutive ticks without a plant state.
+    plant_silent_ticks: u64,
+    /// Ticks since a setpoint was last taken.
+    setpoint_silent_ticks: u64,
     counters: CoreCounters,
 }
 
@@ -123,8 +125,8 @@ impl LoopCore {
             setpoints: SetpointBuffer::new(params.setpoint_buffer, params.setpoint_limits),
             hold: HoldReference::at(JointVector::zeros(), params.hold_decel_rad_s2),
             last_plant: None,
-            last_plant_ns: 0,
-            last_setpoint_ns: 0,
+            plant_silent_ticks: 0,
+            setpoint_silent_ticks: 0,
             counters: CoreCounters::default(),
             params,
         })
@@ -237,24 +239,21 @@ impl LoopCore {
         }
     }
 
-    /// One tick at daemon tick `tick`, time `now_ns`. `plant` is this tick's fresh state, if it
-    /// arrived; `overrun` tells whether the previous tick finished after its deadline.
-    pub fn tick(
-        &mut self,
-        tick: u64,
-        now_ns: u64,
-        plant: Option<&PlantSample>,
-        overrun: bool,
-    ) -> TickOutput {
+    /// One tick at daemon tick `tick`. `plant` is this tick's fresh state, if it arrived;
+    /// `overrun` tells whether the previous tick finished after its deadline. The rules count
+    /// ticks, not time, so the core needs no clock.
+    pub fn tick(&mut self, tick: u64, plant: Option<&PlantSample>, overrun: bool) -> TickOutput {
         self.counters.ticks += 1;
+        self.setpoint_silent_ticks = self.setpoint_silent_ticks.saturating_add(1);
         let mut plant_finite = true;
         if let Some(p) = plant {
             plant_finite = p.is_finite();
             if plant_finite {
                 self.last_plant = Some(*p);
             }
-            self.last_plant_ns = now_ns;
+            self.plant_silent_ticks = 0;
         } else {
+            self.plant_silent_ticks = self.plant_silent_ticks.saturating_add(1);
             self.counters.plant_late += 1;
         }
         let before = self.safety.state();
@@ -269,7 +268,7 @@ impl LoopCore {
                 Some((sp, last)) => {
                     setpoint_taken = true;
                     final_setpoint = last;
-                    self.last_setpoint_ns = now_ns;
+                    self.setpoint_silent_ticks = 0;
                     self.hold = HoldReference::from_motion(sp, self.params.hold_decel_rad_s2);
                     sp
                 }
@@ -305,11 +304,11 @@ impl LoopCore {
 
         let observation = TickObservation {
             plant_answered: plant.is_some(),
-            plant_age_ns: now_ns.saturating_sub(self.last_plant_ns),
+            plant_silent_ticks: self.plant_silent_ticks,
             plant_finite,
             setpoint_taken,
             final_setpoint,
-            setpoint_age_ns: now_ns.saturating_sub(self.last_setpoint_ns),
+            setpoint_silent_ticks: self.setpoint_silent_ticks,
             controller_fault: control.and_then(|c| c.fault).map(fault_reason),
             overrun,
         };

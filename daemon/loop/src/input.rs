@@ -33,7 +33,8 @@ pub enum LoopInput {
     Tick {
         /// The loop's tick.
         tick: u64,
-        /// The tick's time, ns (CLOCK_MONOTONIC in lfdd, simulated elsewhere).
+        /// The tick's wake-up time, ns (CLOCK_MONOTONIC in lfdd, simulated elsewhere): kept in
+        /// the log to place each tick in time; the core's rules count ticks and do not read it.
         now_ns: u64,
         /// This tick's fresh plant state, if one arrived.
         plant: Option<PlantSample>,
@@ -150,10 +151,10 @@ impl LoopCore {
             }
             LoopInput::Tick {
                 tick,
-                now_ns,
+                now_ns: _,
                 plant,
                 overrun,
-            } => LoopEffect::Tick(self.tick(tick, now_ns, plant.as_ref(), overrun)),
+            } => LoopEffect::Tick(self.tick(tick, plant.as_ref(), overrun)),
         }
     }
 

@@ -24,29 +24,32 @@ pub const PLANT_BACK_TICKS: u32 = 100;
 pub struct TickObservation {
     /// A plant state for this tick arrived.
     pub plant_answered: bool,
-    /// Nanoseconds since the last plant state arrived.
-    pub plant_age_ns: u64,
+    /// Consecutive ticks without a plant state, this one included (0 when it answered).
+    pub plant_silent_ticks: u64,
     /// The plant state is finite (meaningful only if one ever arrived).
     pub plant_finite: bool,
     /// A client setpoint was due and taken this tick.
     pub setpoint_taken: bool,
     /// The setpoint taken is the last of its motion (the client marked it FINAL).
     pub final_setpoint: bool,
-    /// Nanoseconds since the last setpoint was taken.
-    pub setpoint_age_ns: u64,
+    /// Ticks since the last setpoint was taken (0 when one was taken this tick).
+    pub setpoint_silent_ticks: u64,
     /// The controller's fault this tick, already mapped to a reason.
     pub controller_fault: Option<FaultReason>,
     /// This tick's compute finished after its deadline.
     pub overrun: bool,
 }
 
-/// Thresholds, from `[daemon]`.
+/// Thresholds, from `[daemon]`. Silences are counted in the loop's own ticks, not in wall-clock
+/// time: a stall of the whole host that freezes the loop too is an overrun (counted), not a
+/// lost peer, while a peer that really stops answering is caught after the same number of
+/// ticks at any load.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafetyLimits {
-    /// Plant state older than this → `plant-lost`.
-    pub plant_timeout_ns: u64,
-    /// No setpoint for this long while tracking → back to Holding (`setpoint-lost`).
-    pub setpoint_timeout_ns: u64,
+    /// This many consecutive ticks without a plant state → `plant-lost`.
+    pub plant_timeout_ticks: u64,
+    /// This many ticks without a setpoint while tracking → back to Holding (`setpoint-lost`).
+    pub setpoint_timeout_ticks: u64,
     /// Consecutive overruns → `deadline-overrun-streak`.
     pub overrun_fault_streak: u32,
     /// Leave SafeStop automatically once the cause is gone.
@@ -183,7 +186,7 @@ impl Safety {
                     }
                     DaemonState::Tracking
                         if !o.setpoint_taken
-                            && o.setpoint_age_ns >= self.limits.setpoint_timeout_ns =>
+                            && o.setpoint_silent_ticks >= self.limits.setpoint_timeout_ticks =>
                     {
                         self.state = DaemonState::Holding;
                         self.last_hold_reason = FaultReason::SetpointLost;
@@ -196,7 +199,7 @@ impl Safety {
     }
 
     fn fault_of(&self, o: &TickObservation) -> Option<FaultReason> {
-        if !o.plant_answered && o.plant_age_ns >= self.limits.plant_timeout_ns {
+        if !o.plant_answered && o.plant_silent_ticks >= self.limits.plant_timeout_ticks {
             return Some(FaultReason::PlantLost);
         }
         if o.plant_answered && !o.plant_finite {
@@ -254,8 +257,8 @@ mod tests {
     use super::*;
 
     const LIMITS: SafetyLimits = SafetyLimits {
-        plant_timeout_ns: 10_000_000,
-        setpoint_timeout_ns: 20_000_000,
+        plant_timeout_ticks: 10,
+        setpoint_timeout_ticks: 20,
         overrun_fault_streak: 3,
         auto_reset: false,
     };
@@ -263,11 +266,11 @@ mod tests {
     fn good() -> TickObservation {
         TickObservation {
             plant_answered: true,
-            plant_age_ns: 0,
+            plant_silent_ticks: 0,
             plant_finite: true,
             setpoint_taken: false,
             final_setpoint: false,
-            setpoint_age_ns: u64::MAX,
+            setpoint_silent_ticks: u64::MAX,
             controller_fault: None,
             overrun: false,
         }
@@ -278,7 +281,7 @@ mod tests {
         assert_eq!(s.step(&good()), Transition::HoldAtMeasured);
         let o = TickObservation {
             setpoint_taken: true,
-            setpoint_age_ns: 0,
+            setpoint_silent_ticks: 0,
             ..good()
         };
         assert_eq!(s.step(&o), Transition::StartTracking);
@@ -291,7 +294,7 @@ mod tests {
         let mut s = Safety::new(LIMITS);
         let none = TickObservation {
             plant_answered: false,
-            plant_age_ns: u64::MAX,
+            plant_silent_ticks: u64::MAX,
             ..good()
         };
         for _ in 0..50 {
@@ -305,12 +308,12 @@ mod tests {
     fn lost_stream_falls_back_to_hold_not_safe_stop() {
         let mut s = tracking();
         let late = TickObservation {
-            setpoint_age_ns: 19_000_000,
+            setpoint_silent_ticks: 19,
             ..good()
         };
         assert_eq!(s.step(&late), Transition::None);
         let lost = TickObservation {
-            setpoint_age_ns: 20_000_000,
+            setpoint_silent_ticks: 20,
             ..good()
         };
         assert_eq!(s.step(&lost), Transition::HoldFromMotion);
@@ -324,7 +327,7 @@ mod tests {
         let mut s = tracking();
         let silent = TickObservation {
             plant_answered: false,
-            plant_age_ns: 10_000_000,
+            plant_silent_ticks: 10,
             ..good()
         };
         assert_eq!(
@@ -348,7 +351,7 @@ mod tests {
         let last = TickObservation {
             setpoint_taken: true,
             final_setpoint: true,
-            setpoint_age_ns: 0,
+            setpoint_silent_ticks: 0,
             ..good()
         };
         assert_eq!(s.step(&last), Transition::HoldFromMotion);
@@ -382,7 +385,7 @@ mod tests {
         let over = TickObservation {
             overrun: true,
             setpoint_taken: true,
-            setpoint_age_ns: 0,
+            setpoint_silent_ticks: 0,
             ..good()
         };
         assert_eq!(s.step(&over), Transition::None);

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{PERIOD_NS, ToyPlant, core, neutral};
+use common::{ToyPlant, core, neutral};
 use lfd_loop::codes::{DaemonState, FaultReason, SetpointRejectReason};
 use lfd_loop::core::PlantSample;
 use lfd_loop::safety::Transition;
@@ -22,15 +22,14 @@ fn setpoint(t_s: f64) -> Reference {
 fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
     let mut core = core();
     let mut plant = ToyPlant::new(neutral());
-    let now = |k: u64| k * PERIOD_NS;
     // No plant yet: nothing published.
-    let out = core.tick(0, now(0), None, false);
+    let out = core.tick(0, None, false);
     assert!(!out.publish);
     assert_eq!(out.state, DaemonState::WaitingForPlant);
 
     let mut k = 1;
     let run = |core: &mut lfd_loop::core::LoopCore, plant: &mut ToyPlant, k: u64| {
-        let out = core.tick(k, now(k), Some(&plant.sample()), false);
+        let out = core.tick(k, Some(&plant.sample()), false);
         plant.step(&out.tau_nm, out.brake);
         out
     };
@@ -92,7 +91,7 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
 fn bad_setpoints_are_counted_and_never_tracked() {
     let mut core = core();
     let plant = ToyPlant::new(neutral());
-    core.tick(1, PERIOD_NS, Some(&plant.sample()), false);
+    core.tick(1, Some(&plant.sample()), false);
     let mut bad = Reference::at_rest(neutral());
     bad.q_rad[0] = f64::NAN;
     assert_eq!(
@@ -132,7 +131,7 @@ fn bad_setpoints_are_counted_and_never_tracked() {
     assert_eq!(c.setpoints_accepted, 0);
     assert_eq!(c.last_reject, Some(SetpointRejectReason::JumpBeyondBound));
     for k in 2..50 {
-        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        let out = core.tick(k, Some(&plant.sample()), false);
         assert_eq!(out.state, DaemonState::Holding);
     }
 }
@@ -144,13 +143,13 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
     let mut k = 0;
     for _ in 0..50 {
         k += 1;
-        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        let out = core.tick(k, Some(&plant.sample()), false);
         plant.step(&out.tau_nm, out.brake);
     }
     let mut lost_after = None;
     for i in 0..30 {
         k += 1;
-        let out = core.tick(k, k * PERIOD_NS, None, false);
+        let out = core.tick(k, None, false);
         assert!(!out.publish);
         if out.transition == Transition::SafeStop(FaultReason::PlantLost) {
             lost_after = Some(i + 1);
@@ -165,7 +164,7 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
     let mut back_at = None;
     for i in 0..200 {
         k += 1;
-        let out = core.tick(k, k * PERIOD_NS, Some(&plant.sample()), false);
+        let out = core.tick(k, Some(&plant.sample()), false);
         plant.step(&out.tau_nm, out.brake);
         if out.transition == Transition::HoldAtMeasured {
             back_at = Some(i + 1);
@@ -182,7 +181,7 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
     assert_eq!(core.counters().setpoint_underruns, 0);
     assert_eq!(core.counters().ticks, ticks);
     k += 1;
-    core.tick(k, k * PERIOD_NS, None, false);
+    core.tick(k, None, false);
     assert_eq!(core.counters().plant_late, 1, "counting resumes from zero");
 }
 
@@ -190,13 +189,13 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
 fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
     let mut core = core();
     let plant = ToyPlant::new(neutral());
-    core.tick(1, PERIOD_NS, Some(&plant.sample()), false);
-    core.tick(2, 2 * PERIOD_NS, Some(&plant.sample()), false);
+    core.tick(1, Some(&plant.sample()), false);
+    core.tick(2, Some(&plant.sample()), false);
     let nan = PlantSample {
         q_rad: JointVector::repeat(f64::NAN),
         qdot_rad_s: JointVector::zeros(),
     };
-    let out = core.tick(3, 3 * PERIOD_NS, Some(&nan), false);
+    let out = core.tick(3, Some(&nan), false);
     assert_eq!(
         out.transition,
         Transition::SafeStop(FaultReason::PlantStateNonFinite)
@@ -204,4 +203,31 @@ fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
     assert!(out.brake);
     assert_eq!(out.tau_nm, JointVector::zeros());
     assert!(core.request_reset().is_err(), "cause still present");
+}
+
+/// Plant loss is judged by consecutive silent ticks of the loop, not by time: a plant that
+/// misses nine ticks in ten (one answer resets the count) is never lost, and the ticks' wake-up
+/// times do not enter the rule at all (a host stall that freezes the loop too is an overrun).
+#[test]
+fn only_consecutive_silent_ticks_make_the_plant_lost() {
+    let mut core = core();
+    let mut plant = ToyPlant::new(neutral());
+    for k in 1..=50 {
+        let out = core.tick(k, Some(&plant.sample()), false);
+        plant.step(&out.tau_nm, out.brake);
+    }
+    for k in 51..=550u64 {
+        let answered = k % 10 == 0;
+        let out = core.tick(k, answered.then(|| plant.sample()).as_ref(), false);
+        assert_ne!(
+            out.state,
+            DaemonState::SafeStop,
+            "tick {k}: {:?}",
+            core.safety().reason()
+        );
+        if answered {
+            plant.step(&out.tau_nm, out.brake);
+        }
+    }
+    assert_eq!(core.counters().plant_late, 450);
 }

@@ -29,7 +29,7 @@ fn tick_and_setpoint_intake_do_not_allocate() {
                 r.q_rad[5] += 0.001 * ((*k % 100) as f64 / 100.0);
                 let _ = core.offer_setpoint(*k + 3, r, false, *k);
             }
-            let out = core.tick(*k, *k * PERIOD_NS, Some(&plant.sample()), false);
+            let out = core.tick(*k, Some(&plant.sample()), false);
             plant.step(&out.tau_nm, out.brake);
         }
     };
@@ -41,7 +41,7 @@ fn tick_and_setpoint_intake_do_not_allocate() {
     run(&mut core, &mut plant, 300, false, &mut k);
     for _ in 0..20 {
         k += 1;
-        let _ = core.tick(k, k * PERIOD_NS, None, false);
+        let _ = core.tick(k, None, false);
     }
     let after = CountingAllocator::this_thread();
     assert_eq!(after - before, 0, "allocations on the loop path");

@@ -237,7 +237,13 @@ fn another_format_version_or_file_is_refused_by_name() {
             found: FORMAT_VERSION + 1
         }
     );
-    assert!(e.to_string().contains("format version 2 is not supported"));
+    assert!(
+        e.to_string().contains(&format!(
+            "format version {} is not supported",
+            FORMAT_VERSION + 1
+        )),
+        "{e}"
+    );
     assert_eq!(
         parse_log(b"t_s,tick,state\n0.0,1,holding\n").unwrap_err(),
         LogError::NotAReplayLog

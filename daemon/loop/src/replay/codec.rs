@@ -244,8 +244,8 @@ pub fn encode_params(e: &mut Encoder, p: &CoreParams) {
     encode_axes(e, &c.cmac.acceleration_rad_s2);
     e.f64(c.cmac.receptive_width);
     e.bool(c.learning);
-    e.u64(p.safety.plant_timeout_ns);
-    e.u64(p.safety.setpoint_timeout_ns);
+    e.u64(p.safety.plant_timeout_ticks);
+    e.u64(p.safety.setpoint_timeout_ticks);
     e.u32(p.safety.overrun_fault_streak);
     e.bool(p.safety.auto_reset);
     e.joints(&p.setpoint_limits.lower_rad);
@@ -309,8 +309,8 @@ pub fn decode_params(d: &mut Decoder<'_>) -> Result<CoreParams, DecodeError> {
         learning: d.bool()?,
     };
     let safety = SafetyLimits {
-        plant_timeout_ns: d.u64()?,
-        setpoint_timeout_ns: d.u64()?,
+        plant_timeout_ticks: d.u64()?,
+        setpoint_timeout_ticks: d.u64()?,
         overrun_fault_streak: d.u32()?,
         auto_reset: d.bool()?,
     };

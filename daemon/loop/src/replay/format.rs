@@ -21,7 +21,7 @@ use crate::{N, Reference};
 /// The first eight bytes of every replay log.
 pub const MAGIC: [u8; 8] = *b"lfdlog\0\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Largest block payload a reader accepts (writers flush far below this).
 pub const MAX_BLOCK_BYTES: u32 = 64 << 20;
 

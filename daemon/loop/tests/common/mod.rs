@@ -14,8 +14,8 @@ pub fn params() -> CoreParams {
         period_ns: PERIOD_NS,
         controller,
         safety: SafetyLimits {
-            plant_timeout_ns: 10_000_000,
-            setpoint_timeout_ns: 20_000_000,
+            plant_timeout_ticks: 10,
+            setpoint_timeout_ticks: 20,
             overrun_fault_streak: 20,
             auto_reset: false,
         },
