@@ -75,6 +75,11 @@ impl Encoder {
     pub fn joints(&mut self, v: &JointVector) {
         self.f64s(v.as_slice());
     }
+    /// An answer: 0 for accepted/done, else the refusal's code (never 0 for either answer
+    /// enumeration).
+    pub fn answer<R: Copy + Into<u32>>(&mut self, r: Result<(), R>) {
+        self.u32(r.err().map_or(0, Into::into));
+    }
 }
 
 /// Reads values from a byte buffer, tracking the offset for errors.
@@ -180,6 +185,23 @@ impl<'a> Decoder<'a> {
             what,
             value: u64::from(v),
         })
+    }
+    /// An answer written by [`Encoder::answer`]: 0 is `Ok`, any other code is decoded by
+    /// `decode` as the refusal.
+    pub fn answer<T>(
+        &mut self,
+        what: &'static str,
+        decode: impl Fn(u32) -> Result<T, CodeError>,
+    ) -> Result<Result<(), T>, DecodeError> {
+        let at = self.at;
+        match self.u32()? {
+            0 => Ok(Ok(())),
+            v => decode(v).map(Err).map_err(|_| DecodeError::Invalid {
+                at,
+                what,
+                value: u64::from(v),
+            }),
+        }
     }
     /// A daemon state code.
     pub fn state(&mut self) -> Result<DaemonState, DecodeError> {

@@ -179,11 +179,6 @@ fn encode_reference(e: &mut Encoder, r: &Reference) {
     e.joints(&r.qddot_rad_s2);
 }
 
-fn result_code<R: Copy + Into<u32>>(r: Result<(), R>) -> u32 {
-    // 0 means accepted/done for both answer codes; a refusal is its code (never 0).
-    r.err().map_or(0, Into::into)
-}
-
 /// Appends `entry` to a block payload.
 pub fn encode_entry(e: &mut Encoder, entry: &LogEntry) {
     match (&entry.input, &entry.recorded) {
@@ -201,11 +196,11 @@ pub fn encode_entry(e: &mut Encoder, entry: &LogEntry) {
             e.u64(*now_tick);
             e.bool(*last_of_motion);
             encode_reference(e, reference);
-            e.u32(result_code(*r));
+            e.answer(*r);
         }
         (LoopInput::Reset, Recorded::Reset(r)) => {
             e.u8(TAG_RESET);
-            e.u32(result_code(*r));
+            e.answer(*r);
         }
         (LoopInput::Hold, _) => e.u8(TAG_HOLD),
         (LoopInput::ResetTimingCounters, _) => e.u8(TAG_RESET_COUNTERS),
@@ -278,10 +273,7 @@ fn decode_entry(d: &mut Decoder<'_>) -> Result<LogEntry, DecodeError> {
             let now_tick = d.u64()?;
             let last_of_motion = d.bool()?;
             let reference = decode_reference(d)?;
-            let r = match d.u32()? {
-                0 => Ok(()),
-                c => Err(d_code(c, at, SetpointRejectReason::try_from)?),
-            };
+            let r = d.answer("a setpoint answer code", SetpointRejectReason::try_from)?;
             plain(
                 LoopInput::Setpoint {
                     due_tick,
@@ -293,10 +285,7 @@ fn decode_entry(d: &mut Decoder<'_>) -> Result<LogEntry, DecodeError> {
             )
         }
         TAG_RESET => {
-            let r = match d.u32()? {
-                0 => Ok(()),
-                c => Err(d_code(c, at, ControlReplyReason::try_from)?),
-            };
+            let r = d.answer("a reset answer code", ControlReplyReason::try_from)?;
             plain(LoopInput::Reset, Recorded::Reset(r))
         }
         TAG_HOLD => plain(LoopInput::Hold, Recorded::Done),
@@ -352,18 +341,6 @@ fn decode_entry(d: &mut Decoder<'_>) -> Result<LogEntry, DecodeError> {
     })
 }
 
-fn d_code<T>(
-    code: u32,
-    at: usize,
-    decode: impl Fn(u32) -> Result<T, crate::codes::CodeError>,
-) -> Result<T, DecodeError> {
-    decode(code).map_err(|_| DecodeError::Invalid {
-        at,
-        what: "an answer code",
-        value: u64::from(code),
-    })
-}
-
 /// A whole log, read and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplayLog {
@@ -371,8 +348,6 @@ pub struct ReplayLog {
     pub header: LogHeader,
     /// Every entry, in the order the core consumed them.
     pub entries: Vec<LogEntry>,
-    /// For each entry, the byte offset of its block (for messages).
-    pub block_offsets: Vec<u64>,
 }
 
 fn corrupt(offset: u64, base: usize, e: DecodeError, within: &str) -> LogError {
@@ -436,7 +411,6 @@ pub fn parse_log(bytes: &[u8]) -> Result<ReplayLog, LogError> {
     .map_err(|e| corrupt(0, body_start, e, "header"))?;
 
     let mut entries = Vec::new();
-    let mut block_offsets = Vec::new();
     let mut at = body_end + 4;
     let mut inputs_since_tick: u16 = 0;
     while at < bytes.len() {
@@ -481,15 +455,10 @@ pub fn parse_log(bytes: &[u8]) -> Result<ReplayLog, LogError> {
                 inputs_since_tick = inputs_since_tick.saturating_add(1);
             }
             entries.push(entry);
-            block_offsets.push(at as u64);
         }
         at = end;
     }
-    Ok(ReplayLog {
-        header,
-        entries,
-        block_offsets,
-    })
+    Ok(ReplayLog { header, entries })
 }
 
 /// Numbers the inputs between ticks as the loop applies them, so each tick entry says how many
