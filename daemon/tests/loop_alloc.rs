@@ -10,9 +10,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use lfd_daemon::rt_loop::{self, LoopChannels, LoopConfig, LoopShared};
-use lfd_ipc::{
-    IpcService, MESSAGE_VERSION, NO_COMMAND, PlantState, ServiceNames, Setpoint, TorqueCommand,
-};
+use lfd_ipc::{IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, TorqueCommand};
 use lfd_rt::alloc_count::CountingAllocator;
 use lfd_rt::{RealtimeSetup, WaitStrategy};
 
@@ -33,19 +31,9 @@ fn plant(
     let state = lfd_ipc::open_publisher::<IpcService, PlantState>(&node, &names).unwrap();
     let command = lfd_ipc::open_subscriber::<IpcService, TorqueCommand>(&node, &names).unwrap();
     let mut s = PlantState {
-        version: MESSAGE_VERSION,
-        flags: 0,
         seq: 1,
-        tick: 0,
-        command_seq: NO_COMMAND,
-        command_tick: NO_COMMAND,
-        command_sent_at_ns: 0,
-        sim_time_ns: 0,
-        stamp_ns: 0,
-        commands_rejected: 0,
         q_rad: NEUTRAL,
-        qdot_rad_s: [0.0; 7],
-        tau_nm: [0.0; 7],
+        ..PlantState::default()
     };
     let mut last_publish = Instant::now() - Duration::from_secs(1);
     while !stop.load(Ordering::Relaxed) {

@@ -3,12 +3,14 @@
 //! recording adds to the loop thread's own work (the channel send and the file are elsewhere).
 //! `cargo bench -p lfd-loop --bench core`
 
+// The tests' loop core on Baxter's default parameters.
+#[path = "../tests/common/mod.rs"]
+#[allow(dead_code)]
+mod common;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use lfd_control::{BAXTER_LEFT_LIMITS, ControllerParams};
 use lfd_loop::replay::{EntryCounter, LogEntry};
-use lfd_loop::safety::SafetyLimits;
-use lfd_loop::setpoints::SetpointLimits;
-use lfd_loop::{CoreParams, JointVector, LoopCore, LoopInput, PlantSample, Reference};
+use lfd_loop::{JointVector, LoopCore, LoopInput, PlantSample, Reference};
 use std::hint::black_box;
 
 const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
@@ -17,26 +19,9 @@ fn core() -> LoopCore {
     // The arm here follows the reference by construction, so the update law would integrate a
     // constant offset into saturation; eq. 44 off keeps every timed tick in tracking (the
     // CMAC is still evaluated).
-    let mut controller = ControllerParams::baxter_left();
-    controller.learning = false;
-    LoopCore::new(CoreParams {
-        period_ns: 1_000_000,
-        controller,
-        safety: SafetyLimits {
-            plant_timeout_ticks: 15,
-            setpoint_timeout_ticks: 20,
-            overrun_fault_streak: 20,
-            auto_reset: false,
-        },
-        setpoint_limits: SetpointLimits {
-            lower_rad: JointVector::from_fn(|i, _| BAXTER_LEFT_LIMITS[i].lower_rad),
-            upper_rad: JointVector::from_fn(|i, _| BAXTER_LEFT_LIMITS[i].upper_rad),
-            max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
-        },
-        setpoint_buffer: 64,
-        hold_decel_rad_s2: 4.0,
-    })
-    .unwrap()
+    let mut params = common::params();
+    params.controller.learning = false;
+    LoopCore::new(params).unwrap()
 }
 
 /// The inputs of tick `k`: a setpoint 3 ticks ahead (w1 oscillating by 2 mrad), then the tick
