@@ -102,22 +102,15 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
     let ik = IkSolver::new(model.clone(), IkParams::streaming())
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
-    let c = &config.client;
-    let period_ns = config.timing.period_ns;
     let streamer = Streamer::new(
         dmp,
         model,
         ik_goal,
         ik,
-        StreamerParams {
-            dt_s: period_ns as f64 * 1e-9,
-            orientation_rpy_rad: c.orientation_rpy_rad,
-            tau_s: c.tau_s,
-            arrival_tolerance_m: c.arrival_tolerance_m,
-            workspace_min_m: c.workspace_min_m,
-            workspace_max_m: c.workspace_max_m,
-        },
+        StreamerParams::from_config(&config),
     );
+    let c = &config.client;
+    let period_ns = config.timing.period_ns;
 
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
     let names = ServiceNames::new(&prefix)?;

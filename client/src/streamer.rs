@@ -34,6 +34,21 @@ pub struct StreamerParams {
     pub workspace_max_m: [f64; 3],
 }
 
+impl StreamerParams {
+    /// The streamer's parameters from `[client]` and the loop period of `config`.
+    pub fn from_config(config: &lfd_config::Config) -> Self {
+        let c = &config.client;
+        StreamerParams {
+            dt_s: config.timing.period_ns as f64 * 1e-9,
+            orientation_rpy_rad: c.orientation_rpy_rad,
+            tau_s: c.tau_s,
+            arrival_tolerance_m: c.arrival_tolerance_m,
+            workspace_min_m: c.workspace_min_m,
+            workspace_max_m: c.workspace_max_m,
+        }
+    }
+}
+
 /// One joint-space sample for the daemon.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointSample {

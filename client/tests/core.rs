@@ -48,20 +48,12 @@ fn client() -> (Config, MotionClient) {
     let dmp = CartesianDmp::new(learned.dmp, &weights).expect("a Cartesian DMP");
     let ik_goal = IkSolver::new(model.clone(), IkParams::cold_start()).expect("IK");
     let ik = IkSolver::new(model.clone(), IkParams::streaming()).expect("IK");
-    let c = &config.client;
     let streamer = Streamer::new(
         dmp,
         model,
         ik_goal,
         ik,
-        StreamerParams {
-            dt_s: config.timing.period_ns as f64 * 1e-9,
-            orientation_rpy_rad: c.orientation_rpy_rad,
-            tau_s: c.tau_s,
-            arrival_tolerance_m: c.arrival_tolerance_m,
-            workspace_min_m: c.workspace_min_m,
-            workspace_max_m: c.workspace_max_m,
-        },
+        StreamerParams::from_config(&config),
     );
     let client = MotionClient::new(streamer, MotionClientParams::with_lead_ticks(LEAD_TICKS));
     (config, client)
