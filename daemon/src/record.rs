@@ -11,10 +11,7 @@ use std::fs::File;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use lfd_loop::replay::{BlockEncoder, LogEntry, LogHeader, encode_header};
-
-/// File name of the current run's log.
-pub const REPLAY_LOG: &str = "replay.lfdlog";
+use lfd_loop::replay::{BlockEncoder, LOG_FILE_NAME, LogEntry, LogHeader, encode_header};
 
 /// Blocks are flushed when they reach this size (and at least once a second).
 const BLOCK_BYTES: usize = 64 << 10;
@@ -34,7 +31,7 @@ pub struct ReplayRecorder {
 fn rotate(dir: &Path, kept: u32) -> io::Result<()> {
     let name = |i: u32| {
         if i == 0 {
-            dir.join(REPLAY_LOG)
+            dir.join(LOG_FILE_NAME)
         } else {
             dir.join(format!("replay.{i}.lfdlog"))
         }
@@ -60,7 +57,7 @@ impl ReplayRecorder {
     pub fn create(dir: &Path, header: &LogHeader, max_bytes: u64, kept: u32) -> io::Result<Self> {
         crate::report::create_private_dir(dir)?;
         rotate(dir, kept)?;
-        let path = dir.join(REPLAY_LOG);
+        let path = dir.join(LOG_FILE_NAME);
         let mut file = crate::report::create_private_file(&path)?;
         let head = encode_header(header);
         file.write_all(&head)?;

@@ -323,9 +323,9 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     )?;
     // The run's inputs, replayed through the loop core at once: the report says whether
     // this very run is reproducible (`lfdctl replay <report_dir>` repeats it any time).
-    let replay_log = state_dir.join(crate::replay::LOG_NAME);
+    let replay_log = state_dir.join(lfd_loop::replay::LOG_FILE_NAME);
     let replay = if replay_log.is_file() {
-        std::fs::copy(&replay_log, report.join(crate::replay::LOG_NAME))?;
+        std::fs::copy(&replay_log, report.join(lfd_loop::replay::LOG_FILE_NAME))?;
         let (r, _) = crate::replay::replay_file(&replay_log)?;
         serde_json::json!({
             "ticks": r.ticks,

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use lfd_loop::Recorded;
-use lfd_loop::replay::{ReplayReport, parse_log, replay};
+use lfd_loop::replay::{LOG_FILE_NAME, ReplayReport, parse_log, replay};
 use serde_json::{Value, json};
 
 /// `lfdctl replay`.
@@ -23,9 +23,6 @@ pub struct ReplayArgs {
     pub json: bool,
 }
 
-/// The current run's log in a state directory (lfdd's `record::REPLAY_LOG`).
-pub const LOG_NAME: &str = "replay.lfdlog";
-
 /// The log `path` names: the file itself, or the newest `replay.lfdlog` in or below the
 /// directory (`DIR/`, `DIR/state/*/`, `DIR/*/`).
 pub fn find_log(path: &Path) -> anyhow::Result<PathBuf> {
@@ -35,11 +32,11 @@ pub fn find_log(path: &Path) -> anyhow::Result<PathBuf> {
     if !path.is_dir() {
         bail!("{}: no such file or directory", path.display());
     }
-    let mut candidates = vec![path.join(LOG_NAME)];
+    let mut candidates = vec![path.join(LOG_FILE_NAME)];
     for sub in [path.join("state"), path.to_owned()] {
         if let Ok(dir) = std::fs::read_dir(&sub) {
             for e in dir.flatten() {
-                candidates.push(e.path().join(LOG_NAME));
+                candidates.push(e.path().join(LOG_FILE_NAME));
             }
         }
     }
@@ -49,7 +46,7 @@ pub fn find_log(path: &Path) -> anyhow::Result<PathBuf> {
         .max_by_key(|p| p.metadata().and_then(|m| m.modified()).ok())
         .with_context(|| {
             format!(
-                "{}: no {LOG_NAME} here, in state/*/ or one level down (lfdd writes it into \
+                "{}: no {LOG_FILE_NAME} here, in state/*/ or one level down (lfdd writes it into \
                  its state directory unless [daemon] replay_log_max_mb = 0)",
                 path.display()
             )

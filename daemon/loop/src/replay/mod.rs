@@ -16,6 +16,10 @@ pub use format::{
 
 use lfd_control::ParamError;
 
+/// File name of a run's log in a daemon's state directory (lfdd writes it, `lfdctl replay`
+/// looks for it).
+pub const LOG_FILE_NAME: &str = "replay.lfdlog";
+
 use crate::codes::FaultReason;
 use crate::core::{CoreParams, LoopCore};
 use crate::input::{LoopInput, Recorded};
