@@ -120,7 +120,7 @@ impl TelemetryWriter {
                 header.push_str(&format!(",{field}_{j}"));
             }
         }
-        header.push_str(",wake_error_ns,compute_ns,plant_rtt_ns\n");
+        header.push_str(",wake_error_ns,compute_ns,plant_rtt_ns,plant_silent_ticks\n");
         out.write_all(header.as_bytes())?;
         Ok(TelemetryWriter {
             out,
@@ -152,8 +152,8 @@ impl TelemetryWriter {
             }
         }
         line.push_str(&format!(
-            ",{},{},{}\n",
-            r.wake_error_ns, r.compute_ns, r.plant_rtt_ns
+            ",{},{},{},{}\n",
+            r.wake_error_ns, r.compute_ns, r.plant_rtt_ns, r.plant_silent_ticks
         ));
         self.out.write_all(line.as_bytes())
     }

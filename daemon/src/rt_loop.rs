@@ -500,6 +500,7 @@ impl ArmedLoop {
             wake_error_ns,
             compute_ns,
             plant_rtt_ns: rtt_ns,
+            plant_silent_ticks: self.core.plant_silent_ticks(),
         };
         if self.ch.records.try_send(record).is_err() {
             self.stats.counters.records_dropped += 1;

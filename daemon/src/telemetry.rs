@@ -37,6 +37,8 @@ pub struct TickRecord {
     pub compute_ns: u64,
     /// Plant round trip, 0 when the answer did not arrive in the window.
     pub plant_rtt_ns: u64,
+    /// Ticks since the plant's last fresh state, as the loss rule counts them.
+    pub plant_silent_ticks: u64,
 }
 
 /// The loop's histograms and counters, copied out without allocating.

@@ -18,13 +18,22 @@ fn state(s: &serde_json::Value) -> &str {
     s["state"].as_str().unwrap_or("")
 }
 
+/// Telemetry on every tick, and a plant-loss timeout far above any host stall, for the tests
+/// whose subject is not the plant-loss rule: on a throttled CI host one process of the stack
+/// is sometimes not scheduled for 40 ms (seen: lfdd wake-up max 39.6 ms), and the default
+/// 15 ms timeout then rightly reports plant-lost, which is not what those tests examine.
+const EVERY_TICK_STALL_TOLERANT: &str =
+    "[daemon]\ntelemetry_every_ticks = 1\nplant_timeout_ms = 250\n";
+
 /// A plant, daemon and client with the defaults' real-time scheduling (SCHED_FIFO where
-/// permitted). These tests assert which fault a failure produces (plant-lost, setpoint-lost)
-/// or that none does: a polite stack on a throttled host misses 10 plant answers in a row
-/// often enough to turn any of them into a spurious plant-lost (seen: wake-up p99 1.5 ms,
-/// max 21 ms).
+/// permitted) and the given extra configuration.
+fn full_stack_with(tag: &str, toml: &str) -> Stack {
+    start_full_stack(Stack::new_realtime(tag, toml))
+}
+
+/// [`full_stack_with`] for tests that are not about the plant-loss rule.
 fn full_stack(tag: &str) -> Stack {
-    start_full_stack(Stack::new_realtime(tag, EVERY_TICK))
+    full_stack_with(tag, EVERY_TICK_STALL_TOLERANT)
 }
 
 fn start_full_stack(mut stack: Stack) -> Stack {
@@ -57,7 +66,7 @@ fn start_motion(stack: &Stack) {
 
 #[test]
 fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_picked_up() {
-    let mut stack = full_stack("plantkill");
+    let mut stack = full_stack_with("plantkill", EVERY_TICK);
     start_motion(&stack);
     std::thread::sleep(Duration::from_millis(300)); // well into the motion
     stack.kill("lfd-plant").expect("plant killed");
@@ -66,8 +75,10 @@ fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_p
         .expect("safe stop after the plant died");
     assert_eq!(s["fault"], "plant-lost", "{s}");
 
-    // From the daemon's own per-tick record (flushed every second): last answered tick →
-    // first SafeStop tick.
+    // From the daemon's own per-tick record (flushed every second): the SafeStop comes on the
+    // tick the plant's silence reaches the default 15 ms timeout, 15 ticks at 1 kHz. (Ticks
+    // whose answer came after the wait window still carry a fresh state into the next tick,
+    // so the round-trip column is not the measure of silence.)
     let t = wait_for(Duration::from_secs(3), || {
         let t = stack.try_telemetry().ok()?;
         let st = t.column("state").ok()?;
@@ -75,15 +86,21 @@ fn plant_killed_mid_motion_is_plant_lost_within_20_ms_and_a_restarted_plant_is_p
         stopped.then_some(t)
     })
     .expect("the SafeStop reaches the telemetry file");
-    let col = |n: &str| t.column(n).unwrap();
-    let (tick, st, rtt) = (col("tick"), col("state"), col("plant_rtt_ns"));
+    let (st, silent) = (
+        t.column("state").unwrap(),
+        t.column("plant_silent_ticks").unwrap(),
+    );
     let stop = t.rows().position(|r| r.str(st) == "safe_stop").unwrap();
-    let last_answer = (0..stop)
-        .rev()
-        .find(|&k| t.row(k).str(rtt) != "0")
-        .expect("answered ticks before");
-    let gap: u64 = t.row(stop).u64(tick).unwrap() - t.row(last_answer).u64(tick).unwrap();
-    assert!(gap <= 20, "plant-lost after {gap} ticks");
+    let silent_at_stop = t.row(stop).u64(silent).unwrap();
+    assert_eq!(
+        silent_at_stop, 15,
+        "plant-lost after {silent_at_stop} silent ticks"
+    );
+    assert_eq!(
+        t.row(stop - 1).u64(silent).unwrap(),
+        14,
+        "the tick before the SafeStop was still within the timeout"
+    );
 
     // The daemon keeps running; a new plant process is picked up without manual cleanup.
     // (Plant-lost clears after 100 consecutive answered ticks: a polite, non-real-time plant
@@ -185,7 +202,7 @@ fn client_killed_mid_motion_holds_with_setpoint_lost_and_a_new_client_takes_over
 
 #[test]
 fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
-    let mut stack = Stack::new_realtime("badinput", EVERY_TICK);
+    let mut stack = Stack::new_realtime("badinput", EVERY_TICK_STALL_TOLERANT);
     stack.spawn("lfd-plant", &[]);
     stack.spawn("lfdd", &[]);
     // Settled: the hold has learned the gravity load (the first second is the transient of

@@ -164,6 +164,12 @@ impl LoopCore {
         self.counters.setpoint_underruns = 0;
     }
 
+    /// Ticks since the plant's last fresh state (0 on a tick that had one): the count the
+    /// plant-loss rule compares with `plant_timeout_ticks`.
+    pub fn plant_silent_ticks(&self) -> u64 {
+        self.plant_silent_ticks
+    }
+
     /// The last plant sample seen.
     pub fn last_plant(&self) -> Option<&PlantSample> {
         self.last_plant.as_ref()
