@@ -62,13 +62,13 @@ impl MotionClientParams {
 
 /// What the client knows about the daemon: its latest arm state, decoded.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ArmView {
+pub struct ArmView<const N: usize> {
     /// The daemon tick this state belongs to (the daemon has passed it).
     pub tick: u64,
     /// The daemon's safety state.
     pub state: DaemonState,
     /// Measured joint positions.
-    pub q_rad: JointVector,
+    pub q_rad: JointVector<N>,
 }
 
 /// A goal request.
@@ -94,7 +94,7 @@ pub struct GoalAccepted {
 
 /// One setpoint to send to the daemon.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OutgoingSetpoint {
+pub struct OutgoingSetpoint<const N: usize> {
     /// The daemon tick it is due at.
     pub due_tick: u64,
     /// The motion it belongs to.
@@ -102,11 +102,11 @@ pub struct OutgoingSetpoint {
     /// START on a motion's first setpoint, FINAL on its last.
     pub flags: SetpointFlags,
     /// q_d.
-    pub q_rad: JointVector,
+    pub q_rad: JointVector<N>,
     /// q̇_d.
-    pub qdot_rad_s: JointVector,
+    pub qdot_rad_s: JointVector<N>,
     /// q̈_d.
-    pub qddot_rad_s2: JointVector,
+    pub qddot_rad_s2: JointVector<N>,
     /// The Cartesian DMP position this setpoint tracks.
     pub x_m: Vector3<f64>,
 }
@@ -156,19 +156,20 @@ enum Phase {
     },
 }
 
-/// The client's goal, retarget and lead-time policy around a [`Streamer`].
+/// The client's goal, retarget and lead-time policy around a [`Streamer`] of an `N`-joint
+/// arm.
 #[derive(Debug)]
-pub struct MotionClient {
-    streamer: Streamer,
+pub struct MotionClient<const N: usize> {
+    streamer: Streamer<N>,
     params: MotionClientParams,
-    arm: Option<ArmView>,
+    arm: Option<ArmView<N>>,
     motion_id: u64,
     phase: Phase,
 }
 
-impl MotionClient {
+impl<const N: usize> MotionClient<N> {
     /// A client streaming the motions of `streamer` with the timing `params`.
-    pub fn new(streamer: Streamer, params: MotionClientParams) -> Self {
+    pub fn new(streamer: Streamer<N>, params: MotionClientParams) -> Self {
         MotionClient {
             streamer,
             params: MotionClientParams {
@@ -187,17 +188,17 @@ impl MotionClient {
     }
 
     /// The streamer (goal, forward kinematics).
-    pub fn streamer(&self) -> &Streamer {
+    pub fn streamer(&self) -> &Streamer<N> {
         &self.streamer
     }
 
     /// Records the daemon's latest arm state.
-    pub fn observe(&mut self, arm: ArmView) {
+    pub fn observe(&mut self, arm: ArmView<N>) {
         self.arm = Some(arm);
     }
 
     /// The daemon's latest arm state, if one was observed.
-    pub fn arm(&self) -> Option<&ArmView> {
+    pub fn arm(&self) -> Option<&ArmView<N>> {
         self.arm.as_ref()
     }
 
@@ -244,7 +245,7 @@ impl MotionClient {
     /// One loop period: passes the setpoints now due for sending to `sink` (in due-tick order,
     /// none for a tick the daemon already passed) and returns what happened to the motion.
     /// Does nothing before an arm state was observed.
-    pub fn tick(&mut self, mut sink: impl FnMut(&OutgoingSetpoint)) -> Option<MotionEvent> {
+    pub fn tick(&mut self, mut sink: impl FnMut(&OutgoingSetpoint<N>)) -> Option<MotionEvent> {
         let arm = self.arm?;
         match self.phase {
             Phase::Idle => None,
@@ -275,10 +276,10 @@ impl MotionClient {
     /// yet passed.
     fn stream(
         &mut self,
-        arm: &ArmView,
+        arm: &ArmView<N>,
         mut next_tick: u64,
         mut first: bool,
-        sink: &mut impl FnMut(&OutgoingSetpoint),
+        sink: &mut impl FnMut(&OutgoingSetpoint<N>),
     ) -> Option<MotionEvent> {
         let horizon = arm.tick + self.params.lead_ticks;
         while next_tick <= horizon {

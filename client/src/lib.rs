@@ -1,13 +1,18 @@
-//! lfd-client's motion streaming, without IPC: the learned Cartesian DMP stepped at the loop
-//! rate and turned into joint setpoints by inverse kinematics ([`streamer`]), and the policy
-//! that decides which goals are taken and which tick each setpoint is due at ([`core`]). The
-//! `lfd-client` binary only moves messages between iceoryx2 and these types, and logs.
+//! lfd-client's motion streaming for an arm of `N` joints, without IPC: the learned Cartesian
+//! DMP stepped at the loop rate and turned into joint setpoints by inverse kinematics
+//! ([`streamer`]), and the policy that decides which goals are taken and which tick each
+//! setpoint is due at ([`core`]). The `lfd-client` binary only moves messages between
+//! iceoryx2 and these types, and logs.
 
 pub mod core;
+pub mod demos;
 pub mod streamer;
 
 pub use crate::core::{
     ArmView, DEFAULT_START_MARGIN_TICKS, GoalAccepted, GoalCommand, MotionClient,
     MotionClientParams, MotionEvent, OutgoingSetpoint,
 };
-pub use streamer::{JointSample, JointVector, StreamError, Streamer, StreamerParams};
+pub use crate::demos::shipped_demonstrations;
+pub use streamer::{
+    JointSample, JointVector, MAX_TAU_S, MIN_TAU_S, StreamError, Streamer, StreamerParams,
+};

@@ -21,11 +21,11 @@ use lfd_client::{
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{
-    ActiveRequest, ArmState, DaemonState, GoalFlags, GoalReply, GoalReplyReason, GoalRequest,
-    IpcService, MESSAGE_VERSION, ServiceNames, Setpoint, monotonic_now_ns,
+    ActiveRequest, ArmIdentity, ArmMessage, ArmMismatch, ArmState, DaemonState, GoalFlags,
+    GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION, ServiceNames, Setpoint,
+    from_wire, monotonic_now_ns, to_wire,
 };
 use lfd_motion::CartesianDmp;
-use lfd_motion::demo::Demo;
 use lfd_motion::learning::{LearnOptions, LearnedModel, learn};
 use lfd_rt::{WaitStrategy, wait_until};
 use nalgebra::Vector3;
@@ -37,6 +37,10 @@ struct Cli {
     /// TOML configuration file (embedded defaults when absent).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Robot preset: baxter-left, baxter-right, panda, ur5 (overrides the file's
+    /// `[robot] preset`).
+    #[arg(long, value_name = "NAME")]
+    robot: Option<String>,
     /// iceoryx2 service-name prefix (default `lfd`, or $LFD_PREFIX).
     #[arg(long, value_name = "NAME")]
     prefix: Option<String>,
@@ -45,14 +49,11 @@ struct Cli {
     model: Option<PathBuf>,
 }
 
-fn learned_model(path: Option<&std::path::Path>) -> anyhow::Result<LearnedModel> {
+fn learned_model(config: &Config, path: Option<&std::path::Path>) -> anyhow::Result<LearnedModel> {
     if let Some(p) = path {
         return LearnedModel::load(p).with_context(|| format!("loading model {}", p.display()));
     }
-    let demos = lfd_config::SHIPPED_DEMOS
-        .iter()
-        .map(|(name, text)| Demo::parse_csv(name, text))
-        .collect::<Result<Vec<_>, _>>()
+    let demos = lfd_client::shipped_demonstrations(&config.client.demonstrations)
         .context("shipped demonstrations")?;
     Ok(learn(&demos, &LearnOptions::default())
         .context("learning FGMM(2) from the shipped demonstrations")?
@@ -75,7 +76,7 @@ fn reply(request: ActiveRequest<IpcService, GoalRequest>, reason: GoalReplyReaso
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    let config = match Config::load(cli.config.as_deref()) {
+    let config = match Config::load_for(cli.config.as_deref(), cli.robot.as_deref()) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("lfd-client: {e}");
@@ -89,35 +90,47 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
-    let model = match config.robot.load_model(&config.source) {
+    let n = config.robot.joint_count();
+    lfd_config::for_joint_count!(
+        n,
+        run_arm(&cli, &config, &prefix),
+        anyhow::anyhow!("{n} joints")
+    )
+}
+
+/// Builds the streamer for the `N`-joint arm and runs the client's 1 kHz loop.
+fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::Result<ExitCode> {
+    let model = match config.robot.load_model::<N>(&config.source) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("lfd-client: {e}");
             return Ok(ExitCode::from(2));
         }
     };
-    let learned = learned_model(cli.model.as_deref().or(config.client.model.as_deref()))?;
+    let arm = ArmIdentity::new(&config.robot.joints)?;
+    let learned = learned_model(
+        config,
+        cli.model.as_deref().or(config.client.model.as_deref()),
+    )?;
     let dmp = cartesian_dmp(&learned)?;
-    let ik_goal = IkSolver::new(model.clone(), IkParams::cold_start())
+    // The null-space posture bias pulls toward the arm's neutral pose: the middle of the
+    // limits can be a singular alignment (the Panda's joints 1 and 3 at joint 2 = 0).
+    let neutral = config.robot.neutral_for(&model, &config.source)?;
+    let with_rest = |p: IkParams<N>| IkParams {
+        q_rest_rad: Some(neutral.into()),
+        ..p
+    };
+    let ik_goal = IkSolver::new(model.clone(), with_rest(IkParams::cold_start()))
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
-    let ik = IkSolver::new(model.clone(), IkParams::streaming())
+    let ik = IkSolver::new(model.clone(), with_rest(IkParams::streaming()))
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
-    let streamer = Streamer::new(
-        dmp,
-        model,
-        ik_goal,
-        ik,
-        StreamerParams::from_config(&config),
-    );
-    let c = &config.client;
-    let period_ns = config.timing.period_ns;
+    let streamer = Streamer::new(dmp, model, ik_goal, ik, StreamerParams::from_config(config));
 
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
-    let names = ServiceNames::new(&prefix)?;
+    let names = ServiceNames::new(prefix)?;
     let node = lfd_ipc::create_node::<IpcService>(&format!("lfd-client-{}", std::process::id()))?;
     lfd_ipc::cleanup_dead_nodes(&node);
-    let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&node, &names)?;
-    let setpoint_pub = match lfd_ipc::open_publisher::<IpcService, Setpoint>(&node, &names) {
+    let ports = match ClientPorts::open(&node, &names) {
         Ok(p) => p,
         Err(lfd_ipc::IpcError::PublisherLimit { .. }) => {
             eprintln!("lfd-client: another client already streams setpoints on prefix '{prefix}'");
@@ -125,92 +138,161 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e.into()),
     };
-    let goals = lfd_ipc::open_server::<IpcService, GoalRequest>(&node, &names)?;
+    let c = &config.client;
     eprintln!(
-        "lfd-client: ready on prefix '{prefix}' ({:?} model, {} components, τ_s {} s)",
+        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s)",
         learned.method, learned.components, c.tau_s
     );
-
-    let mut client = MotionClient::new(
+    let client = MotionClient::new(
         streamer,
         MotionClientParams::with_lead_ticks(u64::from(c.lead_ticks)),
     );
+    serve(client, &ports, arm, config.timing.period_ns);
+    eprintln!("lfd-client: stopped");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The client's iceoryx2 ports.
+struct ClientPorts {
+    arm: lfd_ipc::Subscriber<IpcService, ArmState>,
+    setpoints: lfd_ipc::Publisher<IpcService, Setpoint>,
+    goals: lfd_ipc::Server<IpcService, GoalRequest>,
+}
+
+impl ClientPorts {
+    fn open(
+        node: &iceoryx2::node::Node<IpcService>,
+        names: &ServiceNames,
+    ) -> Result<Self, lfd_ipc::IpcError> {
+        Ok(Self {
+            arm: lfd_ipc::open_subscriber(node, names)?,
+            setpoints: lfd_ipc::open_publisher(node, names)?,
+            goals: lfd_ipc::open_server(node, names)?,
+        })
+    }
+}
+
+/// The 1 kHz loop until SIGTERM/SIGINT: arm state in, goals answered, setpoints out.
+fn serve<const N: usize>(
+    mut client: MotionClient<N>,
+    ports: &ClientPorts,
+    arm: ArmIdentity,
+    period_ns: u64,
+) {
     let mut seq: u64 = 0;
+    // How the daemon's arm differs from ours, once it has published one (None: it matches).
+    let mut daemon_mismatch = ArmMismatch::None;
     let mut deadline = monotonic_now_ns();
     while lfd_rt::signals::stop_requested().is_none() {
         deadline += period_ns;
         wait_until(WaitStrategy::Sleep, deadline);
-        // An arm state with a daemon state code this build does not know is ignored: the
-        // client could not tell whether it may stream.
-        if let Ok(Some(a)) = arm_sub.receive_latest()
-            && let Ok(state) = DaemonState::try_from(a.daemon_state)
-        {
-            client.observe(ArmView {
-                tick: a.tick,
-                state,
-                q_rad: JointVector::from(a.q_rad),
-            });
-        }
-        while let Ok(Some(request)) = goals.receive() {
-            let g = *request.request();
-            let goal = GoalCommand {
-                xyz_m: Vector3::from(g.xyz_m),
-                tau_s: g.tau_s(),
-                retarget: g.goal_flags().contains(GoalFlags::RETARGET),
-            };
-            match client.request_goal(&goal) {
-                Ok(accepted) => {
+        if let Ok(Some(a)) = ports.arm.receive_latest() {
+            let (joints, names) = a.arm();
+            let mismatch = arm.compare(joints, names);
+            if mismatch != daemon_mismatch {
+                if mismatch != ArmMismatch::None {
                     eprintln!(
-                        "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {})",
-                        goal.xyz_m[0], goal.xyz_m[1], goal.xyz_m[2], accepted.motion_id
+                        "lfd-client: the daemon runs another arm ({mismatch}: {joints} joints); \
+                         not streaming to it"
                     );
-                    reply(request, GoalReplyReason::Accepted);
                 }
-                Err(reason) => {
-                    eprintln!(
-                        "lfd-client: goal {:?} refused: {}",
-                        g.xyz_m,
-                        reason.as_str()
-                    );
-                    reply(request, reason);
-                }
+                daemon_mismatch = mismatch;
             }
+            observe(&mut client, &a, mismatch);
         }
+        answer_goals(&mut client, ports, daemon_mismatch);
         let event = client.tick(|s| {
             seq += 1;
-            let _ = setpoint_pub.publish(&Setpoint {
+            let mut sp = Setpoint {
                 version: MESSAGE_VERSION,
                 flags: s.flags.0,
                 seq,
                 tick: s.due_tick,
                 client_stamp_ns: monotonic_now_ns(),
                 motion_id: s.motion_id,
-                q_d_rad: s.q_rad.into(),
-                qdot_d_rad_s: s.qdot_rad_s.into(),
-                qddot_d_rad_s2: s.qddot_rad_s2.into(),
-            });
+                q_d_rad: to_wire(&s.q_rad.into()),
+                qdot_d_rad_s: to_wire(&s.qdot_rad_s.into()),
+                qddot_d_rad_s2: to_wire(&s.qddot_rad_s2.into()),
+                ..Setpoint::default()
+            };
+            sp.set_arm(&arm);
+            let _ = ports.setpoints.publish(&sp);
         });
-        match event {
-            None => {}
-            Some(MotionEvent::AbortedBySafeStop { motion_id }) => {
-                eprintln!("lfd-client: daemon in safe_stop; motion {motion_id} aborted");
-            }
-            Some(MotionEvent::AbortedByStreamError { error, .. }) => {
-                eprintln!("lfd-client: motion aborted: {error}");
-            }
-            Some(MotionEvent::Finished {
-                motion_id,
-                distance_to_goal_m,
-            }) => {
+        log_event(event);
+    }
+}
+
+/// Hands the daemon's arm state to the client, if it is of our arm and its state code known
+/// (the client could not tell otherwise whether it may stream).
+fn observe<const N: usize>(client: &mut MotionClient<N>, a: &ArmState, mismatch: ArmMismatch) {
+    if mismatch != ArmMismatch::None {
+        return;
+    }
+    if let Ok(state) = DaemonState::try_from(a.daemon_state) {
+        client.observe(ArmView {
+            tick: a.tick,
+            state,
+            q_rad: JointVector::from(from_wire::<N>(&a.q_rad)),
+        });
+    }
+}
+
+/// Answers every pending goal request at once.
+fn answer_goals<const N: usize>(
+    client: &mut MotionClient<N>,
+    ports: &ClientPorts,
+    daemon_mismatch: ArmMismatch,
+) {
+    while let Ok(Some(request)) = ports.goals.receive() {
+        let g = *request.request();
+        if daemon_mismatch != ArmMismatch::None {
+            reply(request, GoalReplyReason::ArmMismatch);
+            continue;
+        }
+        let goal = GoalCommand {
+            xyz_m: Vector3::from(g.xyz_m),
+            tau_s: g.tau_s(),
+            retarget: g.goal_flags().contains(GoalFlags::RETARGET),
+        };
+        match client.request_goal(&goal) {
+            Ok(accepted) => {
                 eprintln!(
-                    "lfd-client: motion {motion_id} finished; end frame {:.2} mm from the goal",
-                    distance_to_goal_m * 1000.0
+                    "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {})",
+                    goal.xyz_m[0], goal.xyz_m[1], goal.xyz_m[2], accepted.motion_id
                 );
+                reply(request, GoalReplyReason::Accepted);
+            }
+            Err(reason) => {
+                eprintln!(
+                    "lfd-client: goal {:?} refused: {}",
+                    g.xyz_m,
+                    reason.as_str()
+                );
+                reply(request, reason);
             }
         }
     }
-    eprintln!("lfd-client: stopped");
-    Ok(ExitCode::SUCCESS)
+}
+
+fn log_event(event: Option<MotionEvent>) {
+    match event {
+        None => {}
+        Some(MotionEvent::AbortedBySafeStop { motion_id }) => {
+            eprintln!("lfd-client: daemon in safe_stop; motion {motion_id} aborted");
+        }
+        Some(MotionEvent::AbortedByStreamError { error, .. }) => {
+            eprintln!("lfd-client: motion aborted: {error}");
+        }
+        Some(MotionEvent::Finished {
+            motion_id,
+            distance_to_goal_m,
+        }) => {
+            eprintln!(
+                "lfd-client: motion {motion_id} finished; end frame {:.2} mm from the goal",
+                distance_to_goal_m * 1000.0
+            );
+        }
+    }
 }
 
 fn main() -> ExitCode {

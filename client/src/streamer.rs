@@ -1,28 +1,41 @@
-//! The motion streamer: the learned Cartesian DMP (eq. 1–3) stepped at the loop rate, the
-//! gripper orientation interpolated alongside, and inverse kinematics turning each sample
-//! into a joint setpoint (q_d, q̇_d = J⁺[ẋ; ω], q̈_d = J⁺([ẍ; ω̇] − J̇q̇)). No IPC.
+//! The motion streamer of an `N`-joint arm: the learned Cartesian DMP (eq. 1–3) stepped at
+//! the loop rate, the end-frame orientation interpolated alongside, and inverse kinematics
+//! turning each sample into a joint setpoint (q_d, q̇_d = J⁺[ẋ; ω], q̈_d = J⁺([ẍ; ω̇] − J̇q̇)).
+//! No IPC.
 //!
-//! The DMP models position only, as in the paper; the orientation goes from where the
-//! gripper is at the start to the fixed task orientation (rpy [−π, 0, 0]) along a
-//! minimum-jerk profile over τ_s, so neither q̇_d nor q̈_d steps at the start. Goal changes
-//! mid-motion retarget the running DMP (Fig. 10): its state is untouched, so the commanded
-//! motion stays continuous.
+//! The DMP models position only, as in the paper; the orientation goes from where the end
+//! frame is at the start to the task orientation of [`StreamerParams`] (the paper's gripper
+//! pointing down is rpy [−π, 0, 0] on Baxter) along a minimum-jerk profile over τ_s, so
+//! neither q̇_d nor q̈_d steps at the start. Goal changes mid-motion retarget the running DMP
+//! (Fig. 10): its state is untouched, so the commanded motion stays continuous. Which goals
+//! are taken — the workspace box, the arrival tolerance — comes from [`StreamerParams`],
+//! never from a particular robot.
 
 use lfd_ik::{IkError, IkSolver};
 use lfd_ipc::GoalReplyReason;
-use lfd_model::BaxterArm;
+use lfd_model::ArmModel;
 use lfd_motion::{CartesianDmp, MotionError};
 use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
 
-/// Joint vector.
-pub type JointVector = SVector<f64, 7>;
+/// One value per joint of an `N`-joint arm.
+pub type JointVector<const N: usize> = SVector<f64, N>;
 
-/// What the streamer needs besides the learned model.
+/// Shortest motion duration τ_s a goal may ask for, s (the lower end of the range lfd-config
+/// accepts for the default `client.tau_s`, so a goal cannot ask for what the file could not).
+pub const MIN_TAU_S: f64 = 0.05;
+/// Longest motion duration τ_s a goal may ask for, s (the upper end of that range).
+pub const MAX_TAU_S: f64 = 100.0;
+/// Arrival also needs the DMP at rest: its speed below this, m/s.
+const ARRIVAL_SPEED_M_S: f64 = 1e-3;
+
+/// What the streamer needs besides the learned model and the arm: everything robot-specific
+/// it checks is here.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StreamerParams {
     /// Step (the loop period).
     pub dt_s: f64,
-    /// Task orientation of the end frame (roll, pitch, yaw in the base frame).
+    /// Task orientation of the end frame (roll, pitch, yaw in the base frame), held during
+    /// the motion and required of every goal.
     pub orientation_rpy_rad: [f64; 3],
     /// Default motion duration τ_s.
     pub tau_s: f64,
@@ -51,13 +64,13 @@ impl StreamerParams {
 
 /// One joint-space sample for the daemon.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointSample {
+pub struct JointSample<const N: usize> {
     /// q_d.
-    pub q_rad: JointVector,
+    pub q_rad: JointVector<N>,
     /// q̇_d.
-    pub qdot_rad_s: JointVector,
+    pub qdot_rad_s: JointVector<N>,
     /// q̈_d.
-    pub qddot_rad_s2: JointVector,
+    pub qddot_rad_s2: JointVector<N>,
     /// The Cartesian DMP position this sample tracks.
     pub x_m: Vector3<f64>,
 }
@@ -82,23 +95,23 @@ impl std::fmt::Display for StreamError {
 
 impl std::error::Error for StreamError {}
 
-/// The streamer.
+/// The streamer of an `N`-joint arm. Allocation-free after [`Streamer::new`].
 #[derive(Debug)]
-pub struct Streamer {
+pub struct Streamer<const N: usize> {
     params: StreamerParams,
     dmp: CartesianDmp<3>,
-    model: BaxterArm,
+    model: ArmModel<N>,
     /// Goal checks: restarts, a time budget.
-    ik_goal: IkSolver,
+    ik_goal: IkSolver<N>,
     /// Per-tick solves from the previous solution, never restarting (a restart could land on
     /// another arm configuration and make the setpoint leap).
-    ik: IkSolver,
+    ik: IkSolver<N>,
     task_orientation: UnitQuaternion<f64>,
     start_orientation: UnitQuaternion<f64>,
     /// Axis·angle from the start to the task orientation, in the start frame.
     rotation: Vector3<f64>,
-    q: JointVector,
-    qdot: JointVector,
+    q: JointVector<N>,
+    qdot: JointVector<N>,
     t_s: f64,
     tau_s: f64,
     active: bool,
@@ -119,14 +132,14 @@ fn min_jerk(u: f64) -> (f64, f64, f64) {
     )
 }
 
-impl Streamer {
+impl<const N: usize> Streamer<N> {
     /// A streamer for the learned `dmp` on `model`; `ik_goal` checks goals (cold start with
     /// restarts), `ik` solves every tick (warm, tight tolerance).
     pub fn new(
         dmp: CartesianDmp<3>,
-        model: BaxterArm,
-        ik_goal: IkSolver,
-        ik: IkSolver,
+        model: ArmModel<N>,
+        ik_goal: IkSolver<N>,
+        ik: IkSolver<N>,
         params: StreamerParams,
     ) -> Self {
         let [r, p, y] = params.orientation_rpy_rad;
@@ -159,22 +172,28 @@ impl Streamer {
     }
 
     /// The end-frame position at `q`.
-    pub fn position_at(&self, q: &JointVector) -> Vector3<f64> {
+    pub fn position_at(&self, q: &JointVector<N>) -> Vector3<f64> {
         self.model.fk(q).translation.vector
     }
 
-    /// Checks a goal: finite, inside the workspace box, reachable with the task orientation.
+    /// The parameters in use.
+    pub fn params(&self) -> &StreamerParams {
+        &self.params
+    }
+
+    /// Checks a goal: finite, a duration (if given) in [[`MIN_TAU_S`], [`MAX_TAU_S`]], inside
+    /// the parameters' workspace box, reachable with their task orientation.
     pub fn check_goal(
         &mut self,
         goal: &Vector3<f64>,
         tau_s: Option<f64>,
-        seed: &JointVector,
+        seed: &JointVector<N>,
     ) -> Result<(), GoalReplyReason> {
         if goal.iter().any(|v| !v.is_finite()) {
             return Err(GoalReplyReason::NonFinite);
         }
         if let Some(t) = tau_s
-            && !(t.is_finite() && (0.05..=100.0).contains(&t))
+            && !(t.is_finite() && (MIN_TAU_S..=MAX_TAU_S).contains(&t))
         {
             return Err(GoalReplyReason::InvalidDuration);
         }
@@ -194,7 +213,7 @@ impl Streamer {
     /// Starts a motion from the arm's current joint state toward `goal`.
     pub fn start(
         &mut self,
-        q_now: &JointVector,
+        q_now: &JointVector<N>,
         goal: &Vector3<f64>,
         tau_s: Option<f64>,
     ) -> Result<(), GoalReplyReason> {
@@ -240,12 +259,12 @@ impl Streamer {
     pub fn arrived(&self) -> bool {
         let st = self.dmp.state();
         (st.position - self.goal).norm() <= self.params.arrival_tolerance_m
-            && st.velocity.norm() <= 1e-3
+            && st.velocity.norm() <= ARRIVAL_SPEED_M_S
             && self.t_s >= self.tau_s
     }
 
     /// One tick: step the DMP and the orientation, solve IK, differentiate.
-    pub fn step(&mut self) -> Result<JointSample, StreamError> {
+    pub fn step(&mut self) -> Result<JointSample<N>, StreamError> {
         let dt = self.params.dt_s;
         self.t_s += dt;
         let st = self.dmp.step(dt).map_err(StreamError::Dmp)?;

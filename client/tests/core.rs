@@ -3,73 +3,46 @@
 //! perfectly, reporting as its joint positions the q_d of the setpoint due at its tick.
 //!
 //! Each test checks the values the daemon would receive: due ticks, flags, motion ids and the
-//! setpoints themselves.
+//! setpoints themselves. Every test is a generic function over the arm, run on Baxter's left
+//! arm (configured as lfd-client configures it) and on the UR5 (configured here).
+
+mod common;
 
 use std::collections::BTreeMap;
 
+use common::{Arm, LEAD_TICKS, client};
 use lfd_client::{
-    ArmView, GoalAccepted, GoalCommand, JointVector, MotionClient, MotionClientParams, MotionEvent,
-    OutgoingSetpoint, Streamer, StreamerParams,
+    ArmView, GoalAccepted, GoalCommand, JointVector, MotionClient, MotionEvent, OutgoingSetpoint,
 };
-use lfd_config::Config;
-use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{DaemonState, GoalReplyReason, SetpointFlags};
-use lfd_motion::CartesianDmp;
-use lfd_motion::demo::Demo;
-use lfd_motion::learning::{LearnOptions, learn};
 use nalgebra::Vector3;
 
-/// The first shipped demonstration's goal.
-const GOAL_A_M: [f64; 3] = [0.70, 0.25, 0.12];
-/// Another shipped demonstration's goal.
-const GOAL_B_M: [f64; 3] = [0.78, 0.10, 0.10];
-/// Streaming lead used throughout (the configured default).
-const LEAD_TICKS: u64 = 10;
 /// The daemon's tick when a test starts (arbitrary, not 0, so offsets show).
 const START_TICK: u64 = 1_000;
 
-/// The configuration, the model and a client around a freshly built streamer, as lfd-client
-/// builds them.
-fn client() -> (Config, MotionClient) {
-    let config = Config::load(None).expect("embedded defaults");
-    let model = config
-        .robot
-        .load_model(&config.source)
-        .expect("the Baxter model");
-    let demos = lfd_config::SHIPPED_DEMOS
-        .iter()
-        .map(|(name, text)| Demo::parse_csv(name, text))
-        .collect::<Result<Vec<_>, _>>()
-        .expect("shipped demonstrations");
-    let learned = learn(&demos, &LearnOptions::default())
-        .expect("learning from the shipped demonstrations")
-        .model;
-    let weights: [Vec<f64>; 3] = std::array::from_fn(|i| learned.axes[i].weights.clone());
-    let dmp = CartesianDmp::new(learned.dmp, &weights).expect("a Cartesian DMP");
-    let ik_goal = IkSolver::new(model.clone(), IkParams::cold_start()).expect("IK");
-    let ik = IkSolver::new(model.clone(), IkParams::streaming()).expect("IK");
-    let streamer = Streamer::new(
-        dmp,
-        model,
-        ik_goal,
-        ik,
-        StreamerParams::from_config(&config),
-    );
-    let client = MotionClient::new(streamer, MotionClientParams::with_lead_ticks(LEAD_TICKS));
-    (config, client)
-}
+on_arms!([baxter, ur5]:
+    a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final_at_the_goal,
+    a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_goal,
+    the_number_of_setpoints_scales_with_tau_and_an_invalid_tau_is_refused,
+    a_late_client_skips_passed_ticks_and_keeps_the_dmp_time_base,
+    a_motion_that_ends_while_the_client_is_late_still_sends_its_final_setpoint,
+    safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one,
+    safe_stop_before_the_final_setpoint_is_reached_aborts_the_motion,
+    a_plain_goal_mid_motion_starts_a_new_motion,
+    goals_need_a_holding_or_tracking_daemon,
+);
 
 /// A daemon that tracks perfectly: at each tick it applies the setpoint due then, if any.
-struct SimDaemon {
+struct SimDaemon<const N: usize> {
     tick: u64,
     state: DaemonState,
-    q_rad: JointVector,
+    q_rad: JointVector<N>,
     /// Setpoints received, by due tick (a later one for the same tick replaces the earlier).
-    received: BTreeMap<u64, OutgoingSetpoint>,
+    received: BTreeMap<u64, OutgoingSetpoint<N>>,
 }
 
-impl SimDaemon {
-    fn view(&self) -> ArmView {
+impl<const N: usize> SimDaemon<N> {
+    fn view(&self) -> ArmView<N> {
         ArmView {
             tick: self.tick,
             state: self.state,
@@ -97,32 +70,30 @@ impl SimDaemon {
 
 /// A setpoint as sent, with the daemon's tick at the time.
 #[derive(Debug, Clone, Copy)]
-struct Sent {
+struct Sent<const N: usize> {
     daemon_tick: u64,
-    setpoint: OutgoingSetpoint,
+    setpoint: OutgoingSetpoint<N>,
 }
 
 /// The client and the simulated daemon, with everything the client sent.
-struct Rig {
-    config: Config,
-    client: MotionClient,
-    daemon: SimDaemon,
-    sent: Vec<Sent>,
+struct Rig<const N: usize> {
+    client: MotionClient<N>,
+    daemon: SimDaemon<N>,
+    sent: Vec<Sent<N>>,
 }
 
-impl Rig {
-    /// A rig whose daemon holds the arm at the plant's initial position.
-    fn new() -> Self {
-        let (config, mut client) = client();
+impl<const N: usize> Rig<N> {
+    /// A rig whose daemon holds `arm` at its start position.
+    fn new(arm: &Arm<N>) -> Self {
+        let mut client = client(arm);
         let daemon = SimDaemon {
             tick: START_TICK,
             state: DaemonState::Holding,
-            q_rad: JointVector::from(config.plant.initial_q_rad),
+            q_rad: arm.start_q_rad,
             received: BTreeMap::new(),
         };
         client.observe(daemon.view());
         Rig {
-            config,
             client,
             daemon,
             sent: Vec::new(),
@@ -181,7 +152,7 @@ impl Rig {
     }
 
     /// The setpoints of `motion_id`, in the order sent.
-    fn of_motion(&self, motion_id: u64) -> Vec<OutgoingSetpoint> {
+    fn of_motion(&self, motion_id: u64) -> Vec<OutgoingSetpoint<N>> {
         self.sent
             .iter()
             .filter(|s| s.setpoint.motion_id == motion_id)
@@ -191,15 +162,20 @@ impl Rig {
 }
 
 /// Largest absolute difference between two joint vectors.
-fn max_abs_diff(a: &JointVector, b: &JointVector) -> f64 {
+fn max_abs_diff<const N: usize>(a: &JointVector<N>, b: &JointVector<N>) -> f64 {
     (a - b).amax()
 }
 
-#[test]
-fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final_at_the_goal() {
-    let mut rig = Rig::new();
+fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final_at_the_goal<
+    const N: usize,
+>(
+    arm: &Arm<N>,
+) {
+    let mut rig = Rig::new(arm);
     let goal_tick = rig.daemon.tick;
-    let accepted = rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+    let accepted = rig
+        .goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     assert_eq!(
         accepted,
         GoalAccepted {
@@ -265,7 +241,7 @@ fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final
     // Finished once the daemon reached the FINAL setpoint, measured where it is then.
     let last = *sp.last().unwrap();
     assert_eq!(rig.daemon.tick, last.due_tick);
-    let goal = Vector3::from(GOAL_A_M);
+    let goal = Vector3::from(arm.goal_a_m);
     let MotionEvent::Finished {
         motion_id,
         distance_to_goal_m,
@@ -276,7 +252,7 @@ fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final
     assert_eq!(motion_id, 1);
     let expected_m = (rig.client.streamer().position_at(&last.q_rad) - goal).norm();
     assert!((distance_to_goal_m - expected_m).abs() < 1e-12);
-    let tolerance_m = rig.config.client.arrival_tolerance_m;
+    let tolerance_m = arm.params.arrival_tolerance_m;
     assert!(
         distance_to_goal_m < 2.0 * tolerance_m,
         "{distance_to_goal_m} m"
@@ -295,15 +271,21 @@ fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final
     assert!(!rig.client.in_motion());
 }
 
-#[test]
-fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_goal() {
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.5), false).expect("goal accepted");
+fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_goal<
+    const N: usize,
+>(
+    arm: &Arm<N>,
+) {
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.5), false)
+        .expect("goal accepted");
     for _ in 0..500 {
         assert_eq!(rig.period().0, None);
     }
     let before = rig.sent.len();
-    let accepted = rig.goal(GOAL_B_M, None, true).expect("retarget accepted");
+    let accepted = rig
+        .goal(arm.goal_b_m, None, true)
+        .expect("retarget accepted");
     assert_eq!(
         accepted,
         GoalAccepted {
@@ -320,12 +302,12 @@ fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_
         panic!("expected Finished, got {event:?}");
     };
     assert_eq!(motion_id, 1);
-    let tolerance_m = rig.config.client.arrival_tolerance_m;
+    let tolerance_m = arm.params.arrival_tolerance_m;
     assert!(
         distance_to_goal_m < 2.0 * tolerance_m,
         "{distance_to_goal_m} m from the new goal"
     );
-    assert_eq!(rig.client.streamer().goal(), Vector3::from(GOAL_B_M));
+    assert_eq!(rig.client.streamer().goal(), Vector3::from(arm.goal_b_m));
 
     let sp = rig.of_motion(1);
     assert_eq!(sp.len(), rig.sent.len(), "one motion id throughout");
@@ -340,7 +322,7 @@ fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_
         "START only on the first"
     );
     let last = sp.last().unwrap();
-    assert!((last.x_m - Vector3::from(GOAL_B_M)).norm() <= tolerance_m);
+    assert!((last.x_m - Vector3::from(arm.goal_b_m)).norm() <= tolerance_m);
 
     // The first sample stepped toward the new goal: `change`. Its step in q_d is like the
     // steps before it (the DMP state is kept): no jump, no reversal.
@@ -360,15 +342,16 @@ fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_
         (at_change - step(change - 1)).norm()
     );
     // And the retarget did change the course: the motion ends elsewhere than it would have.
-    assert!((last.x_m - Vector3::from(GOAL_A_M)).norm() > 0.1);
+    assert!((last.x_m - Vector3::from(arm.goal_a_m)).norm() > 0.1);
 }
 
-#[test]
-fn the_number_of_setpoints_scales_with_tau_and_an_invalid_tau_is_refused() {
+fn the_number_of_setpoints_scales_with_tau_and_an_invalid_tau_is_refused<const N: usize>(
+    arm: &Arm<N>,
+) {
     // The DMP positions of a whole motion of duration τ_s, one per tick.
     let path_m = |tau_s: f64| {
-        let mut rig = Rig::new();
-        rig.goal(GOAL_A_M, Some(tau_s), false)
+        let mut rig = Rig::new(arm);
+        rig.goal(arm.goal_a_m, Some(tau_s), false)
             .expect("goal accepted");
         let event = rig.run_to_event(20_000);
         assert!(matches!(event, MotionEvent::Finished { .. }), "{event:?}");
@@ -396,10 +379,10 @@ fn the_number_of_setpoints_scales_with_tau_and_an_invalid_tau_is_refused() {
         "the two durations move at different speeds"
     );
 
-    let mut rig = Rig::new();
+    let mut rig = Rig::new(arm);
     for tau_s in [0.0, -1.0, 0.01, 1e3, f64::NAN, f64::INFINITY] {
         assert_eq!(
-            rig.goal(GOAL_A_M, Some(tau_s), false),
+            rig.goal(arm.goal_a_m, Some(tau_s), false),
             Err(GoalReplyReason::InvalidDuration),
             "τ_s = {tau_s}"
         );
@@ -411,9 +394,10 @@ fn the_number_of_setpoints_scales_with_tau_and_an_invalid_tau_is_refused() {
 
 /// Runs a τ_s = 1 s motion to its end; after `late_after` on-time periods the daemon jumps
 /// `jump_ticks` ahead in one period. Returns the rig.
-fn run_with_jump(late_after: usize, jump_ticks: u64) -> Rig {
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+fn run_with_jump<const N: usize>(arm: &Arm<N>, late_after: usize, jump_ticks: u64) -> Rig<N> {
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     for _ in 0..late_after {
         assert_eq!(rig.period().0, None);
     }
@@ -425,15 +409,14 @@ fn run_with_jump(late_after: usize, jump_ticks: u64) -> Rig {
     rig
 }
 
-#[test]
-fn a_late_client_skips_passed_ticks_and_keeps_the_dmp_time_base() {
-    let on_time = run_with_jump(300, 0);
-    let reference: BTreeMap<u64, OutgoingSetpoint> = on_time
+fn a_late_client_skips_passed_ticks_and_keeps_the_dmp_time_base<const N: usize>(arm: &Arm<N>) {
+    let on_time = run_with_jump(arm, 300, 0);
+    let reference: BTreeMap<u64, OutgoingSetpoint<N>> = on_time
         .sent
         .iter()
         .map(|s| (s.setpoint.due_tick, s.setpoint))
         .collect();
-    let late = run_with_jump(300, 20);
+    let late = run_with_jump(arm, 300, 20);
 
     for s in &late.sent {
         assert!(
@@ -480,15 +463,17 @@ fn a_late_client_skips_passed_ticks_and_keeps_the_dmp_time_base() {
     );
 }
 
-#[test]
-fn a_motion_that_ends_while_the_client_is_late_still_sends_its_final_setpoint() {
-    let on_time = run_with_jump(300, 0);
+fn a_motion_that_ends_while_the_client_is_late_still_sends_its_final_setpoint<const N: usize>(
+    arm: &Arm<N>,
+) {
+    let on_time = run_with_jump(arm, 300, 0);
     let final_on_time = on_time.sent.last().unwrap().setpoint;
     assert_eq!(final_on_time.flags, SetpointFlags::FINAL);
 
     // The daemon jumps 100 ticks past the on-time run's final tick.
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     for _ in 0..300 {
         rig.period();
     }
@@ -505,10 +490,10 @@ fn a_motion_that_ends_while_the_client_is_late_still_sends_its_final_setpoint() 
     assert!(matches!(event, MotionEvent::Finished { motion_id: 1, .. }));
 }
 
-#[test]
-fn safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one() {
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+fn safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one<const N: usize>(arm: &Arm<N>) {
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     for _ in 0..300 {
         assert_eq!(rig.period().0, None);
     }
@@ -523,7 +508,7 @@ fn safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one() {
         assert_eq!(rig.period(), (None, 0), "nothing after the abort");
     }
     assert_eq!(
-        rig.goal(GOAL_B_M, None, false),
+        rig.goal(arm.goal_b_m, None, false),
         Err(GoalReplyReason::NotReady)
     );
 
@@ -534,7 +519,7 @@ fn safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one() {
     let sent_before = rig.sent.len();
     let goal_tick = rig.daemon.tick;
     assert_eq!(
-        rig.goal(GOAL_B_M, Some(1.0), true),
+        rig.goal(arm.goal_b_m, Some(1.0), true),
         Ok(GoalAccepted {
             motion_id: 2,
             retargeted: false
@@ -554,13 +539,13 @@ fn safe_stop_aborts_the_motion_and_the_next_goal_starts_a_fresh_one() {
         matches!(event, MotionEvent::Finished { motion_id: 2, .. }),
         "{event:?}"
     );
-    assert!((rig.of_motion(2).last().unwrap().x_m - Vector3::from(GOAL_B_M)).norm() < 2e-3);
+    assert!((rig.of_motion(2).last().unwrap().x_m - Vector3::from(arm.goal_b_m)).norm() < 2e-3);
 }
 
-#[test]
-fn safe_stop_before_the_final_setpoint_is_reached_aborts_the_motion() {
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+fn safe_stop_before_the_final_setpoint_is_reached_aborts_the_motion<const N: usize>(arm: &Arm<N>) {
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     while rig.client.streaming() {
         rig.period();
     }
@@ -576,17 +561,17 @@ fn safe_stop_before_the_final_setpoint_is_reached_aborts_the_motion() {
     }
 }
 
-#[test]
-fn a_plain_goal_mid_motion_starts_a_new_motion() {
-    let mut rig = Rig::new();
-    rig.goal(GOAL_A_M, Some(1.0), false).expect("goal accepted");
+fn a_plain_goal_mid_motion_starts_a_new_motion<const N: usize>(arm: &Arm<N>) {
+    let mut rig = Rig::new(arm);
+    rig.goal(arm.goal_a_m, Some(1.0), false)
+        .expect("goal accepted");
     for _ in 0..300 {
         rig.period();
     }
     let goal_tick = rig.daemon.tick;
     let before = rig.sent.len();
     assert_eq!(
-        rig.goal(GOAL_B_M, Some(1.0), false),
+        rig.goal(arm.goal_b_m, Some(1.0), false),
         Ok(GoalAccepted {
             motion_id: 2,
             retargeted: false
@@ -608,11 +593,10 @@ fn a_plain_goal_mid_motion_starts_a_new_motion() {
     );
 }
 
-#[test]
-fn goals_need_a_holding_or_tracking_daemon() {
-    let (_, mut client) = client();
+fn goals_need_a_holding_or_tracking_daemon<const N: usize>(arm: &Arm<N>) {
+    let mut client = client(arm);
     let goal = GoalCommand {
-        xyz_m: Vector3::from(GOAL_A_M),
+        xyz_m: Vector3::from(arm.goal_a_m),
         tau_s: None,
         retarget: false,
     };
@@ -622,8 +606,7 @@ fn goals_need_a_holding_or_tracking_daemon() {
     assert_eq!(client.tick(|_| sent += 1), None);
     assert_eq!(sent, 0);
 
-    let config = Config::load(None).unwrap();
-    let q_rad = JointVector::from(config.plant.initial_q_rad);
+    let q_rad = arm.start_q_rad;
     for state in [DaemonState::WaitingForPlant, DaemonState::SafeStop] {
         client.observe(ArmView {
             tick: START_TICK,
@@ -651,14 +634,22 @@ fn goals_need_a_holding_or_tracking_daemon() {
             "{state}"
         );
     }
-    // Refusals other than readiness come from the goal check.
-    let outside = GoalCommand {
-        xyz_m: Vector3::new(5.0, 0.0, 0.0),
-        ..goal
-    };
-    assert_eq!(
-        client.request_goal(&outside),
-        Err(GoalReplyReason::OutsideWorkspace)
-    );
+    // Refusals other than readiness come from the goal check: just beyond each face of the
+    // parameters' workspace box.
+    let (lo, hi) = (arm.params.workspace_min_m, arm.params.workspace_max_m);
+    let centre = Vector3::from(std::array::from_fn(|i| 0.5 * (lo[i] + hi[i])));
+    for axis in 0..3 {
+        for beyond_m in [lo[axis] - 0.01, hi[axis] + 0.01] {
+            let mut xyz_m = centre;
+            xyz_m[axis] = beyond_m;
+            let outside = GoalCommand { xyz_m, ..goal };
+            assert_eq!(
+                client.request_goal(&outside),
+                Err(GoalReplyReason::OutsideWorkspace),
+                "{}: {xyz_m:?}",
+                arm.name
+            );
+        }
+    }
     assert_eq!(client.motion_id(), 2);
 }

@@ -9,17 +9,16 @@
 //! plain `Copy` parameter structs of the algorithm libraries before arming.
 
 mod error;
+mod layers;
+pub mod preset;
 mod raw;
 mod typed;
 
 pub use error::ConfigError;
+pub use preset::{PRESETS, RobotPreset};
 pub use typed::*;
 
 use std::path::{Path, PathBuf};
-
-/// The Baxter URDF shipped with the project (`config/robots/baxter/`), embedded so every
-/// binary runs from any directory without a config file.
-pub const BAXTER_URDF: &str = include_str!("../robots/baxter/baxter.urdf");
 
 /// The five pick-and-place demonstrations shipped in `config/demos/pick-and-place/` (file
 /// name, CSV text), embedded so learning works from any directory.
@@ -53,36 +52,82 @@ pub const DEFAULT_TOML: &str = include_str!("../presets/default.toml");
 pub const EMBEDDED: &str = "<embedded defaults>";
 
 impl Config {
-    /// Loads `path` if given, else the embedded defaults.
+    /// Loads `path` if given, else the embedded defaults, on the default robot preset.
     pub fn load(path: Option<&Path>) -> Result<Config, ConfigError> {
+        Config::load_for(path, None)
+    }
+
+    /// Loads `path` if given (else the embedded defaults) layered on the robot preset `robot`
+    /// (`--robot`; `None`: the file's `[robot] preset`, or the default preset unless the file
+    /// names its own URDF).
+    pub fn load_for(path: Option<&Path>, robot: Option<&str>) -> Result<Config, ConfigError> {
         match path {
-            Some(p) => Config::from_file(p),
-            None => Ok(Config::default()),
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Io {
+                    path: p.to_owned(),
+                    source,
+                })?;
+                let base = p.parent().map(Path::to_path_buf).unwrap_or_default();
+                Config::from_toml_str_for(&text, &p.display().to_string(), &base, robot)
+            }
+            None => Config::from_toml_str_for("", EMBEDDED, &PathBuf::new(), robot),
         }
     }
 
     /// Reads and validates one TOML file. Relative paths inside it resolve against its folder.
     pub fn from_file(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Config::from_toml_str(&text, &path.display().to_string(), &base)
+        Config::load_for(Some(path), None)
     }
 
     /// Parses and validates TOML text. `file` names it in errors; `base_dir` anchors relative
     /// paths.
     pub fn from_toml_str(text: &str, file: &str, base_dir: &Path) -> Result<Config, ConfigError> {
-        let raw = raw::parse(text, file)?;
-        typed::validate(raw, file, base_dir)
+        Config::from_toml_str_for(text, file, base_dir, None)
+    }
+
+    /// [`Config::from_toml_str`] on the robot preset `robot` (see [`Config::load_for`]).
+    pub fn from_toml_str_for(
+        text: &str,
+        file: &str,
+        base_dir: &Path,
+        robot: Option<&str>,
+    ) -> Result<Config, ConfigError> {
+        let layers = layers::Layers::build(DEFAULT_TOML, EMBEDDED, text, file, robot)?;
+        // Every layer passed the raw parser on its own, so their merge has its shape too.
+        let raw = toml::Value::Table(layers.merged.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse {
+                file: file.to_owned(),
+                key: String::new(),
+                line_col: None,
+                message: e.message().to_owned(),
+            })?;
+        typed::validate(raw, &layers, file, base_dir)
     }
 }
 
 impl Default for Config {
     fn default() -> Self {
         // The embedded preset is tested to parse; a failure here is a build defect.
-        Config::from_toml_str(DEFAULT_TOML, EMBEDDED, &PathBuf::new())
-            .expect("embedded default config is valid (tested)")
+        Config::load(None).expect("embedded default config is valid (tested)")
     }
+}
+
+/// Calls `$f::<N>($args…)` with `N` the joint count `$n` (1 to [`MAX_JOINTS`]), so a binary
+/// runs its generic, fixed-size code for the arm it was configured with. A count outside
+/// that range (impossible for a validated [`RobotConfig`]) yields `Err($on_other)`.
+#[macro_export]
+macro_rules! for_joint_count {
+    ($n:expr, $f:ident ( $($arg:expr),* $(,)? ), $on_other:expr) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            _ => Err($on_other),
+        }
+    };
 }

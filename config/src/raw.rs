@@ -17,32 +17,50 @@ pub(crate) struct RawConfig {
     pub client: Option<RawClient>,
     pub plant: Option<RawPlant>,
     pub controller: Option<RawController>,
+    pub demo: Option<RawDemo>,
+}
+
+/// `[demo]`: what `lfdctl demo` does by default on this robot.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDemo {
+    pub goal_m: Option<[f64; 3]>,
+    pub goal2_m: Option<[f64; 3]>,
+}
+
+/// `[client.demonstrations]`: where the shipped demonstrations are placed for this robot.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDemonstrations {
+    pub scale: Option<[f64; 3]>,
+    pub from_m: Option<[f64; 3]>,
+    pub to_m: Option<[f64; 3]>,
 }
 
 /// `[plant]`: what the simulated arm has that the controller is not told.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawPlant {
     pub use_urdf_damping: Option<bool>,
-    pub viscous_friction_nms_per_rad: Option<[f64; 7]>,
-    pub coulomb_friction_nm: Option<[f64; 7]>,
+    pub viscous_friction_nms_per_rad: Option<Vec<f64>>,
+    pub coulomb_friction_nm: Option<Vec<f64>>,
     pub coulomb_velocity_scale_rad_s: Option<f64>,
     pub payload_mass_kg: Option<f64>,
     pub payload_com_m: Option<[f64; 3]>,
     pub payload_inertia_kgm2: Option<[f64; 3]>,
-    pub mass_scale: Option<[f64; 7]>,
-    pub com_offset_m: Option<[[f64; 3]; 7]>,
+    pub mass_scale: Option<Vec<f64>>,
+    pub com_offset_m: Option<Vec<[f64; 3]>>,
     pub stop_stiffness_nm_per_rad: Option<f64>,
     pub stop_damping_ratio: Option<f64>,
     pub substeps: Option<u32>,
-    pub initial_q_rad: Option<[f64; 7]>,
+    pub initial_q_rad: Option<Vec<f64>>,
     pub disturbance: Option<RawDisturbance>,
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawDisturbance {
-    pub amplitude_nm: Option<[f64; 7]>,
+    pub amplitude_nm: Option<Vec<f64>>,
     pub min_frequency_hz: Option<f64>,
     pub max_frequency_hz: Option<f64>,
     pub seed: Option<u64>,
@@ -52,14 +70,14 @@ pub(crate) struct RawDisturbance {
 #[derive(Debug, Default, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawController {
-    pub k_e: Option<[f64; 7]>,
-    pub k_p1: Option<[f64; 7]>,
-    pub k_p2: Option<[f64; 7]>,
-    pub k_s: Option<[f64; 7]>,
-    pub k_b_rad: Option<[f64; 7]>,
-    pub gamma: Option<[f64; 7]>,
-    pub kappa: Option<[f64; 7]>,
-    pub dead_zone_rad_s: Option<[f64; 7]>,
+    pub k_e: Option<Vec<f64>>,
+    pub k_p1: Option<Vec<f64>>,
+    pub k_p2: Option<Vec<f64>>,
+    pub k_s: Option<Vec<f64>>,
+    pub k_b_rad: Option<Vec<f64>>,
+    pub gamma: Option<Vec<f64>>,
+    pub kappa: Option<Vec<f64>>,
+    pub dead_zone_rad_s: Option<Vec<f64>>,
     pub switching: Option<String>,
     pub boundary_layer_rad_s: Option<f64>,
     pub learning: Option<bool>,
@@ -89,9 +107,12 @@ pub(crate) struct RawCmac {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawRobot {
+    // Read from the layers, which decide the preset before this struct exists.
+    #[allow(dead_code)]
+    pub preset: Option<String>,
     pub urdf: Option<String>,
-    pub arm: Option<String>,
     pub joints: Option<Vec<String>>,
+    pub neutral_rad: Option<Vec<f64>>,
     pub end_frame: Option<String>,
     pub locked_joints_rad: Option<BTreeMap<String, f64>>,
     pub gravity_mps2: Option<[f64; 3]>,
@@ -157,6 +178,7 @@ pub(crate) struct RawClient {
     pub arrival_tolerance_m: Option<f64>,
     pub workspace_min_m: Option<[f64; 3]>,
     pub workspace_max_m: Option<[f64; 3]>,
+    pub demonstrations: Option<RawDemonstrations>,
 }
 
 /// Parses TOML text into the raw structs, reporting the key path of the first problem.

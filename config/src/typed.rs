@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::layers::Layers;
 use crate::raw::{RawConfig, RawRealtime, RawWait};
-use crate::{BAXTER_URDF, ConfigError, EMBEDDED};
+use crate::{ConfigError, EMBEDDED};
 pub use lfd_rt::{RealtimeSetup, WaitStrategy};
 
 /// Everything any lfd process is configured with.
@@ -21,10 +22,27 @@ pub struct Config {
     pub plant_process: PlantProcessConfig,
     /// `[client]`: lfd-client's streaming.
     pub client: ClientConfig,
-    /// `[plant]`: the simulated arm's unmodelled dynamics (validated).
-    pub plant: lfd_sim::PlantParams,
+    /// `[plant]`: the simulated arm's unmodelled dynamics; see [`Config::plant_params`].
+    pub plant: PlantOverrides,
     /// `[controller]`: gain overrides; see [`Config::controller_params`].
     pub controller: ControllerOverrides,
+    /// `[demo]`: `lfdctl demo`'s goals on this robot.
+    pub demo: DemoConfig,
+    /// Which layer set each key, for errors found once the arm model is known.
+    origins: Layers,
+}
+
+/// `[plant]` as written: overrides of the defaults [`lfd_sim::PlantParams::for_arm`] derives
+/// from the arm model.
+#[derive(Debug, Clone, Default)]
+pub struct PlantOverrides {
+    raw: crate::raw::RawPlant,
+}
+
+impl PartialEq for PlantOverrides {
+    fn eq(&self, other: &Self) -> bool {
+        format!("{:?}", self.raw) == format!("{:?}", other.raw)
+    }
 }
 
 /// `[controller]` as written: overrides applied to the gains derived from the arm model.
@@ -40,18 +58,15 @@ impl PartialEq for ControllerOverrides {
     }
 }
 
-/// Baxter's neutral pose, where the inertias that scale the default gains are taken.
-pub const NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
-
 impl Config {
     /// The loop core's parameters for `model`: the controller ([`Config::controller_params`]),
     /// the safety thresholds and setpoint rules of `[daemon]`, and the joint limits of the
     /// model. The daemon, `lfdctl sim` and `lfdctl replay` all build their core from this.
-    pub fn core_params(
+    pub fn core_params<const N: usize>(
         &self,
-        model: &lfd_model::BaxterArm,
-    ) -> Result<lfd_loop::CoreParams, ConfigError> {
-        use lfd_loop::JointVector;
+        model: &lfd_model::ArmModel<N>,
+    ) -> Result<lfd_loop::CoreParams<N>, ConfigError> {
+        use nalgebra::SVector;
         let controller = self.controller_params(model)?;
         let joints = model.joints();
         let d = &self.daemon;
@@ -67,9 +82,9 @@ impl Config {
                 auto_reset: d.auto_reset,
             },
             setpoint_limits: lfd_loop::setpoints::SetpointLimits {
-                lower_rad: JointVector::from_fn(|i, _| joints[i].lower_rad),
-                upper_rad: JointVector::from_fn(|i, _| joints[i].upper_rad),
-                max_jump_rad: JointVector::from_fn(|i, _| controller.k_b_rad[i]),
+                lower_rad: SVector::from_fn(|i, _| joints[i].lower_rad),
+                upper_rad: SVector::from_fn(|i, _| joints[i].upper_rad),
+                max_jump_rad: SVector::from_fn(|i, _| controller.k_b_rad[i]),
             },
             setpoint_buffer: d.setpoint_buffer,
             hold_decel_rad_s2: d.hold_decel_rad_s2,
@@ -78,38 +93,115 @@ impl Config {
 }
 
 impl Config {
-    /// The controller's parameters for `model`: gains scaled by the model's inertia at the
-    /// neutral pose ([`lfd_control::ControllerParams::for_arm`]), then `[controller]`
-    /// overrides, then validation (errors name `controller.<key>[joint]`).
-    pub fn controller_params(
+    /// The layer (file, preset or embedded defaults) that set `key`.
+    pub fn origin_of(&self, key: &str) -> &str {
+        self.origins.origin(key)
+    }
+
+    /// The simulated arm's parameters for `model`: [`lfd_sim::PlantParams::for_arm`] (every
+    /// per-joint value derived from the model, the start at the neutral pose), then `[plant]`
+    /// overrides, then validation (errors name `plant.<key>`).
+    pub fn plant_params<const N: usize>(
         &self,
-        model: &lfd_model::BaxterArm,
-    ) -> Result<lfd_control::ControllerParams<7>, ConfigError> {
-        use lfd_control::{ControllerParams, JointLimits, SwitchingTerm};
-        let joints = model.joints();
-        let limits: [JointLimits; 7] = std::array::from_fn(|i| JointLimits {
-            lower_rad: joints[i].lower_rad,
-            upper_rad: joints[i].upper_rad,
-            velocity_rad_s: joints[i].velocity_rad_s,
-            effort_nm: joints[i].effort_nm,
-        });
-        // Gains scale with each joint's effective inertia 1/(M⁻¹)_jj at the neutral pose
-        // (lfd-control `design`). The diagonal M_jj over-gains the coupled shoulder: measured
-        // in lfdd, s0 then chatters between ±50 N·m at the Nyquist rate while holding.
-        let m = model.mass_matrix(&nalgebra::SVector::from_column_slice(&NEUTRAL_RAD));
-        let inertia = lfd_control::effective_inertia(&m).ok_or_else(|| {
+        model: &lfd_model::ArmModel<N>,
+    ) -> Result<lfd_sim::PlantParams<N>, ConfigError> {
+        let r = &self.plant.raw;
+        let mut p = lfd_sim::PlantParams::for_arm(model);
+        p.initial_q_rad = self
+            .robot
+            .neutral_for(model, self.origin_of("robot.neutral_rad"))?;
+        let joints = |key: &str, v: &Option<Vec<f64>>| -> Result<Option<[f64; N]>, ConfigError> {
+            v.as_deref()
+                .map(|v| per_joint(self.origin_of(key), key, v))
+                .transpose()
+        };
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = r.$f { p.$f = v; } )* };
+        }
+        macro_rules! set_joints {
+            ($($f:ident),*) => { $(
+                if let Some(v) = joints(concat!("plant.", stringify!($f)), &r.$f)? {
+                    p.$f = v;
+                }
+            )* };
+        }
+        set!(
+            use_urdf_damping,
+            coulomb_velocity_scale_rad_s,
+            payload_mass_kg,
+            payload_com_m,
+            payload_inertia_kgm2,
+            stop_stiffness_nm_per_rad,
+            stop_damping_ratio,
+            substeps
+        );
+        set_joints!(
+            viscous_friction_nms_per_rad,
+            coulomb_friction_nm,
+            mass_scale,
+            initial_q_rad
+        );
+        if let Some(v) = &r.com_offset_m {
+            let key = "plant.com_offset_m";
+            p.com_offset_m = v.as_slice().try_into().map_err(|_| {
+                ConfigError::invalid(
+                    self.origin_of(key),
+                    key,
+                    format!("{} offsets", v.len()),
+                    format!("{N} [x, y, z] offsets, one per joint of robot.joints"),
+                )
+            })?;
+        }
+        if let Some(d) = &r.disturbance {
+            if let Some(v) = joints("plant.disturbance.amplitude_nm", &d.amplitude_nm)? {
+                p.disturbance.amplitude_nm = v;
+            }
+            if let Some(v) = d.min_frequency_hz {
+                p.disturbance.min_frequency_hz = v;
+            }
+            if let Some(v) = d.max_frequency_hz {
+                p.disturbance.max_frequency_hz = v;
+            }
+            if let Some(v) = d.seed {
+                p.disturbance.seed = v;
+            }
+        }
+        p.validate().map_err(|e| {
+            let key = if e.field.starts_with("plant.") {
+                e.field.clone()
+            } else {
+                format!("plant.{}", e.field)
+            };
+            ConfigError::invalid(self.origin_of(&key), &key, &e.value, e.allowed)
+        })?;
+        Ok(p)
+    }
+
+    /// The controller's parameters for `model`: the design from the arm model at the neutral
+    /// pose ([`lfd_control::ControllerParams::design`]), then `[controller]` overrides, then
+    /// validation (errors name `controller.<key>[joint]`).
+    pub fn controller_params<const N: usize>(
+        &self,
+        model: &lfd_model::ArmModel<N>,
+    ) -> Result<lfd_control::ControllerParams<N>, ConfigError> {
+        use lfd_control::{ControllerParams, SwitchingTerm};
+        let neutral = self.robot.neutral_for(model, &self.source)?;
+        let mut p = ControllerParams::design(model, &neutral).map_err(|e| {
             ConfigError::invalid(
                 &self.source,
                 "robot",
-                "a singular mass matrix at the neutral pose",
-                "a URDF whose moving bodies have mass and inertia",
+                format!("{} ({e})", self.robot.urdf),
+                "an arm the controller can be designed for",
             )
         })?;
-        let mut p = ControllerParams::for_arm(&limits, &inertia);
         let o = &self.controller.raw;
         let file = &self.controller.file;
         macro_rules! set {
-            ($($f:ident),*) => { $( if let Some(v) = o.$f { p.$f = v; } )* };
+            ($($f:ident),*) => { $(
+                if let Some(v) = &o.$f {
+                    p.$f = per_joint(file, concat!("controller.", stringify!($f)), v)?;
+                }
+            )* };
         }
         set!(k_e, k_p1, k_p2, k_s, k_b_rad, gamma, kappa, dead_zone_rad_s);
         if let Some(l) = o.learning {
@@ -154,7 +246,7 @@ impl Config {
             if let Some(v) = c.receptive_width {
                 p.cmac.receptive_width = v;
             }
-            for i in 0..7 {
+            for i in 0..N {
                 if let Some(n) = c.position_cells {
                     p.cmac.position_rad[i].cells = n;
                 }
@@ -181,34 +273,72 @@ impl Config {
     }
 }
 
+/// A per-joint array key as `N` values; an error naming the key if its length differs.
+pub(crate) fn per_joint<const N: usize>(
+    file: &str,
+    key: &str,
+    v: &[f64],
+) -> Result<[f64; N], ConfigError> {
+    v.try_into().map_err(|_| {
+        ConfigError::invalid(
+            file,
+            key,
+            format!("{} values", v.len()),
+            format!("{N} values, one per joint of robot.joints"),
+        )
+    })
+}
+
 /// Where the robot description comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum UrdfSource {
-    /// The Baxter URDF shipped with (and embedded in) the project: `urdf = "builtin:baxter"`.
-    BuiltinBaxter,
+    /// A URDF shipped with (and embedded in) the project: `urdf = "builtin:<name>"`, one of
+    /// [`crate::preset::BUILTIN_URDFS`].
+    Builtin(String),
     /// A URDF file on disk.
     File(PathBuf),
+}
+
+impl std::fmt::Display for UrdfSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UrdfSource::Builtin(name) => write!(f, "builtin:{name}"),
+            UrdfSource::File(p) => write!(f, "{}", p.display()),
+        }
+    }
 }
 
 /// `[robot]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotConfig {
+    /// The preset the configuration was layered on, if any.
+    pub preset: Option<String>,
     /// The URDF.
     pub urdf: UrdfSource,
-    /// The moving joints, root to tip.
+    /// The moving joints, root to tip (1 to [`MAX_JOINTS`]).
     pub joints: Vec<String>,
     /// The frame whose pose is the end-effector pose.
     pub end_frame: String,
+    /// The pose the controller's gains are designed at and the plant starts in, one value per
+    /// joint; `None`: the middle of each joint's limits ([`RobotConfig::neutral_for`]).
+    pub neutral_rad: Option<Vec<f64>>,
     /// Values at which other joints are locked (others not listed: 0).
     pub locked_joints_rad: Vec<(String, f64)>,
     /// Gravity in the URDF root frame.
     pub gravity_mps2: [f64; 3],
-    /// Effort limits replacing the URDF's, by joint name. Baxter's URDF gives s1 50 N·m but
-    /// gravity alone needs ~57 N·m there; Rethink's own description uses 100 N·m.
+    /// Effort limits replacing the URDF's, by joint name (for URDFs known to be wrong).
     pub effort_limit_overrides_nm: Vec<(String, f64)>,
 }
 
+/// The most moving joints an arm may have.
+pub const MAX_JOINTS: usize = 7;
+
 impl RobotConfig {
+    /// The number of moving joints.
+    pub fn joint_count(&self) -> usize {
+        self.joints.len()
+    }
+
     /// The arm description for the model library.
     pub fn arm_spec(&self) -> lfd_model::ArmSpec {
         lfd_model::ArmSpec {
@@ -219,24 +349,88 @@ impl RobotConfig {
         }
     }
 
-    /// Loads the URDF and builds the 7-joint arm model, effort overrides applied.
-    pub fn load_model(&self, file: &str) -> Result<lfd_model::BaxterArm, ConfigError> {
+    /// Loads the URDF and builds the `N`-joint arm model, effort overrides applied. `N` must
+    /// be [`RobotConfig::joint_count`] (binaries dispatch on it).
+    pub fn load_model<const N: usize>(
+        &self,
+        file: &str,
+    ) -> Result<lfd_model::ArmModel<N>, ConfigError> {
+        if self.joints.len() != N {
+            return Err(ConfigError::invalid(
+                file,
+                "robot.joints",
+                format!("{} names", self.joints.len()),
+                format!("{N} joint names for this {N}-joint build"),
+            ));
+        }
         let spec = self.arm_spec();
         let model_err = |source| ConfigError::Model {
             file: file.to_owned(),
             source,
         };
         let mut model = match &self.urdf {
-            UrdfSource::BuiltinBaxter => {
-                lfd_model::BaxterArm::from_urdf_str(BAXTER_URDF, &spec, "builtin:baxter")
+            UrdfSource::Builtin(name) => {
+                let text = crate::preset::builtin_urdf(name).ok_or_else(|| {
+                    ConfigError::invalid(
+                        file,
+                        "robot.urdf",
+                        format!("\"builtin:{name}\""),
+                        "a built-in URDF (builtin:baxter, builtin:panda, builtin:ur5) or a path",
+                    )
+                })?;
+                lfd_model::ArmModel::<N>::from_urdf_str(text, &spec, &format!("builtin:{name}"))
             }
-            UrdfSource::File(p) => lfd_model::BaxterArm::from_urdf_file(p, &spec),
+            UrdfSource::File(p) => lfd_model::ArmModel::<N>::from_urdf_file(p, &spec),
         }
         .map_err(model_err)?;
         for (name, effort) in &self.effort_limit_overrides_nm {
             model.set_effort_limit(name, *effort).map_err(model_err)?;
         }
         Ok(model)
+    }
+
+    /// The neutral pose for `model`: `robot.neutral_rad` checked against the joint limits, or
+    /// the middle of each joint's limits (0 for a joint without limits).
+    pub fn neutral_for<const N: usize>(
+        &self,
+        model: &lfd_model::ArmModel<N>,
+        file: &str,
+    ) -> Result<[f64; N], ConfigError> {
+        let joints = model.joints();
+        match &self.neutral_rad {
+            None => Ok(std::array::from_fn(|j| {
+                let (lo, hi) = (joints[j].lower_rad, joints[j].upper_rad);
+                if lo.is_finite() && hi.is_finite() {
+                    0.5 * (lo + hi)
+                } else {
+                    0.0
+                }
+            })),
+            Some(v) => {
+                let q: [f64; N] = v.as_slice().try_into().map_err(|_| {
+                    ConfigError::invalid(
+                        file,
+                        "robot.neutral_rad",
+                        format!("{} values", v.len()),
+                        format!("{N} values, one per joint of robot.joints"),
+                    )
+                })?;
+                for (j, (q, info)) in q.iter().zip(joints).enumerate() {
+                    if !(info.lower_rad..=info.upper_rad).contains(q) {
+                        return Err(ConfigError::invalid(
+                            file,
+                            format!("robot.neutral_rad[{j}]"),
+                            q,
+                            format!(
+                                "inside {}'s limits [{}, {}] rad (URDF {})",
+                                info.name, info.lower_rad, info.upper_rad, self.urdf
+                            ),
+                        ));
+                    }
+                }
+                Ok(q)
+            }
+        }
     }
 }
 
@@ -347,11 +541,54 @@ pub struct ClientConfig {
     pub workspace_min_m: [f64; 3],
     /// Goals outside this box (URDF root frame) are refused.
     pub workspace_max_m: [f64; 3],
+    /// Where the shipped demonstrations are placed for this robot.
+    pub demonstrations: DemonstrationPlacement,
 }
 
-/// Turns the raw file into typed values, filling defaults and checking ranges.
-pub(crate) fn validate(raw: RawConfig, file: &str, base: &Path) -> Result<Config, ConfigError> {
-    let v = Validator { file, base };
+/// `[client.demonstrations]`: a demonstrated position p is used as `to_m + scale ⊙ (p − from_m)`
+/// — the shipped pick-and-place demonstrations, recorded in Baxter's base frame, moved (and
+/// mirrored by a negative scale) to where another arm can do them with the gripper down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemonstrationPlacement {
+    /// Per-axis scale (negative mirrors).
+    pub scale: [f64; 3],
+    /// A point in the demonstrations' frame, m.
+    pub from_m: [f64; 3],
+    /// Where that point goes in this robot's URDF root frame, m.
+    pub to_m: [f64; 3],
+}
+
+impl DemonstrationPlacement {
+    /// Leaves every position where it is.
+    pub const IDENTITY: Self = Self {
+        scale: [1.0; 3],
+        from_m: [0.0; 3],
+        to_m: [0.0; 3],
+    };
+
+    /// Where the demonstrated position `p_m` goes.
+    pub fn place(&self, p_m: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|i| self.to_m[i] + self.scale[i] * (p_m[i] - self.from_m[i]))
+    }
+}
+
+/// `[demo]`: the two goals `lfdctl demo` sends on this robot when none are given.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DemoConfig {
+    /// The goal sent at the start, m in the URDF root frame.
+    pub goal_m: Option<[f64; 3]>,
+    /// The goal the motion is moved to halfway, m.
+    pub goal2_m: Option<[f64; 3]>,
+}
+
+/// Turns the merged layers into typed values, filling defaults and checking ranges.
+pub(crate) fn validate(
+    raw: RawConfig,
+    layers: &Layers,
+    file: &str,
+    base: &Path,
+) -> Result<Config, ConfigError> {
+    let v = Validator { layers, file, base };
     Ok(Config {
         source: file.to_owned(),
         robot: v.robot(raw.robot.unwrap_or_default())?,
@@ -359,35 +596,66 @@ pub(crate) fn validate(raw: RawConfig, file: &str, base: &Path) -> Result<Config
         daemon: v.daemon(raw.daemon.unwrap_or_default())?,
         plant_process: v.plant_process(raw.plant_process.unwrap_or_default())?,
         client: v.client(raw.client.unwrap_or_default())?,
-        plant: v.plant(raw.plant.unwrap_or_default())?,
+        demo: v.demo(raw.demo.unwrap_or_default())?,
+        plant: PlantOverrides {
+            raw: raw.plant.unwrap_or_default(),
+        },
         controller: ControllerOverrides {
             raw: raw.controller.unwrap_or_default(),
             file: file.to_owned(),
         },
+        origins: layers.clone(),
     })
 }
 
 struct Validator<'a> {
+    layers: &'a Layers,
+    /// The user's file (or [`EMBEDDED`]).
     file: &'a str,
+    /// Its folder, against which its relative paths resolve.
     base: &'a Path,
 }
 
-const BAXTER_LEFT: [&str; 7] = [
-    "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2",
-];
-
 impl Validator<'_> {
+    /// An error for `key`, named after the layer that set it.
     fn err(&self, key: &str, value: impl std::fmt::Display, allowed: &str) -> ConfigError {
-        ConfigError::invalid(self.file, key, value, allowed)
+        ConfigError::invalid(self.layers.origin(key), key, value, allowed)
     }
 
-    fn path(&self, p: &str) -> PathBuf {
+    /// `p` (the value of `key`) resolved against the folder of the user's file when that file
+    /// set it; absolute otherwise.
+    fn path(&self, key: &str, p: &str) -> PathBuf {
         let p = Path::new(p);
-        if p.is_absolute() || self.file == EMBEDDED {
+        if p.is_absolute() || self.file == EMBEDDED || self.layers.origin(key) != self.file {
             p.to_owned()
         } else {
             self.base.join(p)
         }
+    }
+
+    /// A 3-vector key, each component finite within ±`bound`.
+    fn xyz(
+        &self,
+        key: &str,
+        v: Option<[f64; 3]>,
+        default: [f64; 3],
+        bound: f64,
+    ) -> Result<[f64; 3], ConfigError> {
+        let v = v.unwrap_or(default);
+        for (i, x) in v.iter().enumerate() {
+            self.finite_in(&format!("{key}[{i}]"), *x, -bound, bound)?;
+        }
+        Ok(v)
+    }
+
+    fn demo(&self, d: crate::raw::RawDemo) -> Result<DemoConfig, ConfigError> {
+        let goal = |key: &str, v: Option<[f64; 3]>| -> Result<_, ConfigError> {
+            v.map(|v| self.xyz(key, Some(v), v, 5.0)).transpose()
+        };
+        Ok(DemoConfig {
+            goal_m: goal("demo.goal_m", d.goal_m)?,
+            goal2_m: goal("demo.goal2_m", d.goal2_m)?,
+        })
     }
 
     fn finite_in(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
@@ -404,34 +672,46 @@ impl Validator<'_> {
 
     fn robot(&self, r: crate::raw::RawRobot) -> Result<RobotConfig, ConfigError> {
         let urdf = match r.urdf.as_deref() {
-            None | Some("builtin:baxter") => UrdfSource::BuiltinBaxter,
-            Some("") => return Err(self.err("robot.urdf", "\"\"", "\"builtin:baxter\" or a path")),
-            Some(p) => UrdfSource::File(self.path(p)),
-        };
-        let side = r.arm.as_deref().unwrap_or("left");
-        let prefix = match side {
-            "left" | "right" => side,
-            other => {
-                return Err(self.err("robot.arm", format!("{other:?}"), "\"left\" or \"right\""));
+            None => {
+                return Err(self.err(
+                    "robot.urdf",
+                    "nothing",
+                    "a URDF: \"builtin:<name>\", a path, or a robot.preset that names one",
+                ));
             }
-        };
-        let joints = match r.joints {
-            Some(j) => {
-                if j.len() != 7 {
+            Some(p) => match p.strip_prefix("builtin:") {
+                Some(name) if crate::preset::builtin_urdf(name).is_some() => {
+                    UrdfSource::Builtin(name.to_owned())
+                }
+                Some(_) => {
                     return Err(self.err(
-                        "robot.joints",
-                        format!("{} names", j.len()),
-                        "exactly 7 joint names, root to tip",
+                        "robot.urdf",
+                        format!("{p:?}"),
+                        "\"builtin:baxter\", \"builtin:panda\", \"builtin:ur5\" or a path",
                     ));
                 }
-                j
-            }
-            None => BAXTER_LEFT
-                .iter()
-                .map(|j| j.replacen("left", prefix, 1))
-                .collect(),
+                None if p.is_empty() => {
+                    return Err(self.err("robot.urdf", "\"\"", "a built-in URDF or a path"));
+                }
+                None => UrdfSource::File(self.path("robot.urdf", p)),
+            },
         };
-        let end_frame = r.end_frame.unwrap_or_else(|| format!("{prefix}_gripper"));
+        let joints = r.joints.unwrap_or_default();
+        if !(1..=MAX_JOINTS).contains(&joints.len()) {
+            return Err(self.err(
+                "robot.joints",
+                format!("{} names", joints.len()),
+                &format!("1 to {MAX_JOINTS} joint names of {urdf}, root to tip"),
+            ));
+        }
+        let end_frame = r
+            .end_frame
+            .ok_or_else(|| self.err("robot.end_frame", "nothing", &format!("a link of {urdf}")))?;
+        if let Some(n) = &r.neutral_rad {
+            for (i, q) in n.iter().enumerate() {
+                self.finite_in(&format!("robot.neutral_rad[{i}]"), *q, -1e3, 1e3)?;
+            }
+        }
         let locked_joints_rad = r
             .locked_joints_rad
             .unwrap_or_default()
@@ -445,10 +725,9 @@ impl Validator<'_> {
         for (i, g) in gravity_mps2.iter().enumerate() {
             self.finite_in(&format!("robot.gravity_mps2[{i}]"), *g, -100.0, 100.0)?;
         }
-        let overrides = r
+        let effort_limit_overrides_nm = r
             .effort_limit_overrides_nm
-            .unwrap_or_else(|| [(format!("{prefix}_s1"), 100.0)].into_iter().collect());
-        let effort_limit_overrides_nm = overrides
+            .unwrap_or_default()
             .into_iter()
             .map(|(k, v)| {
                 let key = format!("robot.effort_limit_overrides_nm.{k}");
@@ -460,9 +739,11 @@ impl Validator<'_> {
             })
             .collect::<Result<_, _>>()?;
         Ok(RobotConfig {
+            preset: self.layers.preset.map(|p| p.name.to_owned()),
             urdf,
             joints,
             end_frame,
+            neutral_rad: r.neutral_rad,
             locked_joints_rad,
             gravity_mps2,
             effort_limit_overrides_nm,
@@ -583,7 +864,10 @@ impl Validator<'_> {
         Ok(DaemonConfig {
             wait: self.wait("daemon", d.wait, "hybrid")?,
             realtime: self.realtime("daemon", d.realtime, Some(1))?,
-            state_dir: d.state_dir.as_deref().map(|p| self.path(p)),
+            state_dir: d
+                .state_dir
+                .as_deref()
+                .map(|p| self.path("daemon.state_dir", p)),
             plant_timeout_ns: self.ms_to_ns(
                 "daemon.plant_timeout_ms",
                 d.plant_timeout_ms.unwrap_or(15.0),
@@ -659,68 +943,19 @@ impl Validator<'_> {
         })
     }
 
-    fn plant(&self, r: crate::raw::RawPlant) -> Result<lfd_sim::PlantParams, ConfigError> {
-        // Effort limits come from `[robot] effort_limit_overrides_nm` through the model.
-        let mut p = lfd_sim::PlantParams {
-            effort_limit_nm: [None; 7],
-            ..Default::default()
-        };
-        macro_rules! set {
-            ($($f:ident),*) => { $( if let Some(v) = r.$f { p.$f = v; } )* };
-        }
-        set!(
-            use_urdf_damping,
-            viscous_friction_nms_per_rad,
-            coulomb_friction_nm,
-            coulomb_velocity_scale_rad_s,
-            payload_mass_kg,
-            payload_com_m,
-            payload_inertia_kgm2,
-            mass_scale,
-            com_offset_m,
-            stop_stiffness_nm_per_rad,
-            stop_damping_ratio,
-            substeps,
-            initial_q_rad
-        );
-        if let Some(d) = r.disturbance {
-            if let Some(v) = d.amplitude_nm {
-                p.disturbance.amplitude_nm = v;
-            }
-            if let Some(v) = d.min_frequency_hz {
-                p.disturbance.min_frequency_hz = v;
-            }
-            if let Some(v) = d.max_frequency_hz {
-                p.disturbance.max_frequency_hz = v;
-            }
-            if let Some(v) = d.seed {
-                p.disturbance.seed = v;
-            }
-        }
-        p.validate().map_err(|e| {
-            let key = if e.field.starts_with("plant.") {
-                e.field.clone()
-            } else {
-                format!("plant.{}", e.field)
-            };
-            ConfigError::invalid(self.file, key, &e.value, e.allowed)
-        })?;
-        Ok(p)
-    }
-
     fn client(&self, c: crate::raw::RawClient) -> Result<ClientConfig, ConfigError> {
         let lead_ticks = c.lead_ticks.unwrap_or(10);
         if !(1..=1000).contains(&lead_ticks) {
             return Err(self.err("client.lead_ticks", lead_ticks, "an integer in [1, 1000]"));
         }
-        let orientation_rpy_rad =
-            c.orientation_rpy_rad
-                .unwrap_or([-std::f64::consts::PI, 0.0, 0.0]);
+        let orientation_rpy_rad = c
+            .orientation_rpy_rad
+            .unwrap_or([std::f64::consts::PI, 0.0, 0.0]);
         for (i, a) in orientation_rpy_rad.iter().enumerate() {
             self.finite_in(&format!("client.orientation_rpy_rad[{i}]"), *a, -7.0, 7.0)?;
         }
-        let workspace_min_m = c.workspace_min_m.unwrap_or([0.3, -0.3, -0.3]);
-        let workspace_max_m = c.workspace_max_m.unwrap_or([1.2, 1.2, 0.8]);
+        let workspace_min_m = c.workspace_min_m.unwrap_or([-1.0; 3]);
+        let workspace_max_m = c.workspace_max_m.unwrap_or([1.0; 3]);
         for i in 0..3 {
             self.finite_in(
                 &format!("client.workspace_min_m[{i}]"),
@@ -745,10 +980,25 @@ impl Validator<'_> {
                 ));
             }
         }
+        let d = c.demonstrations.unwrap_or_default();
+        let id = DemonstrationPlacement::IDENTITY;
+        let demonstrations = DemonstrationPlacement {
+            scale: self.xyz("client.demonstrations.scale", d.scale, id.scale, 10.0)?,
+            from_m: self.xyz("client.demonstrations.from_m", d.from_m, id.from_m, 5.0)?,
+            to_m: self.xyz("client.demonstrations.to_m", d.to_m, id.to_m, 5.0)?,
+        };
+        if let Some(i) = demonstrations.scale.iter().position(|s| s.abs() < 1e-3) {
+            return Err(self.err(
+                &format!("client.demonstrations.scale[{i}]"),
+                demonstrations.scale[i],
+                "a scale of magnitude in [0.001, 10] (negative mirrors)",
+            ));
+        }
         Ok(ClientConfig {
             workspace_min_m,
             workspace_max_m,
-            model: c.model.as_deref().map(|p| self.path(p)),
+            demonstrations,
+            model: c.model.as_deref().map(|p| self.path("client.model", p)),
             lead_ticks,
             tau_s: self.finite_in("client.tau_s", c.tau_s.unwrap_or(4.0), 0.05, 100.0)?,
             orientation_rpy_rad,

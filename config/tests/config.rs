@@ -15,7 +15,8 @@ fn embedded_preset_equals_an_empty_file() {
     assert_eq!(empty.timing.rate_hz, 1000);
     assert_eq!(empty.timing.period_ns, 1_000_000);
     assert_eq!(empty.timing.coupling, Coupling::Lockstep);
-    assert_eq!(empty.robot.urdf, UrdfSource::BuiltinBaxter);
+    assert_eq!(empty.robot.urdf, UrdfSource::Builtin("baxter".into()));
+    assert_eq!(empty.robot.preset.as_deref(), Some("baxter-left"));
     assert_eq!(empty.robot.joints[1], "left_s1");
     assert_eq!(empty.robot.end_frame, "left_gripper");
     assert_eq!(
@@ -72,8 +73,8 @@ fn syntax_error_reports_line() {
 }
 
 #[test]
-fn right_arm_and_relative_paths() {
-    let c = parse("[robot]\narm = \"right\"\nurdf = \"robots/b.urdf\"\n").unwrap();
+fn right_arm_preset_and_relative_paths() {
+    let c = parse("[robot]\npreset = \"baxter-right\"\nurdf = \"robots/b.urdf\"\n").unwrap();
     assert_eq!(c.robot.joints[0], "right_s0");
     assert_eq!(c.robot.end_frame, "right_gripper");
     assert_eq!(
@@ -87,6 +88,89 @@ fn right_arm_and_relative_paths() {
 }
 
 #[test]
+fn every_preset_loads_its_model_and_designs_its_controller() {
+    fn check<const N: usize>(c: &Config) -> Result<(), ConfigError> {
+        let model = c.robot.load_model::<N>(&c.source)?;
+        let neutral = c.robot.neutral_for(&model, &c.source)?;
+        let plant = c.plant_params(&model)?;
+        assert_eq!(plant.initial_q_rad, neutral, "{:?}", c.robot.preset);
+        c.core_params(&model)?;
+        let goal = c.demo.goal_m.expect("every preset has demo goals");
+        for i in 0..3 {
+            assert!(
+                (c.client.workspace_min_m[i]..=c.client.workspace_max_m[i]).contains(&goal[i]),
+                "{:?}: demo goal outside the workspace",
+                c.robot.preset
+            );
+        }
+        Ok(())
+    }
+    for p in lfd_config::PRESETS.iter() {
+        let c = Config::load_for(None, Some(p.name)).unwrap();
+        assert_eq!(c.robot.preset.as_deref(), Some(p.name));
+        let n = c.robot.joint_count();
+        let r = lfd_config::for_joint_count!(
+            n,
+            check(&c),
+            ConfigError::Parse {
+                file: String::new(),
+                key: String::new(),
+                line_col: None,
+                message: format!("{n} joints"),
+            }
+        );
+        r.unwrap_or_else(|e| panic!("{}: {e}", p.name));
+    }
+    let ur5 = Config::load_for(None, Some("ur5")).unwrap();
+    assert_eq!(ur5.robot.joint_count(), 6);
+    assert_eq!(ur5.robot.end_frame, "tool0");
+}
+
+#[test]
+fn file_keys_override_the_preset_and_errors_name_the_layer() {
+    let c = parse("[robot]\npreset = \"panda\"\n[client]\nworkspace_max_m = [0.8, 0.5, 0.7]\n")
+        .unwrap();
+    assert_eq!(c.client.workspace_max_m, [0.8, 0.5, 0.7]);
+    assert_eq!(c.client.workspace_min_m, [0.2, -0.5, 0.05], "the preset's");
+    assert_eq!(c.origin_of("client.workspace_min_m"), "preset panda");
+    assert_eq!(c.origin_of("client.workspace_max_m"), "test.toml");
+
+    let e = parse("[robot]\npreset = \"panda\"\n[plant]\nmass_scale = [1.0, 1.0]\n").unwrap();
+    let model = e.robot.load_model::<7>("test.toml").unwrap();
+    let err = e.plant_params(&model).unwrap_err();
+    assert_eq!(err.key(), Some("plant.mass_scale"), "{err}");
+    assert!(err.to_string().contains("7 values"), "{err}");
+}
+
+#[test]
+fn a_user_urdf_without_a_preset_needs_joints_and_an_end_frame() {
+    let e = parse("[robot]\nurdf = \"/x/arm.urdf\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("robot.joints"), "{e}");
+    let e = parse("[robot]\nurdf = \"/x/arm.urdf\"\njoints = [\"a\"]\n").unwrap_err();
+    assert_eq!(e.key(), Some("robot.end_frame"), "{e}");
+    let eight = "[robot]\nurdf = \"/x/arm.urdf\"\nend_frame = \"t\"\njoints = [\"a\",\"b\",\"c\",\"d\",\"e\",\"f\",\"g\",\"h\"]\n";
+    let e = parse(eight).unwrap_err();
+    assert_eq!(e.key(), Some("robot.joints"), "{e}");
+    assert!(e.to_string().contains("1 to 7"), "{e}");
+    let e = parse("[robot]\npreset = \"kuka\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("robot.preset"), "{e}");
+    let e = parse("[robot]\nurdf = \"builtin:kuka\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("robot.urdf"), "{e}");
+}
+
+#[test]
+fn a_neutral_pose_outside_the_limits_names_the_joint() {
+    let c =
+        parse("[robot]\npreset = \"ur5\"\nneutral_rad = [0.0, 0.0, 9.0, 0.0, 0.0, 0.0]\n").unwrap();
+    let model = c.robot.load_model::<6>("test.toml").unwrap();
+    let e = c.robot.neutral_for(&model, "test.toml").unwrap_err();
+    assert_eq!(e.key(), Some("robot.neutral_rad[2]"), "{e}");
+    assert!(e.to_string().contains("elbow_joint"), "{e}");
+    let e = c.robot.load_model::<7>("test.toml").unwrap_err();
+    assert_eq!(e.key(), Some("robot.joints"), "{e}");
+}
+
+#[test]
 fn missing_config_file_names_it() {
     let e = Config::from_file(Path::new("/nonexistent/lfd.toml")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/lfd.toml"), "{e}");
@@ -95,14 +179,14 @@ fn missing_config_file_names_it() {
 #[test]
 fn builtin_model_loads_with_s1_override() {
     let c = Config::default();
-    let model = c.robot.load_model(EMBEDDED).unwrap();
+    let model = c.robot.load_model::<7>(EMBEDDED).unwrap();
     assert_eq!(model.joints()[1].effort_nm, 100.0);
 }
 
 #[test]
 fn missing_urdf_file_is_a_model_error() {
-    let c = parse("[robot]\nurdf = \"/nonexistent/x.urdf\"\n").unwrap();
-    let e = c.robot.load_model("test.toml").unwrap_err();
+    let c = parse("[robot]\npreset = \"baxter-left\"\nurdf = \"/nonexistent/x.urdf\"\n").unwrap();
+    let e = c.robot.load_model::<7>("test.toml").unwrap_err();
     assert!(matches!(e, ConfigError::Model { .. }), "{e:?}");
     assert!(e.to_string().contains("/nonexistent/x.urdf"), "{e}");
 }
@@ -110,20 +194,26 @@ fn missing_urdf_file_is_a_model_error() {
 #[test]
 fn plant_section_overrides_and_names_bad_keys() {
     let c = parse("[plant]\npayload_mass_kg = 1.5\n[plant.disturbance]\nseed = 7\n").unwrap();
-    assert_eq!(c.plant.payload_mass_kg, 1.5);
-    assert_eq!(c.plant.disturbance.seed, 7);
-    let e = parse("[plant]\nmass_scale = [1.0, 1.0, 1.0, 9.0, 1.0, 1.0, 1.0]\n").unwrap_err();
+    let model = c.robot.load_model::<7>("test.toml").unwrap();
+    let p = c.plant_params(&model).unwrap();
+    assert_eq!(p.payload_mass_kg, 1.5);
+    assert_eq!(p.disturbance.seed, 7);
+    assert_eq!(p.mass_scale[2], 1.08, "baxter-left's own mass errors");
+    let c = parse("[plant]\nmass_scale = [1.0, 1.0, 1.0, 9.0, 1.0, 1.0, 1.0]\n").unwrap();
+    let e = c.plant_params(&model).unwrap_err();
     assert_eq!(e.key(), Some("plant.mass_scale[3]"), "{e}");
+    assert!(e.to_string().starts_with("test.toml"), "{e}");
     let e = parse("[plant]\nfriction = 1.0\n").unwrap_err();
     assert!(e.to_string().contains("friction"), "{e}");
-    let e = parse("[plant]\ncoulomb_friction_nm = [1.0, 1.0]\n").unwrap_err();
+    let c = parse("[plant]\ncoulomb_friction_nm = [1.0, 1.0]\n").unwrap();
+    let e = c.plant_params(&model).unwrap_err();
     assert_eq!(e.key(), Some("plant.coulomb_friction_nm"), "{e}");
 }
 
 #[test]
 fn controller_overrides_apply_and_are_validated_with_joint_index() {
     let c = parse("[controller]\nk_b_rad = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]\nswitching = \"sign\"\nlearning = false\n").unwrap();
-    let model = c.robot.load_model("test.toml").unwrap();
+    let model = c.robot.load_model::<7>("test.toml").unwrap();
     let p = c.controller_params(&model).unwrap();
     assert_eq!(p.k_b_rad, [0.3; 7]);
     assert!(!p.learning);

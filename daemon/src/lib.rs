@@ -12,4 +12,4 @@ pub mod rt_loop;
 pub mod supervisor;
 pub mod telemetry;
 
-pub use lfd_loop::{JointVector, N, Reference};
+pub use lfd_loop::{JointVector, Reference};

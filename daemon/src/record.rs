@@ -16,8 +16,8 @@ use lfd_loop::replay::{BlockEncoder, LOG_FILE_NAME, LogEntry, LogHeader, encode_
 /// Blocks are flushed when they reach this size (and at least once a second).
 const BLOCK_BYTES: usize = 64 << 10;
 
-/// Writes one run's replay log.
-pub struct ReplayRecorder {
+/// Writes one run's replay log, of a core for an `N`-joint arm.
+pub struct ReplayRecorder<const N: usize> {
     file: File,
     path: PathBuf,
     blocks: BlockEncoder,
@@ -52,9 +52,14 @@ fn rotate(dir: &Path, kept: u32) -> io::Result<()> {
     Ok(())
 }
 
-impl ReplayRecorder {
+impl<const N: usize> ReplayRecorder<N> {
     /// Rotates the earlier logs and starts `dir/replay.lfdlog` with `header`.
-    pub fn create(dir: &Path, header: &LogHeader, max_bytes: u64, kept: u32) -> io::Result<Self> {
+    pub fn create(
+        dir: &Path,
+        header: &LogHeader<N>,
+        max_bytes: u64,
+        kept: u32,
+    ) -> io::Result<Self> {
         crate::report::create_private_dir(dir)?;
         rotate(dir, kept)?;
         let path = dir.join(LOG_FILE_NAME);
@@ -77,7 +82,7 @@ impl ReplayRecorder {
     }
 
     /// Adds an entry; writes a block once enough has gathered.
-    pub fn push(&mut self, entry: &LogEntry) -> io::Result<()> {
+    pub fn push(&mut self, entry: &LogEntry<N>) -> io::Result<()> {
         if self.written_bytes + self.blocks.pending_bytes() as u64 >= self.max_bytes {
             self.dropped_at_bound += 1;
             return Ok(());

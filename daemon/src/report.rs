@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use lfd_ipc::{DaemonState, FaultReason};
 use lfd_rt::LatencySummary;
 
-use crate::N;
 use crate::telemetry::{LoopStats, TickRecord};
 
 /// JSON of one histogram summary (`lfdctl stats --json` uses the same keys).
@@ -41,6 +40,8 @@ pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Valu
         "faults": c.faults,
         "records_dropped": c.records_dropped,
         "replay_dropped": c.replay_dropped,
+        "plant_states_refused": c.plant_states_refused,
+        "setpoints_refused_arm": c.setpoints_refused_arm,
         "histograms": hist,
     })
 }
@@ -101,15 +102,16 @@ pub fn write_snapshot(
     Ok(())
 }
 
-/// The telemetry CSV: one row per `every` ticks, flushed on exit.
-pub struct TelemetryWriter {
+/// The telemetry CSV of an `N`-joint arm: one row per `every` ticks, flushed on exit.
+pub struct TelemetryWriter<const N: usize> {
     out: BufWriter<fs::File>,
     every: u64,
     path: PathBuf,
 }
 
-impl TelemetryWriter {
-    /// Creates (truncates) `dir/telemetry.csv` and writes its header.
+impl<const N: usize> TelemetryWriter<N> {
+    /// Creates (truncates) `dir/telemetry.csv` and writes its header: `<field>_<j>` for the
+    /// joints `j` in `0..N` of each per-joint field.
     pub fn create(dir: &Path, every: u32) -> io::Result<Self> {
         create_private_dir(dir)?;
         let path = dir.join("telemetry.csv");
@@ -135,7 +137,7 @@ impl TelemetryWriter {
     }
 
     /// Writes `r` if its tick is on the decimation grid.
-    pub fn record(&mut self, r: &TickRecord, start_ns: u64) -> io::Result<()> {
+    pub fn record(&mut self, r: &TickRecord<N>, start_ns: u64) -> io::Result<()> {
         if !r.tick.is_multiple_of(self.every) {
             return Ok(());
         }

@@ -13,6 +13,11 @@
 //! 6. **bookkeeping**: arm state, histograms, counters, the [`TickRecord`] and the tick's replay
 //!    entries to the supervisor, snapshots.
 //!
+//! Every joint-carrying message has a fixed [`lfd_ipc::MAX_JOINTS`]-wide array and the sender's
+//! [`ArmIdentity`]: the loop stamps lfdd's on what it publishes and refuses plant states and
+//! setpoints of another arm before they reach the core (counted, and reported as an
+//! [`ArmMismatch`] code in each [`TickRecord`]) — two integer compares per message.
+//!
 //! No allocation, lock, I/O or logging after arming.
 
 use std::sync::Arc;
@@ -20,13 +25,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
-    ArmState, CommandFlags, ControlCommand, ControlReplyReason, IpcError, IpcService,
-    MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Subscriber, Topic, TorqueCommand,
+    ArmIdentity, ArmMessage, ArmMismatch, ArmState, CommandFlags, ControlCommand,
+    ControlReplyReason, IpcError, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint,
+    Subscriber, Topic, TorqueCommand, from_wire, to_wire,
 };
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
 
 use lfd_loop::replay::{EntryCounter, LogEntry};
-use lfd_loop::{DaemonState, LoopCore, LoopEffect, LoopInput, N, Reference, TickOutput};
+use lfd_loop::{DaemonState, LoopCore, LoopEffect, LoopInput, Reference, TickOutput};
 
 use crate::telemetry::{LoopStats, TickRecord};
 
@@ -37,6 +43,9 @@ pub struct LoopConfig {
     pub names: ServiceNames,
     /// Node name for the loop's ports.
     pub node_name: String,
+    /// lfdd's arm: stamped on every message published, required of every plant state and
+    /// setpoint taken.
+    pub arm: ArmIdentity,
     /// Loop period.
     pub period_ns: u64,
     /// How the tick waits for its deadline.
@@ -87,11 +96,11 @@ pub struct LoopReply {
     pub fault: u32,
 }
 
-/// The loop side of the channels to the supervisor.
+/// The loop side of the channels to the supervisor, for an `N`-joint arm.
 #[derive(Debug)]
-pub struct LoopChannels {
+pub struct LoopChannels<const N: usize> {
     /// Per-tick records (lossy when the supervisor falls behind; drops are counted).
-    pub records: Sender<TickRecord>,
+    pub records: Sender<TickRecord<N>>,
     /// Empty snapshot buffers from the supervisor.
     pub snapshot_requests: Receiver<Box<LoopStats>>,
     /// Filled snapshots back to the supervisor.
@@ -103,7 +112,7 @@ pub struct LoopChannels {
     /// Every input the core consumed, with its answer, for the replay log (`None`: not
     /// recorded). Lossy like `records`, but a drop is visible in the log (the next tick entry
     /// counts the inputs before it) and in `replay_dropped`.
-    pub replay: Option<Sender<LogEntry>>,
+    pub replay: Option<Sender<LogEntry<N>>>,
 }
 
 /// State shared with the supervisor through atomics.
@@ -124,6 +133,13 @@ pub struct LoopShared {
 pub enum LoopError {
     /// An iceoryx2 node or port could not be created.
     Ipc(IpcError),
+    /// [`LoopConfig::arm`] names another joint count than the core's `N` (a caller's defect).
+    ArmJointCount {
+        /// The identity's joint count.
+        arm: u32,
+        /// The core's.
+        core: usize,
+    },
 }
 
 impl std::fmt::Display for LoopError {
@@ -135,6 +151,10 @@ impl std::fmt::Display for LoopError {
                  allows one publisher); use a different --prefix or stop the other daemon"
             ),
             LoopError::Ipc(e) => write!(f, "{e}"),
+            LoopError::ArmJointCount { arm, core } => write!(
+                f,
+                "the arm identity has {arm} joints but the loop core {core}"
+            ),
         }
     }
 }
@@ -216,16 +236,16 @@ impl StampRing {
 
 /// The armed loop's state between ticks: ports, the core, statistics, sequence numbers, and
 /// the buffers allocated before arming.
-struct ArmedLoop {
+struct ArmedLoop<const N: usize> {
     cfg: LoopConfig,
     ports: Ports,
-    core: LoopCore,
+    core: LoopCore<N>,
     shared: Arc<LoopShared>,
-    ch: LoopChannels,
+    ch: LoopChannels<N>,
     stats: Box<LoopStats>,
     stamps: StampRing,
     /// The tick's replay entries, sent in the bookkeeping phase (capacity fixed at arming).
-    entries: Vec<LogEntry>,
+    entries: Vec<LogEntry<N>>,
     counter: EntryCounter,
     /// Setpoints taken from the subscriber per tick at most: the core's buffer holds no more.
     max_setpoints_per_tick: usize,
@@ -238,6 +258,10 @@ struct ArmedLoop {
     pending: Option<PlantState>,
     /// The torque last sent: what the plant holds while a tick sends nothing.
     last_tau: [f64; N],
+    /// How the last plant state received differed from lfdd's arm.
+    plant_mismatch: ArmMismatch,
+    /// How the last setpoint received differed from lfdd's arm.
+    client_mismatch: ArmMismatch,
     overrun_prev: bool,
     stop_ticks: u64,
     deadline: u64,
@@ -249,8 +273,17 @@ struct Inputs {
     woke_ns: u64,
     /// When reading began (compute time starts here).
     t0_ns: u64,
+    /// This tick's new plant state, if one of lfdd's arm arrived.
     fresh: Option<PlantState>,
     stopping: bool,
+}
+
+/// The tick's timings, for its record.
+struct RecordTiming {
+    woke_ns: u64,
+    wake_error_ns: u64,
+    compute_ns: u64,
+    plant_rtt_ns: u64,
 }
 
 /// What the publish phase did.
@@ -260,9 +293,9 @@ struct Published {
     done_ns: u64,
 }
 
-impl ArmedLoop {
+impl<const N: usize> ArmedLoop<N> {
     /// Applies one input to the core and keeps it for the replay log.
-    fn apply(&mut self, input: LoopInput) -> LoopEffect {
+    fn apply(&mut self, input: LoopInput<N>) -> LoopEffect<N> {
         let effect = self.core.apply(&input);
         if self.ch.replay.is_some() {
             let entry = self.counter.entry(input, self.core.recorded(&effect));
@@ -302,19 +335,30 @@ impl ArmedLoop {
         }
     }
 
-    /// Phase 2b: the newest plant state since the last tick, if it is new.
+    /// How `message`'s arm differs from lfdd's.
+    fn mismatch_of(&self, message: &impl ArmMessage) -> ArmMismatch {
+        let (joint_count, names_hash) = message.arm();
+        self.cfg.arm.compare(joint_count, names_hash)
+    }
+
+    /// Phase 2b: the newest plant state since the last tick, if it is new and of lfdd's arm.
     fn read_plant(&mut self) -> Option<PlantState> {
         if let Ok(Some(s)) = self.ports.state.receive_latest() {
             self.pending = Some(s);
         }
-        match self.pending.take() {
-            // A plant restarted (its seq starts again) is a new plant.
-            Some(s) if s.seq != self.last_plant_seq => {
-                self.last_plant_seq = s.seq;
-                Some(s)
-            }
-            _ => None,
+        let s = self.pending.take()?;
+        // A plant restarted (its seq starts again) is a new plant.
+        if s.seq == self.last_plant_seq {
+            return None;
         }
+        self.last_plant_seq = s.seq;
+        // Each new state of another arm is counted once; to the core it is a tick without one.
+        self.plant_mismatch = self.mismatch_of(&s);
+        if self.plant_mismatch != ArmMismatch::None {
+            self.stats.counters.plant_states_refused += 1;
+            return None;
+        }
+        Some(s)
     }
 
     /// Phase 2c: client setpoints (bounded per tick; none taken while stopping).
@@ -322,24 +366,36 @@ impl ArmedLoop {
         for _ in 0..self.max_setpoints_per_tick {
             match self.ports.setpoints.receive() {
                 Ok(Some(sp)) => {
-                    let input = LoopInput::Setpoint {
-                        due_tick: sp.tick,
-                        reference: Reference {
-                            q_rad: sp.q_d_rad.into(),
-                            qdot_rad_s: sp.qdot_d_rad_s.into(),
-                            qddot_rad_s2: sp.qddot_d_rad_s2.into(),
-                        },
-                        last_of_motion: sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL),
-                        now_tick: self.tick,
-                    };
-                    if let LoopEffect::Setpoint(Ok(())) = self.apply(input) {
-                        self.stamps.put(sp.tick, sp.client_stamp_ns);
+                    self.client_mismatch = self.mismatch_of(&sp);
+                    if self.client_mismatch == ArmMismatch::None {
+                        self.offer_setpoint(&sp);
+                    } else {
+                        // Its arrays would map onto other joints: never offered to the core.
+                        self.stats.counters.setpoints_refused_arm += 1;
                     }
                 }
                 Ok(None) => break,
                 // A sample of another message version never reaches the core.
                 Err(_) => continue,
             }
+        }
+    }
+
+    /// Offers one setpoint of lfdd's arm to the core; an accepted one's stamp is kept for the
+    /// setpoint-age histogram.
+    fn offer_setpoint(&mut self, sp: &Setpoint) {
+        let input = LoopInput::Setpoint {
+            due_tick: sp.tick,
+            reference: Reference {
+                q_rad: from_wire::<N>(&sp.q_d_rad).into(),
+                qdot_rad_s: from_wire::<N>(&sp.qdot_d_rad_s).into(),
+                qddot_rad_s2: from_wire::<N>(&sp.qddot_d_rad_s2).into(),
+            },
+            last_of_motion: sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL),
+            now_tick: self.tick,
+        };
+        if let LoopEffect::Setpoint(Ok(())) = self.apply(input) {
+            self.stamps.put(sp.tick, sp.client_stamp_ns);
         }
     }
 
@@ -364,10 +420,10 @@ impl ArmedLoop {
     }
 
     /// Phase 3: the core's tick.
-    fn tick_core(&mut self, inputs: &Inputs) -> TickOutput {
-        let plant = inputs
-            .fresh
-            .map(|s| lfd_loop::input::plant_sample(&s.q_rad, &s.qdot_rad_s));
+    fn tick_core(&mut self, inputs: &Inputs) -> TickOutput<N> {
+        let plant = inputs.fresh.map(|s| {
+            lfd_loop::input::plant_sample::<N>(&from_wire(&s.q_rad), &from_wire(&s.qdot_rad_s))
+        });
         let input = LoopInput::Tick {
             tick: self.tick,
             now_ns: inputs.woke_ns,
@@ -385,19 +441,21 @@ impl ArmedLoop {
         let mut flags = CommandFlags::EMPTY;
         flags.set(CommandFlags::BRAKE, brake);
         let sent_at = monotonic_ns();
-        let cmd = TorqueCommand {
+        let mut cmd = TorqueCommand {
             version: MESSAGE_VERSION,
             flags: flags.0,
             seq: self.command_seq,
             tick: plant_tick,
             sent_at_ns: sent_at,
-            tau_nm,
+            tau_nm: to_wire(&tau_nm),
+            ..TorqueCommand::default()
         };
+        cmd.set_arm(&self.cfg.arm);
         self.ports.command.publish(&cmd).ok().map(|_| sent_at)
     }
 
     /// Phase 4: the command, answering the plant state of this tick.
-    fn publish(&mut self, inputs: &Inputs, out: &TickOutput) -> Published {
+    fn publish(&mut self, inputs: &Inputs, out: &TickOutput<N>) -> Published {
         let mut sent_at_ns = 0;
         let mut sent = false;
         if out.publish
@@ -446,48 +504,79 @@ impl ArmedLoop {
     fn bookkeeping(
         &mut self,
         inputs: &Inputs,
-        out: &TickOutput,
+        out: &TickOutput<N>,
         published: &Published,
         rtt_ns: u64,
         wake_error_ns: u64,
     ) {
-        let tick = self.tick;
-        let woke = inputs.woke_ns;
         let compute_ns = published.done_ns - inputs.t0_ns;
         self.stats.compute_ns.record(compute_ns);
-        if let Some(stamp) = self.stamps.get(tick)
+        if let Some(stamp) = self.stamps.get(self.tick)
             && out.state == DaemonState::Tracking
         {
             self.stats
                 .setpoint_age_ns
-                .record(woke.saturating_sub(stamp));
+                .record(inputs.woke_ns.saturating_sub(stamp));
         }
-        if let Some(p) = self.core.last_plant() {
-            self.arm_seq += 1;
-            let _ = self.ports.arm_state.publish(&ArmState {
-                version: MESSAGE_VERSION,
-                daemon_state: out.state.code(),
-                seq: self.arm_seq,
-                tick,
-                stamp_ns: monotonic_ns(),
-                q_rad: p.q_rad.into(),
-                qdot_rad_s: p.qdot_rad_s.into(),
-                tau_nm: self.last_tau,
-            });
+        self.publish_arm_state(out.state);
+        self.copy_core_counters(inputs.woke_ns);
+        let timing = RecordTiming {
+            woke_ns: inputs.woke_ns,
+            wake_error_ns,
+            compute_ns,
+            plant_rtt_ns: rtt_ns,
+        };
+        let record = self.tick_record(out, &timing);
+        if self.ch.records.try_send(record).is_err() {
+            self.stats.counters.records_dropped += 1;
         }
+        self.send_replay_entries();
+        if let Ok(mut buf) = self.ch.snapshot_requests.try_recv() {
+            buf.copy_from(&self.stats);
+            let _ = self.ch.snapshots.try_send(buf);
+        }
+    }
+
+    /// The arm state for clients, once a plant has been seen.
+    fn publish_arm_state(&mut self, state: DaemonState) {
+        let Some(p) = self.core.last_plant() else {
+            return;
+        };
+        self.arm_seq += 1;
+        let mut arm_state = ArmState {
+            version: MESSAGE_VERSION,
+            daemon_state: state.code(),
+            seq: self.arm_seq,
+            tick: self.tick,
+            stamp_ns: monotonic_ns(),
+            q_rad: to_wire::<N>(&p.q_rad.into()),
+            qdot_rad_s: to_wire::<N>(&p.qdot_rad_s.into()),
+            tau_nm: to_wire(&self.last_tau),
+            ..ArmState::default()
+        };
+        arm_state.set_arm(&self.cfg.arm);
+        let _ = self.ports.arm_state.publish(&arm_state);
+    }
+
+    /// The core's counters into the loop's statistics.
+    fn copy_core_counters(&mut self, woke_ns: u64) {
         let c = *self.core.counters();
         let counters = &mut self.stats.counters;
-        counters.ticks = tick;
+        counters.ticks = self.tick;
         counters.setpoints_accepted = c.setpoints_accepted;
         counters.setpoints_rejected = c.setpoints_rejected.iter().sum();
         counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
         counters.faults = self.core.safety().faults_total();
         counters.plant_late = c.plant_late;
         counters.setpoint_underruns = c.setpoint_underruns;
-        counters.uptime_ns = woke - self.start_ns;
-        let record = TickRecord {
-            tick,
-            woke_ns: woke,
+        counters.uptime_ns = woke_ns - self.start_ns;
+    }
+
+    /// The tick as the supervisor sees it.
+    fn tick_record(&self, out: &TickOutput<N>, timing: &RecordTiming) -> TickRecord<N> {
+        TickRecord {
+            tick: self.tick,
+            woke_ns: timing.woke_ns,
             state: out.state.code(),
             fault: self.core.safety().reason().code(),
             q_rad: self.core.last_plant().map_or([0.0; N], |p| p.q_rad.into()),
@@ -497,24 +586,23 @@ impl ArmedLoop {
             compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
             // O(N) running sums kept by the CMAC: cheap enough for every tick.
             weight_norms: self.core.controller().cmac().column_norms_tracked().into(),
-            wake_error_ns,
-            compute_ns,
-            plant_rtt_ns: rtt_ns,
+            wake_error_ns: timing.wake_error_ns,
+            compute_ns: timing.compute_ns,
+            plant_rtt_ns: timing.plant_rtt_ns,
             plant_silent_ticks: self.core.plant_silent_ticks(),
-        };
-        if self.ch.records.try_send(record).is_err() {
-            self.stats.counters.records_dropped += 1;
+            plant_mismatch: self.plant_mismatch.code(),
+            client_mismatch: self.client_mismatch.code(),
         }
+    }
+
+    /// The tick's replay entries to the supervisor (drops counted).
+    fn send_replay_entries(&mut self) {
         if let Some(tx) = &self.ch.replay {
             for e in self.entries.drain(..) {
                 if tx.try_send(e).is_err() {
                     self.stats.counters.replay_dropped += 1;
                 }
             }
-        }
-        if let Ok(mut buf) = self.ch.snapshot_requests.try_recv() {
-            buf.copy_from(&self.stats);
-            let _ = self.ch.snapshots.try_send(buf);
         }
     }
 
@@ -539,7 +627,7 @@ impl ArmedLoop {
     /// A controlled stop ends once the hold reference has come to rest (at most
     /// [`STOP_SETTLE_MAX_S`]), with one last braking command so the plant holds without
     /// waiting for its timeout. Returns whether the loop is done.
-    fn stop_settled(&mut self, inputs: &Inputs, out: &TickOutput) -> bool {
+    fn stop_settled(&mut self, inputs: &Inputs, out: &TickOutput<N>) -> bool {
         if !inputs.stopping {
             return false;
         }
@@ -548,7 +636,12 @@ impl ArmedLoop {
         if !(at_rest || self.stop_ticks > self.cfg.stop_settle_ticks()) {
             return false;
         }
-        if let Some(s) = self.pending.or(inputs.fresh) {
+        // The newest state of lfdd's arm: a plant of another arm gets no command.
+        let newest = self
+            .pending
+            .filter(|s| self.mismatch_of(s) == ArmMismatch::None)
+            .or(inputs.fresh);
+        if let Some(s) = newest {
             let _ = self.send_command(s.tick, true, [0.0; N]);
         }
         true
@@ -592,16 +685,70 @@ impl ArmedLoop {
     }
 }
 
-/// Runs the loop on the calling thread until `shared.stop` is set and the arm is held, then
-/// returns the final statistics. `armed_tx` receives the set-up outcome (or the error) once.
-pub fn run(
+impl<const N: usize> ArmedLoop<N> {
+    /// The loop state around open ports, with every buffer allocated (the last allocation
+    /// of the loop thread outside iceoryx2).
+    fn new(
+        cfg: LoopConfig,
+        ports: Ports,
+        core: LoopCore<N>,
+        shared: Arc<LoopShared>,
+        ch: LoopChannels<N>,
+    ) -> Self {
+        let buffer = core.params().setpoint_buffer;
+        // A tick consumes at most: the requests, a hold, every setpoint it may take, the tick.
+        let entries_per_tick = buffer + REQUESTS_PER_TICK_MAX + 2;
+        let start_ns = monotonic_ns();
+        ArmedLoop {
+            deadline: start_ns + cfg.period_ns,
+            last_woke: start_ns,
+            cfg,
+            ports,
+            core,
+            shared,
+            ch,
+            stats: Box::default(),
+            stamps: StampRing::new(buffer),
+            entries: Vec::with_capacity(entries_per_tick),
+            counter: EntryCounter::default(),
+            max_setpoints_per_tick: buffer,
+            start_ns,
+            tick: 0,
+            command_seq: 0,
+            arm_seq: 0,
+            last_plant_seq: 0,
+            pending: None,
+            last_tau: [0.0; N],
+            plant_mismatch: ArmMismatch::None,
+            client_mismatch: ArmMismatch::None,
+            overrun_prev: false,
+            stop_ticks: 0,
+        }
+    }
+}
+
+/// Checks the configuration against the core and opens the ports.
+fn prepare<const N: usize>(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
+    if cfg.arm.joint_count as usize != N {
+        return Err(LoopError::ArmJointCount {
+            arm: cfg.arm.joint_count,
+            core: N,
+        });
+    }
+    open_ports(cfg)
+}
+
+/// Runs the loop of an `N`-joint arm on the calling thread until `shared.stop` is set and the
+/// arm is held, then returns the final statistics. `armed_tx` receives the set-up outcome (or
+/// the error) once.
+pub fn run<const N: usize>(
     cfg: LoopConfig,
-    core: LoopCore,
+    core: LoopCore<N>,
     shared: Arc<LoopShared>,
-    ch: LoopChannels,
+    ch: LoopChannels<N>,
     armed_tx: Sender<Result<Armed, LoopError>>,
 ) -> Box<LoopStats> {
-    let (ports, cleaned) = match open_ports(&cfg) {
+    let (ports, cleaned) = match prepare::<N>(&cfg) {
         Ok(p) => p,
         Err(e) => {
             let _ = armed_tx.send(Err(e));
@@ -609,34 +756,8 @@ pub fn run(
             return Box::default();
         }
     };
-    let buffer = core.params().setpoint_buffer;
-    // A tick consumes at most: the requests, a hold, every setpoint it may take, the tick.
-    let entries_per_tick = buffer + REQUESTS_PER_TICK_MAX + 2;
     let setup = cfg.realtime.apply();
-    let start_ns = monotonic_ns();
-    let mut l = ArmedLoop {
-        deadline: start_ns + cfg.period_ns,
-        last_woke: start_ns,
-        cfg,
-        ports,
-        core,
-        shared,
-        ch,
-        stats: Box::default(),
-        stamps: StampRing::new(buffer),
-        entries: Vec::with_capacity(entries_per_tick),
-        counter: EntryCounter::default(),
-        max_setpoints_per_tick: buffer,
-        start_ns,
-        tick: 0,
-        command_seq: 0,
-        arm_seq: 0,
-        last_plant_seq: 0,
-        pending: None,
-        last_tau: [0.0; N],
-        overrun_prev: false,
-        stop_ticks: 0,
-    };
+    let mut l = ArmedLoop::new(cfg, ports, core, shared, ch);
     let _ = armed_tx.send(Ok(Armed {
         setup,
         cleaned_dead_nodes: cleaned,

@@ -16,8 +16,9 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
-    ActiveRequest, ControlReply, ControlReplyReason, ControlRequest, DaemonState, DaemonStatus,
-    FaultReason, IpcError, IpcService, MESSAGE_VERSION, ServiceNames,
+    ActiveRequest, ArmIdentity, ArmMessage, ArmMismatch, ControlReply, ControlReplyReason,
+    ControlRequest, DaemonState, DaemonStatus, FaultReason, IpcError, IpcService, MESSAGE_VERSION,
+    Server, ServiceNames,
 };
 use lfd_rt::notify::Notifier;
 use lfd_rt::{LatencySummary, monotonic_ns};
@@ -29,13 +30,15 @@ use crate::report::{TelemetryWriter, write_snapshot};
 use crate::rt_loop::{self, LoopReply, LoopRequest, LoopShared};
 use crate::telemetry::{LoopStats, TickRecord};
 
-/// How the supervisor runs.
+/// How the supervisor of an `N`-joint arm's loop runs.
 #[derive(Debug, Clone)]
-pub struct SupervisorConfig {
+pub struct SupervisorConfig<const N: usize> {
     /// Service names under the prefix.
     pub names: ServiceNames,
     /// Node name for the supervisor's ports.
     pub node_name: String,
+    /// lfdd's arm, stamped on every status.
+    pub arm: ArmIdentity,
     /// Status publication rate.
     pub status_rate_hz: f64,
     /// Where snapshots, final statistics and telemetry go.
@@ -43,14 +46,14 @@ pub struct SupervisorConfig {
     /// Telemetry decimation (0: off).
     pub telemetry_every_ticks: u32,
     /// The replay log's header, size bound (bytes) and earlier logs kept; `None`: no log.
-    pub replay: Option<(LogHeader, u64, u32)>,
+    pub replay: Option<(LogHeader<N>, u64, u32)>,
 }
 
 /// The supervisor side of the channels.
 #[derive(Debug)]
-pub struct SupervisorChannels {
+pub struct SupervisorChannels<const N: usize> {
     /// Per-tick records.
-    pub records: Receiver<TickRecord>,
+    pub records: Receiver<TickRecord<N>>,
     /// Empty buffers to the loop.
     pub snapshot_requests: Sender<Box<LoopStats>>,
     /// Filled snapshots from the loop.
@@ -60,7 +63,7 @@ pub struct SupervisorChannels {
     /// The loop's answers.
     pub replies: Receiver<LoopReply>,
     /// The inputs the core consumed, for the replay log.
-    pub replay: Option<Receiver<LogEntry>>,
+    pub replay: Option<Receiver<LogEntry<N>>>,
 }
 
 /// What the daemon did, for the exit message.
@@ -86,13 +89,24 @@ fn ipc_summary(s: &LatencySummary) -> lfd_ipc::LatencySummary {
     }
 }
 
-fn status_message(seq: u64, stats: &LoopStats, last: &TickRecord) -> DaemonStatus {
+/// The status `lfdctl status` shows: state and mismatches of the latest tick, counters and
+/// histograms of the latest snapshot, stamped with lfdd's arm.
+pub fn status_message<const N: usize>(
+    seq: u64,
+    arm: &ArmIdentity,
+    stats: &LoopStats,
+    last: &TickRecord<N>,
+) -> DaemonStatus {
     let c = &stats.counters;
-    DaemonStatus {
+    let mut status = DaemonStatus {
         version: MESSAGE_VERSION,
         state: last.state,
         fault: last.fault,
         last_setpoint_reject: c.last_setpoint_reject,
+        plant_mismatch: last.plant_mismatch,
+        client_mismatch: last.client_mismatch,
+        plant_states_refused: c.plant_states_refused,
+        setpoints_refused_arm: c.setpoints_refused_arm,
         seq,
         stamp_ns: monotonic_ns(),
         ticks: c.ticks,
@@ -107,139 +121,208 @@ fn status_message(seq: u64, stats: &LoopStats, last: &TickRecord) -> DaemonStatu
         plant_rtt: ipc_summary(&stats.plant_rtt_ns.summary()),
         period: ipc_summary(&stats.period_ns.summary()),
         setpoint_age: ipc_summary(&stats.setpoint_age_ns.summary()),
-    }
+        ..DaemonStatus::default()
+    };
+    status.set_arm(arm);
+    status
 }
 
 fn state_name(code: u32) -> &'static str {
     DaemonState::try_from(code).map_or("unknown", |s| s.as_str())
 }
 
-/// Moves every waiting replay entry into the log file; a write error disables the log
-/// (reported), the loop is never affected.
-fn drain_replay(
-    rx: &Option<Receiver<LogEntry>>,
-    recorder: &mut Option<ReplayRecorder>,
-    write_errors: &mut Vec<String>,
-) {
-    let Some(rx) = rx else { return };
-    while let Ok(e) = rx.try_recv() {
-        if let Some(r) = recorder.as_mut()
-            && let Err(err) = r.push(&e)
+fn mismatch_name(code: u32) -> &'static str {
+    ArmMismatch::try_from(code).map_or("unknown", |m| m.as_str())
+}
+
+/// The arm mismatches last logged, so that each change is one line on stderr (the loop
+/// thread never logs).
+#[derive(Debug, Default)]
+struct ArmWarnings {
+    plant: u32,
+    client: u32,
+}
+
+impl ArmWarnings {
+    fn update<const N: usize>(&mut self, arm: &ArmIdentity, last: &TickRecord<N>) {
+        let joints = arm.joint_count;
+        log_change(
+            &mut self.plant,
+            last.plant_mismatch,
+            "plant",
+            "plant states",
+            joints,
+        );
+        log_change(
+            &mut self.client,
+            last.client_mismatch,
+            "client",
+            "setpoints",
+            joints,
+        );
+    }
+}
+
+/// One line when a peer's mismatch code changes from the one `logged`.
+fn log_change(logged: &mut u32, now: u32, peer: &str, messages: &str, joints: u32) {
+    if now == *logged {
+        return;
+    }
+    *logged = now;
+    if now == ArmMismatch::None.code() {
+        eprintln!("lfdd: the {peer}'s arm matches again");
+    } else {
+        eprintln!(
+            "lfdd: warning: refusing {messages} of another arm ({}; lfdd runs {joints} joints)",
+            mismatch_name(now)
+        );
+    }
+}
+
+/// The files the supervisor writes while the loop runs: telemetry and the replay log. A write
+/// error disables the file (reported); the loop is never affected.
+struct Files<const N: usize> {
+    telemetry: Option<TelemetryWriter<N>>,
+    recorder: Option<ReplayRecorder<N>>,
+    write_errors: Vec<String>,
+}
+
+impl<const N: usize> Files<N> {
+    fn open(cfg: &SupervisorConfig<N>) -> Self {
+        let mut write_errors = Vec::new();
+        let telemetry = (cfg.telemetry_every_ticks > 0)
+            .then(|| TelemetryWriter::create(&cfg.state_dir, cfg.telemetry_every_ticks))
+            .and_then(|r| {
+                r.map_err(|e| write_errors.push(format!("telemetry disabled: {e}")))
+                    .ok()
+            });
+        let recorder = cfg.replay.as_ref().and_then(|(header, max_bytes, kept)| {
+            ReplayRecorder::create(&cfg.state_dir, header, *max_bytes, *kept)
+                .map_err(|e| write_errors.push(format!("replay log disabled: {e}")))
+                .ok()
+        });
+        Files {
+            telemetry,
+            recorder,
+            write_errors,
+        }
+    }
+
+    fn record(&mut self, r: &TickRecord<N>, start_ns: u64) {
+        if let Some(w) = self.telemetry.as_mut()
+            && let Err(e) = w.record(r, start_ns)
         {
-            write_errors.push(format!("replay log write failed, disabled: {err}"));
-            *recorder = None;
+            self.write_errors
+                .push(format!("telemetry write failed, disabled: {e}"));
+            self.telemetry = None;
+        }
+    }
+
+    /// Moves every waiting replay entry into the log file.
+    fn drain_replay(&mut self, rx: &Option<Receiver<LogEntry<N>>>) {
+        let Some(rx) = rx else { return };
+        while let Ok(e) = rx.try_recv() {
+            if let Some(r) = self.recorder.as_mut()
+                && let Err(err) = r.push(&e)
+            {
+                self.write_errors
+                    .push(format!("replay log write failed, disabled: {err}"));
+                self.recorder = None;
+            }
+        }
+    }
+
+    /// Bounded loss even on SIGKILL: what has gathered reaches the kernel every second.
+    fn flush(&mut self) {
+        if let Some(w) = self.telemetry.as_mut()
+            && let Err(e) = w.flush()
+        {
+            self.write_errors
+                .push(format!("telemetry flush failed, disabled: {e}"));
+            self.telemetry = None;
+        }
+        if let Some(r) = self.recorder.as_mut()
+            && let Err(e) = r.flush()
+        {
+            self.write_errors
+                .push(format!("replay log write failed, disabled: {e}"));
+            self.recorder = None;
+        }
+    }
+
+    /// On exit: the replay log's bound reported and both files synced to the disk.
+    fn sync(&mut self, stats: &mut LoopStats) {
+        if let Some(r) = self.recorder.as_mut() {
+            stats.counters.replay_dropped += r.dropped_at_bound;
+            if r.dropped_at_bound > 0 {
+                self.write_errors.push(format!(
+                    "replay log {} reached its size bound; {} later inputs not recorded",
+                    r.path().display(),
+                    r.dropped_at_bound
+                ));
+            }
+            if let Err(e) = r.sync() {
+                self.write_errors.push(format!("replay log flush: {e}"));
+            }
+        }
+        if let Some(w) = self.telemetry.as_mut()
+            && let Err(e) = w.sync()
+        {
+            self.write_errors.push(format!("telemetry flush: {e}"));
         }
     }
 }
 
-/// Runs until the loop has finished (after a signal or `lfdctl` stop), then writes the final
-/// statistics and flushes telemetry.
-pub fn run(
-    cfg: SupervisorConfig,
-    shared: Arc<LoopShared>,
-    ch: SupervisorChannels,
-    loop_thread: JoinHandle<Box<LoopStats>>,
-    notifier: &Notifier,
-) -> Result<FinalReport, IpcError> {
-    let node = lfd_ipc::create_node::<IpcService>(&cfg.node_name)?;
-    let status_pub = lfd_ipc::open_publisher::<IpcService, DaemonStatus>(&node, &cfg.names)?;
-    let control = lfd_ipc::open_server::<IpcService, ControlRequest>(&node, &cfg.names)?;
-    // Requests handed to the loop, by local id, until its reply comes back.
-    let mut in_loop: Vec<(u64, ActiveRequest<IpcService, ControlRequest>)> =
-        Vec::with_capacity(rt_loop::REQUESTS_PER_TICK_MAX);
-    let mut next_request_id: u64 = 0;
+/// Control requests handed to the loop, by local id, until its reply comes back.
+struct InLoop {
+    requests: Vec<(u64, ActiveRequest<IpcService, ControlRequest>)>,
+    next_id: u64,
+}
 
-    let mut write_errors = Vec::new();
-    let mut telemetry = if cfg.telemetry_every_ticks > 0 {
-        match TelemetryWriter::create(&cfg.state_dir, cfg.telemetry_every_ticks) {
-            Ok(w) => Some(w),
-            Err(e) => {
-                write_errors.push(format!("telemetry disabled: {e}"));
-                None
-            }
+impl InLoop {
+    fn new() -> Self {
+        InLoop {
+            requests: Vec::with_capacity(rt_loop::REQUESTS_PER_TICK_MAX),
+            next_id: 0,
         }
-    } else {
-        None
-    };
-    let mut recorder = match &cfg.replay {
-        Some((header, max_bytes, kept)) => {
-            match ReplayRecorder::create(&cfg.state_dir, header, *max_bytes, *kept) {
-                Ok(r) => Some(r),
-                Err(e) => {
-                    write_errors.push(format!("replay log disabled: {e}"));
-                    None
-                }
-            }
-        }
-        None => None,
-    };
-    // Two snapshot buffers circulate; allocated here, never on the loop.
-    let mut spare: Vec<Box<LoopStats>> = vec![Box::default(), Box::default()];
-    let mut latest_stats: Box<LoopStats> = Box::default();
-    let mut last = TickRecord::default();
-    let start_ns = monotonic_ns();
-    let status_period = Duration::from_secs_f64(1.0 / cfg.status_rate_hz);
-    let watchdog = Notifier::watchdog_interval().map(|d| d / 2);
-    let mut next_status = Instant::now();
-    let mut next_snapshot = Instant::now();
-    let mut next_file = Instant::now() + Duration::from_secs(1);
-    let mut next_watchdog = Instant::now();
-    let mut last_heartbeat = 0;
-    let mut status_seq = 0;
-    let mut last_state_text = String::new();
+    }
 
-    loop {
-        if let Some(sig) = lfd_rt::signals::stop_requested()
-            && !shared.stop.load(Ordering::Relaxed)
-        {
-            shared.stop.store(true, Ordering::SeqCst);
-            let _ = notifier.notify("STOPPING=1");
-            eprintln!("lfdd: signal {sig}: stopping (holding the arm, writing reports)");
-        }
-        // Records: keep the latest, write telemetry.
-        while let Ok(r) = ch.records.try_recv() {
-            if let Some(w) = telemetry.as_mut()
-                && let Err(e) = w.record(&r, start_ns)
-            {
-                write_errors.push(format!("telemetry write failed, disabled: {e}"));
-                telemetry = None;
-            }
-            last = r;
-        }
-        drain_replay(&ch.replay, &mut recorder, &mut write_errors);
-        // Snapshots.
-        while let Ok(s) = ch.snapshots.try_recv() {
-            latest_stats.copy_from(&s);
-            spare.push(s);
-        }
-        // Control requests from lfdctl → loop; answers back.
+    /// Control requests from lfdctl to the loop; an unknown command is answered at once.
+    fn forward(
+        &mut self,
+        control: &Server<IpcService, ControlRequest>,
+        to_loop: &Sender<LoopRequest>,
+        state: u32,
+        fault: u32,
+    ) {
         while let Ok(Some(req)) = control.receive() {
-            match req.request().command() {
-                Ok(command) => {
-                    next_request_id += 1;
-                    let loop_request = LoopRequest {
-                        request_id: next_request_id,
-                        command,
-                    };
-                    // A full channel drops the request unanswered, as the loop would not see it
-                    // this tick either; lfdctl then reports that lfdd did not answer.
-                    if ch.requests.try_send(loop_request).is_ok() {
-                        in_loop.push((next_request_id, req));
-                    }
-                }
-                Err(_) => {
-                    let _ = req.respond(&ControlReply::new(
-                        ControlReplyReason::UnknownCommand,
-                        DaemonState::try_from(last.state).unwrap_or(DaemonState::WaitingForPlant),
-                        FaultReason::try_from(last.fault).unwrap_or(FaultReason::None),
-                        monotonic_ns(),
-                    ));
-                }
+            let Ok(command) = req.request().command() else {
+                let _ = req.respond(&ControlReply::new(
+                    ControlReplyReason::UnknownCommand,
+                    DaemonState::try_from(state).unwrap_or(DaemonState::WaitingForPlant),
+                    FaultReason::try_from(fault).unwrap_or(FaultReason::None),
+                    monotonic_ns(),
+                ));
+                continue;
+            };
+            self.next_id += 1;
+            let loop_request = LoopRequest {
+                request_id: self.next_id,
+                command,
+            };
+            // A full channel drops the request unanswered, as the loop would not see it this
+            // tick either; lfdctl then reports that lfdd did not answer.
+            if to_loop.try_send(loop_request).is_ok() {
+                self.requests.push((self.next_id, req));
             }
         }
-        while let Ok(r) = ch.replies.try_recv() {
-            if let Some(i) = in_loop.iter().position(|(id, _)| *id == r.request_id) {
-                let (_, req) = in_loop.swap_remove(i);
+    }
+
+    /// The loop's replies back to their requesters.
+    fn answer(&mut self, replies: &Receiver<LoopReply>) {
+        while let Ok(r) = replies.try_recv() {
+            if let Some(i) = self.requests.iter().position(|(id, _)| *id == r.request_id) {
+                let (_, req) = self.requests.swap_remove(i);
                 let _ = req.respond(&ControlReply {
                     version: MESSAGE_VERSION,
                     reason: r.reason.code(),
@@ -251,111 +334,240 @@ pub fn run(
         }
         // A requester that gave up (lfdctl timed out or exited) needs no answer; a reply the
         // loop could not send must not keep its request forever.
-        in_loop.retain(|(_, req)| req.is_connected());
+        self.requests.retain(|(_, req)| req.is_connected());
+    }
+}
+
+/// When the supervisor's periodic duties are next due.
+struct Schedule {
+    status_period: Duration,
+    watchdog: Option<Duration>,
+    next_status: Instant,
+    next_snapshot: Instant,
+    next_file: Instant,
+    next_watchdog: Instant,
+}
+
+impl Schedule {
+    fn new(status_rate_hz: f64) -> Self {
         let now = Instant::now();
-        if now >= next_status {
-            next_status = now + status_period;
-            // Histogram snapshots once a second (the copy runs on the loop thread).
-            if now >= next_snapshot
-                && let Some(buf) = spare.pop()
-            {
-                next_snapshot = now + Duration::from_secs(1);
-                if let Err(crossbeam_channel::TrySendError::Full(b)) =
-                    ch.snapshot_requests.try_send(buf)
-                {
-                    spare.push(b);
-                }
-            }
-            status_seq += 1;
-            let _ = status_pub.publish(&status_message(status_seq, &latest_stats, &last));
-            let text = format!(
-                "STATUS={} fault={} ticks={} misses={}",
-                state_name(last.state),
-                FaultReason::try_from(last.fault).map_or("unknown", |f| f.as_str()),
-                latest_stats.counters.ticks,
-                latest_stats.counters.deadline_misses
-            );
-            if text != last_state_text {
-                let _ = notifier.notify(&text);
-                last_state_text = text;
-            }
+        Schedule {
+            status_period: Duration::from_secs_f64(1.0 / status_rate_hz),
+            watchdog: Notifier::watchdog_interval().map(|d| d / 2),
+            next_status: now,
+            next_snapshot: now,
+            next_file: now + Duration::from_secs(1),
+            next_watchdog: now,
         }
-        if let Some(interval) = watchdog
-            && now >= next_watchdog
-        {
-            next_watchdog = now + interval;
-            let hb = shared.heartbeat.load(Ordering::Relaxed);
-            // Only a loop that still ticks keeps systemd's watchdog fed.
-            if hb != last_heartbeat {
-                let _ = notifier.notify("WATCHDOG=1");
-                last_heartbeat = hb;
-            }
-        }
-        if now >= next_file {
-            next_file = now + Duration::from_secs(1);
-            // Bounded loss even on SIGKILL: telemetry reaches the disk every second.
-            if let Some(w) = telemetry.as_mut()
-                && let Err(e) = w.flush()
-            {
-                write_errors.push(format!("telemetry flush failed, disabled: {e}"));
-                telemetry = None;
-            }
-            if let Some(r) = recorder.as_mut()
-                && let Err(e) = r.flush()
-            {
-                write_errors.push(format!("replay log write failed, disabled: {e}"));
-                recorder = None;
-            }
-            if let Err(e) =
-                write_snapshot(&cfg.state_dir, &latest_stats, last.state, last.fault, false)
-                && write_errors.len() < 10
-            {
-                write_errors.push(format!("snapshot: {e}"));
-            }
-        }
-        if shared.finished.load(Ordering::SeqCst) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(2));
     }
 
-    let mut stats = loop_thread.join().unwrap_or_else(|_| {
-        write_errors.push("the loop thread panicked; last snapshot kept".to_owned());
-        latest_stats.clone()
-    });
-    drain_replay(&ch.replay, &mut recorder, &mut write_errors);
-    if let Some(r) = recorder.as_mut() {
-        stats.counters.replay_dropped += r.dropped_at_bound;
-        if r.dropped_at_bound > 0 {
-            write_errors.push(format!(
-                "replay log {} reached its size bound; {} later inputs not recorded",
-                r.path().display(),
-                r.dropped_at_bound
-            ));
+    /// Whether `next` has come (and moves it one `interval` on from `now`).
+    fn due(now: Instant, next: &mut Instant, interval: Duration) -> bool {
+        if now < *next {
+            return false;
         }
-        if let Err(e) = r.sync() {
-            write_errors.push(format!("replay log flush: {e}"));
+        *next = now + interval;
+        true
+    }
+}
+
+/// The supervisor's state between its 2 ms rounds.
+struct Supervisor<'a, const N: usize> {
+    cfg: SupervisorConfig<N>,
+    shared: Arc<LoopShared>,
+    ch: SupervisorChannels<N>,
+    notifier: &'a Notifier,
+    status_pub: lfd_ipc::Publisher<IpcService, DaemonStatus>,
+    control: Server<IpcService, ControlRequest>,
+    in_loop: InLoop,
+    files: Files<N>,
+    // Two snapshot buffers circulate; allocated here, never on the loop. Boxed because each
+    // travels to the loop thread and back by pointer, not by copy.
+    #[expect(
+        clippy::vec_box,
+        reason = "the boxes circulate through the snapshot channels"
+    )]
+    spare: Vec<Box<LoopStats>>,
+    latest_stats: Box<LoopStats>,
+    last: TickRecord<N>,
+    arm_warnings: ArmWarnings,
+    start_ns: u64,
+    schedule: Schedule,
+    last_heartbeat: u64,
+    status_seq: u64,
+    last_state_text: String,
+}
+
+impl<const N: usize> Supervisor<'_, N> {
+    /// A stop signal asks the loop for a controlled stop, once.
+    fn handle_signal(&self) {
+        if let Some(sig) = lfd_rt::signals::stop_requested()
+            && !self.shared.stop.load(Ordering::Relaxed)
+        {
+            self.shared.stop.store(true, Ordering::SeqCst);
+            let _ = self.notifier.notify("STOPPING=1");
+            eprintln!("lfdd: signal {sig}: stopping (holding the arm, writing reports)");
         }
     }
-    while let Ok(r) = ch.records.try_recv() {
-        if let Some(w) = telemetry.as_mut() {
-            let _ = w.record(&r, start_ns);
+
+    /// Records: keep the latest, write telemetry; replay entries; snapshots.
+    fn drain_loop_channels(&mut self) {
+        while let Ok(r) = self.ch.records.try_recv() {
+            self.files.record(&r, self.start_ns);
+            self.last = r;
         }
-        last = r;
+        self.arm_warnings.update(&self.cfg.arm, &self.last);
+        self.files.drain_replay(&self.ch.replay);
+        while let Ok(s) = self.ch.snapshots.try_recv() {
+            self.latest_stats.copy_from(&s);
+            self.spare.push(s);
+        }
     }
-    if let Some(w) = telemetry.as_mut()
-        && let Err(e) = w.sync()
-    {
-        write_errors.push(format!("telemetry flush: {e}"));
+
+    fn publish_status(&mut self, stats_final: Option<&LoopStats>) {
+        self.status_seq += 1;
+        let stats = stats_final.unwrap_or(&self.latest_stats);
+        let status = status_message(self.status_seq, &self.cfg.arm, stats, &self.last);
+        let _ = self.status_pub.publish(&status);
     }
-    if let Err(e) = write_snapshot(&cfg.state_dir, &stats, last.state, last.fault, true) {
-        write_errors.push(format!("final statistics: {e}"));
+
+    /// Status at its rate, with a histogram snapshot asked for once a second (the copy runs
+    /// on the loop thread) and systemd told of state changes.
+    fn status_round(&mut self, now: Instant) {
+        let period = self.schedule.status_period;
+        if !Schedule::due(now, &mut self.schedule.next_status, period) {
+            return;
+        }
+        if now >= self.schedule.next_snapshot
+            && let Some(buf) = self.spare.pop()
+        {
+            self.schedule.next_snapshot = now + Duration::from_secs(1);
+            if let Err(crossbeam_channel::TrySendError::Full(b)) =
+                self.ch.snapshot_requests.try_send(buf)
+            {
+                self.spare.push(b);
+            }
+        }
+        self.publish_status(None);
+        let text = format!(
+            "STATUS={} fault={} ticks={} misses={}",
+            state_name(self.last.state),
+            FaultReason::try_from(self.last.fault).map_or("unknown", |f| f.as_str()),
+            self.latest_stats.counters.ticks,
+            self.latest_stats.counters.deadline_misses
+        );
+        if text != self.last_state_text {
+            let _ = self.notifier.notify(&text);
+            self.last_state_text = text;
+        }
     }
-    status_seq += 1;
-    let _ = status_pub.publish(&status_message(status_seq, &stats, &last));
-    Ok(FinalReport {
-        stats,
-        state_dir: cfg.state_dir,
-        write_errors,
-    })
+
+    /// Only a loop that still ticks keeps systemd's watchdog fed.
+    fn watchdog_round(&mut self, now: Instant) {
+        let Some(interval) = self.schedule.watchdog else {
+            return;
+        };
+        if Schedule::due(now, &mut self.schedule.next_watchdog, interval) {
+            let hb = self.shared.heartbeat.load(Ordering::Relaxed);
+            if hb != self.last_heartbeat {
+                let _ = self.notifier.notify("WATCHDOG=1");
+                self.last_heartbeat = hb;
+            }
+        }
+    }
+
+    /// Once a second: files flushed and the statistics snapshot rewritten.
+    fn file_round(&mut self, now: Instant) {
+        if !Schedule::due(now, &mut self.schedule.next_file, Duration::from_secs(1)) {
+            return;
+        }
+        self.files.flush();
+        let (state, fault) = (self.last.state, self.last.fault);
+        if let Err(e) = write_snapshot(&self.cfg.state_dir, &self.latest_stats, state, fault, false)
+            && self.files.write_errors.len() < 10
+        {
+            self.files.write_errors.push(format!("snapshot: {e}"));
+        }
+    }
+
+    /// One round of every duty; returns whether the loop has finished.
+    fn round(&mut self) -> bool {
+        self.handle_signal();
+        self.drain_loop_channels();
+        let (state, fault) = (self.last.state, self.last.fault);
+        self.in_loop
+            .forward(&self.control, &self.ch.requests, state, fault);
+        self.in_loop.answer(&self.ch.replies);
+        let now = Instant::now();
+        self.status_round(now);
+        self.watchdog_round(now);
+        self.file_round(now);
+        self.shared.finished.load(Ordering::SeqCst)
+    }
+
+    /// After the loop has finished: everything left drained, final statistics written and
+    /// published.
+    fn finish(mut self, loop_thread: JoinHandle<Box<LoopStats>>) -> FinalReport {
+        let mut stats = loop_thread.join().unwrap_or_else(|_| {
+            self.files
+                .write_errors
+                .push("the loop thread panicked; last snapshot kept".to_owned());
+            self.latest_stats.clone()
+        });
+        self.files.drain_replay(&self.ch.replay);
+        while let Ok(r) = self.ch.records.try_recv() {
+            self.files.record(&r, self.start_ns);
+            self.last = r;
+        }
+        self.files.sync(&mut stats);
+        let (state, fault) = (self.last.state, self.last.fault);
+        if let Err(e) = write_snapshot(&self.cfg.state_dir, &stats, state, fault, true) {
+            self.files
+                .write_errors
+                .push(format!("final statistics: {e}"));
+        }
+        self.publish_status(Some(&stats));
+        FinalReport {
+            stats,
+            state_dir: self.cfg.state_dir,
+            write_errors: self.files.write_errors,
+        }
+    }
+}
+
+/// Runs until the loop has finished (after a signal or `lfdctl` stop), then writes the final
+/// statistics and flushes telemetry.
+pub fn run<const N: usize>(
+    cfg: SupervisorConfig<N>,
+    shared: Arc<LoopShared>,
+    ch: SupervisorChannels<N>,
+    loop_thread: JoinHandle<Box<LoopStats>>,
+    notifier: &Notifier,
+) -> Result<FinalReport, IpcError> {
+    let node = lfd_ipc::create_node::<IpcService>(&cfg.node_name)?;
+    let status_pub = lfd_ipc::open_publisher::<IpcService, DaemonStatus>(&node, &cfg.names)?;
+    let control = lfd_ipc::open_server::<IpcService, ControlRequest>(&node, &cfg.names)?;
+    let mut sup = Supervisor {
+        files: Files::open(&cfg),
+        schedule: Schedule::new(cfg.status_rate_hz),
+        cfg,
+        shared,
+        ch,
+        notifier,
+        status_pub,
+        control,
+        in_loop: InLoop::new(),
+        spare: vec![Box::default(), Box::default()],
+        latest_stats: Box::default(),
+        last: TickRecord::default(),
+        arm_warnings: ArmWarnings::default(),
+        start_ns: monotonic_ns(),
+        last_heartbeat: 0,
+        status_seq: 0,
+        last_state_text: String::new(),
+    };
+    while !sup.round() {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(sup.finish(loop_thread))
 }

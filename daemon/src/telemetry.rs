@@ -6,11 +6,9 @@
 
 use lfd_rt::LatencyHistogram;
 
-use crate::N;
-
-/// One tick, as recorded for telemetry and status (`Copy`, fixed size).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TickRecord {
+/// One tick of an `N`-joint arm, as recorded for telemetry and status (`Copy`, fixed size).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord<const N: usize> {
     /// Daemon tick.
     pub tick: u64,
     /// CLOCK_MONOTONIC at wake-up.
@@ -39,6 +37,35 @@ pub struct TickRecord {
     pub plant_rtt_ns: u64,
     /// Ticks since the plant's last fresh state, as the loss rule counts them.
     pub plant_silent_ticks: u64,
+    /// [`lfd_ipc::ArmMismatch`] code of the last plant state received: how its arm differs
+    /// from lfdd's (0 once a matching one arrives).
+    pub plant_mismatch: u32,
+    /// [`lfd_ipc::ArmMismatch`] code of the last setpoint received, likewise.
+    pub client_mismatch: u32,
+}
+
+// Written out: `[f64; N]` has no `Default` for a generic `N`.
+impl<const N: usize> Default for TickRecord<N> {
+    fn default() -> Self {
+        TickRecord {
+            tick: 0,
+            woke_ns: 0,
+            state: 0,
+            fault: 0,
+            q_rad: [0.0; N],
+            q_d_rad: [0.0; N],
+            e1_rad: [0.0; N],
+            tau_nm: [0.0; N],
+            compensation_nm: [0.0; N],
+            weight_norms: [0.0; N],
+            wake_error_ns: 0,
+            compute_ns: 0,
+            plant_rtt_ns: 0,
+            plant_silent_ticks: 0,
+            plant_mismatch: 0,
+            client_mismatch: 0,
+        }
+    }
 }
 
 /// The loop's histograms and counters, copied out without allocating.
@@ -84,6 +111,10 @@ pub struct LoopCounters {
     /// Replay-log entries dropped (the supervisor fell behind, or the log reached its size
     /// bound): the log is replayable only up to the first.
     pub replay_dropped: u64,
+    /// Plant states refused because their arm (joint count or names) is not lfdd's.
+    pub plant_states_refused: u64,
+    /// Setpoints refused because their arm is not lfdd's (never offered to the core).
+    pub setpoints_refused_arm: u64,
     /// Nanoseconds since arming.
     pub uptime_ns: u64,
 }

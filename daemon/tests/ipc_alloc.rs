@@ -7,7 +7,8 @@
 //! so an iceoryx2 upgrade that removes the allocation (or adds one) shows up here.
 
 use lfd_ipc::{
-    ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, Topic, TorqueCommand,
+    ArmIdentity, ArmMessage, ArmState, IpcService, MESSAGE_VERSION, PlantState, ServiceNames,
+    Setpoint, Topic, TorqueCommand,
 };
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -29,24 +30,22 @@ fn a_ticks_ipc_allocates_only_inside_iceoryx2s_loan_once_per_sample() {
     let plant_node = lfd_ipc::create_node::<IpcService>("ipc-alloc-plant").unwrap();
     let listener =
         lfd_ipc::open_listener::<IpcService>(&plant_node, &names, Topic::CommandEvent).unwrap();
-    let cmd = TorqueCommand {
+    let identity = ArmIdentity::new(&lfd_config::Config::default().robot.joints).unwrap();
+    let mut cmd = TorqueCommand {
         version: MESSAGE_VERSION,
-        flags: 0,
         seq: 1,
         tick: 1,
-        sent_at_ns: 0,
-        tau_nm: [0.0; 7],
+        ..TorqueCommand::default()
     };
-    let arm_state = ArmState {
+    cmd.set_arm(&identity);
+    let mut arm_state = ArmState {
         version: MESSAGE_VERSION,
         daemon_state: 1,
         seq: 1,
         tick: 1,
-        stamp_ns: 0,
-        q_rad: [0.0; 7],
-        qdot_rad_s: [0.0; 7],
-        tau_nm: [0.0; 7],
+        ..ArmState::default()
     };
+    arm_state.set_arm(&identity);
     let tick = || {
         let _ = state.receive_latest().unwrap();
         while setpoints.receive().unwrap().is_some() {}

@@ -4,25 +4,34 @@
 //!
 //! A lockstep plant runs on a thread of this test and a setpoint stream is published from the
 //! test thread; both count their own allocations, which are subtracted from the process total.
+//! The same generic run proves it for the default arm (Baxter, 7 joints) and for the UR5 (6):
+//! the tests take turns, since the count is the whole process's.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use lfd_config::Config;
 use lfd_daemon::rt_loop::{self, LoopChannels, LoopConfig, LoopShared};
-use lfd_ipc::{IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint, TorqueCommand};
+use lfd_ipc::{
+    ArmIdentity, ArmMessage, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint,
+    TorqueCommand, to_wire,
+};
 use lfd_rt::alloc_count::CountingAllocator;
 use lfd_rt::{RealtimeSetup, WaitStrategy};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+/// One measurement at a time: the allocation count is the process's.
+static MEASURING: Mutex<()> = Mutex::new(());
 
 /// Answers every command with the next tick's state (the arm does not move): the lockstep
-/// protocol without dynamics.
+/// protocol without dynamics, for the arm `arm` standing at `neutral`.
 fn plant(
     names: ServiceNames,
+    arm: ArmIdentity,
+    neutral: lfd_ipc::JointArray,
     stop: Arc<AtomicBool>,
     own_allocations: Arc<AtomicU64>,
     commands: Arc<AtomicU64>,
@@ -32,9 +41,10 @@ fn plant(
     let command = lfd_ipc::open_subscriber::<IpcService, TorqueCommand>(&node, &names).unwrap();
     let mut s = PlantState {
         seq: 1,
-        q_rad: NEUTRAL,
+        q_rad: neutral,
         ..PlantState::default()
     };
+    s.set_arm(&arm);
     let mut last_publish = Instant::now() - Duration::from_secs(1);
     while !stop.load(Ordering::Relaxed) {
         let mut answered = false;
@@ -61,11 +71,25 @@ fn plant(
 
 #[test]
 fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
+    let _turn = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
+    armed_loop_allocates_only_inside_iceoryx2s_loan::<7>(Config::default());
+}
+
+#[test]
+fn the_armed_loop_of_a_six_joint_ur5_allocates_only_inside_iceoryx2s_loan() {
+    let _turn = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
+    let config = Config::load_for(None, Some("ur5")).unwrap();
+    armed_loop_allocates_only_inside_iceoryx2s_loan::<6>(config);
+}
+
+fn armed_loop_allocates_only_inside_iceoryx2s_loan<const N: usize>(config: Config) {
+    assert_eq!(config.robot.joint_count(), N);
     let prefix = lfd_ipc::unique_prefix("loopalloc");
     let names = ServiceNames::new(&prefix).unwrap();
-    let config = lfd_config::Config::default();
-    let model = config.robot.load_model(&config.source).unwrap();
+    let model = config.robot.load_model::<N>(&config.source).unwrap();
     let params = config.core_params(&model).unwrap();
+    let neutral = config.robot.neutral_for(&model, &config.source).unwrap();
+    let arm = ArmIdentity::new(&config.robot.joints).unwrap();
     let core = lfd_loop::LoopCore::new(params).unwrap();
 
     let stop_plant = Arc::new(AtomicBool::new(false));
@@ -74,7 +98,8 @@ fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
     let plant_thread = {
         let (names, stop) = (names.clone(), stop_plant.clone());
         let (allocs, commands) = (plant_allocations.clone(), commands.clone());
-        std::thread::spawn(move || plant(names, stop, allocs, commands))
+        let q = to_wire(&neutral);
+        std::thread::spawn(move || plant(names, arm, q, stop, allocs, commands))
     };
 
     let (records_tx, records_rx) = crossbeam_channel::bounded(64);
@@ -88,6 +113,7 @@ fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
     let cfg = LoopConfig {
         names: names.clone(),
         node_name: "loop-alloc-lfdd".into(),
+        arm,
         period_ns: params.period_ns,
         wait: WaitStrategy::Sleep,
         plant_wait_ns: 500_000,
@@ -111,7 +137,9 @@ fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
         .unwrap()
         .unwrap();
 
-    // The client: setpoints 3 ticks ahead, a small motion of w1 around the held pose.
+    // The client: setpoints 3 ticks ahead, a small motion of one wrist joint (Baxter's w1)
+    // around the held pose.
+    let moving = (N - 1).min(5);
     let node = lfd_ipc::create_node::<IpcService>("loop-alloc-client").unwrap();
     let setpoints = lfd_ipc::open_publisher::<IpcService, Setpoint>(&node, &names).unwrap();
     let mut next_due = 0u64;
@@ -123,19 +151,18 @@ fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
         }
         while next_due <= tick + 3 {
             seq += 1;
-            let mut q = NEUTRAL;
-            q[5] += 0.002 * (1.0 - ((next_due % 400) as f64 / 200.0 - 1.0).abs());
-            let _ = setpoints.publish(&Setpoint {
+            let mut q = neutral;
+            q[moving] += 0.002 * (1.0 - ((next_due % 400) as f64 / 200.0 - 1.0).abs());
+            let mut sp = Setpoint {
                 version: MESSAGE_VERSION,
-                flags: 0,
                 seq,
                 tick: next_due,
-                client_stamp_ns: 0,
                 motion_id: 1,
-                q_d_rad: q,
-                qdot_d_rad_s: [0.0; 7],
-                qddot_d_rad_s2: [0.0; 7],
-            });
+                q_d_rad: to_wire(&q),
+                ..Setpoint::default()
+            };
+            sp.set_arm(&arm);
+            let _ = setpoints.publish(&sp);
             next_due += 1;
         }
     };
@@ -183,6 +210,16 @@ fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
     assert!(entries > 3000, "replay entries were recorded: {entries}");
     assert!(
         stats.counters.setpoints_accepted > 1000,
+        "{:?}",
+        stats.counters
+    );
+    assert_eq!(
+        stats.counters.plant_states_refused, 0,
+        "{:?}",
+        stats.counters
+    );
+    assert_eq!(
+        stats.counters.setpoints_refused_arm, 0,
         "{:?}",
         stats.counters
     );

@@ -1,8 +1,8 @@
-//! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over
-//! iceoryx2.
+//! lfd-plant: the arm simulator process (any configured arm), serving state and taking torque
+//! commands over iceoryx2.
 //!
-//! `lfd-plant [--config FILE] [--prefix NAME] [--wait spin|hybrid|event] [--free-running]
-//! [--substeps N] [--no-realtime]`.
+//! `lfd-plant [--config FILE] [--robot NAME] [--prefix NAME] [--wait spin|hybrid|event]
+//! [--free-running] [--substeps N] [--no-realtime]`.
 //! Exit codes: 0 after SIGTERM/SIGINT (iceoryx2 resources released), 1 on an IPC failure
 //! (e.g. another plant already serves the prefix), 2 on bad configuration or arguments.
 
@@ -12,22 +12,22 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, ValueEnum};
 use lfd_config::Config;
-use lfd_ipc::{IpcService, ServiceNames};
+use lfd_ipc::{ArmIdentity, IpcService, ServiceNames};
 use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
-use lfd_sim::{Plant, PlantParams};
+use lfd_sim::Plant;
 
 /// Command-line flags (everything else comes from the config file).
 #[derive(Parser, Debug)]
-#[command(
-    name = "lfd-plant",
-    version,
-    about = "The lfd Baxter arm simulator process"
-)]
+#[command(name = "lfd-plant", version, about = "The lfd arm simulator process")]
 struct Cli {
     /// TOML configuration file (embedded defaults when absent).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Robot preset: baxter-left, baxter-right, panda, ur5 (overrides the file's
+    /// `[robot] preset`).
+    #[arg(long, value_name = "NAME")]
+    robot: Option<String>,
     /// iceoryx2 service-name prefix (default `lfd`, or $LFD_PREFIX).
     #[arg(long, value_name = "NAME")]
     prefix: Option<String>,
@@ -55,16 +55,11 @@ enum WaitArg {
     Event,
 }
 
-/// The simulation parameters: `[plant]` (validated by lfd-config); effort limits come from
-/// the config's robot model, whose overrides are already applied.
-fn plant_params(config: &Config) -> PlantParams {
-    config.plant
-}
-
 /// Everything needed to serve, built from flags and configuration (exit 2 on failure).
-struct Setup {
+struct Setup<const N: usize> {
     names: ServiceNames,
-    plant: Plant,
+    plant: Plant<N>,
+    arm: ArmIdentity,
     coupling: Coupling,
     period_ns: u64,
     timeout_ns: u64,
@@ -72,12 +67,21 @@ struct Setup {
     realtime: lfd_rt::RealtimeSetup,
 }
 
-fn setup(cli: &Cli) -> anyhow::Result<Setup> {
-    let config = Config::load(cli.config.as_deref())?;
+/// Loads the configuration (the robot decides the joint count the rest is built for).
+fn load_config(cli: &Cli) -> anyhow::Result<Config> {
+    Ok(Config::load_for(
+        cli.config.as_deref(),
+        cli.robot.as_deref(),
+    )?)
+}
+
+fn setup<const N: usize>(cli: &Cli, config: &Config) -> anyhow::Result<Setup<N>> {
     let prefix = lfd_ipc::resolve_prefix(cli.prefix.as_deref())?;
     let names = ServiceNames::new(&prefix)?;
-    let nominal = config.robot.load_model(&config.source)?;
-    let mut params = plant_params(&config);
+    let nominal = config.robot.load_model::<N>(&config.source)?;
+    let arm = ArmIdentity::new(&config.robot.joints)?;
+    // Effort limits come from the model, whose `[robot]` overrides are already applied.
+    let mut params = config.plant_params(&nominal)?;
     if let Some(n) = cli.substeps {
         params.substeps = n;
     }
@@ -119,6 +123,7 @@ fn setup(cli: &Cli) -> anyhow::Result<Setup> {
     Ok(Setup {
         names,
         plant,
+        arm,
         coupling,
         period_ns: config.timing.period_ns,
         timeout_ns: pp.command_timeout_ns,
@@ -153,7 +158,7 @@ fn spin_throttle_warning(wait: CommandWait, fifo_priority: Option<i32>) -> Optio
     })
 }
 
-fn run(s: Setup) -> anyhow::Result<()> {
+fn run<const N: usize>(s: Setup<N>) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("installing the SIGTERM/SIGINT handler")?;
     let node = lfd_ipc::create_node::<IpcService>("lfd-plant")?;
     let cleaned = lfd_ipc::cleanup_dead_nodes(&node);
@@ -167,6 +172,7 @@ fn run(s: Setup) -> anyhow::Result<()> {
     }
     let mut core = PlantCore::new(
         s.plant,
+        s.arm,
         s.coupling,
         s.period_ns,
         s.timeout_ns,
@@ -174,8 +180,8 @@ fn run(s: Setup) -> anyhow::Result<()> {
     );
     let mut stats = RunStats::default();
     eprintln!(
-        "lfd-plant: serving '{}' ({:?}, {} µs period, wait {}, command timeout {} ms, {} dead \
-         node(s) cleaned)",
+        "lfd-plant: serving '{}' ({N} joints, {:?}, {} µs period, wait {}, command timeout {} \
+         ms, {} dead node(s) cleaned)",
         s.names.prefix(),
         s.coupling,
         s.period_ns / 1000,
@@ -231,18 +237,29 @@ fn main() -> ExitCode {
             };
         }
     };
-    let s = match setup(&cli) {
-        Ok(s) => s,
+    let config = match load_config(&cli) {
+        Ok(c) => c,
         Err(e) => {
             eprintln!("lfd-plant: {e:#}");
             return ExitCode::from(2);
         }
     };
+    let n = config.robot.joint_count();
+    lfd_config::for_joint_count!(n, setup_and_run(&cli, &config), ExitCode::from(2))
+        .unwrap_or_else(|code| code)
+}
+
+/// Exit 2 on bad configuration, 1 on an IPC failure, 0 after a signal.
+fn setup_and_run<const N: usize>(cli: &Cli, config: &Config) -> Result<ExitCode, ExitCode> {
+    let s = setup::<N>(cli, config).map_err(|e| {
+        eprintln!("lfd-plant: {e:#}");
+        ExitCode::from(2)
+    })?;
     match run(s) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => Ok(ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("lfd-plant: {e:#}");
-            ExitCode::from(1)
+            Err(ExitCode::from(1))
         }
     }
 }

@@ -1,8 +1,11 @@
 //! The plant process's protocol logic, free of IPC: which command is applied, when the
 //! brakes engage, what the published state says. See `lfd_ipc`'s crate docs for the protocol.
 
-use lfd_ipc::{CommandFlags, NO_COMMAND, PlantFlags, PlantState, TorqueCommand};
-use lfd_sim::{JointVector, N_JOINTS, Plant};
+use lfd_ipc::{
+    ArmIdentity, ArmMessage, ArmMismatch, CommandFlags, NO_COMMAND, PlantFlags, PlantState,
+    TorqueCommand,
+};
+use lfd_sim::{JointVector, Plant};
 
 /// How the plant advances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,6 +27,8 @@ pub enum CommandOutcome {
     TickMismatch,
     /// Non-finite torque; not applied.
     Invalid,
+    /// Sent by a daemon of another arm (joint count or names); not applied.
+    ArmMismatch(ArmMismatch),
 }
 
 /// Counters reported at exit.
@@ -39,10 +44,11 @@ pub struct CoreCounters {
     pub timeouts: u64,
 }
 
-/// The plant side of the lockstep / free-running protocol.
+/// The plant side of the lockstep / free-running protocol, for an `N`-joint arm.
 #[derive(Debug, Clone)]
-pub struct PlantCore {
-    plant: Plant,
+pub struct PlantCore<const N: usize> {
+    plant: Plant<N>,
+    arm: ArmIdentity,
     coupling: Coupling,
     period_ns: u64,
     dt_s: f64,
@@ -53,7 +59,7 @@ pub struct PlantCore {
     first_command_seen: bool,
     timed_out: bool,
     brake_requested: bool,
-    held_tau: JointVector,
+    held_tau: JointVector<N>,
     last_seq: u64,
     last_tick: u64,
     last_sent_at_ns: u64,
@@ -61,11 +67,12 @@ pub struct PlantCore {
     counters: CoreCounters,
 }
 
-impl PlantCore {
+impl<const N: usize> PlantCore<N> {
     /// Starts braked at tick 0, waiting for the first command. `now_ns` starts the command
-    /// timeout clock.
+    /// timeout clock; `arm` is stamped on every state and required of every command.
     pub fn new(
-        mut plant: Plant,
+        mut plant: Plant<N>,
+        arm: ArmIdentity,
         coupling: Coupling,
         period_ns: u64,
         timeout_ns: u64,
@@ -75,6 +82,7 @@ impl PlantCore {
         plant.set_brake(true);
         Self {
             plant,
+            arm,
             coupling,
             period_ns,
             dt_s: period_ns as f64 * 1e-9,
@@ -96,7 +104,14 @@ impl PlantCore {
 
     /// Handles one received command at `now_ns`.
     pub fn on_command(&mut self, cmd: &TorqueCommand, now_ns: u64) -> CommandOutcome {
-        let tau = JointVector::from(cmd.tau_nm);
+        let (joints, names) = cmd.arm();
+        let mismatch = self.arm.compare(joints, names);
+        if mismatch != ArmMismatch::None {
+            self.counters.commands_rejected += 1;
+            self.transient = PlantFlags::COMMAND_INVALID | PlantFlags::ARM_MISMATCH;
+            return CommandOutcome::ArmMismatch(mismatch);
+        }
+        let tau = JointVector::from(lfd_ipc::from_wire::<N>(&cmd.tau_nm));
         if tau.iter().any(|t| !t.is_finite()) {
             self.counters.commands_rejected += 1;
             self.transient = PlantFlags::COMMAND_INVALID;
@@ -201,7 +216,8 @@ impl PlantCore {
             commands_rejected: self.counters.commands_rejected,
             ..PlantState::default()
         };
-        for i in 0..N_JOINTS {
+        state.set_arm(&self.arm);
+        for i in 0..N {
             state.q_rad[i] = self.plant.q()[i];
             state.qdot_rad_s[i] = self.plant.qdot()[i];
             state.tau_nm[i] = self.plant.applied_torque_nm()[i];
@@ -239,8 +255,13 @@ impl PlantCore {
         self.counters
     }
 
+    /// The arm it simulates, as its messages carry it.
+    pub fn arm(&self) -> &ArmIdentity {
+        &self.arm
+    }
+
     /// The simulated arm.
-    pub fn plant(&self) -> &Plant {
+    pub fn plant(&self) -> &Plant<N> {
         &self.plant
     }
 }
@@ -248,45 +269,82 @@ impl PlantCore {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lfd_model::{ArmSpec, BaxterArm};
+    use lfd_model::{ArmModel, ArmSpec};
     use lfd_sim::PlantParams;
 
     const PERIOD_NS: u64 = 1_000_000;
     const TIMEOUT_NS: u64 = 20_000_000;
+    const N_JOINTS: usize = 7;
 
-    fn plant() -> Plant {
-        let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../config/robots/baxter/baxter.urdf");
-        let nominal = BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap();
-        Plant::new(&nominal, &PlantParams::default()).unwrap()
+    fn urdf(robot: &str) -> std::path::PathBuf {
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../config/robots/{robot}/{robot}.urdf"))
+    }
+
+    fn arm_spec(joints: &[&str], end_frame: &str) -> ArmSpec {
+        ArmSpec {
+            joints: joints.iter().map(|j| j.to_string()).collect(),
+            end_frame: end_frame.into(),
+            ..ArmSpec::baxter_left()
+        }
+    }
+
+    fn core_of<const N: usize>(spec: &ArmSpec, robot: &str, coupling: Coupling) -> PlantCore<N> {
+        let nominal = ArmModel::<N>::from_urdf_file(&urdf(robot), spec).unwrap();
+        let plant = Plant::new(&nominal, &PlantParams::for_arm(&nominal)).unwrap();
+        let arm = ArmIdentity::new(&spec.joints).unwrap();
+        PlantCore::new(plant, arm, coupling, PERIOD_NS, TIMEOUT_NS, 0)
+    }
+
+    fn baxter(coupling: Coupling) -> PlantCore<N_JOINTS> {
+        core_of(&ArmSpec::baxter_left(), "baxter", coupling)
+    }
+
+    fn ur5() -> PlantCore<6> {
+        let joints = [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+        ];
+        core_of(&arm_spec(&joints, "tool0"), "ur5", Coupling::Lockstep)
+    }
+
+    fn baxter_arm() -> ArmIdentity {
+        ArmIdentity::new(&ArmSpec::baxter_left().joints).unwrap()
     }
 
     fn command(seq: u64, tick: u64, tau: f64) -> TorqueCommand {
-        TorqueCommand {
+        let mut cmd = TorqueCommand {
             seq,
             tick,
             sent_at_ns: 1000 + seq,
             tau_nm: [tau; N_JOINTS],
             ..TorqueCommand::default()
-        }
+        };
+        cmd.set_arm(&baxter_arm());
+        cmd
     }
 
-    fn gravity_command(core: &PlantCore, seq: u64) -> TorqueCommand {
+    fn gravity_command<const N: usize>(core: &PlantCore<N>, seq: u64) -> TorqueCommand {
         let g = core.plant().true_model().gravity(core.plant().q());
-        TorqueCommand {
+        let mut cmd = TorqueCommand {
             seq,
             tick: core.tick(),
             sent_at_ns: seq,
-            tau_nm: g.into(),
+            tau_nm: lfd_ipc::to_wire(&g.into()),
             ..TorqueCommand::default()
-        }
+        };
+        cmd.set_arm(core.arm());
+        cmd
     }
 
-    #[test]
-    fn lockstep_starts_braked_at_tick_0_and_answers_tick_k_with_k_plus_1() {
-        let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+    fn lockstep_answers_tick_k_with_k_plus_1<const N: usize>(mut core: PlantCore<N>) {
         let s0 = core.state_message(5);
         assert_eq!((s0.tick, s0.seq, s0.command_seq), (0, 1, NO_COMMAND));
+        assert_eq!(s0.arm(), (N as u32, core.arm().names_hash));
         let f = s0.plant_flags();
         assert!(f.contains(PlantFlags::BRAKING | PlantFlags::WAITING_FOR_FIRST_COMMAND));
         assert!(!f.contains(PlantFlags::COMMAND_TIMEOUT));
@@ -304,12 +362,45 @@ mod tests {
             assert_eq!(s.command_sent_at_ns, cmd.sent_at_ns);
             assert_eq!(s.sim_time_ns, (k + 1) * PERIOD_NS);
             assert!(!s.plant_flags().contains(PlantFlags::BRAKING));
+            assert!(s.q_rad[N..].iter().all(|q| *q == 0.0), "unused tail zero");
         }
     }
 
     #[test]
+    fn lockstep_answers_tick_k_with_k_plus_1_for_every_arm() {
+        lockstep_answers_tick_k_with_k_plus_1(baxter(Coupling::Lockstep));
+        lockstep_answers_tick_k_with_k_plus_1(ur5());
+    }
+
+    #[test]
+    fn a_command_of_another_arm_is_refused_and_flagged() {
+        let mut core = ur5();
+        let baxter_cmd = command(1, 0, 0.0);
+        assert_eq!(
+            core.on_command(&baxter_cmd, 0),
+            CommandOutcome::ArmMismatch(ArmMismatch::JointCount)
+        );
+        let mut renamed = gravity_command(&core, 2);
+        let other = ["a", "b", "c", "d", "e", "f"];
+        renamed.set_arm(&ArmIdentity::new(&other).unwrap());
+        assert_eq!(
+            core.on_command(&renamed, 1),
+            CommandOutcome::ArmMismatch(ArmMismatch::JointNames)
+        );
+        assert_eq!(core.tick(), 0, "nothing applied");
+        let s = core.state_message(2);
+        assert!(
+            s.plant_flags()
+                .contains(PlantFlags::ARM_MISMATCH | PlantFlags::COMMAND_INVALID)
+        );
+        assert_eq!(s.commands_rejected, 2);
+        let good = gravity_command(&core, 3);
+        assert_eq!(core.on_command(&good, 3), CommandOutcome::Stepped);
+    }
+
+    #[test]
     fn a_command_for_another_tick_is_refused_and_flagged() {
-        let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+        let mut core = baxter(Coupling::Lockstep);
         assert_eq!(
             core.on_command(&command(1, 0, 0.0), 0),
             CommandOutcome::Stepped
@@ -343,7 +434,7 @@ mod tests {
 
     #[test]
     fn non_finite_torque_is_refused() {
-        let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+        let mut core = baxter(Coupling::Lockstep);
         let mut cmd = command(1, 0, 0.0);
         cmd.tau_nm[2] = f64::NAN;
         assert_eq!(core.on_command(&cmd, 0), CommandOutcome::Invalid);
@@ -357,7 +448,7 @@ mod tests {
 
     #[test]
     fn timeout_brakes_and_the_next_command_resumes() {
-        let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+        let mut core = baxter(Coupling::Lockstep);
         assert!(
             !core.check_timeout(TIMEOUT_NS * 10),
             "no timeout before the first command"
@@ -385,7 +476,7 @@ mod tests {
 
     #[test]
     fn brake_flag_holds_while_ticks_advance() {
-        let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+        let mut core = baxter(Coupling::Lockstep);
         let q0 = *core.plant().q();
         for k in 0..5 {
             let mut cmd = command(k + 1, k, 30.0);
@@ -401,7 +492,7 @@ mod tests {
 
     #[test]
     fn free_running_holds_the_newest_command() {
-        let mut core = PlantCore::new(plant(), Coupling::FreeRunning, PERIOD_NS, TIMEOUT_NS, 0);
+        let mut core = baxter(Coupling::FreeRunning);
         core.step_free_running();
         let s = core.state_message(0);
         assert_eq!(s.tick, 1);
@@ -426,7 +517,7 @@ mod tests {
     #[test]
     fn same_commands_same_states_bit_for_bit_with_or_without_prepare() {
         let run = |prepare: bool| {
-            let mut core = PlantCore::new(plant(), Coupling::Lockstep, PERIOD_NS, TIMEOUT_NS, 0);
+            let mut core = baxter(Coupling::Lockstep);
             let mut out = Vec::new();
             for k in 0..500u64 {
                 let mut cmd = gravity_command(&core, k + 1);

@@ -150,8 +150,8 @@ impl Default for RunStats {
     }
 }
 
-fn publish(
-    core: &mut PlantCore,
+fn publish<const N: usize>(
+    core: &mut PlantCore<N>,
     ports: &PlantPorts,
     stats: &mut RunStats,
 ) -> Result<u64, IpcError> {
@@ -234,8 +234,8 @@ fn wait_for_command(
 /// Runs the loop for the core's coupling until `stop()` returns true (checked at least every
 /// heartbeat period). Allocates nothing of its own (iceoryx2: one small allocation per
 /// published state).
-pub fn serve(
-    core: &mut PlantCore,
+pub fn serve<const N: usize>(
+    core: &mut PlantCore<N>,
     ports: &PlantPorts,
     opts: &ServeOptions,
     stop: &dyn Fn() -> bool,
@@ -247,8 +247,8 @@ pub fn serve(
     }
 }
 
-fn serve_lockstep(
-    core: &mut PlantCore,
+fn serve_lockstep<const N: usize>(
+    core: &mut PlantCore<N>,
     ports: &PlantPorts,
     opts: &ServeOptions,
     stop: &dyn Fn() -> bool,
@@ -287,7 +287,9 @@ fn serve_lockstep(
                     core.prepare();
                 }
                 // Republish at once so the daemon resyncs on the current tick.
-                CommandOutcome::TickMismatch | CommandOutcome::Invalid => answer_due = true,
+                CommandOutcome::TickMismatch
+                | CommandOutcome::Invalid
+                | CommandOutcome::ArmMismatch(_) => answer_due = true,
                 CommandOutcome::Held => {}
             }
         }
@@ -305,8 +307,8 @@ fn serve_lockstep(
     Ok(())
 }
 
-fn serve_free_running(
-    core: &mut PlantCore,
+fn serve_free_running<const N: usize>(
+    core: &mut PlantCore<N>,
     ports: &PlantPorts,
     opts: &ServeOptions,
     stop: &dyn Fn() -> bool,

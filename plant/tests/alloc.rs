@@ -13,11 +13,17 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use lfd_ipc::{IpcService, PlantFlags, PlantState, ServiceNames, TorqueCommand, unique_prefix};
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_ipc::{
+    ArmIdentity, ArmMessage, IpcService, PlantFlags, PlantState, ServiceNames, TorqueCommand,
+    from_wire, to_wire, unique_prefix,
+};
+use lfd_model::{ArmModel, ArmSpec};
 use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
-use lfd_sim::{JointVector, Plant, PlantParams};
+use lfd_sim::{Plant, PlantParams};
+
+type BaxterArm = ArmModel<7>;
+type JointVector = lfd_sim::JointVector<7>;
 
 use lfd_rt::alloc_count::CountingAllocator;
 
@@ -28,6 +34,10 @@ fn nominal() -> BaxterArm {
     let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../config/robots/baxter/baxter.urdf");
     BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap()
+}
+
+fn arm() -> ArmIdentity {
+    ArmIdentity::new(&ArmSpec::baxter_left().joints).unwrap()
 }
 
 fn serve_counting(wait: CommandWait) {
@@ -45,9 +55,10 @@ fn serve_counting(wait: CommandWait) {
     let server = std::thread::spawn(move || {
         let node = lfd_ipc::create_node::<IpcService>("plant_alloc").unwrap();
         let ports = lfd_plant::open_ports(&node, &plant_names, wait).unwrap();
-        let plant = Plant::new(&nominal(), &PlantParams::default()).unwrap();
+        let plant = Plant::new(&nominal(), &PlantParams::for_arm(&nominal())).unwrap();
         let mut core = PlantCore::new(
             plant,
+            arm(),
             Coupling::Lockstep,
             1_000_000,
             20_000_000,
@@ -86,15 +97,15 @@ fn serve_counting(wait: CommandWait) {
     let mut seq = 0;
     let mut send = |tick: u64, tau: JointVector| {
         seq += 1;
-        command
-            .publish(&TorqueCommand {
-                seq,
-                tick,
-                sent_at_ns: monotonic_ns(),
-                tau_nm: tau.into(),
-                ..TorqueCommand::default()
-            })
-            .unwrap();
+        let mut cmd = TorqueCommand {
+            seq,
+            tick,
+            sent_at_ns: monotonic_ns(),
+            tau_nm: to_wire::<7>(&tau.into()),
+            ..TorqueCommand::default()
+        };
+        cmd.set_arm(&arm());
+        command.publish(&cmd).unwrap();
         if let Some(n) = &notifier {
             n.notify().unwrap();
         }
@@ -102,7 +113,7 @@ fn serve_counting(wait: CommandWait) {
     };
     for round in 0..2 {
         for _ in 0..500 {
-            let g = model.gravity(&JointVector::from(s.q_rad));
+            let g = model.gravity(&JointVector::from(from_wire::<7>(&s.q_rad)));
             let sent = send(s.tick, g);
             let tick = s.tick;
             s = wait_state(&|r| r.command_seq == sent && r.tick == tick + 1);

@@ -7,12 +7,20 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use lfd_ipc::{
-    IpcService, PlantFlags, PlantState, Publisher, ServiceNames, Subscriber, TorqueCommand,
-    monotonic_now_ns as monotonic_ns, unique_prefix,
+    ArmIdentity, ArmMessage, IpcService, PlantFlags, PlantState, Publisher, ServiceNames,
+    Subscriber, TorqueCommand, from_wire, monotonic_now_ns as monotonic_ns, to_wire, unique_prefix,
 };
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_model::{ArmModel, ArmSpec};
 use lfd_plant::{Coupling, PlantCore};
-use lfd_sim::{JointVector, Plant, PlantParams};
+use lfd_sim::Plant;
+
+/// The embedded defaults' arm: Baxter's left, 7 joints.
+type BaxterArm = ArmModel<7>;
+type JointVector = lfd_sim::JointVector<7>;
+
+fn q_of(s: &PlantState) -> JointVector {
+    JointVector::from(from_wire::<7>(&s.q_rad))
+}
 
 const PLANT: &str = env!("CARGO_BIN_EXE_lfd-plant");
 /// Generous: the CI machine has two cores shared with builds.
@@ -70,10 +78,16 @@ struct Driver {
     state: Subscriber<IpcService, PlantState>,
     _node: iceoryx2::node::Node<IpcService>,
     seq: u64,
+    arm: ArmIdentity,
 }
 
 impl Driver {
     fn new(prefix: &str) -> Self {
+        Self::for_arm(prefix, &ArmSpec::baxter_left().joints)
+    }
+
+    /// A driver that stamps the identity of the arm with `joints` on its commands.
+    fn for_arm(prefix: &str, joints: &[String]) -> Self {
         let names = ServiceNames::new(prefix).unwrap();
         let node = lfd_ipc::create_node::<IpcService>("plant_test_driver").unwrap();
         let command = lfd_ipc::open_publisher(&node, &names).unwrap();
@@ -83,6 +97,7 @@ impl Driver {
             state,
             _node: node,
             seq: 0,
+            arm: ArmIdentity::new(joints).unwrap(),
         }
     }
 
@@ -101,17 +116,21 @@ impl Driver {
     }
 
     fn send(&mut self, tick: u64, tau: &JointVector, flags: u32) -> u64 {
+        self.send_wire(tick, to_wire::<7>(&(*tau).into()), flags)
+    }
+
+    fn send_wire(&mut self, tick: u64, tau_nm: lfd_ipc::JointArray, flags: u32) -> u64 {
         self.seq += 1;
-        self.command
-            .publish(&TorqueCommand {
-                flags,
-                seq: self.seq,
-                tick,
-                sent_at_ns: monotonic_ns(),
-                tau_nm: (*tau).into(),
-                ..TorqueCommand::default()
-            })
-            .unwrap();
+        let mut cmd = TorqueCommand {
+            flags,
+            seq: self.seq,
+            tick,
+            sent_at_ns: monotonic_ns(),
+            tau_nm,
+            ..TorqueCommand::default()
+        };
+        cmd.set_arm(&self.arm);
+        self.command.publish(&cmd).unwrap();
         self.seq
     }
 
@@ -132,7 +151,7 @@ fn nominal() -> BaxterArm {
 /// The torque sequence both determinism runs send: gravity of the nominal model plus a
 /// deterministic excitation (a function of the state only, so equal states → equal commands).
 fn torque(model: &BaxterArm, s: &PlantState, k: u64) -> JointVector {
-    let q = JointVector::from(s.q_rad);
+    let q = q_of(s);
     let mut tau = model.gravity(&q);
     tau[(k % 7) as usize] += ((k % 11) as f64 - 5.0) * 0.8;
     tau
@@ -206,25 +225,25 @@ fn lockstep_runs_are_deterministic_and_match_the_library() {
         "two processes, same commands, same states"
     );
 
-    // The same commands applied in-process give the same bits: IPC transports exactly.
-    let params = PlantParams {
-        effort_limit_nm: [None; 7],
-        ..PlantParams::default()
-    };
-    let mut model = nominal();
-    model.set_effort_limit("left_s1", 100.0).unwrap();
+    // The same commands applied in-process give the same bits: IPC transports exactly. The
+    // process runs the embedded defaults: Baxter's left arm and its preset's plant.
+    let config = lfd_config::Config::default();
+    let model = config.robot.load_model::<7>(&config.source).unwrap();
+    let params = config.plant_params(&model).unwrap();
     let plant = Plant::new(&model, &params).unwrap();
-    let mut core = PlantCore::new(plant, Coupling::Lockstep, 1_000_000, u64::MAX / 4, 0);
+    let arm = ArmIdentity::new(&config.robot.joints).unwrap();
+    let mut core = PlantCore::new(plant, arm, Coupling::Lockstep, 1_000_000, u64::MAX / 4, 0);
     let mut s = core.state_message(0);
     let reference = nominal();
     let mut local = vec![s];
     for k in 0..steps {
-        let cmd = TorqueCommand {
+        let mut cmd = TorqueCommand {
             tick: s.tick,
             seq: k + 1,
-            tau_nm: torque(&reference, &s, k).into(),
+            tau_nm: to_wire::<7>(&torque(&reference, &s, k).into()),
             ..TorqueCommand::default()
         };
+        cmd.set_arm(&arm);
         core.on_command(&cmd, 0);
         s = core.state_message(0);
         local.push(s);
@@ -278,7 +297,7 @@ fn a_stale_tick_is_refused_and_the_state_republished() {
     let plant = PlantProcess::start(&prefix, &[]);
     let mut driver = Driver::new(&prefix);
     let s0 = driver.wait_state("the initial state", |s| s.tick == 0);
-    let s1 = driver.exchange(&s0, &nominal().gravity(&JointVector::from(s0.q_rad)));
+    let s1 = driver.exchange(&s0, &nominal().gravity(&q_of(&s0)));
     driver.send(0, &JointVector::zeros(), 0); // tick 0 again: stale
     let r = driver.wait_state("the republished state", |s| {
         s.plant_flags().contains(PlantFlags::TICK_MISMATCH)
@@ -369,7 +388,7 @@ fn free_running_steps_on_its_own_clock_with_zero_order_hold() {
     assert_eq!(later.sim_time_ns, later.tick * 1_000_000);
 
     // One command, any tick: held for the following steps.
-    let g = nominal().gravity(&JointVector::from(later.q_rad));
+    let g = nominal().gravity(&q_of(&later));
     let seq = driver.send(u64::MAX, &g, 0);
     let applied = driver.wait_state("the command applied", |s| s.command_seq == seq);
     let held = driver.wait_state("still held 5 ticks later", |s| s.tick >= applied.tick + 5);
@@ -383,6 +402,44 @@ fn free_running_steps_on_its_own_clock_with_zero_order_hold() {
     });
     let after = driver.wait_state("ticks advance while braked", |s| s.tick > braked.tick + 3);
     assert_eq!(after.qdot_rad_s, [0.0; 7]);
+    let (status, err) = plant.terminate();
+    assert!(status.success(), "{err}");
+}
+
+#[test]
+fn a_ur5_plant_answers_its_own_arm_and_refuses_another() {
+    let prefix = unique_prefix("plant_ur5");
+    let plant = PlantProcess::start(&prefix, &["--robot", "ur5"]);
+    let config = lfd_config::Config::load_for(None, Some("ur5")).unwrap();
+    let mut driver = Driver::for_arm(&prefix, &config.robot.joints);
+    let s0 = driver.wait_state("the initial state", |s| s.tick == 0);
+    assert_eq!(s0.joint_count, 6);
+    assert_eq!(s0.arm(), (6, driver.arm.names_hash));
+    let model = config.robot.load_model::<6>(&config.source).unwrap();
+    let neutral = config.robot.neutral_for(&model, &config.source).unwrap();
+    assert_eq!(
+        from_wire::<6>(&s0.q_rad),
+        neutral,
+        "starts at the preset's neutral pose"
+    );
+    assert_eq!(s0.q_rad[6], 0.0, "the unused tail is zero");
+    let g = model.gravity(&from_wire::<6>(&s0.q_rad).into());
+    let seq = driver.send_wire(0, to_wire::<6>(&g.into()), 0);
+    let s1 = driver.wait_state("the answer", |s| s.command_seq == seq && s.tick == 1);
+    assert!(!s1.plant_flags().contains(PlantFlags::ARM_MISMATCH));
+
+    // A daemon of Baxter's arm in its place (one command publisher per prefix): refused,
+    // flagged, nothing applied.
+    drop(driver);
+    let mut baxter = Driver::new(&prefix);
+    baxter.seq = 100;
+    let bad = baxter.send(1, &JointVector::zeros(), 0);
+    let r = baxter.wait_state("the refusal", |s| {
+        s.plant_flags().contains(PlantFlags::ARM_MISMATCH)
+    });
+    assert_eq!(r.tick, 1, "not stepped");
+    assert_ne!(r.command_seq, bad);
+    assert_eq!(r.q_rad, s1.q_rad);
     let (status, err) = plant.terminate();
     assert!(status.success(), "{err}");
 }

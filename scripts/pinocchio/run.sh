@@ -5,6 +5,7 @@
 #
 #   bash scripts/pinocchio/run.sh            # one Pinocchio run
 #   bash scripts/pinocchio/run.sh compare 3  # alternate it with our criterion bench 3 times
+#   bash scripts/pinocchio/run.sh reference  # rewrite plant/model/tests/data/*_reference.json
 #
 # Pinocchio comes from PyPI (the `pin` wheel ships its C++ headers and libraries; Eigen's and
 # urdfdom's headers come as two more wheels) into a venv under target/; it is compiled at -O3
@@ -18,6 +19,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
     "$VENV/bin/pip" install -q pin==4.1.0 cmeel-eigen==3.4.1 cmeel-urdfdom-headers==3.0.0
 fi
+[ "${1:-}" = reference ] && exec "$VENV/bin/python" scripts/pinocchio/reference.py
 P=$(ls -d "$VENV"/lib/python3*/site-packages/cmeel.prefix)
 BIN=$DIR/bench
 if [ ! -x $BIN ] || [ scripts/pinocchio/bench.cpp -nt $BIN ]; then
@@ -37,8 +39,9 @@ if [ "${1:-}" = compare ]; then
     for r in $(seq "${2:-3}"); do
         echo "### round $r $(date -u +%T) load $(cut -d' ' -f1-3 /proc/loadavg)"
         $BIN config/robots/baxter/baxter.urdf 20 100000 | sed -n '/^function/,$p'
-        cargo bench -q -p lfd-model --bench dynamics -- --warm-up-time 1 --measurement-time 3 \
-            2>&1 | grep -E 'time:' -B1 | grep -v '^--'
+        # Only our Baxter left-arm group: bench.cpp times that arm.
+        cargo bench -q -p lfd-model --bench dynamics -- baxter-left/ --warm-up-time 1 \
+            --measurement-time 3 2>&1 | grep -E 'time:' -B1 | grep -v '^--'
     done
 else
     $BIN config/robots/baxter/baxter.urdf 20 100000

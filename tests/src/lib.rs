@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Output, Stdio};
 use std::time::Duration;
 
-pub use lfd_stack::{JOINTS, Row, Telemetry};
+pub use lfd_stack::{Row, Telemetry};
 
 /// The directory the workspace's binaries are built into (next to this test's `deps/`).
 pub fn bin_dir() -> PathBuf {

@@ -20,7 +20,7 @@ fn max_error(stack: &Stack, ticks: std::ops::Range<u64>) -> f64 {
     let e1 = t.joint_columns("e1").unwrap();
     t.rows()
         .filter(|r| r.str(st) == "tracking" && r.u64(tick).is_ok_and(|t| ticks.contains(&t)))
-        .flat_map(|r| r.joints(&e1).unwrap().map(f64::abs))
+        .flat_map(|r| r.joints(&e1).unwrap().into_iter().map(f64::abs))
         .fold(0.0, f64::max)
 }
 

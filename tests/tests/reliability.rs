@@ -221,7 +221,7 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
         arm.receive_latest().ok().flatten()
     })
     .expect("arm state");
-    let base = Setpoint {
+    let mut base = Setpoint {
         version: MESSAGE_VERSION,
         flags: 0,
         seq: 1,
@@ -229,9 +229,11 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
         client_stamp_ns: lfd_ipc::monotonic_now_ns(),
         motion_id: 1,
         q_d_rad: a.q_rad,
-        qdot_d_rad_s: [0.0; 7],
-        qddot_d_rad_s2: [0.0; 7],
+        ..Setpoint::default()
     };
+    // The daemon's own arm, as its arm state carries it: this test client is of that arm.
+    base.joint_count = a.joint_count;
+    base.arm_names_hash = a.arm_names_hash;
     let first_bad_tick = a.tick;
     let mut cases = Vec::new();
     let mut nan = base;
@@ -276,7 +278,7 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
     let t = stack.telemetry();
     let tau = t.joint_columns("tau").unwrap();
     let tick = t.column("tick").unwrap();
-    let tail: Vec<[f64; 7]> = t
+    let tail: Vec<Vec<f64>> = t
         .rows()
         .filter(|r| r.u64(tick).is_ok_and(|t| t >= first_bad_tick))
         .map(|r| r.joints(&tau).unwrap())
@@ -321,21 +323,57 @@ fn bad_configuration_exits_2_naming_key_or_file_for_every_binary() {
            <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
     )
     .unwrap();
+    let split_urdf = dir.join("split.urdf");
+    std::fs::write(
+        &split_urdf,
+        r#"<robot name="r"><link name="base"/><link name="l1"/><link name="l2"/>
+           <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+           <joint name="j2" type="revolute"><parent link="base"/><child link="l2"/>
+           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let own = |urdf: &std::path::Path, rest: &str| {
+        format!("[robot]\nurdf = \"{}\"\n{rest}", urdf.display())
+    };
+    let eight =
+        "joints = [\"a\", \"b\", \"c\", \"d\", \"e\", \"f\", \"g\", \"h\"]\nend_frame = \"l1\"\n";
     let cases = [
-        ("[daemon]\nno_such_key = 1\n", "no_such_key"),
-        ("[timing]\nrate_hz = \"fast\"\n", "timing.rate_hz"),
-        ("[client]\ntau_s = -1.0\n", "client.tau_s"),
+        ("[daemon]\nno_such_key = 1\n".to_owned(), "no_such_key"),
         (
-            "[robot]\nurdf = \"/nonexistent/baxter.urdf\"\n",
+            "[timing]\nrate_hz = \"fast\"\n".to_owned(),
+            "timing.rate_hz",
+        ),
+        ("[client]\ntau_s = -1.0\n".to_owned(), "client.tau_s"),
+        (
+            "[robot]\npreset = \"baxter-left\"\nurdf = \"/nonexistent/baxter.urdf\"\n".to_owned(),
             "/nonexistent/baxter.urdf",
         ),
+        // A joint the URDF does not have.
         (
-            &format!("[robot]\nurdf = \"{}\"\n", other_urdf.display()),
+            own(&other_urdf, "joints = [\"left_s0\"]\nend_frame = \"l1\"\n"),
             "left_s0",
         ),
-        ("[robot]\nend_frame = \"no_such_frame\"\n", "no_such_frame"),
+        // A user URDF without its joints.
+        (own(&other_urdf, ""), "robot.joints"),
+        // More joints than lfd runs.
+        (own(&other_urdf, eight), "1 to 7"),
+        // Joints that do not form one chain to the end frame.
+        (
+            own(
+                &split_urdf,
+                "joints = [\"j1\", \"j2\"]\nend_frame = \"l2\"\n",
+            ),
+            "serial chain",
+        ),
+        (
+            "[robot]\nend_frame = \"no_such_frame\"\n".to_owned(),
+            "no_such_frame",
+        ),
+        ("[robot]\npreset = \"kuka\"\n".to_owned(), "robot.preset"),
     ];
     for (toml, needle) in cases.iter() {
+        let toml = toml.as_str();
         let path = dir.join("bad.toml");
         std::fs::write(&path, toml).unwrap();
         for bin in ["lfdd", "lfd-plant", "lfd-client"] {
@@ -368,12 +406,12 @@ fn a_differently_built_message_is_refused_never_read() {
     // changes it, and then this test would only show that another name is refused).
     assert_eq!(
         format!("lfd::Setpoint@v{}", lfd_ipc::MESSAGE_VERSION),
-        "lfd::Setpoint@v2"
+        "lfd::Setpoint@v3"
     );
     use iceoryx2::prelude::ZeroCopySend;
     #[derive(Debug, Clone, Copy, ZeroCopySend)]
     #[repr(C)]
-    #[type_name("lfd::Setpoint@v2")]
+    #[type_name("lfd::Setpoint@v3")]
     struct OldSetpoint {
         version: u32,
         tick: u64,
@@ -444,4 +482,36 @@ fn sigint_during_motion_stops_gracefully_with_complete_files() {
             .wait_exit("lfd-plant", Duration::from_millis(10))
             .is_none()
     );
+}
+
+#[test]
+fn processes_of_another_arm_are_refused_with_reasons() {
+    let mut stack = Stack::new("armmismatch", EVERY_TICK_STALL_TOLERANT);
+    // A UR5 plant (6 joints) under Baxter's daemon (7): its states never reach the core.
+    stack.spawn("lfd-plant", &["--robot", "ur5"]);
+    stack.spawn("lfdd", &[]);
+    let s = stack
+        .wait_status(Duration::from_secs(30), |s| {
+            s["plant_mismatch"] == "joint-count" && s["plant_states_refused"].as_u64() > Some(0)
+        })
+        .unwrap_or_else(|| panic!("no refusal: {:?}\n{}", stack.status(), stack.log("lfdd")));
+    assert_eq!(state(&s), "waiting_for_plant", "{s}");
+    stack.kill("lfd-plant").expect("plant killed");
+
+    // The right plant is taken; a Panda client (7 joints, other names) is not streamed to.
+    stack.spawn("lfd-plant", &[]);
+    stack
+        .wait_status(Duration::from_secs(30), |s| {
+            state(s) == "holding" && s["plant_mismatch"] == "none"
+        })
+        .unwrap_or_else(|| panic!("not holding: {:?}\n{}", stack.status(), stack.log("lfdd")));
+    stack.spawn("lfd-client", &["--robot", "panda"]);
+    let r = stack
+        .goal(GOAL, &["--restart"])
+        .expect("the client answers");
+    assert_eq!(r["accepted"], false, "{r}");
+    assert_eq!(r["reason"], "arm-mismatch", "{r}");
+    let s = stack.status().unwrap();
+    assert_eq!(state(&s), "holding", "{s}");
+    assert_eq!(s["setpoints_refused_arm"], 0, "nothing was streamed: {s}");
 }

@@ -5,8 +5,8 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use lfd_ipc::{
-    ControlCommand, ControlReplyReason, DaemonState, DaemonStatus, FaultReason, LatencySummary,
-    SetpointRejectReason,
+    ArmMismatch, ControlCommand, ControlReplyReason, DaemonState, DaemonStatus, FaultReason,
+    LatencySummary, SetpointRejectReason,
 };
 
 use crate::ipc_client::Connection;
@@ -47,6 +47,23 @@ fn summary_json(s: &LatencySummary) -> serde_json::Value {
     })
 }
 
+/// An [`ArmMismatch`] code as its name (`none`, `joint-count`, `joint-names`, or `unknown`).
+fn mismatch_str(code: u32) -> &'static str {
+    ArmMismatch::try_from(code).map_or("unknown", |m| m.as_str())
+}
+
+/// The arm fields of a status: the daemon's joint count, how the last refused plant and
+/// client differed from its arm, and how many of their messages it refused.
+fn arm_json(s: &DaemonStatus) -> serde_json::Value {
+    serde_json::json!({
+        "joint_count": s.joint_count,
+        "plant_mismatch": mismatch_str(s.plant_mismatch),
+        "client_mismatch": mismatch_str(s.client_mismatch),
+        "plant_states_refused": s.plant_states_refused,
+        "setpoints_refused_arm": s.setpoints_refused_arm,
+    })
+}
+
 fn status_json(s: &DaemonStatus) -> serde_json::Value {
     let state = s.state().map_or("unknown", |x| x.as_str());
     let fault = s
@@ -63,7 +80,7 @@ fn status_json(s: &DaemonStatus) -> serde_json::Value {
     for (name, h) in s.histograms() {
         hist.insert(name.to_owned(), summary_json(h));
     }
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "state": state,
         "fault": fault,
         "ticks": s.ticks,
@@ -75,7 +92,16 @@ fn status_json(s: &DaemonStatus) -> serde_json::Value {
         "last_setpoint_reject": reject,
         "faults": s.faults,
         "histograms": hist,
-    })
+    });
+    merge(&mut v, arm_json(s));
+    v
+}
+
+/// Adds `extra`'s keys to the object `v`.
+fn merge(v: &mut serde_json::Value, extra: serde_json::Value) {
+    if let (Some(v), serde_json::Value::Object(extra)) = (v.as_object_mut(), extra) {
+        v.extend(extra);
+    }
 }
 
 fn us(ns: u64) -> String {
@@ -95,6 +121,14 @@ fn print_status(s: &DaemonStatus) {
     println!(
         "setpoints received {}  rejected {}  faults {}",
         s.setpoints_received, s.setpoints_rejected, s.faults
+    );
+    println!(
+        "arm {} joints  plant mismatch {} ({} states refused)  client mismatch {} ({} setpoints refused)",
+        s.joint_count,
+        mismatch_str(s.plant_mismatch),
+        s.plant_states_refused,
+        mismatch_str(s.client_mismatch),
+        s.setpoints_refused_arm
     );
     for (name, h) in s.histograms() {
         println!(
@@ -186,13 +220,12 @@ pub fn stats(args: &StatsArgs, prefix: &str, state_dir: &Path) -> anyhow::Result
     let s = conn.status()?;
     if args.json {
         let v = status_json(&s);
-        println!(
-            "{}",
-            serde_json::json!({
-                "ticks": v["ticks"], "deadline_misses": v["deadline_misses"],
-                "overruns": v["overruns"], "histograms": v["histograms"],
-            })
-        );
+        let mut out = serde_json::json!({
+            "ticks": v["ticks"], "deadline_misses": v["deadline_misses"],
+            "overruns": v["overruns"], "histograms": v["histograms"],
+        });
+        merge(&mut out, arm_json(&s));
+        println!("{out}");
     } else {
         print_status(&s);
     }
@@ -248,4 +281,29 @@ pub fn control(command: ControlCommand, json: bool, prefix: &str) -> anyhow::Res
         );
     }
     Ok(done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_json_names_the_arm_fields() {
+        let s = DaemonStatus {
+            joint_count: 6,
+            plant_mismatch: ArmMismatch::JointCount.code(),
+            client_mismatch: ArmMismatch::JointNames.code(),
+            plant_states_refused: 12,
+            setpoints_refused_arm: 3,
+            ..DaemonStatus::default()
+        };
+        let v = status_json(&s);
+        assert_eq!(v["joint_count"], 6);
+        assert_eq!(v["plant_mismatch"], "joint-count");
+        assert_eq!(v["client_mismatch"], "joint-names");
+        assert_eq!(v["plant_states_refused"], 12);
+        assert_eq!(v["setpoints_refused_arm"], 3);
+        assert_eq!(v["state"], "waiting_for_plant");
+        assert_eq!(mismatch_str(9), "unknown");
+    }
 }

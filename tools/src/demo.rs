@@ -1,33 +1,37 @@
 //! `lfdctl demo`: the paper's pick-and-place (section IV-B) end to end across three processes.
 //!
-//! Learns FGMM(2) from the shipped demonstrations, starts `lfd-plant`, `lfdd` and
-//! `lfd-client` on a unique prefix, sends the goal at the start and moves it halfway through
-//! the motion over the same path `lfdctl goal` uses (Fig. 10), waits for arrival, stops every
-//! process with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the
-//! daemon's `.hgrm` latency files and telemetry, and `summary.json`.
+//! Learns FGMM(2) from the shipped demonstrations (placed for the robot), starts `lfd-plant`,
+//! `lfdd` and `lfd-client` on a unique prefix — all three on the same configuration and
+//! `--robot` — sends the goal at the start and moves it halfway through the motion over the
+//! same path `lfdctl goal` uses (Fig. 10), waits for arrival, stops every process with SIGTERM,
+//! and writes a report folder: Fig. 9, 10 and 11-style plots, the daemon's `.hgrm` latency
+//! files and telemetry, and `summary.json`. The goals default to the robot's `[demo]` ones.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_config::Config;
-use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService};
+use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService, JointArray};
 use lfd_motion::learning::{LearnOptions, learn};
 use lfd_stack::{JointTrace, Stack, StackOptions, Stopped, try_wait_for};
-use nalgebra::{SVector, Vector3};
+use nalgebra::Vector3;
 
+use crate::ConfigArgs;
+use crate::arm::{Arm, UsageError};
 use crate::ipc_client::Connection;
 use crate::svg::{Figure, Panel};
 
 /// `lfdctl demo`.
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
-    /// Goal sent at the start (the canister's new place), m in the base frame: X,Y,Z.
-    #[arg(long, value_name = "X,Y,Z", default_value = "0.70,0.25,0.12", value_parser = parse_xyz)]
-    pub goal: [f64; 3],
-    /// Goal the motion is moved to halfway through, X,Y,Z.
-    #[arg(long, value_name = "X,Y,Z", default_value = "0.78,0.10,0.10", value_parser = parse_xyz)]
-    pub goal2: [f64; 3],
+    /// Goal sent at the start (the canister's new place), m in the URDF root frame: X,Y,Z
+    /// (default: the robot's `[demo] goal_m`).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    pub goal: Option<[f64; 3]>,
+    /// Goal the motion is moved to halfway through, X,Y,Z (default: `[demo] goal2_m`).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    pub goal2: Option<[f64; 3]>,
     /// Motion duration τ_s (default: the client's configured one).
     #[arg(long, value_name = "S")]
     pub tau_s: Option<f64>,
@@ -73,11 +77,40 @@ pub(crate) fn spawn(stack: &mut Stack, name: &str, args: &[&str]) -> anyhow::Res
     }
 }
 
-/// Starts the pick-and-place stack in dependency order: plant, daemon, client on `model`.
-pub(crate) fn spawn_pick_and_place(stack: &mut Stack, model: &str) -> anyhow::Result<()> {
+/// Starts the pick-and-place stack in dependency order: plant, daemon, client on `model`,
+/// each given `--robot robot` if set (they all load the stack's configuration, so the same
+/// robot flag makes them run the same arm).
+pub(crate) fn spawn_pick_and_place(
+    stack: &mut Stack,
+    model: &str,
+    robot: Option<&str>,
+) -> anyhow::Result<()> {
+    stack.set_robot(robot);
     spawn(stack, "lfd-plant", &[])?;
     spawn(stack, "lfdd", &[])?;
     spawn(stack, "lfd-client", &["--model", model])
+}
+
+/// The demo's two goals: the flags, else the robot's `[demo]` goals.
+fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3])> {
+    let robot = config
+        .robot
+        .preset
+        .as_deref()
+        .unwrap_or("the configured robot");
+    let pick = |flag: Option<[f64; 3]>, key: Option<[f64; 3]>, name: &str, toml: &str| {
+        flag.or(key).ok_or_else(|| {
+            anyhow::Error::new(UsageError(format!(
+                "no {name}: give --{name} X,Y,Z, or set [demo] {toml} in the configuration \
+                 ({}: {robot} has none)",
+                config.source
+            )))
+        })
+    };
+    Ok((
+        pick(args.goal, config.demo.goal_m, "goal", "goal_m")?,
+        pick(args.goal2, config.demo.goal2_m, "goal2", "goal2_m")?,
+    ))
 }
 
 /// Whether a stop left the process exited by itself with status 0.
@@ -100,17 +133,19 @@ pub(crate) fn create_report_dir(dir: Option<&PathBuf>, stem: &str) -> anyhow::Re
     Ok(report.canonicalize()?)
 }
 
-/// Runs `lfdctl demo`; returns whether the goal was reached with every process healthy.
-pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
-    let config = Config::load(config_path)?;
-    let model = config.robot.load_model(&config.source)?;
+/// Runs `lfdctl demo` on the robot of `config` (loaded from `flags`); returns whether the goal
+/// was reached with every process healthy.
+pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Result<bool> {
+    let (goal, goal2_m) = goals(args, config)?;
+    let config_path = flags.config.as_deref();
+    let arm = Arm::load(config)?;
     let bin_dir = lfd_stack::current_exe_dir()?;
     let report = create_report_dir(args.report_dir.as_ref(), "lfd-demo")?;
     let prefix = lfd_ipc::unique_prefix("demo");
     let state_base = report.join("state");
 
     // 1. Learn FGMM(2) from the shipped demonstrations (Fig. 9).
-    let demos = crate::learn::load_demos(None)?;
+    let demos = crate::learn::load_demos(None, &config.client.demonstrations)?;
     let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;
@@ -151,7 +186,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         state_directory_env: Some(state_base),
     })?;
     let state_dir = stack.state_dir();
-    spawn_pick_and_place(&mut stack, &model_arg)?;
+    spawn_pick_and_place(&mut stack, &model_arg, flags.robot.as_deref())?;
 
     let conn = Connection::open(&prefix, "demo")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
@@ -177,7 +212,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     // 3. Goal at the start, moved halfway (Fig. 10).
     let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
     let accepted = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
-        match crate::goal::send_goal(&conn, args.goal, args.tau_s, false) {
+        match crate::goal::send_goal(&conn, goal, args.tau_s, false) {
             Ok(r) if r.accepted == 1 => Ok(Some(())),
             Ok(r) => bail!("the first goal was refused: {:?}", r.reason()),
             Err(_) => Ok(None), // the client is still starting
@@ -190,9 +225,9 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         );
     }
     let t0 = Instant::now();
-    let mut arm_log: Vec<(f64, [f64; 7], u64)> = Vec::new();
+    let mut arm_log: Vec<(f64, JointArray, u64)> = Vec::new();
     let mut retarget_tick = None;
-    let goal2 = Vector3::from(args.goal2);
+    let goal2 = Vector3::from(goal2_m);
     let mut last_progress = Instant::now();
     let mut reached = false;
     let deadline = Duration::from_secs_f64(tau_s + args.timeout_s);
@@ -204,6 +239,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let mut deadline = deadline;
     while t0.elapsed() < deadline {
         while let Some(a) = arm_sub.receive()? {
+            arm.check_peer("lfdd's arm state", a.joint_count, a.arm_names_hash)?;
             arm_log.push((t0.elapsed().as_secs_f64(), a.q_rad, a.tick));
         }
         if let Some(st) = status_sub.receive_latest()? {
@@ -212,7 +248,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
                 Ok(DaemonState::Holding) if saw_safe_stop && retarget_tick.is_some() => {
                     saw_safe_stop = false;
                     if goals_resent < 3
-                        && crate::goal::send_goal(&conn, args.goal2, args.tau_s, false)
+                        && crate::goal::send_goal(&conn, goal2_m, args.tau_s, false)
                             .is_ok_and(|r| r.accepted == 1)
                     {
                         goals_resent += 1;
@@ -223,7 +259,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             }
         }
         if retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * tau_s {
-            let r = crate::goal::send_goal(&conn, args.goal2, None, true)?;
+            let r = crate::goal::send_goal(&conn, goal2_m, None, true)?;
             if r.accepted != 1 {
                 bail!("the halfway goal was refused: {:?}", r.reason());
             }
@@ -233,11 +269,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             bail!("{name} exited during the motion ({s})");
         }
         if let Some((_, q, _)) = arm_log.last() {
-            let x = model
-                .fk(&SVector::<f64, 7>::from_column_slice(q))
-                .translation
-                .vector;
-            let err = (x - goal2).norm();
+            let err = (arm.position_m(q) - goal2).norm();
             if retarget_tick.is_some() && err <= config.client.arrival_tolerance_m {
                 let since = *settled_since.get_or_insert_with(Instant::now);
                 if since.elapsed() >= Duration::from_millis(300) {
@@ -269,13 +301,9 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let healthy = client_exit && daemon_exit && plant_exit;
 
     // 5. The report.
-    let final_q = arm_log.last().map(|a| a.1).unwrap_or([0.0; 7]);
-    let final_x = model
-        .fk(&SVector::<f64, 7>::from_column_slice(&final_q))
-        .translation
-        .vector;
-    let final_error_m = (final_x - goal2).norm();
-    let telemetry = stack.read_telemetry()?.joint_trace()?;
+    let final_q = arm_log.last().map_or([0.0; lfd_ipc::MAX_JOINTS], |a| a.1);
+    let final_error_m = (arm.position_m(&final_q) - goal2).norm();
+    let telemetry = crate::telemetry::joint_trace(&stack.read_telemetry()?, arm.joint_count())?;
     let mut max_err: f64 = 0.0;
     let mut max_step: f64 = 0.0;
     let mut step_at_change: f64 = 0.0;
@@ -287,7 +315,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             && telemetry.tracking[k - 1]
             && telemetry.tick[k] == telemetry.tick[k - 1] + 1
         {
-            let step = (0..7)
+            let step = (0..arm.joint_count())
                 .map(|j| (telemetry.q_d[k][j] - telemetry.q_d[k - 1][j]).abs())
                 .fold(0.0, f64::max);
             // The window around the goal change vs. every other tick of the motion.
@@ -306,11 +334,15 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     plot_generalization(
         &report.join("fig10_generalization.svg"),
         &arm_log,
-        &model,
-        args,
+        &arm,
+        [goal, goal2_m],
         tau_s,
     )?;
-    plot_tracking(&report.join("fig11_joint_tracking.svg"), &telemetry)?;
+    plot_tracking(
+        &report.join("fig11_joint_tracking.svg"),
+        &telemetry,
+        &arm.joint_names,
+    )?;
     crate::daemon_cmds::plot_hgrm_dir(
         &state_dir,
         &report.join("latency.svg"),
@@ -326,7 +358,7 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let replay_log = state_dir.join(lfd_loop::replay::LOG_FILE_NAME);
     let replay = if replay_log.is_file() {
         std::fs::copy(&replay_log, report.join(lfd_loop::replay::LOG_FILE_NAME))?;
-        let (r, _) = crate::replay::replay_file(&replay_log)?;
+        let r = crate::replay::replay_file(&replay_log)?;
         serde_json::json!({
             "ticks": r.ticks,
             "mismatches": r.mismatches,
@@ -336,6 +368,10 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         serde_json::Value::Null
     };
     let summary = serde_json::json!({
+        "robot": config.robot.preset,
+        "joint_count": arm.joint_count(),
+        "goal_m": goal,
+        "goal2_m": goal2_m,
         "goal_reached": reached,
         "final_error_m": final_error_m,
         "max_tracking_error_rad": max_err,
@@ -380,22 +416,15 @@ pub fn run(args: &DemoArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     Ok(reached && healthy)
 }
 
+/// Fig. 10: the end frame's path against the two goals.
 fn plot_generalization(
     path: &Path,
-    arm_log: &[(f64, [f64; 7], u64)],
-    model: &lfd_model::BaxterArm,
-    args: &DemoArgs,
+    arm_log: &[(f64, JointArray, u64)],
+    arm: &Arm,
+    [goal, goal2]: [[f64; 3]; 2],
     tau_s: f64,
 ) -> anyhow::Result<()> {
-    let xs: Vec<Vector3<f64>> = arm_log
-        .iter()
-        .map(|(_, q, _)| {
-            model
-                .fk(&SVector::<f64, 7>::from_column_slice(q))
-                .translation
-                .vector
-        })
-        .collect();
+    let xs: Vec<Vector3<f64>> = arm_log.iter().map(|(_, q, _)| arm.position_m(q)).collect();
     let mut fig = Figure::new(
         "Generalization: goal moved at the start and halfway (Fig. 10)",
         2,
@@ -411,33 +440,30 @@ fn plot_generalization(
                 .collect(),
             0,
         );
-        p.dashed(
-            "goal 1",
-            vec![(0.0, args.goal[i]), (0.5 * tau_s, args.goal[i])],
-            1,
-        );
+        p.dashed("goal 1", vec![(0.0, goal[i]), (0.5 * tau_s, goal[i])], 1);
         let end = arm_log.last().map_or(tau_s, |a| a.0);
         p.dashed(
             "goal 2 (halfway)",
-            vec![(0.5 * tau_s, args.goal2[i]), (end, args.goal2[i])],
+            vec![(0.5 * tau_s, goal2[i]), (end, goal2[i])],
             2,
         );
         fig.panels.push(p);
     }
     let mut p = Panel::new("path, top view", "x (m)", "y (m)");
     p.line("end frame", xs.iter().map(|x| (x[0], x[1])).collect(), 0);
-    p.scatter("goal 1", vec![(args.goal[0], args.goal[1])], 1);
-    p.scatter("goal 2", vec![(args.goal2[0], args.goal2[1])], 2);
+    p.scatter("goal 1", vec![(goal[0], goal[1])], 1);
+    p.scatter("goal 2", vec![(goal2[0], goal2[1])], 2);
     fig.panels.push(p);
     fig.save(path)
 }
 
-fn plot_tracking(path: &Path, t: &JointTrace) -> anyhow::Result<()> {
-    const NAMES: [&str; 7] = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"];
+/// Fig. 11 style: each joint's q and q_d while tracking, then every joint's e1; `names` are
+/// the telemetry's joints in column order.
+fn plot_tracking(path: &Path, t: &JointTrace, names: &[String]) -> anyhow::Result<()> {
     let mut fig = Figure::new("Joint tracking during the demo (Fig. 11 style)", 2);
     let rows: Vec<usize> = (0..t.t_s.len()).filter(|&k| t.tracking[k]).collect();
-    for j in 0..7 {
-        let mut p = Panel::new(NAMES[j], "t (s)", "rad");
+    for (j, name) in names.iter().enumerate() {
+        let mut p = Panel::new(name, "t (s)", "rad");
         p.line(
             "q_d",
             rows.iter().map(|&k| (t.t_s[k], t.q_d[k][j])).collect(),
@@ -451,9 +477,9 @@ fn plot_tracking(path: &Path, t: &JointTrace) -> anyhow::Result<()> {
         fig.panels.push(p);
     }
     let mut p = Panel::new("tracking errors e1", "t (s)", "rad");
-    for j in 0..7 {
+    for (j, name) in names.iter().enumerate() {
         p.line(
-            NAMES[j],
+            name,
             rows.iter().map(|&k| (t.t_s[k], t.e1[k][j])).collect(),
             j,
         );

@@ -1,38 +1,17 @@
 //! `lfdctl learn`: learn the DMP motion model from demonstrations (GMM/GMR, FGMM or LSM), print
-//! the Table II reproduction errors, save the model, plot Fig. 9 and Fig. 3/5.
+//! the Table II reproduction errors, save the model, plot Fig. 9 and Fig. 3/5. The shipped
+//! demonstrations (recorded in Baxter's base frame) are placed for the configured robot
+//! (`[client.demonstrations]`).
 
 use std::path::PathBuf;
 
-use anyhow::Context as _;
+use anyhow::{Context as _, bail};
+use lfd_config::{Config, DemonstrationPlacement};
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
 use lfd_motion::learning::{FgmmRegression, LearnOptions, Learning, Method, Mixture, learn};
 use lfd_motion::{CentreSpacing, DmpParams};
 
 use crate::svg::{Figure, Panel};
-
-/// The shipped demonstrations, embedded so the command works from any directory.
-const SHIPPED_DEMOS: [(&str, &str); 5] = [
-    (
-        "config/demos/pick-and-place/demo_1.csv",
-        include_str!("../../config/demos/pick-and-place/demo_1.csv"),
-    ),
-    (
-        "config/demos/pick-and-place/demo_2.csv",
-        include_str!("../../config/demos/pick-and-place/demo_2.csv"),
-    ),
-    (
-        "config/demos/pick-and-place/demo_3.csv",
-        include_str!("../../config/demos/pick-and-place/demo_3.csv"),
-    ),
-    (
-        "config/demos/pick-and-place/demo_4.csv",
-        include_str!("../../config/demos/pick-and-place/demo_4.csv"),
-    ),
-    (
-        "config/demos/pick-and-place/demo_5.csv",
-        include_str!("../../config/demos/pick-and-place/demo_5.csv"),
-    ),
-];
 
 /// The Table II rows of `--compare`: GMM(2), FGMM(2) with the chosen regression, GMM(3), and
 /// FGMM(2) with the paper's eq. 18–21 when that is not the chosen one.
@@ -51,7 +30,8 @@ fn compare_rows(regression: FgmmRegression) -> Vec<(Method, usize, FgmmRegressio
 /// Arguments of `lfdctl learn`.
 #[derive(clap::Args, Debug)]
 pub struct LearnArgs {
-    /// Directory of demonstration CSV files (`t,x,y,z`); default: the shipped pick-and-place set.
+    /// Directory of demonstration CSV files (`t,x,y,z`, in the robot's URDF root frame, used
+    /// as they are); default: the shipped pick-and-place set, placed for the robot.
     #[arg(long)]
     pub demos: Option<PathBuf>,
     /// Fusion method.
@@ -86,24 +66,52 @@ pub struct LearnArgs {
     pub centres: String,
 }
 
-/// Loads `--demos` or the embedded set.
-pub fn load_demos(dir: Option<&PathBuf>) -> anyhow::Result<Vec<Demo>> {
-    match dir {
-        Some(d) => Ok(read_dir(d)?),
-        None => {
-            let demos = SHIPPED_DEMOS
-                .iter()
-                .map(|(n, t)| Demo::parse_csv(n, t))
-                .collect::<Result<Vec<_>, _>>()?;
-            check_same_axes(&demos)?;
-            Ok(demos)
-        }
+/// Loads `--demos` as they are, or the embedded set moved by `placement` (the robot's
+/// `[client.demonstrations]`).
+pub fn load_demos(
+    dir: Option<&PathBuf>,
+    placement: &DemonstrationPlacement,
+) -> anyhow::Result<Vec<Demo>> {
+    if let Some(d) = dir {
+        return Ok(read_dir(d)?);
     }
+    let mut demos = lfd_config::SHIPPED_DEMOS
+        .iter()
+        .map(|(n, t)| Demo::parse_csv(&format!("config/demos/pick-and-place/{n}"), t))
+        .collect::<Result<Vec<_>, _>>()?;
+    check_same_axes(&demos)?;
+    for d in &mut demos {
+        place(d, placement)?;
+    }
+    Ok(demos)
 }
 
-/// Runs `lfdctl learn`.
-pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
-    let demos = load_demos(args.demos.as_ref())?;
+/// Moves the positions of `demo` (axes x, y, z) by `placement`. A placement that moves
+/// nothing (scale 1, from = to: Baxter's left arm) leaves the numbers untouched bit for bit,
+/// so the Table II figures of the recorded frame stay exact.
+fn place(demo: &mut Demo, placement: &DemonstrationPlacement) -> anyhow::Result<()> {
+    if placement.scale == [1.0; 3] && placement.from_m == placement.to_m {
+        return Ok(());
+    }
+    if demo.axes != ["x", "y", "z"] {
+        bail!(
+            "{}: axes {:?}; placing demonstrations for a robot needs x, y, z",
+            demo.source,
+            demo.axes
+        );
+    }
+    for k in 0..demo.t_s.len() {
+        let p = placement.place(std::array::from_fn(|a| demo.positions[a][k]));
+        for (a, v) in p.into_iter().enumerate() {
+            demo.positions[a][k] = v;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `lfdctl learn` for the robot of `config`.
+pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
+    let demos = load_demos(args.demos.as_ref(), &config.client.demonstrations)?;
     let base = LearnOptions {
         seed: args.seed,
         fgmm_regression: args.regression.parse()?,
@@ -182,9 +190,10 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         println!(
             "{} demonstrations from {}",
             demos.len(),
-            args.demos
-                .as_ref()
-                .map_or("the shipped set".to_string(), |d| d.display().to_string())
+            args.demos.as_ref().map_or_else(
+                || format!("the shipped set, placed for {}", robot_name(config)),
+                |d| d.display().to_string()
+            )
         );
         print!("{:<20}", "method");
         for a in axes {
@@ -216,6 +225,15 @@ pub fn run(args: &LearnArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The robot as messages name it: its preset, else its URDF.
+fn robot_name(config: &Config) -> String {
+    config
+        .robot
+        .preset
+        .clone()
+        .unwrap_or_else(|| config.robot.urdf.to_string())
 }
 
 /// Fig. 9 (demonstrations and reproductions per axis) over Fig. 3/5 (the (s, f*) data, each
@@ -321,4 +339,35 @@ pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()>
         fig.panels.push(p);
     }
     fig.save(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_demos_are_placed_for_the_robot() {
+        let left = Config::load_for(None, Some("baxter-left")).unwrap();
+        let right = Config::load_for(None, Some("baxter-right")).unwrap();
+        let recorded = load_demos(None, &DemonstrationPlacement::IDENTITY).unwrap();
+        // Baxter's left arm: the recording itself, bit for bit.
+        assert_eq!(
+            load_demos(None, &left.client.demonstrations).unwrap(),
+            recorded
+        );
+        // The right arm: mirrored in y about the arms' symmetry plane.
+        let mirrored = load_demos(None, &right.client.demonstrations).unwrap();
+        for (m, r) in mirrored.iter().zip(&recorded) {
+            for k in 0..r.t_s.len() {
+                assert_eq!(m.positions[0][k], r.positions[0][k]);
+                assert!((m.positions[1][k] + r.positions[1][k]).abs() < 1e-12);
+            }
+        }
+        let ur5 = Config::load_for(None, Some("ur5")).unwrap();
+        let placed = load_demos(None, &ur5.client.demonstrations).unwrap();
+        let p = &ur5.client.demonstrations;
+        let start = |d: &Demo| [0, 1, 2].map(|a| d.positions[a][0]);
+        let expected = p.place(start(&recorded[0]));
+        assert_eq!(start(&placed[0]), expected);
+    }
 }

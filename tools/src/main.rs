@@ -3,8 +3,10 @@
 //! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
 //! model), `sim` (the closed loop on a simulated clock), `replay` (a daemon's logged inputs
 //! through the loop core again). Against a running stack on
-//! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`.
+//! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`. Every command runs any serial arm of
+//! 1 to 7 joints: `--robot NAME` picks a preset, `--config FILE` anything else.
 
+mod arm;
 mod daemon_cmds;
 mod demo;
 mod demos;
@@ -16,6 +18,7 @@ mod replay;
 mod sim;
 mod soak;
 mod svg;
+mod telemetry;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,6 +27,31 @@ use clap::{Parser, Subcommand};
 use lfd_config::Config;
 use lfd_ipc::ControlCommand;
 
+use crate::arm::UsageError;
+
+/// Where the configuration comes from: shared by every command that loads it (global flags,
+/// given before or after the subcommand).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ConfigArgs {
+    /// TOML configuration file (embedded defaults when absent).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Robot preset: baxter-left, baxter-right, panda, ur5 (overrides the file's
+    /// `[robot] preset`; default baxter-left unless the file names its own URDF).
+    #[arg(long, global = true, value_name = "NAME")]
+    pub robot: Option<String>,
+}
+
+impl ConfigArgs {
+    /// The configuration, or exit status 2 with the reason (file, key, value, allowed).
+    pub fn load(&self) -> Result<Config, ExitCode> {
+        Config::load_for(self.config.as_deref(), self.robot.as_deref()).map_err(|e| {
+            eprintln!("lfdctl: {e}");
+            ExitCode::from(2)
+        })
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "lfdctl",
@@ -31,9 +59,8 @@ use lfd_ipc::ControlCommand;
     about = "Learning from demonstration on a hard real-time loop"
 )]
 struct Cli {
-    /// TOML configuration file (embedded defaults when absent).
-    #[arg(long, global = true, value_name = "FILE")]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    config: ConfigArgs,
     /// iceoryx2 service-name prefix of the stack (default `lfd`, or $LFD_PREFIX).
     #[arg(long, global = true, value_name = "NAME")]
     prefix: Option<String>,
@@ -78,13 +105,6 @@ enum Command {
     },
 }
 
-fn load_config(path: Option<&std::path::Path>) -> Result<Config, ExitCode> {
-    Config::load(path).map_err(|e| {
-        eprintln!("lfdctl: {e}");
-        ExitCode::from(2)
-    })
-}
-
 fn prefix(flag: Option<&str>) -> Result<String, ExitCode> {
     lfd_ipc::resolve_prefix(flag).map_err(|e| {
         eprintln!("lfdctl: --prefix: {e}");
@@ -93,36 +113,20 @@ fn prefix(flag: Option<&str>) -> Result<String, ExitCode> {
 }
 
 fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
-    let config_path = cli.config.as_deref();
+    let flags = &cli.config;
     let prefix_flag = cli.prefix.as_deref();
     let result = match &cli.command {
-        Command::Demo(a) => demo::run(a, config_path),
-        Command::Learn(a) => learn::run(a).map(|()| true),
+        Command::Demo(a) => demo::run(a, flags, &flags.load()?),
+        Command::Learn(a) => learn::run(a, &flags.load()?).map(|()| true),
         Command::Demos(a) => demos::run(a).map(|()| true),
         Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
-        Command::Model(a) => {
-            let config = load_config(config_path)?;
-            config
-                .robot
-                .load_model(&config.source)
-                .map_err(anyhow::Error::from)
-                .and_then(|m| model::run(a, &m))
-                .map(|()| true)
-        }
-        Command::Sim(a) => {
-            let config = load_config(config_path)?;
-            config
-                .robot
-                .load_model(&config.source)
-                .map_err(anyhow::Error::from)
-                .and_then(|m| sim::run(a, &config, &m))
-                .map(|()| true)
-        }
-        Command::Soak(a) => soak::run(a, config_path),
+        Command::Model(a) => model::run(a, &flags.load()?).map(|()| true),
+        Command::Sim(a) => sim::run(a, &flags.load()?).map(|()| true),
+        Command::Soak(a) => soak::run(a, flags, &flags.load()?),
         Command::Replay(a) => replay::run(a),
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
-            let config = load_config(config_path)?;
+            let config = flags.load()?;
             let p = prefix(prefix_flag)?;
             daemon_cmds::stats(a, &p, &config.daemon.state_dir_for(&p)).map(|()| true)
         }
@@ -138,7 +142,9 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
         Ok(false) => Ok(ExitCode::FAILURE),
         Err(e) => {
             eprintln!("lfdctl: {e:#}");
-            Err(ExitCode::FAILURE)
+            // A mistake on the command line is not a failed run.
+            let usage = e.downcast_ref::<UsageError>().is_some();
+            Err(ExitCode::from(if usage { 2 } else { 1 }))
         }
     }
 }

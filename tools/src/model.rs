@@ -1,16 +1,16 @@
-//! `lfdctl model`: inspect the robot model — joint table and merged masses (`info`), and the
-//! rigid-body terms of eq. 22 at a given state (`dynamics`).
+//! `lfdctl model`: inspect the robot model of any joint count `N` — joint table and merged
+//! masses (`info`), and the rigid-body terms of eq. 22 at a given state (`dynamics`).
 
 use std::fmt::Write as _;
 use std::io::Write as _;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
+use lfd_config::{Config, for_joint_count};
 use lfd_model::nalgebra::{DMatrix, SVector};
-use lfd_model::{BaxterArm, JointKind};
+use lfd_model::{ArmModel, JointKind};
 use serde_json::{Value, json};
 
-/// Joint count of the modelled arm.
-const N: usize = 7;
+use crate::arm::{UsageError, unsupported_joint_count};
 
 /// `lfdctl model …` arguments.
 #[derive(clap::Args, Debug, Clone)]
@@ -31,9 +31,11 @@ pub enum ModelCommand {
         json: bool,
     },
     /// Rigid-body terms at (q, v, a), without damping or friction: M, G, C·v,
-    /// τ = M a + C v + G, the end-frame pose and the geometric Jacobian.
+    /// τ = M a + C v + G, the end-frame pose (4×4 in the URDF root frame) and the geometric
+    /// Jacobian (6×n, linear rows first, in root-frame axes at the end frame's origin:
+    /// LOCAL_WORLD_ALIGNED).
     Dynamics {
-        /// Joint positions (rad), comma-separated in joint order.
+        /// Joint positions (rad), comma-separated in joint order, one per joint of the arm.
         #[arg(long, allow_hyphen_values = true, value_name = "Q")]
         q: String,
         /// Joint velocities (rad/s), comma-separated; zero if omitted.
@@ -48,8 +50,19 @@ pub enum ModelCommand {
     },
 }
 
-/// Runs `lfdctl model` on an already loaded model.
-pub fn run(args: &ModelArgs, model: &BaxterArm) -> anyhow::Result<()> {
+/// Runs `lfdctl model` on the arm of `config`, whatever its joint count.
+pub fn run(args: &ModelArgs, config: &Config) -> anyhow::Result<()> {
+    let n = config.robot.joint_count();
+    for_joint_count!(n, run_on(args, config), unsupported_joint_count(n))
+}
+
+fn run_on<const N: usize>(args: &ModelArgs, config: &Config) -> anyhow::Result<()> {
+    let model = config.robot.load_model::<N>(&config.source)?;
+    show(args, &model)
+}
+
+/// Prints what `args` asks for about `model`.
+fn show<const N: usize>(args: &ModelArgs, model: &ArmModel<N>) -> anyhow::Result<()> {
     let text = match &args.command {
         ModelCommand::Info { json } => {
             if *json {
@@ -83,12 +96,13 @@ fn to_json(value: &Value) -> anyhow::Result<String> {
     serde_json::to_string_pretty(value).context("serialising the model output as JSON")
 }
 
-fn joint_names(model: &BaxterArm) -> Vec<String> {
+fn joint_names<const N: usize>(model: &ArmModel<N>) -> Vec<String> {
     model.joints().iter().map(|j| j.name.clone()).collect()
 }
 
-/// Parses `N` comma-separated finite numbers given to `flag`; `None` means all zeros.
-fn parse_joint_vector(
+/// Parses `N` comma-separated finite numbers given to `flag`, one per joint named in `names`;
+/// `None` means all zeros. Errors are [`UsageError`]s naming the flag, the count or the value.
+fn parse_joint_vector<const N: usize>(
     flag: &str,
     text: Option<&str>,
     names: &[String],
@@ -96,29 +110,24 @@ fn parse_joint_vector(
     let Some(text) = text else {
         return Ok(SVector::zeros());
     };
-    let order = names.join(",");
+    let usage = |m: String| anyhow::Error::new(UsageError(m));
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != N {
-        bail!(
-            "{flag} expects {N} comma-separated values in joint order ({order}), got {}: '{text}'",
+        return Err(usage(format!(
+            "{flag} expects {N} comma-separated values, one per joint of this {N}-joint arm in \
+             order ({}), got {}: '{text}'",
+            names.join(","),
             parts.len()
-        );
+        )));
     }
     let mut out = SVector::<f64, N>::zeros();
     for (i, part) in parts.iter().enumerate() {
-        let value: f64 = part.parse().map_err(|_| {
-            anyhow::anyhow!(
-                "{flag}: value {} ('{part}', joint {}) is not a number",
-                i + 1,
-                names[i]
-            )
-        })?;
+        let what = format!("{flag}: value {} ('{part}', joint {})", i + 1, names[i]);
+        let value: f64 = part
+            .parse()
+            .map_err(|_| usage(format!("{what} is not a number")))?;
         if !value.is_finite() {
-            bail!(
-                "{flag}: value {} ('{part}', joint {}) must be finite",
-                i + 1,
-                names[i]
-            );
+            return Err(usage(format!("{what} must be finite")));
         }
         out[i] = value;
     }
@@ -133,7 +142,7 @@ fn kind_name(kind: JointKind) -> &'static str {
     }
 }
 
-fn info_json(model: &BaxterArm) -> Value {
+fn info_json<const N: usize>(model: &ArmModel<N>) -> Value {
     let joints: Vec<Value> = model
         .joints()
         .iter()
@@ -161,11 +170,12 @@ fn info_json(model: &BaxterArm) -> Value {
         "end_frame": model.end_frame(),
         "gravity_mps2": model.gravity_mps2().as_slice(),
         "total_moving_mass_kg": model.total_moving_mass_kg(),
+        "joint_count": N,
         "joints": joints,
     })
 }
 
-fn info_text(model: &BaxterArm) -> String {
+fn info_text<const N: usize>(model: &ArmModel<N>) -> String {
     let mut s = String::new();
     let g = model.gravity_mps2();
     // Writing into a String cannot fail.
@@ -180,20 +190,26 @@ fn info_text(model: &BaxterArm) -> String {
         g.y,
         g.z
     );
+    // Joint names differ in length between robots (left_s0, shoulder_lift_joint).
+    let w = model
+        .joints()
+        .iter()
+        .map(|j| j.name.len())
+        .fold(10, usize::max);
     let _ = writeln!(
         s,
-        "{:<10} {:<10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
+        "{:<w$} {:<10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
         "joint", "kind", "lower", "upper", "effort", "velocity", "damping", "friction", "body"
     );
     let _ = writeln!(
         s,
-        "{:<10} {:<10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
+        "{:<w$} {:<10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}",
         "", "", "rad", "rad", "N·m", "rad/s", "N·m·s/rad", "N·m", "kg"
     );
     for (i, j) in model.joints().iter().enumerate() {
         let _ = writeln!(
             s,
-            "{:<10} {:<10} {:>9.4} {:>9.4} {:>9.2} {:>9.3} {:>10.3} {:>9.3} {:>9.5}",
+            "{:<w$} {:<10} {:>9.4} {:>9.4} {:>9.2} {:>9.3} {:>10.3} {:>9.3} {:>9.5}",
             j.name,
             kind_name(j.kind),
             j.lower_rad,
@@ -213,8 +229,8 @@ fn info_text(model: &BaxterArm) -> String {
     s
 }
 
-/// Rigid-body terms of one `model dynamics` call.
-struct DynamicsTerms {
+/// Rigid-body terms of one `model dynamics` call on an `N`-joint arm.
+struct DynamicsTerms<const N: usize> {
     q: SVector<f64, N>,
     v: SVector<f64, N>,
     a: SVector<f64, N>,
@@ -226,9 +242,9 @@ struct DynamicsTerms {
     jacobian: DMatrix<f64>,
 }
 
-impl DynamicsTerms {
+impl<const N: usize> DynamicsTerms<N> {
     fn compute(
-        model: &BaxterArm,
+        model: &ArmModel<N>,
         q: &SVector<f64, N>,
         v: &SVector<f64, N>,
         a: &SVector<f64, N>,
@@ -246,12 +262,15 @@ impl DynamicsTerms {
             g,
             cv,
             fk: DMatrix::from_column_slice(4, 4, pose.to_homogeneous().as_slice()),
+            // Rows: linear then angular velocity, both in root-frame axes, of the end frame's
+            // origin (Pinocchio's LOCAL_WORLD_ALIGNED).
             jacobian: DMatrix::from_column_slice(6, N, jac.as_slice()),
         }
     }
 
     fn to_json(&self) -> Value {
         json!({
+            "joint_count": N,
             "q": self.q.as_slice(),
             "v": self.v.as_slice(),
             "a": self.a.as_slice(),
@@ -312,7 +331,6 @@ fn fmt_row<'a>(values: impl Iterator<Item = &'a f64>) -> String {
 mod tests {
     use super::*;
     use clap::Parser;
-    use lfd_model::ArmSpec;
 
     #[derive(Parser)]
     struct Cli {
@@ -320,10 +338,9 @@ mod tests {
         model: ModelArgs,
     }
 
-    fn model() -> BaxterArm {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../config/robots/baxter/baxter.urdf");
-        BaxterArm::from_urdf_file(&path, &ArmSpec::baxter_left()).unwrap()
+    fn model() -> ArmModel<7> {
+        let config = Config::load_for(None, Some("baxter-left")).unwrap();
+        config.robot.load_model(&config.source).unwrap()
     }
 
     fn names() -> Vec<String> {
@@ -335,27 +352,28 @@ mod tests {
 
     #[test]
     fn parses_joint_vectors_and_names_the_flag_on_errors() {
-        let v = parse_joint_vector("--q", Some("0.3, -0.5,0.2,1,-0.4,0.8,0.1"), &names()).unwrap();
+        let v =
+            parse_joint_vector::<7>("--q", Some("0.3, -0.5,0.2,1,-0.4,0.8,0.1"), &names()).unwrap();
         assert_eq!(v[1], -0.5);
         assert_eq!(
-            parse_joint_vector("--v", None, &names()).unwrap(),
-            SVector::<f64, N>::zeros()
+            parse_joint_vector::<7>("--v", None, &names()).unwrap(),
+            SVector::<f64, 7>::zeros()
         );
-        let err = parse_joint_vector("--v", Some("1,2,3"), &names())
-            .unwrap_err()
-            .to_string();
+        let err = parse_joint_vector::<7>("--v", Some("1,2,3"), &names()).unwrap_err();
+        assert!(err.downcast_ref::<UsageError>().is_some());
+        let err = err.to_string();
         assert!(
             err.contains("--v") && err.contains("expects 7") && err.contains("got 3"),
             "{err}"
         );
-        let err = parse_joint_vector("--a", Some("0,0,x,0,0,0,0"), &names())
+        let err = parse_joint_vector::<7>("--a", Some("0,0,x,0,0,0,0"), &names())
             .unwrap_err()
             .to_string();
         assert!(
             err.contains("--a") && err.contains("left_e0") && err.contains("'x'"),
             "{err}"
         );
-        assert!(parse_joint_vector("--q", Some("0,0,0,0,0,0,inf"), &names()).is_err());
+        assert!(parse_joint_vector::<7>("--q", Some("0,0,0,0,0,0,inf"), &names()).is_err());
     }
 
     #[test]
@@ -367,9 +385,9 @@ mod tests {
         };
         assert!(*json && v.is_none() && a.is_none());
         let m = model();
-        let qv = parse_joint_vector("--q", Some(q), &names()).unwrap();
-        let vv = SVector::<f64, N>::from_element(0.1);
-        let av = SVector::<f64, N>::from_element(0.2);
+        let qv = parse_joint_vector::<7>("--q", Some(q), &names()).unwrap();
+        let vv = SVector::<f64, 7>::from_element(0.1);
+        let av = SVector::<f64, 7>::from_element(0.2);
         let out = DynamicsTerms::compute(&m, &qv, &vv, &av).to_json();
         assert_eq!(out["M"].as_array().unwrap().len(), 7);
         assert_eq!(out["M"][0].as_array().unwrap().len(), 7);
@@ -377,7 +395,7 @@ mod tests {
         assert_eq!(out["jacobian"].as_array().unwrap().len(), 6);
         assert_eq!(out["jacobian"][5].as_array().unwrap().len(), 7);
         let tau = m.rnea(&qv, &vv, &av);
-        for i in 0..N {
+        for i in 0..7 {
             assert!((out["tau"][i].as_f64().unwrap() - tau[i]).abs() < 1e-9);
         }
         assert_eq!(out["fk"][3][3].as_f64(), Some(1.0));
@@ -385,5 +403,31 @@ mod tests {
         assert_eq!(info["joints"][1]["name"], "left_s1");
         assert_eq!(info["end_frame"], "left_gripper");
         assert!(info_text(&m).contains("left_w2"));
+    }
+
+    /// The Jacobian's linear rows are the end frame's origin velocity in root axes: a finite
+    /// difference of the fk translation, on a 6-joint arm.
+    #[test]
+    fn jacobian_linear_rows_are_the_fk_derivative_on_ur5() {
+        let config = Config::load_for(None, Some("ur5")).unwrap();
+        let m = config.robot.load_model::<6>(&config.source).unwrap();
+        let q = SVector::<f64, 6>::from_column_slice(&[0.1, -1.2, 1.3, -1.4, -1.5, 0.2]);
+        let zero = SVector::zeros();
+        let out = DynamicsTerms::compute(&m, &q, &zero, &zero);
+        assert_eq!((out.jacobian.nrows(), out.jacobian.ncols()), (6, 6));
+        let h = 1e-6;
+        for j in 0..6 {
+            let mut dq = zero;
+            dq[j] = h;
+            let d = (m.fk(&(q + dq)).translation.vector - m.fk(&(q - dq)).translation.vector)
+                / (2.0 * h);
+            for r in 0..3 {
+                assert!(
+                    (out.jacobian[(r, j)] - d[r]).abs() < 1e-6,
+                    "row {r} col {j}"
+                );
+            }
+        }
+        assert!(info_text(&m).contains("shoulder_lift_joint"));
     }
 }

@@ -1,17 +1,18 @@
 //! `lfdctl sim track`: the paper's controller experiment (section IV-C, Fig. 11) in one process
 //! on a simulated clock — lfdd's loop core (CMAC-BLF, safety, hold, setpoint buffer) against
 //! the plant with its unknown dynamics, lockstep at the control period, far faster than real
-//! time.
+//! time — on the configured arm, whatever its joint count.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use lfd_config::Config;
-use lfd_experiment::{Experiment, TrackingConfig, TrackingReport, run_tracking};
-use lfd_model::BaxterArm;
+use lfd_config::{Config, for_joint_count};
+use lfd_experiment::{Experiment, ExperimentError, TrackingConfig, TrackingReport, run_tracking};
+use lfd_model::ArmModel;
 use serde_json::{Map, Value, json};
 
+use crate::arm::{UsageError, unsupported_joint_count};
 use crate::svg::{Figure, Panel};
 
 /// `lfdctl sim …`
@@ -30,9 +31,10 @@ enum SimCommand {
 /// The experiments by command-line name.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 enum ExperimentArg {
-    /// w0 = 0.5·sin(2πt/3) + 1.0, w1 = 0.5·cos(2πt/3) + 0.2 rad, others hold the neutral pose.
+    /// Baxter's test: joint 4 (w0) = 0.5·sin(2πt/3) + 1.0, joint 5 (w1) = 0.5·cos(2πt/3) + 0.2
+    /// rad, the others hold the neutral pose (arms of ≥ 6 joints whose limits allow it).
     PaperJoints,
-    /// All seven joints follow sinusoids inside their limits at once.
+    /// Every joint follows a sinusoid around the neutral pose sized from its limits, at once.
     AllJoints,
 }
 
@@ -55,35 +57,64 @@ struct TrackArgs {
     plot: Option<PathBuf>,
 }
 
-/// Runs `lfdctl sim` on the loop core and plant of `config` (the plant's initial pose is
-/// replaced by the neutral pose the experiment starts from).
-pub fn run(args: &SimArgs, config: &Config, model: &BaxterArm) -> anyhow::Result<()> {
-    let SimCommand::Track(t) = &args.command;
+/// Runs `lfdctl sim` on the loop core and plant of `config`, whatever the arm's joint count.
+pub fn run(args: &SimArgs, config: &Config) -> anyhow::Result<()> {
+    let n = config.robot.joint_count();
+    for_joint_count!(n, run_on(args, config), unsupported_joint_count(n))
+}
+
+/// The run's settings for `learning` on the arm `model` of `config`: its loop core and plant,
+/// the plant starting at the neutral pose the experiment is built around.
+fn tracking_config<const N: usize>(
+    t: &TrackArgs,
+    config: &Config,
+    model: &ArmModel<N>,
+    learning: bool,
+) -> anyhow::Result<TrackingConfig<N>> {
     let experiment = match t.experiment {
         ExperimentArg::PaperJoints => Experiment::PaperJoints,
         ExperimentArg::AllJoints => Experiment::AllJoints,
     };
-    let core = config.core_params(model)?;
-    let tracking = |learning: bool| {
-        let mut core = core;
-        core.controller.learning = learning;
-        let mut c = TrackingConfig::new(experiment, core);
-        let initial = c.plant.initial_q_rad;
-        c.plant = config.plant;
-        c.plant.initial_q_rad = initial;
-        c.duration_s = t.duration_s;
-        c.lead_ticks = u64::from(config.client.lead_ticks);
-        c
-    };
+    let mut core = config.core_params(model)?;
+    core.controller.learning = learning;
+    let mut plant = config.plant_params(model)?;
+    let neutral = config
+        .robot
+        .neutral_for(model, config.origin_of("robot.neutral_rad"))?;
+    plant.initial_q_rad = neutral;
+    let mut c = TrackingConfig::new(experiment, core, plant);
+    c.neutral_rad = neutral;
+    c.duration_s = t.duration_s;
+    c.lead_ticks = u64::from(config.client.lead_ticks);
+    Ok(c)
+}
+
+/// One run; an experiment that does not fit the arm is the command line's mistake.
+fn track<const N: usize>(
+    model: &ArmModel<N>,
+    config: &TrackingConfig<N>,
+) -> anyhow::Result<TrackingReport<N>> {
+    run_tracking(model, config).map_err(|e| match e {
+        ExperimentError::Trajectory(e) => {
+            anyhow::Error::new(UsageError(format!("--experiment: {e}")))
+        }
+        e => anyhow::Error::new(e).context("sim track"),
+    })
+}
+
+fn run_on<const N: usize>(args: &SimArgs, config: &Config) -> anyhow::Result<()> {
+    let SimCommand::Track(t) = &args.command;
+    let model = config.robot.load_model::<N>(&config.source)?;
+    let tracking = |learning| tracking_config(t, config, &model, learning);
     let learning = !t.no_learning;
     let started = Instant::now();
-    let report = run_tracking(model, &tracking(learning)).context("sim track")?;
+    let report = track(&model, &tracking(learning)?)?;
     let wall_s = started.elapsed().as_secs_f64();
 
     let mut written = Vec::new();
     if let Some(dir) = &t.plot {
         // Fig. 11 compares both runs; do the one not asked for as well.
-        let other = run_tracking(model, &tracking(!learning)).context("sim track")?;
+        let other = track(&model, &tracking(!learning)?)?;
         let (on, off) = if learning {
             (&report, &other)
         } else {
@@ -112,7 +143,7 @@ pub fn run(args: &SimArgs, config: &Config, model: &BaxterArm) -> anyhow::Result
 }
 
 /// The report as the JSON object of the issue, plus diagnostics.
-fn report_json(r: &TrackingReport) -> Value {
+fn report_json<const N: usize>(r: &TrackingReport<N>) -> Value {
     let mut joints = Map::new();
     for j in &r.joints {
         joints.insert(
@@ -134,6 +165,7 @@ fn report_json(r: &TrackingReport) -> Value {
     });
     json!({
         "experiment": r.experiment.name(),
+        "joint_count": N,
         "learning": r.learning,
         "duration_s": r.duration_s,
         "joints": joints,
@@ -157,7 +189,7 @@ fn report_json(r: &TrackingReport) -> Value {
     })
 }
 
-fn print_report(r: &TrackingReport, wall_s: f64) {
+fn print_report<const N: usize>(r: &TrackingReport<N>, wall_s: f64) {
     println!(
         "{} ({} learning): {:.1} s simulated in {:.3} s wall ({:.0}× real time)",
         r.experiment.name(),
@@ -166,13 +198,14 @@ fn print_report(r: &TrackingReport, wall_s: f64) {
         wall_s,
         r.duration_s / wall_s.max(1e-9)
     );
+    let w = r.joints.iter().map(|j| j.name.len()).fold(10, usize::max);
     println!(
-        "{:<10} {:>22} {:>16}",
+        "{:<w$} {:>22} {:>16}",
         "joint", "max |e1| last 10 s rad", "RMS e1 rad"
     );
     for j in &r.joints {
         println!(
-            "{:<10} {:>22.5} {:>16.5}",
+            "{:<w$} {:>22.5} {:>16.5}",
             j.name, j.max_abs_error_rad_last_10s, j.rms_error_rad
         );
     }
@@ -200,18 +233,18 @@ fn print_report(r: &TrackingReport, wall_s: f64) {
 }
 
 /// (t, value) points of column `j` of a series.
-fn column(t_s: &[f64], rows: &[[f64; 7]], j: usize) -> Vec<(f64, f64)> {
+fn column<const N: usize>(t_s: &[f64], rows: &[[f64; N]], j: usize) -> Vec<(f64, f64)> {
     t_s.iter().zip(rows).map(|(&t, r)| (t, r[j])).collect()
 }
 
 /// Writes Fig. 11 (a)–(f) and returns the files written.
-fn write_fig11(
+fn write_fig11<const N: usize>(
     dir: &Path,
-    on: &TrackingReport,
-    off: &TrackingReport,
+    on: &TrackingReport<N>,
+    off: &TrackingReport<N>,
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let joints = on.experiment.tracked_joints();
+    let joints = &on.experiment.tracked_joints(N);
     let name = |j: usize| on.joints[j].name.as_str();
     let mut files = Vec::new();
     let mut save = |file: &str, title: &str, panels: Vec<Panel>| -> anyhow::Result<()> {
@@ -276,12 +309,12 @@ fn write_fig11(
         vec![p],
     )?;
     let mut all = Panel::new("‖Ŵ_j‖, every column (joint)", "t (s)", "norm");
-    for j in 0..7 {
+    for j in 0..N {
         all.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
     }
     // The shoulder's gravity columns dwarf the wrist's: show the tracked joints on their own.
     let mut tracked = Panel::new("‖Ŵ_j‖, tracked joints", "t (s)", "norm");
-    for &j in joints {
+    for &j in joints.iter() {
         tracked.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
     }
     save(

@@ -4,7 +4,8 @@
 //!
 //! Starts `lfd-plant`, `lfdd` and `lfd-client` on a unique prefix (like `lfdctl demo`), then
 //! alternates a "place" goal drawn uniformly from a conservative box around the shipped
-//! demonstrations' goals with a "home" goal near their start. Each move is one cycle: the goal
+//! demonstrations' goals with a "home" goal near their start — both placed for the robot like
+//! the demonstrations themselves (`[client.demonstrations]`). Each move is one cycle: the goal
 //! starts a new motion from where the arm is; the cycle arrives when the end frame first comes
 //! within the arrival tolerance, is watched for `--hold-s` after that (the largest distance in
 //! that window shows whether the arm stays there), and gives up at the timeout. The goal
@@ -16,25 +17,28 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use lfd_config::Config;
+use lfd_config::{Config, DemonstrationPlacement};
 use lfd_ipc::{
     ArmState, ControlCommand, ControlReplyReason, DaemonState, DaemonStatus, GoalReplyReason,
     IpcService,
 };
 use lfd_motion::learning::{LearnOptions, learn};
-use nalgebra::{SVector, Vector3};
+use nalgebra::Vector3;
 
-use lfd_stack::{Stack, StackOptions, Telemetry, try_wait_for};
+use lfd_stack::{Stack, StackOptions, try_wait_for};
 
+use crate::ConfigArgs;
+use crate::arm::Arm;
 use crate::demo::{POLL, stopped_cleanly};
 use crate::ipc_client::Connection;
 
-/// Place goals are drawn from this box (base frame, m): inside the spread of the shipped
-/// demonstrations' goals, so every goal is reachable with the configured orientation.
+/// Place goals are drawn from this box (the demonstrations' frame, Baxter's base, m; placed
+/// for the robot like them): inside the spread of the shipped demonstrations' goals, so every
+/// goal is reachable with the configured orientation.
 pub const PLACE_MIN_M: [f64; 3] = [0.65, 0.05, 0.05];
 /// Upper corner of the place box, m.
 pub const PLACE_MAX_M: [f64; 3] = [0.80, 0.35, 0.20];
-/// The home goal, near the demonstrations' start, m.
+/// The home goal, near the demonstrations' start (their frame), m.
 pub const HOME_M: [f64; 3] = [0.66, 0.45, 0.13];
 
 /// `lfdctl soak`.
@@ -90,14 +94,17 @@ impl CycleKind {
 pub struct GoalSequence {
     rng: lfd_prng::SplitMix64,
     index: usize,
+    placement: DemonstrationPlacement,
 }
 
 impl GoalSequence {
-    /// The sequence for `seed`.
-    pub fn new(seed: u64) -> Self {
+    /// The sequence for `seed`, placed by `placement` (an affine map per axis, so a uniform
+    /// draw in the box stays uniform in the placed box).
+    pub fn new(seed: u64, placement: DemonstrationPlacement) -> Self {
         GoalSequence {
             rng: lfd_prng::SplitMix64::new(seed),
             index: 0,
+            placement,
         }
     }
 }
@@ -109,10 +116,10 @@ impl Iterator for GoalSequence {
         let i = self.index;
         self.index += 1;
         if i % 2 == 1 {
-            return Some((CycleKind::Home, HOME_M));
+            return Some((CycleKind::Home, self.placement.place(HOME_M)));
         }
         let g = std::array::from_fn(|a| self.rng.uniform(PLACE_MIN_M[a], PLACE_MAX_M[a]));
-        Some((CycleKind::Place, g))
+        Some((CycleKind::Place, self.placement.place(g)))
     }
 }
 
@@ -170,9 +177,9 @@ impl Cycle {
     }
 }
 
-/// The telemetry rows the soak needs: tick, whether tracking, and max |e1| over the joints.
-fn read_tracking_errors(path: &Path) -> anyhow::Result<Vec<(u64, bool, f64)>> {
-    let t = Telemetry::read(path)?.joint_trace()?;
+/// The telemetry rows the soak needs: tick, whether tracking, and max |e1| over the `joints`.
+fn read_tracking_errors(path: &Path, joints: usize) -> anyhow::Result<Vec<(u64, bool, f64)>> {
+    let t = crate::telemetry::read_joint_trace(path, joints)?;
     Ok((0..t.tick.len())
         .map(|k| {
             let e1 = t.e1[k].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
@@ -183,15 +190,14 @@ fn read_tracking_errors(path: &Path) -> anyhow::Result<Vec<(u64, bool, f64)>> {
 
 /// Runs `lfdctl soak`; returns whether every accepted cycle arrived with no fault, no deadline
 /// miss and every process exiting cleanly.
-pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> {
+pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Result<bool> {
     if !(args.minutes.is_finite() && args.minutes > 0.0) {
         bail!("--minutes {}: expected a positive number", args.minutes);
     }
     if !(args.hold_s.is_finite() && args.hold_s >= 0.0) {
         bail!("--hold-s {}: expected a non-negative number", args.hold_s);
     }
-    let config = Config::load(config_path)?;
-    let model = config.robot.load_model(&config.source)?;
+    let arm = Arm::load(config)?;
     let bin_dir = lfd_stack::current_exe_dir()?;
     let report = crate::demo::create_report_dir(args.report_dir.as_ref(), "lfd-soak")?;
     let prefix = lfd_ipc::unique_prefix("soak");
@@ -204,7 +210,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         .unwrap_or_else(|| state_base.clone());
 
     // The client streams a model learned here, so the soak does not depend on a file.
-    let demos = crate::learn::load_demos(None)?;
+    let demos = crate::learn::load_demos(None, &config.client.demonstrations)?;
     let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;
@@ -214,17 +220,17 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         prefix: prefix.clone(),
         bin_dir,
         log_dir: report.clone(),
-        config: config_path.map(Path::to_path_buf),
+        config: flags.config.clone(),
         state_base: state_dir_base,
         state_directory_env: Some(state_base),
     })?;
     let state_dir = stack.state_dir();
-    crate::demo::spawn_pick_and_place(&mut stack, &model_arg)?;
+    crate::demo::spawn_pick_and_place(&mut stack, &model_arg, flags.robot.as_deref())?;
 
     let conn = Connection::open(&prefix, "soak")?;
     let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
     let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&conn.node, &conn.names)?;
-    let mut arm: Option<ArmState> = None;
+    let mut arm_state: Option<ArmState> = None;
     let holding = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
         if let Some((name, s)) = stack.first_exited() {
             bail!(
@@ -254,14 +260,9 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     let mut fault_reasons: Vec<String> = Vec::new();
     let mut process_lost: Option<String> = None;
     let mut unrecovered: Option<String> = None;
-    let end_frame = |q: &[f64; 7]| -> Vector3<f64> {
-        model
-            .fk(&SVector::<f64, 7>::from_column_slice(q))
-            .translation
-            .vector
-    };
-
-    for (index, (kind, goal_m)) in GoalSequence::new(args.seed).enumerate() {
+    for (index, (kind, goal_m)) in
+        GoalSequence::new(args.seed, config.client.demonstrations).enumerate()
+    {
         if Instant::now() >= soak_end || args.max_cycles.is_some_and(|m| index >= m) {
             break;
         }
@@ -300,9 +301,9 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
         }
         let before = status.context("no daemon status")?;
         if let Some(a) = arm_sub.receive_latest()? {
-            arm = Some(a);
+            arm_state = Some(a);
         }
-        let start_tick = arm.map_or(0, |a| a.tick);
+        let start_tick = arm_state.map_or(0, |a| a.tick);
         let mut cycle = Cycle {
             index,
             kind,
@@ -354,7 +355,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             && arrived_at.map_or(t0.elapsed() < cycle_timeout, |t| t.elapsed() < hold)
         {
             if let Some(a) = arm_sub.receive_latest()? {
-                arm = Some(a);
+                arm_state = Some(a);
             }
             if let Some(s) = status_sub.receive_latest()? {
                 status = Some(s);
@@ -371,8 +372,9 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
             if process_lost.is_some() {
                 break;
             }
-            if let Some(a) = arm {
-                let err = (end_frame(&a.q_rad) - goal).norm();
+            if let Some(a) = arm_state {
+                arm.check_peer("lfdd's arm state", a.joint_count, a.arm_names_hash)?;
+                let err = (arm.position_m(&a.q_rad) - goal).norm();
                 cycle.final_error_m = err;
                 cycle.min_error_m = cycle.min_error_m.min(err);
                 cycle.end_tick = a.tick;
@@ -455,7 +457,7 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
     // Tracking errors per cycle: telemetry rows while tracking within the cycle's ticks.
     let telemetry_path = state_dir.join("telemetry.csv");
     let telemetry = if telemetry_path.exists() {
-        read_tracking_errors(&telemetry_path)?
+        read_tracking_errors(&telemetry_path, arm.joint_count())?
     } else {
         Vec::new()
     };
@@ -565,12 +567,16 @@ pub fn run(args: &SoakArgs, config_path: Option<&Path>) -> anyhow::Result<bool> 
 mod tests {
     use super::*;
 
+    fn sequence(seed: u64) -> GoalSequence {
+        GoalSequence::new(seed, DemonstrationPlacement::IDENTITY)
+    }
+
     #[test]
     fn goal_sequence_is_deterministic_alternating_and_inside_the_box() {
-        let a: Vec<_> = GoalSequence::new(7).take(200).collect();
-        let b: Vec<_> = GoalSequence::new(7).take(200).collect();
+        let a: Vec<_> = sequence(7).take(200).collect();
+        let b: Vec<_> = sequence(7).take(200).collect();
         assert_eq!(a, b);
-        let c: Vec<_> = GoalSequence::new(8).take(200).collect();
+        let c: Vec<_> = sequence(8).take(200).collect();
         assert_ne!(a, c);
         for (i, (kind, g)) in a.iter().enumerate() {
             if i % 2 == 1 {
@@ -590,6 +596,20 @@ mod tests {
                 (30..=70).contains(&below),
                 "axis {k}: {below} of 100 below mid"
             );
+        }
+    }
+
+    /// On another robot the goals are those of the demonstrations' frame, placed like them.
+    #[test]
+    fn goals_are_placed_for_the_robot() {
+        let config = Config::load_for(None, Some("baxter-right")).unwrap();
+        let p = config.client.demonstrations;
+        let here: Vec<_> = GoalSequence::new(7, p).take(20).collect();
+        for ((kind, g), (k0, g0)) in here.iter().zip(sequence(7)) {
+            assert_eq!(*kind, k0);
+            assert_eq!(*g, p.place(g0));
+            // The right arm's goals are the left arm's mirrored (y < 0).
+            assert!(g[1] < 0.0, "{g:?}");
         }
     }
 }

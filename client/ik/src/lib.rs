@@ -1,4 +1,4 @@
-//! Inverse kinematics of the 7-joint arm (damped least squares within joint limits); no IPC.
+//! Inverse kinematics of an N-joint serial arm (damped least squares within joint limits); no IPC.
 //!
 //! [`IkSolver::solve`] finds joint angles whose end-frame pose (position and orientation;
 //! the paper keeps the gripper at rpy [−π, 0, 0]) matches a target: Levenberg–Marquardt

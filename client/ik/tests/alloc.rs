@@ -1,10 +1,12 @@
-//! The per-solve paths allocate nothing after construction: a counting global allocator
-//! watches this thread while it solves (cold, warm, unreachable) and differentiates.
+//! The per-solve paths allocate nothing after construction, on every robot preset: a
+//! counting global allocator watches this thread while it solves (cold, warm, unreachable)
+//! and differentiates.
 
-use std::path::Path;
+#[path = "../../../plant/model/tests/common/presets.rs"]
+mod presets;
 
 use lfd_ik::{IkParams, IkSolver, SplitMix64};
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_model::ArmModel;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -12,13 +14,8 @@ use lfd_rt::alloc_count::CountingAllocator;
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-#[test]
-fn solving_and_differentiating_do_not_allocate() {
-    let urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../config/robots/baxter/baxter.urdf"
-    );
-    let model = BaxterArm::from_urdf_file(Path::new(urdf), &ArmSpec::baxter_left()).unwrap();
+fn solving_and_differentiating_do_not_allocate<const N: usize>(preset: &str) {
+    let model: ArmModel<N> = presets::preset(preset).model();
     let mut cold = IkSolver::new(model.clone(), IkParams::cold_start()).unwrap();
     let mut warm = IkSolver::new(model.clone(), IkParams::streaming()).unwrap();
     let mut rng = SplitMix64::new(3);
@@ -43,7 +40,21 @@ fn solving_and_differentiating_do_not_allocate() {
     let unreachable = cold.solve(&far, &seed).is_err();
     let allocations = CountingAllocator::this_thread() - before;
 
-    assert_eq!(allocations, 0);
-    assert_eq!(solved, targets.len());
-    assert!(unreachable);
+    assert_eq!(allocations, 0, "{preset}");
+    // Every path above ran: all targets solved (5 ms budget each) and the far one failed.
+    assert_eq!(solved, targets.len(), "{preset}");
+    assert!(unreachable, "{preset}");
+}
+
+/// One `#[test]` per preset, named after it.
+mod solving_and_differentiating_do_not_allocate {
+    macro_rules! preset_test {
+        ($id:ident, $n:literal, $name:literal) => {
+            #[test]
+            fn $id() {
+                super::solving_and_differentiating_do_not_allocate::<$n>($name);
+            }
+        };
+    }
+    crate::presets::for_each_preset!(preset_test);
 }

@@ -1,27 +1,54 @@
-//! Solver properties on Baxter's left arm: FK(IK(pose)) round trips, joint limits, warm
-//! starts, unreachable and non-finite targets, and the streaming derivatives against
-//! finite differences.
+//! Solver properties on every robot preset (`presets.rs`, shared with lfd-model's tests):
+//! FK(IK(pose)) round trips from the mid-range seed, warm starts from a nearby seed, joint
+//! limits, unreachable and non-finite targets, determinism, position-only mode, the posture
+//! bias and the streaming derivatives against finite differences. Each property is one
+//! generic function `f::<N>(preset)`, run as one `#[test]` per preset (`f::panda`, ...).
 
-use std::path::Path;
+#[path = "../../../plant/model/tests/common/presets.rs"]
+mod presets;
 
 use lfd_ik::{IkError, IkParams, IkSolver, SplitMix64, StopReason};
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_model::ArmModel;
 use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
 
-const URDF: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../config/robots/baxter/baxter.urdf"
+/// A module per generic property `f::<N>(preset)` with one `#[test]` per preset.
+macro_rules! test_each_preset {
+    ($($f:ident),+ $(,)?) => {$(
+        mod $f {
+            macro_rules! preset_test {
+                ($id:ident, $n:literal, $name:literal) => {
+                    #[test]
+                    fn $id() {
+                        super::$f::<$n>($name);
+                    }
+                };
+            }
+            crate::presets::for_each_preset!(preset_test);
+        }
+    )+};
+}
+
+test_each_preset!(
+    fk_of_ik_round_trips_random_reachable_poses_within_limits,
+    warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch,
+    a_target_three_metres_away_is_unreachable_with_its_residual,
+    non_finite_targets_and_seeds_are_refused_by_name,
+    bad_parameters_are_rejected_at_construction,
+    solves_are_deterministic_for_a_seed_and_repeat_after_reset,
+    position_only_mode_ignores_orientation,
+    streaming_derivatives_reproduce_the_task_motion_of_a_smooth_trajectory,
+    streamed_setpoints_are_mutually_consistent_along_a_cartesian_path,
+    posture_bias_pulls_the_self_motion_toward_the_rest_posture,
+    near_singularities_the_streaming_velocity_is_damped_and_bounded,
 );
 
-type Q = SVector<f64, 7>;
-
-fn model() -> BaxterArm {
-    BaxterArm::from_urdf_file(Path::new(URDF), &ArmSpec::baxter_left()).expect("Baxter URDF loads")
+fn model<const N: usize>(preset: &str) -> ArmModel<N> {
+    presets::preset(preset).model()
 }
 
 /// Cold-start parameters without the wall-clock budget, so a loaded test machine cannot
 /// make the outcome depend on timing.
-fn untimed(p: IkParams) -> IkParams {
+fn untimed<const N: usize>(p: IkParams<N>) -> IkParams<N> {
     IkParams {
         time_budget_s: f64::INFINITY,
         ..p
@@ -34,19 +61,38 @@ fn pose_errors(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     (dp, dr)
 }
 
-fn within_limits(ik: &IkSolver, q: &Q) -> bool {
-    (0..7).all(|i| ik.lower_rad()[i] <= q[i] && q[i] <= ik.upper_rad()[i])
+fn within_limits<const N: usize>(ik: &IkSolver<N>, q: &SVector<f64, N>) -> bool {
+    (0..N).all(|i| ik.lower_rad()[i] <= q[i] && q[i] <= ik.upper_rad()[i])
 }
 
-/// Smallest singular value of the Jacobian: keeps warm-start tests away from the
-/// straight-elbow singularity, where a 1 mm step needs a large joint motion.
-fn sigma_min(m: &BaxterArm, q: &Q) -> f64 {
-    m.jacobian(q).svd(false, false).singular_values.min()
+/// Smallest singular value of the Jacobian (from the 6×6 `J Jᵀ`, which needs no bounds on
+/// `N`): keeps warm-start tests away from singularities, where a 1 mm step needs a large
+/// joint motion.
+fn sigma_min<const N: usize>(m: &ArmModel<N>, q: &SVector<f64, N>) -> f64 {
+    let j = m.jacobian(q);
+    (j * j.transpose())
+        .symmetric_eigenvalues()
+        .min()
+        .max(0.0)
+        .sqrt()
 }
 
-#[test]
-fn fk_of_ik_round_trips_random_reachable_poses_within_limits() {
-    let m = model();
+/// The manipulability `√det(Jw Jwᵀ)` of the orientation-weighted Jacobian, the measure the
+/// streaming derivatives' damping is keyed to.
+fn manipulability<const N: usize>(ik: &IkSolver<N>, q: &SVector<f64, N>) -> f64 {
+    let mut jw = ik.model().jacobian(q);
+    jw.fixed_rows_mut::<3>(3)
+        .scale_mut(ik.params().orientation_weight_m_per_rad);
+    (jw * jw.transpose()).determinant().max(0.0).sqrt()
+}
+
+/// Whether every joint of `q` is at least `margin_rad` inside its limits.
+fn inside_by<const N: usize>(ik: &IkSolver<N>, q: &SVector<f64, N>, margin_rad: f64) -> bool {
+    (0..N).all(|i| ik.lower_rad()[i] + margin_rad <= q[i] && q[i] <= ik.upper_rad()[i] - margin_rad)
+}
+
+fn fk_of_ik_round_trips_random_reachable_poses_within_limits<const N: usize>(preset: &str) {
+    let m = model::<N>(preset);
     let mut ik = IkSolver::new(m.clone(), untimed(IkParams::cold_start())).unwrap();
     let mut rng = SplitMix64::new(11);
     let seed = ik.mid_range_rad();
@@ -54,18 +100,26 @@ fn fk_of_ik_round_trips_random_reachable_poses_within_limits() {
         let target = m.fk(&ik.random_configuration(&mut rng));
         let s = ik
             .solve(&target, &seed)
-            .unwrap_or_else(|e| panic!("pose {k}: {e}"));
-        assert!(within_limits(&ik, &s.q_rad), "pose {k}: {:?}", s.q_rad);
+            .unwrap_or_else(|e| panic!("{preset} pose {k}: {e}"));
+        assert!(
+            within_limits(&ik, &s.q_rad),
+            "{preset} pose {k}: {:?}",
+            s.q_rad
+        );
         let (dp, dr) = pose_errors(&m.fk(&s.q_rad), &target);
-        assert!(dp <= 1e-5 && dr <= 1e-5, "pose {k}: {dp:e} m, {dr:e} rad");
+        assert!(
+            dp <= 1e-5 && dr <= 1e-5,
+            "{preset} pose {k}: {dp:e} m, {dr:e} rad"
+        );
         assert!((dp - s.position_error_m).abs() < 1e-12);
         assert!(s.position_error_m <= 1e-5 && s.orientation_error_rad <= 1e-5);
     }
 }
 
-#[test]
-fn warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch() {
-    let m = model();
+fn warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch<const N: usize>(
+    preset: &str,
+) {
+    let m = model::<N>(preset);
     let mut ik = IkSolver::new(m.clone(), IkParams::streaming()).unwrap();
     let mut rng = SplitMix64::new(12);
     let mut tested = 0;
@@ -83,20 +137,19 @@ fn warm_start_from_a_nearby_seed_converges_in_few_iterations_on_the_same_branch(
         );
         let s = ik.solve_warm(&target, &q0).unwrap();
         assert_eq!(s.restarts, 0);
-        assert!(s.iterations <= 6, "{} iterations", s.iterations);
+        assert!(s.iterations <= 6, "{preset}: {} iterations", s.iterations);
         assert!(s.position_error_m <= 1e-9 && s.orientation_error_rad <= 1e-9);
         // 1 mm of task motion moves the joints by about 1 mm / σ, not to another branch.
         assert!(
             (s.q_rad - q0).norm() < 0.05,
-            "jumped {}",
+            "{preset}: jumped {}",
             (s.q_rad - q0).norm()
         );
     }
 }
 
-#[test]
-fn a_target_three_metres_away_is_unreachable_with_its_residual() {
-    let m = model();
+fn a_target_three_metres_away_is_unreachable_with_its_residual<const N: usize>(preset: &str) {
+    let m = model::<N>(preset);
     let mut ik = IkSolver::new(
         m.clone(),
         untimed(IkParams {
@@ -118,12 +171,14 @@ fn a_target_three_metres_away_is_unreachable_with_its_residual() {
             stopped_by,
             ..
         } => {
-            // Baxter's arm reaches about 1.2 m from its shoulder at (0.06, 0.26, 0.4).
-            assert!(position_error_m > 1.5, "{position_error_m}");
+            // No preset reaches farther than 1.5 m from its root frame's origin (Baxter:
+            // about 1.2 m from its shoulder at (0.06, 0.26, 0.4); Panda 0.86 m, UR5 0.85 m
+            // from theirs), and the target is 3.05 m from it.
+            assert!(position_error_m > 1.5, "{preset}: {position_error_m}");
             assert_eq!(restarts, 20);
             assert_eq!(stopped_by, StopReason::AttemptsExhausted);
         }
-        other => panic!("expected Unreachable, got {other:?}"),
+        other => panic!("{preset}: expected Unreachable, got {other:?}"),
     }
     let text = err.to_string();
     assert!(
@@ -144,13 +199,12 @@ fn a_target_three_metres_away_is_unreachable_with_its_residual() {
         Err(IkError::Unreachable { stopped_by, .. }) => {
             assert_eq!(stopped_by, StopReason::TimeBudget)
         }
-        other => panic!("expected a time-budget stop, got {other:?}"),
+        other => panic!("{preset}: expected a time-budget stop, got {other:?}"),
     }
 }
 
-#[test]
-fn non_finite_targets_and_seeds_are_refused_by_name() {
-    let mut ik = IkSolver::new(model(), IkParams::cold_start()).unwrap();
+fn non_finite_targets_and_seeds_are_refused_by_name<const N: usize>(preset: &str) {
+    let mut ik = IkSolver::new(model::<N>(preset), IkParams::cold_start()).unwrap();
     let seed = ik.mid_range_rad();
     let bad = Isometry3::from_parts(
         Translation3::new(0.5, f64::NAN, 0.2),
@@ -182,12 +236,15 @@ fn non_finite_targets_and_seeds_are_refused_by_name() {
     assert!(e.to_string().contains("joint 2"), "{e}");
 }
 
-#[test]
-fn bad_parameters_are_rejected_at_construction() {
-    let mut q_rest = Q::zeros();
-    q_rest[3] = -1.0; // e1's lower limit is −0.05 rad
+fn bad_parameters_are_rejected_at_construction<const N: usize>(preset: &str) {
+    let m = model::<N>(preset);
+    let lower_rad = m.joints()[3].lower_rad;
+    let mut q_rest = IkSolver::new(m.clone(), IkParams::cold_start())
+        .unwrap()
+        .mid_range_rad();
+    q_rest[3] = lower_rad - 1.0;
     let e = IkSolver::new(
-        model(),
+        m,
         IkParams {
             q_rest_rad: Some(q_rest),
             ..IkParams::cold_start()
@@ -195,12 +252,15 @@ fn bad_parameters_are_rejected_at_construction() {
     )
     .unwrap_err();
     assert_eq!((e.field, e.joint), ("q_rest_rad", Some(3)));
-    assert!(e.to_string().contains("q_rest_rad[3] = -1"), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains(&format!("q_rest_rad[3] = {}", lower_rad - 1.0)),
+        "{text}"
+    );
 }
 
-#[test]
-fn solves_are_deterministic_for_a_seed_and_repeat_after_reset() {
-    let m = model();
+fn solves_are_deterministic_for_a_seed_and_repeat_after_reset<const N: usize>(preset: &str) {
+    let m = model::<N>(preset);
     let mut rng = SplitMix64::new(13);
     let mut a = IkSolver::new(m.clone(), untimed(IkParams::cold_start())).unwrap();
     let mut b = IkSolver::new(m.clone(), untimed(IkParams::cold_start())).unwrap();
@@ -210,6 +270,10 @@ fn solves_are_deterministic_for_a_seed_and_repeat_after_reset() {
         .map(|_| m.fk(&a.random_configuration(&mut rng)))
         .collect();
     let first: Vec<_> = targets.iter().map(|t| a.solve(t, &seed).unwrap()).collect();
+    assert!(
+        first.iter().any(|s| s.restarts > 0),
+        "{preset}: no solve needed a restart, so the restart PRNG went untested"
+    );
     for (t, s) in targets.iter().zip(&first) {
         assert_eq!(b.solve(t, &seed).unwrap(), *s);
     }
@@ -219,9 +283,8 @@ fn solves_are_deterministic_for_a_seed_and_repeat_after_reset() {
     }
 }
 
-#[test]
-fn position_only_mode_ignores_orientation() {
-    let m = model();
+fn position_only_mode_ignores_orientation<const N: usize>(preset: &str) {
+    let m = model::<N>(preset);
     let mut ik = IkSolver::new(
         m.clone(),
         untimed(IkParams {
@@ -237,24 +300,66 @@ fn position_only_mode_ignores_orientation() {
         let target = Isometry3::from_parts(p, UnitQuaternion::from_euler_angles(0.3, 2.0, -1.0));
         let s = ik.solve(&target, &ik.mid_range_rad()).unwrap();
         let (dp, _) = pose_errors(&m.fk(&s.q_rad), &target);
-        assert!(dp <= 1e-5, "{dp}");
+        assert!(dp <= 1e-5, "{preset}: {dp}");
     }
 }
 
-/// A smooth joint trajectory well inside the limits and away from singularities.
-fn trajectory(t: f64) -> (Q, Q, Q) {
-    let q0 = Q::from_column_slice(&[0.2, -0.6, 0.1, 1.3, -0.2, 0.9, 0.3]);
-    let amp = Q::from_column_slice(&[0.3, 0.2, 0.25, 0.3, 0.4, 0.3, 0.5]);
-    let w = Q::from_column_slice(&[1.1, 0.7, 1.3, 0.9, 1.7, 1.2, 0.8]);
-    let q = SVector::from_fn(|i, _| q0[i] + amp[i] * (w[i] * t).sin());
-    let qd = SVector::from_fn(|i, _| amp[i] * w[i] * (w[i] * t).cos());
-    let qdd = SVector::from_fn(|i, _| -amp[i] * w[i] * w[i] * (w[i] * t).sin());
-    (q, qd, qdd)
+/// A smooth joint trajectory `q0 + amp · sin(w t)` per joint.
+struct Trajectory<const N: usize> {
+    q0: SVector<f64, N>,
+    amp_rad: f64,
+    w_rad_s: SVector<f64, N>,
+}
+
+impl<const N: usize> Trajectory<N> {
+    /// Amplitude of every joint's oscillation, rad.
+    const AMP_RAD: f64 = 0.2;
+
+    /// A trajectory around a random configuration of `ik`'s arm that stays
+    /// `AMP_RAD` inside the limits and whose samples `t = 0.37 k` (k < 20) are all far from
+    /// singularities (manipulability ≥ 5× the streaming damping threshold, σ_min ≥ 0.05).
+    fn well_conditioned(ik: &IkSolver<N>, rng: &mut SplitMix64) -> Self {
+        let w_rad_s = SVector::from_fn(|i, _| 0.7 + 0.15 * i as f64);
+        for _ in 0..10_000 {
+            let q0 = ik.random_configuration(rng);
+            let traj = Self {
+                q0,
+                amp_rad: Self::AMP_RAD,
+                w_rad_s,
+            };
+            if !inside_by(ik, &q0, 2.0 * Self::AMP_RAD) {
+                continue;
+            }
+            let ok = (0..20).all(|k| {
+                let q = traj.at(0.37 * k as f64).0;
+                manipulability(ik, &q) >= 5.0 * ik.params().singular_manipulability
+                    && sigma_min(ik.model(), &q) >= 0.05
+            });
+            if ok {
+                return traj;
+            }
+        }
+        panic!("no well-conditioned trajectory in 10 000 random configurations");
+    }
+
+    /// (q, q̇, q̈) at time `t`.
+    fn at(&self, t: f64) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+        let (a, w) = (self.amp_rad, &self.w_rad_s);
+        let q = SVector::from_fn(|i, _| self.q0[i] + a * (w[i] * t).sin());
+        let qd = SVector::from_fn(|i, _| a * w[i] * (w[i] * t).cos());
+        let qdd = SVector::from_fn(|i, _| -a * w[i] * w[i] * (w[i] * t).sin());
+        (q, qd, qdd)
+    }
 }
 
 /// End-frame twist and its derivative from central differences of FK along the trajectory.
-fn task_derivatives(m: &BaxterArm, t: f64, h: f64) -> (Vector6<f64>, Vector6<f64>) {
-    let x = |t: f64| m.fk(&trajectory(t).0);
+fn task_derivatives<const N: usize>(
+    m: &ArmModel<N>,
+    traj: &Trajectory<N>,
+    t: f64,
+    h: f64,
+) -> (Vector6<f64>, Vector6<f64>) {
+    let x = |t: f64| m.fk(&traj.at(t).0);
     let twist = |a: &Isometry3<f64>, b: &Isometry3<f64>, dt: f64| {
         let v = (b.translation.vector - a.translation.vector) / dt;
         let w = (b.rotation * a.rotation.inverse()).scaled_axis() / dt;
@@ -266,62 +371,58 @@ fn task_derivatives(m: &BaxterArm, t: f64, h: f64) -> (Vector6<f64>, Vector6<f64
     (xd, (xd_plus - xd_minus) / (2.0 * h))
 }
 
-#[test]
-fn streaming_derivatives_reproduce_the_task_motion_of_a_smooth_trajectory() {
-    let m = model();
+fn streaming_derivatives_reproduce_the_task_motion_of_a_smooth_trajectory<const N: usize>(
+    preset: &str,
+) {
+    let m = model::<N>(preset);
     let ik = IkSolver::new(m.clone(), IkParams::streaming()).unwrap();
+    let traj = Trajectory::well_conditioned(&ik, &mut SplitMix64::new(16));
     for k in 0..20 {
         let t = 0.37 * k as f64;
-        let (q, qd_true, _) = trajectory(t);
-        let (xd, xdd) = task_derivatives(&m, t, 1e-4);
+        let (q, qd_true, _) = traj.at(t);
+        let (xd, xdd) = task_derivatives(&m, &traj, t, 1e-4);
         // The finite-difference twist matches the model's J q̇ (checks the test itself).
         assert!((m.jacobian(&q) * qd_true - xd).norm() < 1e-6);
         let qd = ik.joint_velocity(&q, &xd);
         let jac = m.jacobian(&q);
-        assert!((jac * qd - xd).norm() < 1e-9 * (1.0 + xd.norm()), "t={t}");
+        assert!(
+            (jac * qd - xd).norm() < 1e-9 * (1.0 + xd.norm()),
+            "{preset} t={t}"
+        );
         let qdd = ik.joint_acceleration(&q, &qd, &xdd);
         let xdd_back = jac * qdd + m.jdot_qdot(&q, &qd);
         assert!(
             (xdd_back - xdd).norm() < 1e-5 * (1.0 + xdd.norm()),
-            "t={t}: {}",
+            "{preset} t={t}: {}",
             (xdd_back - xdd).norm()
         );
     }
 }
 
-#[test]
-fn streamed_setpoints_are_mutually_consistent_along_a_cartesian_path() {
-    // A 1 kHz stream of warm-started solves along a circle with the gripper pointing down:
-    // finite differences of q_d must match q̇_d, and those of q̇_d must match q̈_d.
-    let m = model();
+fn streamed_setpoints_are_mutually_consistent_along_a_cartesian_path<const N: usize>(preset: &str) {
+    // A 1 kHz stream of warm-started solves along a 5 cm circle at a fixed orientation,
+    // starting at a well-conditioned configuration: finite differences of q_d must match
+    // q̇_d, and those of q̇_d must match q̈_d.
+    let m = model::<N>(preset);
     let mut ik = IkSolver::new(m.clone(), IkParams::streaming()).unwrap();
-    let down = UnitQuaternion::from_euler_angles(-std::f64::consts::PI, 0.0, 0.0);
-    let centre = Vector3::new(0.7, 0.3, 0.1);
-    let (radius, omega) = (0.1, 2.0);
+    let start = Trajectory::well_conditioned(&ik, &mut SplitMix64::new(17)).q0;
+    let pose0 = m.fk(&start);
+    let (radius_m, omega_rad_s) = (0.05, 2.0);
+    // The circle passes through the start pose at t = 0.
+    let centre = pose0.translation.vector - Vector3::new(radius_m, 0.0, 0.0);
     let path = |t: f64| {
-        let (s, c) = (omega * t).sin_cos();
-        let x = centre + Vector3::new(radius * c, radius * s, 0.0);
-        let v = Vector3::new(-radius * omega * s, radius * omega * c, 0.0);
-        let a = Vector3::new(
-            -radius * omega * omega * c,
-            -radius * omega * omega * s,
-            0.0,
-        );
+        let (s, c) = (omega_rad_s * t).sin_cos();
+        let (r, w) = (radius_m, omega_rad_s);
+        let x = centre + Vector3::new(r * c, r * s, 0.0);
+        let v = Vector3::new(-r * w * s, r * w * c, 0.0);
+        let a = Vector3::new(-r * w * w * c, -r * w * w * s, 0.0);
         (
             x,
             Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0),
             Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0),
         )
     };
-    let mut cold = IkSolver::new(m.clone(), untimed(IkParams::cold_start())).unwrap();
-    let (x0, _, _) = path(0.0);
-    let mut q = cold
-        .solve(
-            &Isometry3::from_parts(Translation3::from(x0), down),
-            &cold.mid_range_rad(),
-        )
-        .unwrap()
-        .q_rad;
+    let mut q = start;
     let dt = 1e-3;
     let mut qs = Vec::new();
     let mut qds = Vec::new();
@@ -329,8 +430,11 @@ fn streamed_setpoints_are_mutually_consistent_along_a_cartesian_path() {
     for k in 0..=1500 {
         let (x, xd, xdd) = path(k as f64 * dt);
         q = ik
-            .solve_warm(&Isometry3::from_parts(Translation3::from(x), down), &q)
-            .unwrap_or_else(|e| panic!("tick {k}: {e}"))
+            .solve_warm(
+                &Isometry3::from_parts(Translation3::from(x), pose0.rotation),
+                &q,
+            )
+            .unwrap_or_else(|e| panic!("{preset} tick {k}: {e}"))
             .q_rad;
         let qd = ik.joint_velocity(&q, &xd);
         qs.push(q);
@@ -348,20 +452,20 @@ fn streamed_setpoints_are_mutually_consistent_along_a_cartesian_path() {
     // Central differences at 1 ms are accurate to ~dt²·q⃛ ≈ 1e-6 here.
     assert!(
         worst_v < 1e-3,
-        "q̇_d differs from dq_d/dt by {worst_v} rad/s"
+        "{preset}: q̇_d differs from dq_d/dt by {worst_v} rad/s"
     );
     assert!(
         worst_a < 1e-2,
-        "q̈_d differs from dq̇_d/dt by {worst_a} rad/s²"
+        "{preset}: q̈_d differs from dq̇_d/dt by {worst_a} rad/s²"
     );
 }
 
-#[test]
-fn posture_bias_pulls_the_self_motion_toward_the_rest_posture() {
-    // Going back and forth along a segment: with the bias the self-motion (a 1-D null
-    // space) drifts toward q_rest; without it, the arm ends farther away. Only the
-    // null-space part of q − q_rest can shrink; the rest is fixed by the task.
-    let m = model();
+fn posture_bias_pulls_the_self_motion_toward_the_rest_posture<const N: usize>(preset: &str) {
+    // Going back and forth along a segment: on a 7-joint arm the bias makes the self-motion
+    // (a 1-D null space) drift toward q_rest; without it, the arm ends about where it began. Only the
+    // null-space part of q − q_rest can shrink; the rest is fixed by the task. A 6-joint
+    // arm has no self-motion: the bias must not move it off the task's own solution.
+    let m = model::<N>(preset);
     let run = |gain: f64| {
         let mut ik = IkSolver::new(
             m.clone(),
@@ -379,31 +483,42 @@ fn posture_bias_pulls_the_self_motion_toward_the_rest_posture() {
         let (x0, rot) = (pose0.translation.vector, pose0.rotation);
         let mut q = start;
         let before = (q - ik.q_rest_rad()).norm();
-        for k in 0..4000 {
-            let s = (k as f64 * 2e-3).sin() * 0.1;
+        // Two full periods, so the last target is the start pose again and only the
+        // null-space part of q − q_rest can differ from the start.
+        for k in 0..=4000 {
+            let s = (k as f64 * std::f64::consts::TAU / 2000.0).sin() * 0.1;
             let x = x0 + Vector3::new(0.0, s, 0.0);
             q = ik
                 .solve_warm(&Isometry3::from_parts(Translation3::from(x), rot), &q)
-                .unwrap()
+                .unwrap_or_else(|e| panic!("{preset} tick {k}: {e}"))
                 .q_rad;
         }
-        (before, (q - ik.q_rest_rad()).norm())
+        (before, (q - ik.q_rest_rad()).norm(), q)
     };
-    let (before, biased) = run(3.0);
-    let (_, unbiased) = run(0.0);
-    assert!(biased < 0.95 * before, "biased {biased} vs start {before}");
-    assert!(
-        biased < 0.8 * unbiased,
-        "biased {biased} vs unbiased {unbiased}"
-    );
+    let (before, biased, q_biased) = run(3.0);
+    let (_, unbiased, q_unbiased) = run(0.0);
+    if N > 6 {
+        // Both runs end on the start pose; the biased one must end at least 10 % closer to
+        // q_rest than both the start and the unbiased run (Baxter 26 %, Panda 16 % closer
+        // than the start when written; the unbiased runs end within 0.5 % of it).
+        assert!(
+            biased < 0.9 * before.min(unbiased),
+            "{preset}: biased {biased} vs start {before}, unbiased {unbiased}"
+        );
+    } else {
+        let moved = (q_biased - q_unbiased).norm();
+        assert!(
+            moved < 1e-6,
+            "{preset}: the bias moved a 6-joint arm by {moved} rad"
+        );
+    }
 }
 
-#[test]
-fn near_singularities_the_streaming_velocity_is_damped_and_bounded() {
+fn near_singularities_the_streaming_velocity_is_damped_and_bounded<const N: usize>(preset: &str) {
     // Configurations whose manipulability √det(Jw Jwᵀ) is below the damping threshold get
     // the Nakamura–Hanafusa damping λ = λ_s (1 − w/w₀): ‖q̇‖ ≤ ‖ẋ_w‖ / (2λ), and the task
     // error is still reduced (‖J q̇ − ẋ‖ < ‖ẋ‖).
-    let m = model();
+    let m = model::<N>(preset);
     let params = IkParams {
         posture_gain_per_m: 0.0,
         ..IkParams::streaming()
@@ -415,15 +530,18 @@ fn near_singularities_the_streaming_velocity_is_damped_and_bounded() {
     let mut tries = 0;
     while found < 10 {
         tries += 1;
-        assert!(tries < 100_000, "no near-singular configuration found");
+        assert!(
+            tries < 100_000,
+            "{preset}: no near-singular configuration found"
+        );
         let q = ik.random_configuration(&mut rng);
-        let mut jw = m.jacobian(&q);
-        jw.fixed_rows_mut::<3>(3).scale_mut(w_o);
-        let w = (jw * jw.transpose()).determinant().max(0.0).sqrt();
+        let w = manipulability(&ik, &q);
         if w >= 0.5 * params.singular_manipulability {
             continue;
         }
         found += 1;
+        let mut jw = m.jacobian(&q);
+        jw.fixed_rows_mut::<3>(3).scale_mut(w_o);
         let xd = Vector6::new(0.2, -0.1, 0.15, 0.3, -0.2, 0.1);
         let xd_w = Vector6::new(xd[0], xd[1], xd[2], w_o * xd[3], w_o * xd[4], w_o * xd[5]);
         let qd = ik.joint_velocity(&q, &xd);
@@ -431,10 +549,10 @@ fn near_singularities_the_streaming_velocity_is_damped_and_bounded() {
         let lambda = params.singular_damping_m * (1.0 - w / params.singular_manipulability);
         assert!(
             qd.norm() <= xd_w.norm() / (2.0 * lambda) * (1.0 + 1e-9),
-            "‖q̇‖ = {}",
+            "{preset}: ‖q̇‖ = {}",
             qd.norm()
         );
         let residual = (jw * qd - xd_w).norm();
-        assert!(residual < xd_w.norm(), "{residual}");
+        assert!(residual < xd_w.norm(), "{preset}: {residual}");
     }
 }

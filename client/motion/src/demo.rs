@@ -167,6 +167,25 @@ impl Demo {
         self.t_s[self.t_s.len() - 1] - self.t_s[0]
     }
 
+    /// The same demonstration with every sample of a 3-axis (x, y, z) recording moved by
+    /// `place`, e.g. into another robot's workspace; `None` unless it has exactly 3 axes.
+    pub fn placed(&self, place: impl Fn([f64; 3]) -> [f64; 3]) -> Option<Demo> {
+        let [x, y, z] = self.positions.as_slice() else {
+            return None;
+        };
+        let mut positions: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(x.len())).collect();
+        for k in 0..x.len() {
+            let p = place([x[k], y[k], z[k]]);
+            for (axis, v) in positions.iter_mut().zip(p) {
+                axis.push(v);
+            }
+        }
+        Some(Demo {
+            positions,
+            ..self.clone()
+        })
+    }
+
     /// The demonstration with its time normalized to [0, 1] and linearly resampled every `dt_s`
     /// (1/dt_s rounded to the nearest integer of intervals).
     pub fn normalize(&self, dt_s: f64) -> Result<NormalizedDemo, MotionError> {

@@ -4,7 +4,8 @@
 //! # Contents
 //!
 //! * [`messages`](crate::PlantState): `#[repr(C)]`, `ZeroCopySend`, fixed-size (`[f64;
-//!   N_JOINTS]`), only integers and `f64`. Each carries `version` ([`MESSAGE_VERSION`]), a
+//!   MAX_JOINTS]`, the first `joint_count` used, with the
+//!   sender's [`ArmIdentity`]), only integers and `f64`. Each carries `version` ([`MESSAGE_VERSION`]), a
 //!   sequence number and CLOCK_MONOTONIC stamps in ns ([`monotonic_now_ns`]). Codes are
 //!   `u32` ([`DaemonState`], [`FaultReason`], …) decoded with `TryFrom<u32>`: an unknown code is
 //!   a [`CodeError`], never undefined behaviour.
@@ -22,7 +23,7 @@
 //!
 //! # Version and layout safety
 //!
-//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v2"`).
+//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v3"`).
 //! iceoryx2 stores type name, size and alignment in the service and compares them when another
 //! process opens it, so a process built with a different [`MESSAGE_VERSION`] or a different
 //! layout gets [`IpcError::IncompatibleMessage`] ("the peer was built with a different message
@@ -101,20 +102,22 @@
 //! which command was applied. The timeout and brake rules are the same, except that ticks keep
 //! advancing while braked.
 
+mod arm;
 mod messages;
 mod names;
 mod ports;
 mod request_response;
 
+pub use arm::{ArmIdentity, ArmMismatch, JointCountError, from_wire, to_wire};
 pub use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     SetpointRejectReason,
 };
 pub use messages::{
-    ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags, GoalReply,
-    GoalRequest, HISTOGRAM_NAMES, JointArray, LatencySummary, MESSAGE_VERSION, Message, N_JOINTS,
-    NO_COMMAND, PlantFlags, PlantState, RequestMessage, ResponseMessage, Setpoint, SetpointFlags,
-    TorqueCommand,
+    ArmMessage, ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags,
+    GoalReply, GoalRequest, HISTOGRAM_NAMES, JointArray, LatencySummary, MAX_JOINTS,
+    MESSAGE_VERSION, Message, NO_COMMAND, PlantFlags, PlantState, RequestMessage, ResponseMessage,
+    Setpoint, SetpointFlags, TorqueCommand,
 };
 pub use names::{
     DEFAULT_PREFIX, MAX_PREFIX_LEN, PrefixError, ServiceNames, Topic, resolve_prefix,

@@ -17,18 +17,15 @@ use lfd_loop::codes::{
     SetpointRejectReason,
 };
 
-/// Number of joints of the Baxter arm (s0, s1, e0, e1, w0, w1, w2).
-pub const N_JOINTS: usize = 7;
-
 /// Version of the message layouts. Bump it with any change to any message; it is also part of
 /// every iceoryx2 type name (`@v<MESSAGE_VERSION>`), checked by a unit test.
-pub const MESSAGE_VERSION: u32 = 2;
+pub const MESSAGE_VERSION: u32 = 3;
 
 /// "No command applied yet" in [`PlantState::command_seq`] / [`PlantState::command_tick`].
 pub const NO_COMMAND: u64 = u64::MAX;
 
-/// One value per joint.
-pub type JointArray = [f64; N_JOINTS];
+use crate::arm::ArmIdentity;
+pub use crate::arm::{JointArray, MAX_JOINTS};
 
 /// Defines a `u32` bit-set newtype with named bits.
 macro_rules! flag_set {
@@ -97,8 +94,10 @@ flag_set! {
         TICK_MISMATCH = 1 << 5,
         /// No command has been applied since the plant started.
         WAITING_FOR_FIRST_COMMAND = 1 << 6,
-        /// The last command was rejected: non-finite torque or wrong version.
+        /// The last command was rejected: non-finite torque, wrong version or another arm.
         COMMAND_INVALID = 1 << 7,
+        /// The last command came from a daemon of another arm (joint count or names).
+        ARM_MISMATCH = 1 << 8,
     }
 }
 
@@ -162,7 +161,7 @@ pub trait ResponseMessage: fmt::Debug + Copy + ZeroCopySend + 'static {
 /// Percentile summary of one latency histogram, in nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::LatencySummary@v2")]
+#[type_name("lfd::LatencySummary@v3")]
 pub struct LatencySummary {
     /// Number of recorded values.
     pub count: u64,
@@ -186,12 +185,18 @@ pub struct LatencySummary {
 /// (see the crate docs for the protocol).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v2")]
+#[type_name("lfd::PlantState@v3")]
 pub struct PlantState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// [`PlantFlags`] bits.
     pub flags: u32,
+    /// The plant arm's [`ArmIdentity::joint_count`]: the arrays' used length.
+    pub joint_count: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The plant arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
     /// The plant's publication counter, from 1, +1 per published state (heartbeats too).
     pub seq: u64,
     /// The tick this state belongs to: the daemon's command for it must carry this tick.
@@ -219,12 +224,18 @@ pub struct PlantState {
 /// Daemon → plant: the torque for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::TorqueCommand@v2")]
+#[type_name("lfd::TorqueCommand@v3")]
 pub struct TorqueCommand {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// [`CommandFlags`] bits.
     pub flags: u32,
+    /// The daemon arm's [`ArmIdentity::joint_count`].
+    pub joint_count: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The daemon arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
     /// The daemon's command counter, from 1.
     pub seq: u64,
     /// The tick this command is for: equals the `tick` of the state it was computed from.
@@ -238,12 +249,18 @@ pub struct TorqueCommand {
 /// Client → daemon: the desired joint trajectory point for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::Setpoint@v2")]
+#[type_name("lfd::Setpoint@v3")]
 pub struct Setpoint {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// [`SetpointFlags`] bits.
     pub flags: u32,
+    /// The client arm's [`ArmIdentity::joint_count`].
+    pub joint_count: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The client arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
     /// The client's setpoint counter, from 1.
     pub seq: u64,
     /// The daemon tick at which this setpoint is due.
@@ -263,7 +280,7 @@ pub struct Setpoint {
 /// lfdctl → client: move the end frame to a Cartesian goal.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalRequest@v2")]
+#[type_name("lfd::GoalRequest@v3")]
 pub struct GoalRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -280,7 +297,7 @@ pub struct GoalRequest {
 /// Client → lfdctl: the answer to a [`GoalRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalReply@v2")]
+#[type_name("lfd::GoalReply@v3")]
 pub struct GoalReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -297,12 +314,18 @@ pub struct GoalReply {
 /// Daemon → clients: the arm state republished each tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ArmState@v2")]
+#[type_name("lfd::ArmState@v3")]
 pub struct ArmState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
     /// A [`DaemonState`] code.
     pub daemon_state: u32,
+    /// The daemon arm's [`ArmIdentity::joint_count`].
+    pub joint_count: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The daemon arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
     /// The daemon's publication counter, from 1.
     pub seq: u64,
     /// The daemon tick of this state.
@@ -320,7 +343,7 @@ pub struct ArmState {
 /// Daemon → lfdctl: state, counters and latency percentiles (10 Hz).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::DaemonStatus@v2")]
+#[type_name("lfd::DaemonStatus@v3")]
 pub struct DaemonStatus {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -330,6 +353,22 @@ pub struct DaemonStatus {
     pub fault: u32,
     /// A [`SetpointRejectReason`] code: why the last rejected setpoint was rejected.
     pub last_setpoint_reject: u32,
+    /// An [`ArmMismatch`](crate::ArmMismatch) code: how the last refused plant's arm differed
+    /// from the daemon's (none once a matching plant answers).
+    pub plant_mismatch: u32,
+    /// An [`ArmMismatch`](crate::ArmMismatch) code: how the last refused client's arm differed
+    /// (none once a matching client's setpoint arrives).
+    pub client_mismatch: u32,
+    /// The daemon arm's [`ArmIdentity::joint_count`].
+    pub joint_count: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The daemon arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
+    /// Plant states refused because their arm differs.
+    pub plant_states_refused: u64,
+    /// Setpoints refused because their arm differs.
+    pub setpoints_refused_arm: u64,
     /// Publication counter, from 1.
     pub seq: u64,
     /// CLOCK_MONOTONIC when published.
@@ -363,7 +402,7 @@ pub struct DaemonStatus {
 /// lfdctl → daemon: reset, stats reset, stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlRequest@v2")]
+#[type_name("lfd::ControlRequest@v3")]
 pub struct ControlRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -376,7 +415,7 @@ pub struct ControlRequest {
 /// Daemon → lfdctl: the answer to a [`ControlRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlReply@v2")]
+#[type_name("lfd::ControlReply@v3")]
 pub struct ControlReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -390,13 +429,16 @@ pub struct ControlReply {
     pub stamp_ns: u64,
 }
 
-const ZERO_JOINTS: JointArray = [0.0; N_JOINTS];
+const ZERO_JOINTS: JointArray = [0.0; MAX_JOINTS];
 
 impl Default for PlantState {
     fn default() -> Self {
         Self {
             version: MESSAGE_VERSION,
             flags: 0,
+            joint_count: 0,
+            reserved: 0,
+            arm_names_hash: 0,
             seq: 0,
             tick: 0,
             command_seq: NO_COMMAND,
@@ -412,6 +454,30 @@ impl Default for PlantState {
     }
 }
 
+/// Implemented by the messages that carry joint arrays: the arm they describe.
+pub trait ArmMessage {
+    /// The sender's arm as the message carries it.
+    fn arm(&self) -> (u32, u64);
+    /// Stamps `arm` into the message.
+    fn set_arm(&mut self, arm: &ArmIdentity);
+}
+
+macro_rules! impl_arm_message {
+    ($($ty:ty),*) => {$(
+        impl ArmMessage for $ty {
+            fn arm(&self) -> (u32, u64) {
+                (self.joint_count, self.arm_names_hash)
+            }
+            fn set_arm(&mut self, arm: &ArmIdentity) {
+                self.joint_count = arm.joint_count;
+                self.arm_names_hash = arm.names_hash;
+            }
+        }
+    )*};
+}
+
+impl_arm_message!(PlantState, TorqueCommand, Setpoint, ArmState, DaemonStatus);
+
 impl PlantState {
     /// The flags as a [`PlantFlags`].
     pub fn plant_flags(&self) -> PlantFlags {
@@ -424,6 +490,9 @@ impl Default for TorqueCommand {
         Self {
             version: MESSAGE_VERSION,
             flags: 0,
+            joint_count: 0,
+            reserved: 0,
+            arm_names_hash: 0,
             seq: 0,
             tick: 0,
             sent_at_ns: 0,
@@ -444,6 +513,9 @@ impl Default for Setpoint {
         Self {
             version: MESSAGE_VERSION,
             flags: 0,
+            joint_count: 0,
+            reserved: 0,
+            arm_names_hash: 0,
             seq: 0,
             tick: 0,
             client_stamp_ns: 0,
@@ -511,6 +583,9 @@ impl Default for ArmState {
         Self {
             version: MESSAGE_VERSION,
             daemon_state: DaemonState::WaitingForPlant.code(),
+            joint_count: 0,
+            reserved: 0,
+            arm_names_hash: 0,
             seq: 0,
             tick: 0,
             stamp_ns: 0,
@@ -535,6 +610,13 @@ impl Default for DaemonStatus {
             state: DaemonState::WaitingForPlant.code(),
             fault: FaultReason::None.code(),
             last_setpoint_reject: SetpointRejectReason::None.code(),
+            plant_mismatch: 0,
+            client_mismatch: 0,
+            joint_count: 0,
+            reserved: 0,
+            arm_names_hash: 0,
+            plant_states_refused: 0,
+            setpoints_refused_arm: 0,
             seq: 0,
             stamp_ns: 0,
             ticks: 0,
@@ -790,14 +872,14 @@ mod tests {
     fn layouts_have_no_implicit_padding() {
         use core::mem::size_of;
         let j = size_of::<JointArray>();
-        assert_eq!(size_of::<PlantState>(), 8 + 8 * 8 + 3 * j);
-        assert_eq!(size_of::<TorqueCommand>(), 8 + 3 * 8 + j);
-        assert_eq!(size_of::<Setpoint>(), 8 + 4 * 8 + 3 * j);
+        assert_eq!(size_of::<PlantState>(), 16 + 9 * 8 + 3 * j);
+        assert_eq!(size_of::<TorqueCommand>(), 16 + 4 * 8 + j);
+        assert_eq!(size_of::<Setpoint>(), 16 + 5 * 8 + 3 * j);
         assert_eq!(size_of::<GoalRequest>(), 8 + 8 + 4 * 8);
         assert_eq!(size_of::<GoalReply>(), 16 + 8);
-        assert_eq!(size_of::<ArmState>(), 8 + 3 * 8 + 3 * j);
+        assert_eq!(size_of::<ArmState>(), 16 + 4 * 8 + 3 * j);
         assert_eq!(size_of::<LatencySummary>(), 7 * 8);
-        assert_eq!(size_of::<DaemonStatus>(), 16 + 9 * 8 + 5 * 7 * 8);
+        assert_eq!(size_of::<DaemonStatus>(), 32 + 12 * 8 + 5 * 7 * 8);
         assert_eq!(size_of::<ControlRequest>(), 8 + 8);
         assert_eq!(size_of::<ControlReply>(), 16 + 8);
     }

@@ -1,8 +1,12 @@
 //! One controller tick for Baxter's 7 joints (target ≤ 2 µs), learning on and off.
 //! The setpoints (the paper's w0/w1 sinusoids) are precomputed so only the tick is timed.
 
+// Baxter's model and design, as the tests build them.
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use lfd_control::{BarrierLyapunov, ControllerParams};
+use lfd_control::BarrierLyapunov;
 use nalgebra::SVector;
 use std::hint::black_box;
 
@@ -10,7 +14,7 @@ type V7 = SVector<f64, 7>;
 
 /// One 3 s period of the paper's trajectory at 1 kHz: (q_d, q̇_d, q̈_d).
 fn setpoints() -> Vec<(V7, V7, V7)> {
-    let neutral = V7::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]);
+    let neutral = V7::from(common::BAXTER_NEUTRAL_RAD);
     let w = 2.0 * std::f64::consts::PI / 3.0;
     (0..3000)
         .map(|k| {
@@ -29,7 +33,7 @@ fn setpoints() -> Vec<(V7, V7, V7)> {
 fn tick(c: &mut Criterion) {
     let sp = setpoints();
     for learning in [true, false] {
-        let mut p = ControllerParams::baxter_left();
+        let mut p = common::baxter_left_params();
         p.learning = learning;
         let mut ctl = BarrierLyapunov::new(p).unwrap();
         let mut k = 0usize;

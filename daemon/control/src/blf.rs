@@ -79,94 +79,7 @@ pub struct ControllerParams<const N: usize> {
     pub learning: bool,
 }
 
-/// A joint's limits, as the robot description gives them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointLimits {
-    /// Lower position limit, rad.
-    pub lower_rad: f64,
-    /// Upper position limit, rad.
-    pub upper_rad: f64,
-    /// Velocity limit, rad/s.
-    pub velocity_rad_s: f64,
-    /// Effort limit, N·m.
-    pub effort_nm: f64,
-}
-
-/// Design constants of [`ControllerParams::for_arm`]: every per-joint gain is the joint's nominal
-/// inertia m_j times a rate, so all joints get similar closed-loop time constants although
-/// their inertias differ by a factor of 25 (s1 vs w2).
-///
-/// m_j is the *effective* inertia 1/(M⁻¹)_jj (what joint j feels with the others free), not
-/// M_jj: the diagonal counts inertia that coupled joints share, and with K ∝ diag(M) the
-/// e2-loop matrix M⁻¹K of Baxter at the neutral pose has an eigenvalue 12.9× the design rate
-/// (unstable at 1 kHz for any useful rate); with 1/(M⁻¹)_jj its eigenvalues span 0.08–2.6×.
-pub mod design {
-    /// Bandwidth of the e2 loop, 1/s: K_p1 + K_p2 = m_j · this. The fastest mode of M⁻¹K at
-    /// Baxter's neutral pose is 2.6× this, 520/s, about half of 1/Δt at 1 kHz: stable and well
-    /// damped in discrete time. Near e1 = 0 the loop is a PD with stiffness K·K_e/2 per joint.
-    pub const E2_BANDWIDTH_PER_S: f64 = 200.0;
-    /// K_e, 1/s (e1 converges along e2 = 0 at K_e/2). Near e1 = 0 each joint's error obeys
-    /// s² + 200 s + 200·K_e/2; K_e = 200/s gives ζ = 0.71 at ω = 141/s. Critical damping (100/s)
-    /// halves the stiffness, and with it the error that dynamics the CMAC has not learned yet
-    /// leave while tracking: the shipped demo's worst joint error was 0.0126 rad at 100,
-    /// 0.0093 at 150 and 0.0074 at 200 (`lfdctl demo --config` with `[controller] k_e`), with
-    /// no change in the torque while holding.
-    pub const K_E_PER_S: f64 = 200.0;
-    /// Share of the e2 gain in K_p1 (the rest is K_p2).
-    pub const K_P1_SHARE: f64 = 0.5;
-    /// K_s = m_j · this, N·m per kg·m² (a robust term worth a modest acceleration).
-    pub const K_S_ACCEL_RAD_S2: f64 = 5.0;
-    /// Boundary layer width ε, rad/s.
-    pub const BOUNDARY_LAYER_RAD_S: f64 = 0.02;
-    /// Γ_j = (K_p1 + K_p2)_j · this: the CMAC's learning speed relative to the e2 gain.
-    pub const GAMMA_PER_E2_GAIN: f64 = 2.0;
-    /// σ-decay rate Γκ, 1/s (κ = this / Γ): slow, so learned compensation persists for minutes.
-    pub const LEAK_RATE_PER_S: f64 = 0.002;
-    /// The disturbance bound τ̄_d assumed per joint, as a fraction of its effort limit; the
-    /// update law's dead zone is the e2 this torque causes against the e2 gain, τ̄_d / (K_p1 + K_p2).
-    pub const DISTURBANCE_BOUND_FRACTION_OF_EFFORT: f64 = 0.015;
-    /// Output constraint k_b, rad.
-    pub const K_B_RAD: f64 = 0.2;
-    /// Acceleration range of the CMAC's q̈_d axes, rad/s².
-    pub const ACCELERATION_RANGE_RAD_S2: f64 = 10.0;
-}
-
 impl<const N: usize> ControllerParams<N> {
-    /// Defaults for an arm: gains scaled by each joint's nominal effective inertia 1/(M⁻¹)_jj at
-    /// a typical pose, kg·m² (see [`design`]), CMAC axes from the joint limits.
-    pub fn for_arm(limits: &[JointLimits; N], nominal_inertia_kgm2: &[f64; N]) -> Self {
-        use design::*;
-        let k = nominal_inertia_kgm2.map(|m| m * E2_BANDWIDTH_PER_S);
-        let gamma = k.map(|k| k * GAMMA_PER_E2_GAIN);
-        Self {
-            k_e: [K_E_PER_S; N],
-            k_p1: k.map(|k| k * K_P1_SHARE),
-            k_p2: k.map(|k| k * (1.0 - K_P1_SHARE)),
-            k_s: nominal_inertia_kgm2.map(|m| m * K_S_ACCEL_RAD_S2),
-            k_b_rad: [K_B_RAD; N],
-            gamma,
-            kappa: gamma.map(|g| LEAK_RATE_PER_S / g),
-            dead_zone_rad_s: std::array::from_fn(|j| {
-                DISTURBANCE_BOUND_FRACTION_OF_EFFORT * limits[j].effort_nm / k[j]
-            }),
-            switching: SwitchingTerm::BoundaryLayer {
-                width_rad_s: BOUNDARY_LAYER_RAD_S,
-            },
-            effort_limit_nm: limits.map(|l| l.effort_nm),
-            faults: FaultThresholds {
-                error_fraction_of_bound: 0.9,
-                max_saturation_s: 0.5,
-            },
-            cmac: CmacParams::from_limits(
-                limits.map(|l| l.lower_rad),
-                limits.map(|l| l.upper_rad),
-                limits.map(|l| l.velocity_rad_s),
-                [ACCELERATION_RANGE_RAD_S2; N],
-            ),
-            learning: true,
-        }
-    }
-
     /// Checks every field; the error names the field, joint and allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
         const POS: &str = "finite and > 0";
@@ -213,51 +126,6 @@ impl<const N: usize> ControllerParams<N> {
         self.cmac.validate()
     }
 }
-
-/// The effective inertia 1/(M⁻¹)_jj of each joint from a mass matrix M(q), kg·m²: what
-/// [`ControllerParams::for_arm`] expects (not the diagonal M_jj, see [`design`]). `None` if M is
-/// not invertible or a result is not finite and positive.
-pub fn effective_inertia<const N: usize>(mass_matrix: &SMatrix<f64, N, N>) -> Option<[f64; N]> {
-    let inv = mass_matrix.try_inverse()?;
-    let out: [f64; N] = std::array::from_fn(|j| 1.0 / inv[(j, j)]);
-    out.iter().all(|m| positive(*m)).then_some(out)
-}
-
-impl ControllerParams<7> {
-    /// Defaults for Baxter's left arm (s0, s1, e0, e1, w0, w1, w2): the URDF's limits, except
-    /// s1's effort, which is Rethink's 100 N·m (the URDF's 50 is below s1's gravity load), and
-    /// gains scaled by the diagonal of M at the neutral pose [0, -0.55, 0, 0.75, 0, 1.26, 0]
-    /// with the gripper on (from lfd-model, rounded; checked against the model in lfd-experiment).
-    pub fn baxter_left() -> Self {
-        Self::for_arm(&BAXTER_LEFT_LIMITS, &BAXTER_LEFT_NOMINAL_INERTIA_KGM2)
-    }
-}
-
-/// Baxter's left-arm joint limits (URDF; s1 effort per Rethink, see [`ControllerParams::baxter_left`]).
-pub const BAXTER_LEFT_LIMITS: [JointLimits; 7] = {
-    const fn j(lower_rad: f64, upper_rad: f64, velocity_rad_s: f64, effort_nm: f64) -> JointLimits {
-        JointLimits {
-            lower_rad,
-            upper_rad,
-            velocity_rad_s,
-            effort_nm,
-        }
-    }
-    [
-        j(-1.701_679_938_78, 1.701_679_938_78, 1.5, 50.0),
-        j(-2.147, 1.047, 1.5, 100.0),
-        j(-3.054_179_938_78, 3.054_179_938_78, 1.5, 50.0),
-        j(-0.05, 2.618, 1.5, 50.0),
-        j(-3.059, 3.059, 4.0, 15.0),
-        j(-std::f64::consts::FRAC_PI_2, 2.094, 4.0, 15.0), // URDF: -1.57079632679
-        j(-3.059, 3.059, 4.0, 15.0),
-    ]
-};
-
-/// Effective inertias 1/(M⁻¹)_jj of Baxter's left arm (URDF, no payload) at the neutral pose,
-/// kg·m² (gains are scaled by them).
-pub const BAXTER_LEFT_NOMINAL_INERTIA_KGM2: [f64; 7] =
-    [0.786, 0.864, 0.0912, 0.154, 0.0356, 0.0578, 0.034];
 
 /// Why the controller wants the loop stopped. `Copy`, so the tick can hand it to a state machine.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -489,6 +357,7 @@ impl<const N: usize> BarrierLyapunov<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::design::JointLimits;
     use lfd_prng::SplitMix64;
     use std::f64::consts::PI;
 
@@ -752,18 +621,6 @@ mod tests {
     }
 
     #[test]
-    fn effective_inertia_of_coupled_and_diagonal_matrices() {
-        let diag = SMatrix::<f64, 2, 2>::from_diagonal(&V2::new(2.0, 0.5));
-        assert_eq!(effective_inertia(&diag), Some([2.0, 0.5]));
-        // Coupled: 1/(M⁻¹)_00 = m00 - m01²/m11 (the Schur complement).
-        let m = SMatrix::<f64, 2, 2>::new(2.0, 0.9, 0.9, 0.5);
-        let e = effective_inertia(&m).unwrap();
-        assert!((e[0] - (2.0 - 0.81 / 0.5)).abs() < 1e-12);
-        assert!((e[1] - (0.5 - 0.81 / 2.0)).abs() < 1e-12);
-        assert_eq!(effective_inertia(&SMatrix::<f64, 2, 2>::zeros()), None);
-    }
-
-    #[test]
     fn sign_and_boundary_layer_switching() {
         assert_eq!(SwitchingTerm::Sign.value(0.3), 1.0);
         assert_eq!(SwitchingTerm::Sign.value(-1e-9), -1.0);
@@ -777,7 +634,6 @@ mod tests {
     fn validation_errors_name_field_joint_and_range() {
         let ok = params2();
         assert_eq!(ok.validate(), Ok(()));
-        assert_eq!(ControllerParams::baxter_left().validate(), Ok(()));
         type Spoil = fn(&mut ControllerParams<2>);
         let cases: [(&str, Option<usize>, Spoil); 13] = [
             ("dead_zone_rad_s", Some(1), |p| p.dead_zone_rad_s[1] = -1.0),

@@ -2,7 +2,9 @@
 //! requires (no allocation after arming). In its own test binary so the counting allocator
 //! affects nothing else.
 
-use lfd_control::{BarrierLyapunov, ControllerParams, SwitchingTerm};
+mod common;
+
+use lfd_control::{BarrierLyapunov, SwitchingTerm};
 use nalgebra::SVector;
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -22,10 +24,10 @@ fn tick_allocates_nothing_after_warm_up() {
         SwitchingTerm::Sign,
         SwitchingTerm::BoundaryLayer { width_rad_s: 0.02 },
     ] {
-        let mut p = ControllerParams::baxter_left();
+        let mut p = common::baxter_left_params();
         p.switching = switching;
         let mut c = BarrierLyapunov::new(p).unwrap();
-        let neutral = SVector::<f64, 7>::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]);
+        let neutral = SVector::<f64, 7>::from(common::BAXTER_NEUTRAL_RAD);
         let run = |c: &mut BarrierLyapunov<7>, ticks: usize| {
             let mut checksum = 0.0;
             for k in 0..ticks {

@@ -5,8 +5,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_experiment::{Experiment, TrackingConfig, run_tracking};
 
 fn closed_loop(c: &mut Criterion) {
-    let config = lfd_config::Config::default();
-    let model = config.robot.load_model(&config.source).unwrap();
+    let config = lfd_config::Config::load_for(None, Some("baxter-left")).unwrap();
+    let model = config.robot.load_model::<7>(&config.source).unwrap();
+    let plant = config.plant_params(&model).unwrap();
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
     for (name, learning) in [
@@ -15,7 +16,7 @@ fn closed_loop(c: &mut Criterion) {
     ] {
         let mut core = config.core_params(&model).unwrap();
         core.controller.learning = learning;
-        let config = TrackingConfig::new(Experiment::PaperJoints, core);
+        let config = TrackingConfig::new(Experiment::PaperJoints, core, plant);
         group.bench_function(name, |b| b.iter(|| run_tracking(&model, &config).unwrap()));
     }
     group.finish();

@@ -7,26 +7,32 @@
 use std::fmt;
 
 use lfd_control::{Fault, ParamError};
-use lfd_loop::{CoreCounters, CoreParams, DaemonState, FaultReason, LoopCore, Reference};
-use lfd_model::BaxterArm;
+use lfd_loop::{
+    CoreCounters, CoreParams, DaemonState, FaultReason, LoopCore, PlantSample, Reference,
+    TickOutput,
+};
+use lfd_model::ArmModel;
 use lfd_sim::{Plant, PlantParams, SimError, StepError};
 
-use crate::setpoint::{Experiment, NEUTRAL_POSE_RAD, SetpointGenerator};
+use crate::setpoint::{Experiment, SetpointGenerator, TrajectoryError};
 
-/// Everything a tracking run needs. [`TrackingConfig::new`] gives the defaults.
+/// Everything a tracking run of an `N`-joint arm needs. [`TrackingConfig::new`] gives the
+/// defaults.
 #[derive(Debug, Clone, Copy)]
-pub struct TrackingConfig {
+pub struct TrackingConfig<const N: usize> {
     /// The trajectory.
     pub experiment: Experiment,
+    /// The pose the trajectory is built around (joints that do not move hold it), rad.
+    pub neutral_rad: [f64; N],
     /// Simulated duration of the trajectory (from its first setpoint), s.
     pub duration_s: f64,
     /// Ramp from the initial pose onto the trajectory, s.
     pub ramp_s: f64,
-    /// Plant: its unknown dynamics (payload, friction, mass errors, disturbance) are on by default.
-    pub plant: PlantParams,
+    /// Plant: its unknown dynamics (payload, friction, mass errors, disturbance).
+    pub plant: PlantParams<N>,
     /// The loop core: period, controller (`core.controller.learning` switches eq. 44 on or
     /// off), safety thresholds, setpoint rules.
-    pub core: CoreParams,
+    pub core: CoreParams<N>,
     /// Setpoints are offered this many ticks before they are due (lfd-client's lead).
     pub lead_ticks: u64,
     /// Record one sample of the time series every this many ticks.
@@ -35,17 +41,15 @@ pub struct TrackingConfig {
     pub final_window_s: f64,
 }
 
-impl TrackingConfig {
-    /// The defaults around `core`: 40 s, 2 s ramp, [`PlantParams::default`] (all unknown
-    /// dynamics on) starting at the neutral pose, setpoints 5 ticks ahead, samples every 10
-    /// ticks, max error over the last 10 s.
-    pub fn new(experiment: Experiment, core: CoreParams) -> Self {
-        let plant = PlantParams {
-            initial_q_rad: NEUTRAL_POSE_RAD,
-            ..PlantParams::default()
-        };
+impl<const N: usize> TrackingConfig<N> {
+    /// The defaults around `core` and `plant` (e.g. `lfd_config::Config::plant_params`, with
+    /// the unknown dynamics on): 40 s, 2 s ramp, the trajectory around the plant's initial
+    /// pose (the neutral pose there), setpoints 5 ticks ahead, samples every 10 ticks, max
+    /// error over the last 10 s.
+    pub fn new(experiment: Experiment, core: CoreParams<N>, plant: PlantParams<N>) -> Self {
         Self {
             experiment,
+            neutral_rad: plant.initial_q_rad,
             duration_s: 40.0,
             ramp_s: 2.0,
             plant,
@@ -74,6 +78,8 @@ pub enum ExperimentError {
         /// The allowed range.
         allowed: &'static str,
     },
+    /// The experiment has no trajectory on this arm.
+    Trajectory(TrajectoryError),
     /// The controller parameters are invalid.
     Controller(ParamError),
     /// The plant could not be built.
@@ -98,6 +104,7 @@ impl fmt::Display for ExperimentError {
                 f,
                 "tracking.{field} = {value} is out of range: allowed {allowed}"
             ),
+            ExperimentError::Trajectory(e) => write!(f, "{e}"),
             ExperimentError::Controller(e) => write!(f, "{e}"),
             ExperimentError::Plant(e) => write!(f, "plant: {e}"),
             ExperimentError::Step { t_s, error } => write!(f, "plant step at t = {t_s} s: {error}"),
@@ -124,39 +131,39 @@ pub struct JointReport {
 
 /// Decimated time series for plots (Fig. 11): one entry per recorded tick.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct TimeSeries {
+pub struct TimeSeries<const N: usize> {
     /// Simulated time, s.
     pub t_s: Vec<f64>,
     /// Actual positions q, rad.
-    pub q_rad: Vec<[f64; 7]>,
+    pub q_rad: Vec<[f64; N]>,
     /// Desired positions q_d, rad.
-    pub q_d_rad: Vec<[f64; 7]>,
+    pub q_d_rad: Vec<[f64; N]>,
     /// Tracking errors e1 = q - q_d, rad.
-    pub e1_rad: Vec<[f64; 7]>,
+    pub e1_rad: Vec<[f64; N]>,
     /// CMAC compensation Ŵᵀ B, N·m (Fig. 11e).
-    pub compensation_nm: Vec<[f64; 7]>,
+    pub compensation_nm: Vec<[f64; N]>,
     /// Commanded (saturated) torque, N·m.
-    pub tau_nm: Vec<[f64; 7]>,
+    pub tau_nm: Vec<[f64; N]>,
     /// Norm of each column of Ŵ (Fig. 11f).
-    pub weight_column_norms: Vec<[f64; 7]>,
+    pub weight_column_norms: Vec<[f64; N]>,
 }
 
 /// The result of one run.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TrackingReport {
+pub struct TrackingReport<const N: usize> {
     /// The experiment run.
     pub experiment: Experiment,
     /// Whether eq. 44 was on.
     pub learning: bool,
     /// Simulated duration of the trajectory, s.
     pub duration_s: f64,
-    /// Per-joint figures, s0 … w2.
+    /// Per-joint figures, in chain order.
     pub joints: Vec<JointReport>,
     /// Time after which every column norm of Ŵ stays within 5 % of its final value, s;
     /// `None` without learning.
     pub weights_converged_s: Option<f64>,
     /// The same per column of Ŵ (joint), s; `None` without learning.
-    pub column_converged_s: Option<[f64; 7]>,
+    pub column_converged_s: Option<[f64; N]>,
     /// Ticks at which some |e1_i| ≥ k_b,i (the BLF constraint broken).
     pub constraint_violations: u64,
     /// Ticks at which the controller reported a fault.
@@ -174,13 +181,23 @@ pub struct TrackingReport {
     /// State of the core at the end of the run.
     pub final_state: DaemonState,
     /// Decimated series.
-    pub series: TimeSeries,
+    pub series: TimeSeries<N>,
+}
+
+impl<const N: usize> TrackingReport<N> {
+    /// The largest [`JointReport::max_abs_error_rad_last_10s`] and its joint.
+    pub fn worst_joint(&self) -> Option<&JointReport> {
+        self.joints.iter().max_by(|a, b| {
+            a.max_abs_error_rad_last_10s
+                .total_cmp(&b.max_abs_error_rad_last_10s)
+        })
+    }
 }
 
 /// Relative band of [`TrackingReport::weights_converged_s`].
 pub const CONVERGENCE_BAND: f64 = 0.05;
 
-fn check(config: &TrackingConfig) -> Result<(), ExperimentError> {
+fn check<const N: usize>(config: &TrackingConfig<N>) -> Result<(), ExperimentError> {
     let bad = |field, value, allowed| {
         Err(ExperimentError::Config {
             field,
@@ -216,17 +233,25 @@ fn check(config: &TrackingConfig) -> Result<(), ExperimentError> {
 }
 
 /// Per-joint error sums over the run and over its final window.
-#[derive(Default)]
-struct ErrorStats {
-    sq_sum: [f64; 7],
-    sq_window: [f64; 7],
-    max_all: [f64; 7],
-    max_window: [f64; 7],
+struct ErrorStats<const N: usize> {
+    sq_sum: [f64; N],
+    sq_window: [f64; N],
+    max_all: [f64; N],
+    max_window: [f64; N],
 }
 
-impl ErrorStats {
-    fn add(&mut self, e1: &[f64; 7], in_window: bool) {
-        for j in 0..7 {
+impl<const N: usize> ErrorStats<N> {
+    fn new() -> Self {
+        Self {
+            sq_sum: [0.0; N],
+            sq_window: [0.0; N],
+            max_all: [0.0; N],
+            max_window: [0.0; N],
+        }
+    }
+
+    fn add(&mut self, e1: &[f64; N], in_window: bool) {
+        for j in 0..N {
             let e = e1[j].abs();
             self.sq_sum[j] += e * e;
             self.max_all[j] = self.max_all[j].max(e);
@@ -236,6 +261,77 @@ impl ErrorStats {
             }
         }
     }
+
+    fn joint_reports(
+        &self,
+        model: &ArmModel<N>,
+        ticks: u64,
+        window_ticks: u64,
+    ) -> Vec<JointReport> {
+        let (n_all, n_window) = (ticks.max(1) as f64, window_ticks.max(1) as f64);
+        (0..N)
+            .map(|j| JointReport {
+                name: model.joints()[j].name.clone(),
+                max_abs_error_rad_last_10s: self.max_window[j],
+                rms_error_rad: (self.sq_sum[j] / n_all).sqrt(),
+                rms_error_rad_last_10s: (self.sq_window[j] / n_window).sqrt(),
+                max_abs_error_rad: self.max_all[j],
+            })
+            .collect()
+    }
+}
+
+/// What a run accumulates tick by tick besides the errors.
+struct Tally<const N: usize> {
+    errors: ErrorStats<N>,
+    series: TimeSeries<N>,
+    violations: u64,
+    faults: u64,
+    saturated_ticks: u64,
+    first_fault: Option<(f64, Fault)>,
+    first_safe_stop: Option<(f64, FaultReason)>,
+}
+
+impl<const N: usize> Tally<N> {
+    fn new(samples: usize) -> Self {
+        Self {
+            errors: ErrorStats::new(),
+            series: TimeSeries::with_capacity(samples),
+            violations: 0,
+            faults: 0,
+            saturated_ticks: 0,
+            first_fault: None,
+            first_safe_stop: None,
+        }
+    }
+
+    /// One trajectory tick at `t_s`: errors (into the final window if `in_window`), the BLF
+    /// bound, faults and saturation.
+    fn add(
+        &mut self,
+        t_s: f64,
+        sample: &PlantSample<N>,
+        out: &TickOutput<N>,
+        k_b_rad: &[f64; N],
+        in_window: bool,
+    ) -> [f64; N] {
+        let e1: [f64; N] = match out.control {
+            Some(c) => c.e1_rad.into(),
+            None => (sample.q_rad - out.reference.q_rad).into(),
+        };
+        self.errors.add(&e1, in_window);
+        if (0..N).any(|j| e1[j].abs() >= k_b_rad[j]) {
+            self.violations += 1;
+        }
+        if let Some(f) = out.control.and_then(|c| c.fault) {
+            self.faults += 1;
+            self.first_fault.get_or_insert((t_s, f));
+        }
+        if out.control.is_some_and(|c| c.saturated.iter().any(|&s| s)) {
+            self.saturated_ticks += 1;
+        }
+        e1
+    }
 }
 
 /// Runs `config` on the plant built from the nominal `model`, through a [`LoopCore`].
@@ -243,25 +339,24 @@ impl ErrorStats {
 /// Tick 0 shows the core the plant (it starts holding, braked); from tick 1 the trajectory's
 /// setpoints are due, one per tick, each offered `lead_ticks` ahead, the last one marked as the
 /// end of the motion. Metrics are taken over the trajectory's ticks.
-pub fn run_tracking(
-    model: &BaxterArm,
-    config: &TrackingConfig,
-) -> Result<TrackingReport, ExperimentError> {
+pub fn run_tracking<const N: usize>(
+    model: &ArmModel<N>,
+    config: &TrackingConfig<N>,
+) -> Result<TrackingReport<N>, ExperimentError> {
     check(config)?;
+    let trajectory = config
+        .experiment
+        .trajectory(model, &config.neutral_rad)
+        .map_err(ExperimentError::Trajectory)?;
     let period_s = config.period_s();
     let mut core = LoopCore::new(config.core).map_err(ExperimentError::Controller)?;
     let mut plant = Plant::new(model, &config.plant).map_err(ExperimentError::Plant)?;
-    let setpoints = SetpointGenerator::new(config.experiment, *plant.q(), config.ramp_s);
+    let setpoints = SetpointGenerator::new(trajectory, *plant.q(), config.ramp_s);
     let k_b = config.core.controller.k_b_rad;
 
     let ticks = (config.duration_s / period_s).round() as u64;
     let window_start = ticks.saturating_sub((config.final_window_s / period_s).round() as u64);
-    let samples = ticks as usize / config.record_every_ticks + 1;
-    let mut series = TimeSeries::with_capacity(samples);
-    let mut errors = ErrorStats::default();
-    let (mut violations, mut faults, mut saturated_ticks) = (0u64, 0u64, 0u64);
-    let mut first_fault = None;
-    let mut first_safe_stop = None;
+    let mut tally = Tally::new(ticks as usize / config.record_every_ticks + 1);
 
     // The trajectory's first setpoint is due at tick 1; setpoint i is due at tick 1 + i.
     const FIRST_DUE: u64 = 1;
@@ -283,41 +378,22 @@ pub fn run_tracking(
                 next_offer += 1;
             }
         }
-        let sample = lfd_loop::PlantSample {
+        let sample = PlantSample {
             q_rad: *plant.q(),
             qdot_rad_s: *plant.qdot(),
         };
         let out = core.tick(k, Some(&sample), false);
         if let lfd_loop::safety::Transition::SafeStop(reason) = out.transition {
-            first_safe_stop.get_or_insert((k as f64 * period_s, reason));
+            tally
+                .first_safe_stop
+                .get_or_insert((k as f64 * period_s, reason));
         }
         if k >= FIRST_DUE {
             let i = k - FIRST_DUE;
             let t = i as f64 * period_s;
-            let e1: [f64; 7] = match out.control {
-                Some(c) => c.e1_rad.into(),
-                None => (sample.q_rad - out.reference.q_rad).into(),
-            };
-            errors.add(&e1, i >= window_start);
-            if (0..7).any(|j| e1[j].abs() >= k_b[j]) {
-                violations += 1;
-            }
-            if let Some(f) = out.control.and_then(|c| c.fault) {
-                faults += 1;
-                first_fault.get_or_insert((t, f));
-            }
-            if out.control.is_some_and(|c| c.saturated.iter().any(|&s| s)) {
-                saturated_ticks += 1;
-            }
+            let e1 = tally.add(t, &sample, &out, &k_b, i >= window_start);
             if i.is_multiple_of(config.record_every_ticks as u64) {
-                series.push(
-                    t,
-                    &sample.q_rad.into(),
-                    &out.reference.q_rad.into(),
-                    &e1,
-                    &out,
-                    &core,
-                );
+                tally.series.push(t, &sample, &e1, &out, &core);
             }
         }
         plant.set_brake(out.brake);
@@ -328,44 +404,53 @@ pub fn run_tracking(
                 error,
             })?;
     }
+    let joints = tally
+        .errors
+        .joint_reports(model, ticks, ticks - window_start);
+    Ok(report(
+        config,
+        &core,
+        tally,
+        joints,
+        ticks as f64 * period_s,
+    ))
+}
 
-    let n_window = (ticks - window_start).max(1) as f64;
-    let joints = (0..7)
-        .map(|j| JointReport {
-            name: model.joints()[j].name.clone(),
-            max_abs_error_rad_last_10s: errors.max_window[j],
-            rms_error_rad: (errors.sq_sum[j] / ticks.max(1) as f64).sqrt(),
-            rms_error_rad_last_10s: (errors.sq_window[j] / n_window).sqrt(),
-            max_abs_error_rad: errors.max_all[j],
-        })
-        .collect();
+fn report<const N: usize>(
+    config: &TrackingConfig<N>,
+    core: &LoopCore<N>,
+    tally: Tally<N>,
+    joints: Vec<JointReport>,
+    duration_s: f64,
+) -> TrackingReport<N> {
     let learning = config.core.controller.learning;
+    let series = tally.series;
     let norms = &series.weight_column_norms;
     let weights_converged_s =
-        learning.then(|| converged_time_s(&series.t_s, norms, 0..7, CONVERGENCE_BAND));
+        learning.then(|| converged_time_s(&series.t_s, norms, 0..N, CONVERGENCE_BAND));
     let column_converged_s = learning.then(|| {
         std::array::from_fn(|j| converged_time_s(&series.t_s, norms, j..j + 1, CONVERGENCE_BAND))
     });
-    Ok(TrackingReport {
+    TrackingReport {
         experiment: config.experiment,
         learning,
-        duration_s: ticks as f64 * period_s,
+        duration_s,
         joints,
         weights_converged_s,
         column_converged_s,
-        constraint_violations: violations,
-        faults,
-        first_fault,
-        saturated_ticks,
+        constraint_violations: tally.violations,
+        faults: tally.faults,
+        first_fault: tally.first_fault,
+        saturated_ticks: tally.saturated_ticks,
         safe_stops: core.safety().faults_total(),
-        first_safe_stop,
+        first_safe_stop: tally.first_safe_stop,
         core: *core.counters(),
         final_state: core.state(),
         series,
-    })
+    }
 }
 
-impl TimeSeries {
+impl<const N: usize> TimeSeries<N> {
     fn with_capacity(n: usize) -> Self {
         TimeSeries {
             t_s: Vec::with_capacity(n),
@@ -381,18 +466,17 @@ impl TimeSeries {
     fn push(
         &mut self,
         t_s: f64,
-        q: &[f64; 7],
-        q_d: &[f64; 7],
-        e1: &[f64; 7],
-        out: &lfd_loop::TickOutput,
-        core: &LoopCore,
+        sample: &PlantSample<N>,
+        e1: &[f64; N],
+        out: &TickOutput<N>,
+        core: &LoopCore<N>,
     ) {
         self.t_s.push(t_s);
-        self.q_rad.push(*q);
-        self.q_d_rad.push(*q_d);
+        self.q_rad.push(sample.q_rad.into());
+        self.q_d_rad.push(out.reference.q_rad.into());
         self.e1_rad.push(*e1);
         self.compensation_nm
-            .push(out.control.map_or([0.0; 7], |c| c.compensation_nm.into()));
+            .push(out.control.map_or([0.0; N], |c| c.compensation_nm.into()));
         self.tau_nm.push(out.tau_nm.into());
         self.weight_column_norms
             .push(core.controller().cmac().column_norms_tracked().into());
@@ -402,16 +486,16 @@ impl TimeSeries {
 /// The time after which the `columns` of `norms` all stay within `band` (relative) of their
 /// final values: the sample time following the last sample outside the band (the first
 /// sample's time if none ever was).
-pub fn converged_time_s(
+pub fn converged_time_s<const N: usize>(
     t_s: &[f64],
-    norms: &[[f64; 7]],
+    norms: &[[f64; N]],
     columns: std::ops::Range<usize>,
     band: f64,
 ) -> f64 {
     let Some(last) = norms.last() else {
         return 0.0;
     };
-    let outside = |n: &[f64; 7]| {
+    let outside = |n: &[f64; N]| {
         columns
             .clone()
             .any(|j| (n[j] - last[j]).abs() > band * last[j].abs())
@@ -438,6 +522,6 @@ mod tests {
         assert_eq!(converged_time_s(&t, &n, 0..7, 0.05), 9.0);
         assert_eq!(converged_time_s(&t, &n, 1..7, 0.05), 4.0);
         assert_eq!(converged_time_s(&t, &n, 3..4, 0.05), 0.0);
-        assert_eq!(converged_time_s(&[], &[], 0..7, 0.05), 0.0);
+        assert_eq!(converged_time_s::<7>(&[], &[], 0..7, 0.05), 0.0);
     }
 }

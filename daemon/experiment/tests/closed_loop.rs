@@ -1,52 +1,74 @@
 //! The paper's controller experiment (section IV-C) on the simulated clock, with the plant's
-//! unknown dynamics at their defaults (payload, friction, mass/COM errors, disturbance).
+//! unknown dynamics of the robot preset (payload, friction, mass/COM errors, disturbance):
+//! Baxter's Fig. 11 figures, and the all-joints experiment on every preset.
 
 use std::sync::OnceLock;
 
-use lfd_control::{BAXTER_LEFT_NOMINAL_INERTIA_KGM2, ControllerParams};
-use lfd_experiment::{Experiment, NEUTRAL_POSE_RAD, TrackingConfig, TrackingReport, run_tracking};
-use lfd_model::BaxterArm;
+use lfd_config::{Config, PRESETS, for_joint_count};
+use lfd_experiment::{Experiment, JointReport, TrackingConfig, TrackingReport, run_tracking};
+use lfd_model::ArmModel;
 use lfd_sim::PlantParams;
 use nalgebra::SVector;
 
-/// The arm lfdd controls with its embedded default configuration (URDF plus its effort
-/// overrides).
-fn model() -> &'static BaxterArm {
-    static MODEL: OnceLock<BaxterArm> = OnceLock::new();
-    MODEL.get_or_init(|| {
-        let config = lfd_config::Config::default();
-        config.robot.load_model(&config.source).unwrap()
-    })
+/// The configuration lfdd runs with no file and no `--robot`: the baxter-left preset.
+fn config() -> &'static Config {
+    static CONFIG: OnceLock<Config> = OnceLock::new();
+    CONFIG.get_or_init(Config::default)
 }
 
-/// The experiment on the loop core lfdd builds from its embedded default configuration.
-fn tracking_config(experiment: Experiment, learning: bool) -> TrackingConfig {
-    let mut core = lfd_config::Config::default()
+/// The arm lfdd controls with its embedded default configuration (URDF plus its effort
+/// overrides).
+fn model() -> &'static ArmModel<7> {
+    static MODEL: OnceLock<ArmModel<7>> = OnceLock::new();
+    MODEL.get_or_init(|| config().robot.load_model(&config().source).unwrap())
+}
+
+/// Baxter's neutral pose, as the preset gives it.
+fn neutral() -> [f64; 7] {
+    config()
+        .robot
+        .neutral_for(model(), &config().source)
+        .unwrap()
+}
+
+/// The experiment on the loop core and plant lfdd and lfd-plant build from the embedded
+/// default configuration.
+fn tracking_config(experiment: Experiment, learning: bool) -> TrackingConfig<7> {
+    let mut core = config()
         .core_params(model())
         .expect("the embedded defaults are valid");
     core.controller.learning = learning;
-    TrackingConfig::new(experiment, core)
+    let plant = config().plant_params(model()).expect("valid plant");
+    TrackingConfig::new(experiment, core, plant)
 }
 
-fn run(experiment: Experiment, learning: bool) -> TrackingReport {
+/// The unknown dynamics really are on: nothing weakened.
+fn assert_unknown_dynamics_on<const N: usize>(p: &PlantParams<N>) {
+    assert!(p.payload_mass_kg > 0.0);
+    assert!(p.disturbance.amplitude_nm.iter().all(|&a| a > 0.0));
+    assert!(p.coulomb_friction_nm.iter().all(|&f| f > 0.0));
+    assert!(p.mass_scale.iter().any(|&m| m != 1.0));
+}
+
+fn run(experiment: Experiment, learning: bool) -> TrackingReport<7> {
     let config = tracking_config(experiment, learning);
-    // The unknown dynamics really are on: the defaults of the plant, nothing weakened.
-    assert_eq!(
-        config.plant.payload_mass_kg,
-        PlantParams::default().payload_mass_kg
-    );
-    assert_eq!(config.plant.disturbance, PlantParams::default().disturbance);
+    assert_unknown_dynamics_on(&config.plant);
+    // Baxter's preset keeps the plant of the paper's experiments.
+    assert_eq!(config.plant.payload_mass_kg, 0.5);
     assert_eq!(
         config.plant.coulomb_friction_nm,
-        PlantParams::default().coulomb_friction_nm
+        [1.0, 1.0, 1.0, 1.0, 0.3, 0.3, 0.3]
     );
-    assert_eq!(config.plant.mass_scale, PlantParams::default().mass_scale);
+    assert_eq!(
+        config.plant.disturbance.amplitude_nm,
+        [0.5, 0.5, 0.5, 0.5, 0.2, 0.2, 0.2]
+    );
     run_tracking(model(), &config).unwrap()
 }
 
-fn paper(learning: bool) -> &'static TrackingReport {
-    static ON: OnceLock<TrackingReport> = OnceLock::new();
-    static OFF: OnceLock<TrackingReport> = OnceLock::new();
+fn paper(learning: bool) -> &'static TrackingReport<7> {
+    static ON: OnceLock<TrackingReport<7>> = OnceLock::new();
+    static OFF: OnceLock<TrackingReport<7>> = OnceLock::new();
     let cell = if learning { &ON } else { &OFF };
     cell.get_or_init(|| run(Experiment::PaperJoints, learning))
 }
@@ -102,19 +124,80 @@ fn paper_joints_without_learning_is_at_least_3x_worse() {
     }
 }
 
+/// The all-joints figures of one arm.
+struct Figures {
+    joints: Vec<JointReport>,
+    constraint_violations: u64,
+    faults: u64,
+    safe_stops: u64,
+    first_fault: String,
+}
+
+/// The all-joints experiment (every joint's sinusoid sized from its limits around the
+/// neutral pose) on the `N`-joint arm of `config`, with the preset's plant.
+fn all_joints<const N: usize>(config: &Config) -> Result<Figures, String> {
+    let model = config
+        .robot
+        .load_model::<N>(&config.source)
+        .map_err(|e| e.to_string())?;
+    let core = config.core_params(&model).map_err(|e| e.to_string())?;
+    let plant = config.plant_params(&model).map_err(|e| e.to_string())?;
+    assert_unknown_dynamics_on(&plant);
+    let tracking = TrackingConfig::new(Experiment::AllJoints, core, plant);
+    let r = run_tracking(&model, &tracking).map_err(|e| e.to_string())?;
+    Ok(Figures {
+        joints: r.joints,
+        constraint_violations: r.constraint_violations,
+        faults: r.faults,
+        safe_stops: r.safe_stops,
+        first_fault: format!("{:?}", r.first_fault),
+    })
+}
+
 #[test]
-fn all_joints_track_within_0_02_rad() {
-    let r = run(Experiment::AllJoints, true);
-    for j in &r.joints {
-        assert!(
-            j.max_abs_error_rad_last_10s <= 0.02,
-            "{}: {} rad",
-            j.name,
-            j.max_abs_error_rad_last_10s
+fn all_joints_track_within_0_02_rad_on_every_preset() {
+    let mut failures = Vec::new();
+    for preset in &PRESETS {
+        let config = Config::load_for(None, Some(preset.name)).unwrap();
+        let n = config.robot.joint_count();
+        let f = for_joint_count!(n, all_joints(&config), format!("{n} joints")).unwrap();
+        let worst = f
+            .joints
+            .iter()
+            .max_by(|a, b| {
+                a.max_abs_error_rad_last_10s
+                    .total_cmp(&b.max_abs_error_rad_last_10s)
+            })
+            .unwrap();
+        // The figures of every preset, for the record (`--nocapture`).
+        eprintln!(
+            "{}: worst joint {} max |e1| last 10 s {:.5} rad; violations {}, faults {}",
+            preset.name,
+            worst.name,
+            worst.max_abs_error_rad_last_10s,
+            f.constraint_violations,
+            f.faults
         );
+        for j in &f.joints {
+            eprintln!(
+                "  {:<20} {:.5} rad (RMS last 10 s {:.5})",
+                j.name, j.max_abs_error_rad_last_10s, j.rms_error_rad_last_10s
+            );
+            if j.max_abs_error_rad_last_10s > 0.02 {
+                failures.push(format!(
+                    "{} {}: {} rad",
+                    preset.name, j.name, j.max_abs_error_rad_last_10s
+                ));
+            }
+        }
+        if f.constraint_violations != 0 || f.faults != 0 || f.safe_stops != 0 {
+            failures.push(format!(
+                "{}: {} violations, {} faults (first {}), {} safe stops",
+                preset.name, f.constraint_violations, f.faults, f.first_fault, f.safe_stops
+            ));
+        }
     }
-    assert_eq!(r.constraint_violations, 0);
-    assert_eq!(r.faults, 0, "first fault {:?}", r.first_fault);
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]
@@ -131,34 +214,26 @@ fn series_are_decimated_and_consistent() {
     }
     // Weights start at zero (the paper's initialization).
     assert_eq!(r.series.weight_column_norms[0], [0.0; 7]);
-    assert_eq!(r.series.q_rad[0], NEUTRAL_POSE_RAD);
+    assert_eq!(r.series.q_rad[0], neutral());
 }
 
-/// The controller's built-in Baxter gains are scaled by effective inertias 1/(M⁻¹)_jj at the
-/// neutral pose: check the constants against the model they came from.
+/// The controller's gains are designed from the model: scaled by the effective inertias
+/// 1/(M⁻¹)_jj at the neutral pose, with the model's limits (s1's effort per Rethink, 100 N·m,
+/// through the preset's override).
 #[test]
-fn nominal_inertias_match_the_model() {
-    let q = SVector::<f64, 7>::from(NEUTRAL_POSE_RAD);
+fn controller_is_designed_from_the_model() {
+    let q = SVector::<f64, 7>::from(neutral());
     let effective = lfd_control::effective_inertia(&model().mass_matrix(&q)).unwrap();
-    for j in 0..7 {
-        let eff = effective[j];
-        let c = BAXTER_LEFT_NOMINAL_INERTIA_KGM2[j];
-        assert!(
-            (eff - c).abs() <= 0.01 * eff,
-            "joint {j}: model {eff}, constant {c}"
-        );
-    }
-    // And the controller's joint limits are the model's (s1 effort per Rethink, 100 N·m).
-    let limits = lfd_control::BAXTER_LEFT_LIMITS;
+    let core = tracking_config(Experiment::PaperJoints, true).core;
+    let c = &core.controller;
     for (j, info) in model().joints().iter().enumerate() {
-        assert!((limits[j].lower_rad - info.lower_rad).abs() < 1e-9);
-        assert!((limits[j].upper_rad - info.upper_rad).abs() < 1e-9);
-        assert_eq!(limits[j].velocity_rad_s, info.velocity_rad_s);
-        if j != 1 {
-            assert_eq!(limits[j].effort_nm, info.effort_nm);
-        }
+        let k_s = effective[j] * lfd_control::design::K_S_ACCEL_RAD_S2;
+        assert!((c.k_s[j] - k_s).abs() <= 1e-9 * k_s, "joint {j}");
+        assert_eq!(c.effort_limit_nm[j], info.effort_nm);
+        assert_eq!(core.setpoint_limits.lower_rad[j], info.lower_rad);
+        assert_eq!(core.setpoint_limits.upper_rad[j], info.upper_rad);
     }
-    assert_eq!(ControllerParams::baxter_left().effort_limit_nm[1], 100.0);
+    assert_eq!(c.effort_limit_nm[1], 100.0);
 }
 
 /// The result must not hinge on one disturbance realization: on other seeds the tracked joints

@@ -151,6 +151,8 @@ code_enum! {
         Future = 5 => "future",
         /// The message version field does not match `lfd_ipc::MESSAGE_VERSION`.
         WrongVersion = 6 => "wrong-version",
+        /// The daemon runs another arm (joint count or joint names) than the client.
+        ArmMismatch = 7 => "arm-mismatch",
     }
 }
 
@@ -171,6 +173,8 @@ code_enum! {
         NotReady = 5 => "not-ready",
         /// The message version field does not match `lfd_ipc::MESSAGE_VERSION`.
         WrongVersion = 6 => "wrong-version",
+        /// The daemon runs another arm (joint count or joint names) than the client.
+        ArmMismatch = 7 => "arm-mismatch",
     }
 }
 

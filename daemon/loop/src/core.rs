@@ -12,11 +12,11 @@ use lfd_control::{BarrierLyapunov, ControllerOutput, ControllerParams, Fault, Pa
 use crate::hold::HoldReference;
 use crate::safety::{Safety, SafetyLimits, TickObservation, Transition};
 use crate::setpoints::{SetpointBuffer, SetpointLimits};
-use crate::{JointVector, N, Reference};
+use crate::{JointVector, Reference};
 
-/// Parameters of the core, reduced from the configuration before arming.
+/// Parameters of the core for an `N`-joint arm, reduced from the configuration before arming.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CoreParams {
+pub struct CoreParams<const N: usize> {
     /// Loop period.
     pub period_ns: u64,
     /// The controller's gains and limits.
@@ -24,7 +24,7 @@ pub struct CoreParams {
     /// Safety thresholds.
     pub safety: SafetyLimits,
     /// Setpoint validation.
-    pub setpoint_limits: SetpointLimits,
+    pub setpoint_limits: SetpointLimits<N>,
     /// Ticks of setpoints buffered ahead.
     pub setpoint_buffer: usize,
     /// Deceleration of the hold reference.
@@ -33,14 +33,14 @@ pub struct CoreParams {
 
 /// The plant's state as the loop uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantSample {
+pub struct PlantSample<const N: usize> {
     /// Joint positions.
-    pub q_rad: JointVector,
+    pub q_rad: JointVector<N>,
     /// Joint velocities.
-    pub qdot_rad_s: JointVector,
+    pub qdot_rad_s: JointVector<N>,
 }
 
-impl PlantSample {
+impl<const N: usize> PlantSample<N> {
     fn is_finite(&self) -> bool {
         self.q_rad
             .iter()
@@ -51,15 +51,15 @@ impl PlantSample {
 
 /// What one tick decided.
 #[derive(Debug, Clone, Copy)]
-pub struct TickOutput {
+pub struct TickOutput<const N: usize> {
     /// Whether to publish a command at all (not before the plant has been seen).
     pub publish: bool,
     /// Ask the plant to hold its brakes instead of applying torque (SafeStop).
     pub brake: bool,
     /// Torque to command, N·m (zero when braking).
-    pub tau_nm: JointVector,
+    pub tau_nm: JointVector<N>,
     /// The reference tracked this tick.
-    pub reference: Reference,
+    pub reference: Reference<N>,
     /// The controller's output, when it ran.
     pub control: Option<ControllerOutput<N>>,
     /// State after this tick.
@@ -89,16 +89,16 @@ pub struct CoreCounters {
     pub hold_entries: u64,
 }
 
-/// The daemon's per-tick logic.
+/// The daemon's per-tick logic for an `N`-joint arm.
 #[derive(Debug)]
-pub struct LoopCore {
-    params: CoreParams,
+pub struct LoopCore<const N: usize> {
+    params: CoreParams<N>,
     dt_s: f64,
     controller: BarrierLyapunov<N>,
     safety: Safety,
-    setpoints: SetpointBuffer,
-    hold: HoldReference,
-    last_plant: Option<PlantSample>,
+    setpoints: SetpointBuffer<N>,
+    hold: HoldReference<N>,
+    last_plant: Option<PlantSample<N>>,
     /// Consecutive ticks without a plant state.
     plant_silent_ticks: u64,
     /// Ticks since a setpoint was last taken.
@@ -114,9 +114,9 @@ fn fault_reason(f: Fault) -> FaultReason {
     }
 }
 
-impl LoopCore {
+impl<const N: usize> LoopCore<N> {
     /// Builds the core; validates the controller parameters.
-    pub fn new(params: CoreParams) -> Result<Self, ParamError> {
+    pub fn new(params: CoreParams<N>) -> Result<Self, ParamError> {
         let controller = BarrierLyapunov::new(params.controller)?;
         Ok(LoopCore {
             dt_s: params.period_ns as f64 * 1e-9,
@@ -133,7 +133,7 @@ impl LoopCore {
     }
 
     /// The parameters the core was built from.
-    pub fn params(&self) -> &CoreParams {
+    pub fn params(&self) -> &CoreParams<N> {
         &self.params
     }
 
@@ -171,7 +171,7 @@ impl LoopCore {
     }
 
     /// The last plant sample seen.
-    pub fn last_plant(&self) -> Option<&PlantSample> {
+    pub fn last_plant(&self) -> Option<&PlantSample<N>> {
         self.last_plant.as_ref()
     }
 
@@ -180,7 +180,7 @@ impl LoopCore {
     pub fn offer_setpoint(
         &mut self,
         due_tick: u64,
-        reference: Reference,
+        reference: Reference<N>,
         last_of_motion: bool,
         now_tick: u64,
     ) -> Result<(), SetpointRejectReason> {
@@ -248,7 +248,12 @@ impl LoopCore {
     /// One tick at daemon tick `tick`. `plant` is this tick's fresh state, if it arrived;
     /// `overrun` tells whether the previous tick finished after its deadline. The rules count
     /// ticks, not time, so the core needs no clock.
-    pub fn tick(&mut self, tick: u64, plant: Option<&PlantSample>, overrun: bool) -> TickOutput {
+    pub fn tick(
+        &mut self,
+        tick: u64,
+        plant: Option<&PlantSample<N>>,
+        overrun: bool,
+    ) -> TickOutput<N> {
         self.counters.ticks += 1;
         self.setpoint_silent_ticks = self.setpoint_silent_ticks.saturating_add(1);
         let mut plant_finite = true;

@@ -4,18 +4,18 @@
 //! would jolt the arm), so each joint keeps its reference velocity and decelerates at a bounded rate
 //! until it stops; position and velocity stay continuous, only the acceleration steps.
 
-use crate::{JointVector, N, Reference};
+use crate::{JointVector, Reference};
 
 /// A per-joint constant-deceleration stop, or a fixed hold once stopped.
 #[derive(Debug, Clone, Copy)]
-pub struct HoldReference {
-    current: Reference,
+pub struct HoldReference<const N: usize> {
+    current: Reference<N>,
     decel_rad_s2: f64,
 }
 
-impl HoldReference {
+impl<const N: usize> HoldReference<N> {
     /// Holds still at `q`.
-    pub fn at(q: JointVector, decel_rad_s2: f64) -> Self {
+    pub fn at(q: JointVector<N>, decel_rad_s2: f64) -> Self {
         HoldReference {
             current: Reference::at_rest(q),
             decel_rad_s2,
@@ -23,7 +23,7 @@ impl HoldReference {
     }
 
     /// Starts bringing `from` (the last reference tracked) to rest.
-    pub fn from_motion(from: Reference, decel_rad_s2: f64) -> Self {
+    pub fn from_motion(from: Reference<N>, decel_rad_s2: f64) -> Self {
         HoldReference {
             current: from,
             decel_rad_s2,
@@ -32,7 +32,7 @@ impl HoldReference {
 
     /// Advances by `dt_s` and returns the reference for this tick.
     #[inline]
-    pub fn step(&mut self, dt_s: f64) -> Reference {
+    pub fn step(&mut self, dt_s: f64) -> Reference<N> {
         let mut next = self.current;
         for i in 0..N {
             let v = self.current.qdot_rad_s[i];
@@ -55,7 +55,7 @@ impl HoldReference {
     }
 
     /// The reference of the last step.
-    pub fn current(&self) -> &Reference {
+    pub fn current(&self) -> &Reference<N> {
         &self.current
     }
 
@@ -68,6 +68,8 @@ impl HoldReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    type JointVector = crate::JointVector<4>;
 
     #[test]
     fn holding_still_stays_still() {

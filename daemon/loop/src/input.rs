@@ -7,17 +7,17 @@
 
 use crate::codes::{ControlReplyReason, DaemonState, FaultReason, SetpointRejectReason};
 use crate::core::{LoopCore, PlantSample, TickOutput};
-use crate::{JointVector, N, Reference};
+use crate::{JointVector, Reference};
 
-/// One input the core consumed.
+/// One input the core of an `N`-joint arm consumed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LoopInput {
+pub enum LoopInput<const N: usize> {
     /// A client setpoint due at `due_tick`, offered while the loop is at `now_tick`.
     Setpoint {
         /// The tick it is due.
         due_tick: u64,
         /// q_d, q̇_d, q̈_d.
-        reference: Reference,
+        reference: Reference<N>,
         /// The client marked it the last of its motion.
         last_of_motion: bool,
         /// The loop's tick when it was offered.
@@ -37,7 +37,7 @@ pub enum LoopInput {
         /// the log to place each tick in time; the core's rules count ticks and do not read it.
         now_ns: u64,
         /// This tick's fresh plant state, if one arrived.
-        plant: Option<PlantSample>,
+        plant: Option<PlantSample<N>>,
         /// The previous tick finished after its deadline.
         overrun: bool,
     },
@@ -47,9 +47,9 @@ pub enum LoopInput {
 // Returned by value on the loop path every tick: boxing the large variant would allocate.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
-pub enum LoopEffect {
+pub enum LoopEffect<const N: usize> {
     /// The tick's decision.
-    Tick(TickOutput),
+    Tick(TickOutput<N>),
     /// Whether the setpoint was accepted.
     Setpoint(Result<(), SetpointRejectReason>),
     /// Whether the reset was done.
@@ -58,9 +58,9 @@ pub enum LoopEffect {
     Done,
 }
 
-impl LoopEffect {
+impl<const N: usize> LoopEffect<N> {
     /// The tick's output, for inputs that were ticks.
-    pub fn tick(&self) -> Option<&TickOutput> {
+    pub fn tick(&self) -> Option<&TickOutput<N>> {
         match self {
             LoopEffect::Tick(out) => Some(out),
             _ => None,
@@ -71,7 +71,7 @@ impl LoopEffect {
 /// The part of an effect that lfdd publishes and `lfdctl replay` compares: the command (torque
 /// bits, brake, publish), state and fault of a tick, and the answers to setpoints and resets.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Recorded {
+pub enum Recorded<const N: usize> {
     /// A tick's published outcome.
     Tick {
         /// State after the tick.
@@ -93,10 +93,10 @@ pub enum Recorded {
     Done,
 }
 
-impl Recorded {
+impl<const N: usize> Recorded<N> {
     /// Exact equality, torques compared bit for bit (so -0.0 ≠ 0.0 and NaN = NaN of the same
     /// payload): replay must reproduce the arithmetic, not approximate it.
-    pub fn bit_equal(&self, other: &Recorded) -> bool {
+    pub fn bit_equal(&self, other: &Self) -> bool {
         match (self, other) {
             (
                 Recorded::Tick {
@@ -125,9 +125,9 @@ impl Recorded {
     }
 }
 
-impl LoopCore {
+impl<const N: usize> LoopCore<N> {
     /// Applies one input; the only door through which lfdd and replay change the core.
-    pub fn apply(&mut self, input: &LoopInput) -> LoopEffect {
+    pub fn apply(&mut self, input: &LoopInput<N>) -> LoopEffect<N> {
         match *input {
             LoopInput::Setpoint {
                 due_tick,
@@ -159,7 +159,7 @@ impl LoopCore {
     }
 
     /// What lfdd publishes of `effect`, which `apply` just returned.
-    pub fn recorded(&self, effect: &LoopEffect) -> Recorded {
+    pub fn recorded(&self, effect: &LoopEffect<N>) -> Recorded<N> {
         match effect {
             LoopEffect::Tick(out) => Recorded::Tick {
                 state: out.state,
@@ -176,7 +176,7 @@ impl LoopCore {
 }
 
 /// A plant sample from plain arrays (as messages carry them).
-pub fn plant_sample(q_rad: &[f64; N], qdot_rad_s: &[f64; N]) -> PlantSample {
+pub fn plant_sample<const N: usize>(q_rad: &[f64; N], qdot_rad_s: &[f64; N]) -> PlantSample<N> {
     PlantSample {
         q_rad: JointVector::from_column_slice(q_rad),
         qdot_rad_s: JointVector::from_column_slice(qdot_rad_s),

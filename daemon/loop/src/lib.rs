@@ -16,7 +16,8 @@
 //! * [`codes`]: the state, fault and reason codes the loop reports (carried in messages as
 //!   `u32`).
 //!
-//! Nothing here allocates after construction.
+//! Everything is generic over the arm's joint count `N` (fixed-size vectors, no limit here:
+//! the wire contract's maximum lives in lfd-ipc). Nothing allocates after construction.
 
 pub mod codes;
 pub mod core;
@@ -33,26 +34,23 @@ pub use codes::{
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
 pub use input::{LoopEffect, LoopInput, Recorded};
 
-/// Joints of the arm the loop controls.
-pub const N: usize = 7;
-
-/// A joint-space vector.
-pub type JointVector = nalgebra::SVector<f64, N>;
+/// A joint-space vector of an `N`-joint arm.
+pub type JointVector<const N: usize> = nalgebra::SVector<f64, N>;
 
 /// One reference sample for the controller: q_d, q̇_d, q̈_d.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reference {
+pub struct Reference<const N: usize> {
     /// Desired position (rad).
-    pub q_rad: JointVector,
+    pub q_rad: JointVector<N>,
     /// Desired velocity (rad/s).
-    pub qdot_rad_s: JointVector,
+    pub qdot_rad_s: JointVector<N>,
     /// Desired acceleration (rad/s²).
-    pub qddot_rad_s2: JointVector,
+    pub qddot_rad_s2: JointVector<N>,
 }
 
-impl Reference {
+impl<const N: usize> Reference<N> {
     /// Standing still at `q`.
-    pub fn at_rest(q: JointVector) -> Reference {
+    pub fn at_rest(q: JointVector<N>) -> Self {
         Reference {
             q_rad: q,
             qdot_rad_s: JointVector::zeros(),

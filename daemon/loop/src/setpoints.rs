@@ -9,7 +9,7 @@
 
 use crate::codes::SetpointRejectReason;
 
-use crate::{JointVector, N, Reference};
+use crate::{JointVector, Reference};
 
 /// A setpoint that would start tracking (no predecessor, daemon holding) must lie within this
 /// fraction of the BLF bound k_b of the hold reference on every joint.
@@ -17,36 +17,36 @@ pub const START_FRACTION_OF_BOUND: f64 = 0.25;
 
 /// What a setpoint must satisfy.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SetpointLimits {
-    /// Joint lower position limits (rad).
-    pub lower_rad: JointVector,
-    /// Joint upper position limits (rad).
-    pub upper_rad: JointVector,
+pub struct SetpointLimits<const N: usize> {
+    /// Joint lower position limits (rad; -∞ for a continuous joint).
+    pub lower_rad: JointVector<N>,
+    /// Joint upper position limits (rad; +∞ for a continuous joint).
+    pub upper_rad: JointVector<N>,
     /// Largest accepted |Δq_d| to the previous setpoint or the measured position: the BLF
     /// bound k_b, which the tracking error may never reach.
-    pub max_jump_rad: JointVector,
+    pub max_jump_rad: JointVector<N>,
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Slot {
+struct Slot<const N: usize> {
     tick: u64,
     occupied: bool,
     last_of_motion: bool,
-    reference: Reference,
+    reference: Reference<N>,
 }
 
 /// The preallocated ring of future setpoints.
 #[derive(Debug, Clone)]
-pub struct SetpointBuffer {
-    slots: Box<[Slot]>,
-    limits: SetpointLimits,
+pub struct SetpointBuffer<const N: usize> {
+    slots: Box<[Slot<N>]>,
+    limits: SetpointLimits<N>,
     /// The last setpoint taken by the loop, with its tick.
-    last_taken: Option<(u64, Reference)>,
+    last_taken: Option<(u64, Reference<N>)>,
 }
 
-impl SetpointBuffer {
+impl<const N: usize> SetpointBuffer<N> {
     /// A ring holding `capacity` ticks ahead (allocates here, never again).
-    pub fn new(capacity: usize, limits: SetpointLimits) -> Self {
+    pub fn new(capacity: usize, limits: SetpointLimits<N>) -> Self {
         let empty = Slot {
             tick: 0,
             occupied: false,
@@ -72,11 +72,11 @@ impl SetpointBuffer {
     pub fn offer(
         &mut self,
         due_tick: u64,
-        reference: Reference,
+        reference: Reference<N>,
         last_of_motion: bool,
         now_tick: u64,
-        q_now: &JointVector,
-        start_from: Option<&JointVector>,
+        q_now: &JointVector<N>,
+        start_from: Option<&JointVector<N>>,
     ) -> Result<(), SetpointRejectReason> {
         if !reference.is_finite() {
             return Err(SetpointRejectReason::NonFinite);
@@ -121,7 +121,7 @@ impl SetpointBuffer {
     }
 
     /// The setpoint stored for `tick`, or the last one taken if that was for `tick`.
-    fn peek(&self, tick: u64) -> Option<&Reference> {
+    fn peek(&self, tick: u64) -> Option<&Reference<N>> {
         let slot = &self.slots[(tick % self.slots.len() as u64) as usize];
         if slot.occupied && slot.tick == tick {
             return Some(&slot.reference);
@@ -135,7 +135,7 @@ impl SetpointBuffer {
     /// Removes and returns the setpoint due at `tick`, if one arrived, and whether it is the
     /// last of its motion.
     #[inline]
-    pub fn take_due(&mut self, tick: u64) -> Option<(Reference, bool)> {
+    pub fn take_due(&mut self, tick: u64) -> Option<(Reference<N>, bool)> {
         let n = self.slots.len() as u64;
         let slot = &mut self.slots[(tick % n) as usize];
         if slot.occupied && slot.tick == tick {
@@ -165,7 +165,9 @@ impl SetpointBuffer {
 mod tests {
     use super::*;
 
-    fn limits() -> SetpointLimits {
+    type JointVector = crate::JointVector<7>;
+
+    fn limits() -> SetpointLimits<7> {
         SetpointLimits {
             lower_rad: JointVector::repeat(-1.0),
             upper_rad: JointVector::repeat(1.0),
@@ -173,7 +175,7 @@ mod tests {
         }
     }
 
-    fn at(q: f64) -> Reference {
+    fn at(q: f64) -> Reference<7> {
         Reference::at_rest(JointVector::repeat(q))
     }
 

@@ -1,45 +1,50 @@
-//! The loop core on a simulated clock: state flow, fallback to hold, rejection, faults.
+//! The loop core on a simulated clock: state flow, fallback to hold, rejection, faults — on
+//! Baxter's 7 joints, the UR5's 6 and a synthetic 3-joint arm, by the same generic checks.
 
 mod common;
 
-use common::{ToyPlant, core, neutral};
+use common::{Arm, ToyPlant, baxter, three_joint, ur5};
 use lfd_loop::codes::{DaemonState, FaultReason, SetpointRejectReason};
-use lfd_loop::core::PlantSample;
+use lfd_loop::core::{LoopCore, PlantSample};
 use lfd_loop::safety::Transition;
 use lfd_loop::{JointVector, Reference};
 
-fn setpoint(t_s: f64) -> Reference {
-    // w0 moves 0.2·sin(2πt/2); everything else at neutral.
-    let w = std::f64::consts::PI;
-    let mut r = Reference::at_rest(neutral());
-    r.q_rad[4] = 0.2 * (w * t_s).sin();
-    r.qdot_rad_s[4] = 0.2 * w * (w * t_s).cos();
-    r.qddot_rad_s2[4] = -0.2 * w * w * (w * t_s).sin();
-    r
+/// Runs `check` on every test arm.
+macro_rules! on_every_arm {
+    ($check:ident) => {
+        $check(&baxter());
+        $check(&ur5());
+        $check(&three_joint());
+    };
 }
 
-#[test]
-fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
-    let mut core = core();
-    let mut plant = ToyPlant::new(neutral());
+fn run<const N: usize>(
+    core: &mut LoopCore<N>,
+    plant: &mut ToyPlant<N>,
+    k: u64,
+) -> lfd_loop::TickOutput<N> {
+    let out = core.tick(k, Some(&plant.sample()), false);
+    plant.step(&out.tau_nm, out.brake);
+    out
+}
+
+fn waits_holds_tracks_and_falls_back_smoothly<const N: usize>(arm: &Arm<N>) {
+    let name = arm.name;
+    let mut core = arm.core();
+    let mut plant = arm.plant();
     // No plant yet: nothing published.
     let out = core.tick(0, None, false);
     assert!(!out.publish);
     assert_eq!(out.state, DaemonState::WaitingForPlant);
 
     let mut k = 1;
-    let run = |core: &mut lfd_loop::core::LoopCore, plant: &mut ToyPlant, k: u64| {
-        let out = core.tick(k, Some(&plant.sample()), false);
-        plant.step(&out.tau_nm, out.brake);
-        out
-    };
     let out = run(&mut core, &mut plant, k);
     assert_eq!(out.transition, Transition::HoldAtMeasured);
     for _ in 0..200 {
         k += 1;
         assert_eq!(run(&mut core, &mut plant, k).state, DaemonState::Holding);
     }
-    assert!((plant.q - neutral()).abs().max() < 0.01);
+    assert!((plant.q - arm.neutral).abs().max() < 0.01, "{name}");
 
     // Stream 1.5 s of setpoints, 5 ticks ahead.
     let start = k + 1;
@@ -49,19 +54,19 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
         for ahead in 0..5 {
             let due = k + ahead;
             let t = (due - start) as f64 * 1e-3;
-            let _ = core.offer_setpoint(due, setpoint(t), false, k);
+            let _ = core.offer_setpoint(due, arm.setpoint(t), false, k);
         }
         let out = run(&mut core, &mut plant, k);
-        assert_eq!(out.state, DaemonState::Tracking, "tick {k}");
+        assert_eq!(out.state, DaemonState::Tracking, "{name} tick {k}");
         if i > 500 {
             max_err = max_err.max(out.control.unwrap().e1_rad.abs().max());
         }
     }
-    assert!(max_err < 0.05, "tracking error {max_err}");
+    assert!(max_err < 0.05, "{name}: tracking error {max_err}");
 
     // Stream stops: stay Tracking (coasting) until the timeout, then Holding, with no
     // reference velocity step at any tick.
-    let mut prev_ref_v = setpoint((k - start) as f64 * 1e-3).qdot_rad_s;
+    let mut prev_ref_v = arm.setpoint((k - start) as f64 * 1e-3).qdot_rad_s;
     let mut fell_back_at = None;
     for i in 0..400u64 {
         k += 1;
@@ -69,7 +74,7 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
         let dv = (out.reference.qdot_rad_s - prev_ref_v).abs().max();
         assert!(
             dv <= 4.0 * 1e-3 + 1e-9,
-            "reference velocity stepped by {dv} at {i}"
+            "{name}: reference velocity stepped by {dv} at {i}"
         );
         prev_ref_v = out.reference.qdot_rad_s;
         if out.transition == Transition::HoldFromMotion {
@@ -80,48 +85,64 @@ fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
     assert_eq!(
         fell_back_at,
         Some(23),
-        "falls back 20 ms after the last setpoint"
+        "{name}: falls back 20 ms after the last setpoint"
     );
     assert_eq!(core.state(), DaemonState::Holding);
     assert_eq!(core.safety().last_hold_reason(), FaultReason::SetpointLost);
-    assert!(plant.v.abs().max() < 0.05, "arm comes to rest: {}", plant.v);
+    assert!(
+        plant.v.abs().max() < 0.05,
+        "{name}: arm comes to rest: {}",
+        plant.v
+    );
 }
 
 #[test]
-fn bad_setpoints_are_counted_and_never_tracked() {
-    let mut core = core();
-    let plant = ToyPlant::new(neutral());
+fn waits_holds_tracks_and_falls_back_smoothly_when_the_stream_stops() {
+    on_every_arm!(waits_holds_tracks_and_falls_back_smoothly);
+}
+
+fn bad_setpoints_are_counted_and_never_tracked_on<const N: usize>(arm: &Arm<N>) {
+    let name = arm.name;
+    let mut core = arm.core();
+    let plant = arm.plant();
+    let neutral = arm.neutral;
     core.tick(1, Some(&plant.sample()), false);
-    let mut bad = Reference::at_rest(neutral());
+    let mut bad = Reference::at_rest(neutral);
     bad.q_rad[0] = f64::NAN;
     assert_eq!(
         core.offer_setpoint(5, bad, false, 2),
         Err(SetpointRejectReason::NonFinite)
     );
-    let mut far = Reference::at_rest(neutral());
-    far.q_rad[1] += 0.5;
+    let mut far = Reference::at_rest(neutral);
+    far.q_rad[N - 1] += 0.5;
     assert_eq!(
         core.offer_setpoint(5, far, false, 2),
         Err(SetpointRejectReason::JumpBeyondBound)
     );
-    let mut outside = Reference::at_rest(neutral());
-    outside.q_rad[3] = 3.0;
+    // Just past the upper limit of the last joint that has one.
+    let limits = &arm.params.setpoint_limits;
+    let bounded = (0..N)
+        .rfind(|&j| limits.upper_rad[j].is_finite())
+        .expect("a joint with limits");
+    let mut outside = Reference::at_rest(neutral);
+    outside.q_rad[bounded] = limits.upper_rad[bounded] + 1e-3;
     assert_eq!(
         core.offer_setpoint(5, outside, false, 2),
-        Err(SetpointRejectReason::OutsideJointLimits)
+        Err(SetpointRejectReason::OutsideJointLimits),
+        "{name}"
     );
     assert_eq!(
-        core.offer_setpoint(1, Reference::at_rest(neutral()), false, 2),
+        core.offer_setpoint(1, Reference::at_rest(neutral), false, 2),
         Err(SetpointRejectReason::Stale)
     );
     assert_eq!(
-        core.offer_setpoint(1000, Reference::at_rest(neutral()), false, 2),
+        core.offer_setpoint(1000, Reference::at_rest(neutral), false, 2),
         Err(SetpointRejectReason::Future)
     );
     // Starting to track away from the held position (a stream resuming after a SafeStop) is
     // refused even within k_b.
-    let mut resumed = Reference::at_rest(neutral());
-    resumed.q_rad[4] += 0.11;
+    let mut resumed = Reference::at_rest(neutral);
+    resumed.q_rad[arm.moved] += 0.11;
     assert_eq!(
         core.offer_setpoint(5, resumed, false, 2),
         Err(SetpointRejectReason::JumpBeyondBound)
@@ -132,19 +153,66 @@ fn bad_setpoints_are_counted_and_never_tracked() {
     assert_eq!(c.last_reject, Some(SetpointRejectReason::JumpBeyondBound));
     for k in 2..50 {
         let out = core.tick(k, Some(&plant.sample()), false);
-        assert_eq!(out.state, DaemonState::Holding);
+        assert_eq!(out.state, DaemonState::Holding, "{name}");
     }
 }
 
 #[test]
-fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
-    let mut core = core();
-    let mut plant = ToyPlant::new(neutral());
+fn bad_setpoints_are_counted_and_never_tracked() {
+    on_every_arm!(bad_setpoints_are_counted_and_never_tracked_on);
+}
+
+/// A joint without position limits (the synthetic arm's base yaw) takes setpoints any number
+/// of turns away, the controller's CMAC clamping them to its one-turn axis.
+#[test]
+fn a_continuous_joint_tracks_beyond_a_turn() {
+    let arm = three_joint();
+    assert_eq!(arm.params.setpoint_limits.lower_rad[0], f64::NEG_INFINITY);
+    let mut core = arm.core();
+    let mut plant = arm.plant();
+    let mut k = 0;
+    for _ in 0..100 {
+        k += 1;
+        run(&mut core, &mut plant, k);
+    }
+    // The yaw accelerates for 1 s, then turns at 1.5 rad/s: 8.25 rad after 6 s, past a full turn
+    // and the CMAC axis' end at neutral + π.
+    let turning = |t: f64| {
+        let mut r = Reference::at_rest(arm.neutral);
+        let (q, v, a) = if t < 1.0 {
+            (0.75 * t * t, 1.5 * t, 1.5)
+        } else {
+            (0.75 + 1.5 * (t - 1.0), 1.5, 0.0)
+        };
+        (r.q_rad[0], r.qdot_rad_s[0], r.qddot_rad_s2[0]) = (q, v, a);
+        r
+    };
+    let start = k + 1;
+    for due in start..start + 2 {
+        core.offer_setpoint(due, turning(0.0), false, k).unwrap();
+    }
+    let mut max_err: f64 = 0.0;
+    for _ in 0..6000 {
+        k += 1;
+        let due = k + 2;
+        core.offer_setpoint(due, turning((due - start - 2) as f64 * 1e-3), false, k)
+            .unwrap();
+        let out = run(&mut core, &mut plant, k);
+        assert_eq!(out.state, DaemonState::Tracking, "tick {k}");
+        max_err = max_err.max(out.control.unwrap().e1_rad.abs().max());
+    }
+    assert!(plant.q[0] > 8.2, "yaw at {}", plant.q[0]);
+    assert!(max_err < 0.05, "tracking error {max_err}");
+}
+
+fn silent_plant_is_plant_lost_and_picked_up_on<const N: usize>(arm: &Arm<N>) {
+    let name = arm.name;
+    let mut core = arm.core();
+    let mut plant = arm.plant();
     let mut k = 0;
     for _ in 0..50 {
         k += 1;
-        let out = core.tick(k, Some(&plant.sample()), false);
-        plant.step(&out.tau_nm, out.brake);
+        run(&mut core, &mut plant, k);
     }
     let mut lost_after = None;
     for i in 0..30 {
@@ -158,19 +226,18 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
     assert_eq!(
         lost_after,
         Some(10),
-        "plant-lost after plant_timeout (10 ms)"
+        "{name}: plant-lost after plant_timeout (10 ms)"
     );
     assert_eq!(core.state(), DaemonState::SafeStop);
     let mut back_at = None;
     for i in 0..200 {
         k += 1;
-        let out = core.tick(k, Some(&plant.sample()), false);
-        plant.step(&out.tau_nm, out.brake);
+        let out = run(&mut core, &mut plant, k);
         if out.transition == Transition::HoldAtMeasured {
             back_at = Some(i + 1);
         }
     }
-    assert_eq!(back_at, Some(100));
+    assert_eq!(back_at, Some(100), "{name}");
     assert_eq!(core.state(), DaemonState::Holding);
 
     // `lfdctl stats --reset` clears the core's timing counters (30 late ticks) and nothing else.
@@ -186,13 +253,17 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
 }
 
 #[test]
-fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
-    let mut core = core();
-    let plant = ToyPlant::new(neutral());
+fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
+    on_every_arm!(silent_plant_is_plant_lost_and_picked_up_on);
+}
+
+fn non_finite_plant_state_is_a_safe_stop_on<const N: usize>(arm: &Arm<N>) {
+    let mut core = arm.core();
+    let plant = arm.plant();
     core.tick(1, Some(&plant.sample()), false);
     core.tick(2, Some(&plant.sample()), false);
     let nan = PlantSample {
-        q_rad: JointVector::repeat(f64::NAN),
+        q_rad: JointVector::<N>::repeat(f64::NAN),
         qdot_rad_s: JointVector::zeros(),
     };
     let out = core.tick(3, Some(&nan), false);
@@ -201,8 +272,13 @@ fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
         Transition::SafeStop(FaultReason::PlantStateNonFinite)
     );
     assert!(out.brake);
-    assert_eq!(out.tau_nm, JointVector::zeros());
+    assert_eq!(out.tau_nm, JointVector::<N>::zeros());
     assert!(core.request_reset().is_err(), "cause still present");
+}
+
+#[test]
+fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
+    on_every_arm!(non_finite_plant_state_is_a_safe_stop_on);
 }
 
 /// Plant loss is judged by consecutive silent ticks of the loop, not by time: a plant that
@@ -210,11 +286,11 @@ fn non_finite_plant_state_is_a_safe_stop_with_zero_torque() {
 /// times do not enter the rule at all (a host stall that freezes the loop too is an overrun).
 #[test]
 fn only_consecutive_silent_ticks_make_the_plant_lost() {
-    let mut core = core();
-    let mut plant = ToyPlant::new(neutral());
+    let arm = baxter();
+    let mut core = arm.core();
+    let mut plant = arm.plant();
     for k in 1..=50 {
-        let out = core.tick(k, Some(&plant.sample()), false);
-        plant.step(&out.tau_nm, out.brake);
+        run(&mut core, &mut plant, k);
     }
     for k in 51..=550u64 {
         let answered = k % 10 == 0;

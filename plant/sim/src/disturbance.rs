@@ -4,29 +4,28 @@ use core::f64::consts::TAU;
 
 use lfd_prng::SplitMix64;
 
-use crate::N_JOINTS;
 use crate::params::{DISTURBANCE_COMPONENTS, DisturbanceParams};
 
 /// τ_d,i(t) = Σ_k a_ik · sin(ω_ik t + φ_ik) with Σ_k a_ik = amplitude_i, hence
 /// |τ_d,i(t)| ≤ amplitude_i.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Disturbance {
-    amplitude_nm: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
-    omega_rad_s: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
-    phase_rad: [[f64; DISTURBANCE_COMPONENTS]; N_JOINTS],
+pub struct Disturbance<const N: usize> {
+    amplitude_nm: [[f64; DISTURBANCE_COMPONENTS]; N],
+    omega_rad_s: [[f64; DISTURBANCE_COMPONENTS]; N],
+    phase_rad: [[f64; DISTURBANCE_COMPONENTS]; N],
 }
 
-impl Disturbance {
+impl<const N: usize> Disturbance<N> {
     /// Draws the sinusoids from `params.seed` (validated params assumed).
-    pub fn new(params: &DisturbanceParams) -> Self {
+    pub fn new(params: &DisturbanceParams<N>) -> Self {
         let mut rng = SplitMix64::new(params.seed);
         let mut d = Self {
-            amplitude_nm: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
-            omega_rad_s: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
-            phase_rad: [[0.0; DISTURBANCE_COMPONENTS]; N_JOINTS],
+            amplitude_nm: [[0.0; DISTURBANCE_COMPONENTS]; N],
+            omega_rad_s: [[0.0; DISTURBANCE_COMPONENTS]; N],
+            phase_rad: [[0.0; DISTURBANCE_COMPONENTS]; N],
         };
         let span_hz = params.max_frequency_hz - params.min_frequency_hz;
-        for i in 0..N_JOINTS {
+        for i in 0..N {
             // Split the bound into positive weights that sum to 1.
             let mut w = [0.0; DISTURBANCE_COMPONENTS];
             for wk in &mut w {
@@ -44,9 +43,9 @@ impl Disturbance {
 
     /// τ_d at time `t_s`.
     #[inline]
-    pub fn torque_nm(&self, t_s: f64) -> [f64; N_JOINTS] {
-        let mut tau = [0.0; N_JOINTS];
-        for i in 0..N_JOINTS {
+    pub fn torque_nm(&self, t_s: f64) -> [f64; N] {
+        let mut tau = [0.0; N];
+        for i in 0..N {
             let mut sum = 0.0;
             for k in 0..DISTURBANCE_COMPONENTS {
                 let a = self.amplitude_nm[i][k];
@@ -60,9 +59,9 @@ impl Disturbance {
     }
 
     /// The per-joint bound, Σ_k a_ik.
-    pub fn bound_nm(&self) -> [f64; N_JOINTS] {
-        let mut b = [0.0; N_JOINTS];
-        for i in 0..N_JOINTS {
+    pub fn bound_nm(&self) -> [f64; N] {
+        let mut b = [0.0; N];
+        for i in 0..N {
             b[i] = self.amplitude_nm[i].iter().sum();
         }
         b
@@ -73,23 +72,31 @@ impl Disturbance {
 mod tests {
     use super::*;
 
+    /// Unequal bounds on three joints, the default band and seed.
+    fn params() -> DisturbanceParams<3> {
+        DisturbanceParams {
+            amplitude_nm: [0.5, 0.2, 0.05],
+            ..DisturbanceParams::none()
+        }
+    }
+
     #[test]
     fn bounded_by_the_amplitude_and_not_trivial() {
-        let params = DisturbanceParams::default();
+        let params = params();
         let d = Disturbance::new(&params);
-        for i in 0..N_JOINTS {
+        for i in 0..3 {
             assert!((d.bound_nm()[i] - params.amplitude_nm[i]).abs() < 1e-12);
         }
-        let mut peak = [0.0f64; N_JOINTS];
+        let mut peak = [0.0f64; 3];
         for n in 0..20_000 {
             let t = n as f64 * 1e-3;
             let tau = d.torque_nm(t);
-            for i in 0..N_JOINTS {
+            for i in 0..3 {
                 assert!(tau[i].abs() <= params.amplitude_nm[i] + 1e-12);
                 peak[i] = peak[i].max(tau[i].abs());
             }
         }
-        for i in 0..N_JOINTS {
+        for i in 0..3 {
             // Over 20 s of 0.1–2 Hz sinusoids the sum reaches a good part of its bound.
             assert!(
                 peak[i] > 0.3 * params.amplitude_nm[i],
@@ -101,7 +108,7 @@ mod tests {
 
     #[test]
     fn deterministic_by_seed() {
-        let p = DisturbanceParams::default();
+        let p = params();
         assert_eq!(Disturbance::new(&p), Disturbance::new(&p));
         let q = DisturbanceParams { seed: 7, ..p };
         assert_ne!(Disturbance::new(&p), Disturbance::new(&q));

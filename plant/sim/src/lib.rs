@@ -1,16 +1,18 @@
-//! The Baxter plant simulation: eq. 22 plus the dynamics the controller is not told about,
-//! integrated with sub-steps; no IPC.
+//! The plant simulation of a serial arm with `N` joints (any URDF arm `lfd-model` loads):
+//! eq. 22 plus the dynamics the controller is not told about, integrated with sub-steps; no
+//! IPC.
 //!
 //! # Model
 //!
 //! The true plant is the URDF model (`lfd-model`) perturbed by [`PlantParams`]: a payload at
-//! the end frame, per-body mass scale and centre-of-mass offset. It moves by
+//! the end frame, per-body mass scale and centre-of-mass offset. Every per-joint default is
+//! derived from the model ([`PlantParams::for_arm`]). It moves by
 //!
 //! ```text
 //! M(q) q̈ + C(q, q̇) q̇ + G(q) = sat(τ) + τ_d(t) − D q̇ − F_c tanh(q̇/ε) + τ_stop(q, q̇)
 //! ```
 //!
-//! which is eq. 22 with: `sat` the clip at the effort limits (s1 at 100 N·m by default);
+//! which is eq. 22 with: `sat` the clip at the model's effort limits;
 //! `τ_d` a bounded sum of sinusoids ([`Disturbance`]); `D` the URDF joint damping plus extra
 //! viscous friction; smooth Coulomb friction of level `F_c` and velocity scale ε; and stiff
 //! one-sided spring-damper stops at the joint position limits (force only pushes the joint
@@ -18,13 +20,13 @@
 //!
 //! # Integrator: linearly implicit Euler with sub-steps
 //!
-//! The stiff parts are all joint-local: the damping (`D/M_ii` ≈ 230 s⁻¹ at the wrist, whose
-//! smallest mass-matrix eigenvalue is ~0.0035 kg·m²), the Coulomb slope near zero velocity
-//! (`F_c/(ε M_ii)` ≈ 8600 s⁻¹ at the wrist with the defaults) and the stops (`sqrt(k/M_ii)` ≈
-//! 1200 rad/s, damping ≈ 2400 s⁻¹). Explicit schemes (explicit/semi-implicit Euler, RK4)
-//! would need steps below ~0.1–0.2 ms for these; RK4 at 1 ms is unstable on them. Instead
-//! each sub-step of length h linearises the velocity- and position-dependent joint torques
-//! around the current state and solves
+//! The stiff parts are all joint-local. On Baxter's wrist (smallest mass-matrix eigenvalue
+//! ~0.0035 kg·m²) they are: the damping (`D/M_ii` ≈ 210 s⁻¹), the Coulomb slope near zero
+//! velocity (`F_c/(ε M_ii)` ≈ 8600 s⁻¹ with the defaults) and the stops (`sqrt(k/M_ii)` ≈
+//! 1200 rad/s, damping ≈ 2400 s⁻¹); lighter distal bodies make them stiffer still.
+//! Explicit schemes (explicit/semi-implicit Euler, RK4) would need steps below ~0.1–0.2 ms
+//! for these; RK4 at 1 ms is unstable on them. Instead each sub-step of length h linearises
+//! the velocity- and position-dependent joint torques around the current state and solves
 //!
 //! ```text
 //! (M(q) + h·(B + C_s) + h²·K_s) Δq̇ = h·(f(q, q̇) − h·K_s q̇),   q̇ ← q̇ + Δq̇,   q ← q + h·q̇
@@ -47,8 +49,8 @@
 //!
 //! # Brakes
 //!
-//! [`Plant::set_brake`] models Baxter's joint brakes (engaged when the arm is disabled or
-//! its commands stop): an ideal lock — position held where it was engaged, velocity zero,
+//! [`Plant::set_brake`] models the joint brakes (engaged when the arm is disabled or its
+//! commands stop): an ideal lock — position held where it was engaged, velocity zero,
 //! motor torque off. Simulated time still advances. Releasing resumes from rest.
 
 mod disturbance;
@@ -60,14 +62,11 @@ pub use params::{DISTURBANCE_COMPONENTS, DisturbanceParams, ParamError, PlantPar
 use core::fmt;
 use std::path::Path;
 
-use lfd_model::{ArmModel, ArmSpec, BaxterArm, ModelError};
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
-
-/// Joints of the Baxter arm.
-pub const N_JOINTS: usize = 7;
+use lfd_model::{ArmModel, ArmSpec, ModelError};
+use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3};
 
 /// One value per joint.
-pub type JointVector = SVector<f64, N_JOINTS>;
+pub type JointVector<const N: usize> = SVector<f64, N>;
 
 /// Longest accepted [`Plant::step`], s.
 pub const MAX_STEP_S: f64 = 0.1;
@@ -108,6 +107,16 @@ pub enum SimError {
         /// Joint index.
         joint: usize,
     },
+    /// The model's effort limit of a joint is not a finite torque > 0 (a URDF `<limit>`
+    /// without `effort`, say): the joint could not be actuated.
+    EffortLimit {
+        /// Joint index.
+        joint: usize,
+        /// URDF joint name.
+        name: String,
+        /// The limit, N·m.
+        effort_nm: f64,
+    },
 }
 
 impl fmt::Display for SimError {
@@ -129,6 +138,15 @@ impl fmt::Display for SimError {
             SimError::NonFiniteState { joint } => {
                 write!(f, "state of joint {joint} is not finite")
             }
+            SimError::EffortLimit {
+                joint,
+                name,
+                effort_nm,
+            } => write!(
+                f,
+                "joint {joint} ({name}) has effort limit {effort_nm} N·m: a finite torque > 0 \
+                 is needed (override it with ArmModel::set_effort_limit)"
+            ),
         }
     }
 }
@@ -180,52 +198,59 @@ impl fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
-/// The simulated arm.
+/// The simulated arm with `N` joints (1 ≤ `N`; every type is fixed-size, so nothing
+/// allocates after [`Plant::new`]).
 #[derive(Debug, Clone)]
-pub struct Plant {
+pub struct Plant<const N: usize> {
     /// The true plant: URDF model with payload, mass and COM errors applied.
-    model: BaxterArm,
-    params: PlantParams,
-    damping_nms_per_rad: [f64; N_JOINTS],
-    coulomb_nm: [f64; N_JOINTS],
-    effort_nm: [f64; N_JOINTS],
-    lower_rad: [f64; N_JOINTS],
-    upper_rad: [f64; N_JOINTS],
-    disturbance: Disturbance,
-    q: JointVector,
-    qdot: JointVector,
-    tau_applied: JointVector,
-    tau_disturbance: JointVector,
-    brake_q: JointVector,
+    model: ArmModel<N>,
+    params: PlantParams<N>,
+    damping_nms_per_rad: [f64; N],
+    coulomb_nm: [f64; N],
+    effort_nm: [f64; N],
+    lower_rad: [f64; N],
+    upper_rad: [f64; N],
+    disturbance: Disturbance<N>,
+    q: JointVector<N>,
+    qdot: JointVector<N>,
+    tau_applied: JointVector<N>,
+    tau_disturbance: JointVector<N>,
+    brake_q: JointVector<N>,
     sim_time_ns: u64,
     flags: SimFlags,
-    prepared: Option<FirstSubstep>,
+    prepared: Option<FirstSubstep<N>>,
 }
 
 /// One sub-step's torque-independent linearisation.
 #[derive(Debug, Clone)]
-struct Linearization {
-    chol: Cholesky<f64, nalgebra::Const<N_JOINTS>>,
-    g: JointVector,
-    stiff_v: JointVector,
+struct Linearization<const N: usize> {
+    chol: Cholesky<f64, Const<N>>,
+    g: JointVector<N>,
+    stiff_v: JointVector<N>,
 }
 
 /// What [`Plant::prepare`] computes ahead of a step, with the state it is valid for.
 #[derive(Debug, Clone)]
-struct FirstSubstep {
-    q: JointVector,
-    qdot: JointVector,
+struct FirstSubstep<const N: usize> {
+    q: JointVector<N>,
+    qdot: JointVector<N>,
     sim_time_ns: u64,
     dt_bits: u64,
     h: f64,
-    tau_d: JointVector,
-    m: SMatrix<f64, N_JOINTS, N_JOINTS>,
-    lin: Linearization,
+    tau_d: JointVector<N>,
+    m: SMatrix<f64, N, N>,
+    lin: Linearization<N>,
 }
 
-impl FirstSubstep {
-    fn is_for(&self, q: &JointVector, qdot: &JointVector, sim_time_ns: u64, dt_s: f64) -> bool {
-        let same = |a: &JointVector, b: &JointVector| {
+impl<const N: usize> FirstSubstep<N> {
+    fn is_for(
+        &self,
+        q: &JointVector<N>,
+        qdot: &JointVector<N>,
+        sim_time_ns: u64,
+        dt_s: f64,
+    ) -> bool {
+        let same = |a: &JointVector<N>, b: &JointVector<N>| {
             a.iter()
                 .zip(b.iter())
                 .all(|(x, y)| x.to_bits() == y.to_bits())
@@ -237,22 +262,34 @@ impl FirstSubstep {
     }
 }
 
-impl Plant {
+impl<const N: usize> Plant<N> {
     /// Builds the true plant from the nominal (URDF) model and `params`, at rest at
-    /// `params.initial_q_rad`, brakes released.
-    pub fn new(nominal: &BaxterArm, params: &PlantParams) -> Result<Self, SimError> {
+    /// `params.initial_q_rad`, brakes released. The payload is merged into the last moving
+    /// body; the effort limits are the model's.
+    pub fn new(nominal: &ArmModel<N>, params: &PlantParams<N>) -> Result<Self, SimError> {
+        const { assert!(N >= 1, "a plant needs at least one joint") };
         params.validate()?;
+        for (joint, info) in nominal.joints().iter().enumerate() {
+            if !(info.effort_nm.is_finite() && info.effort_nm > 0.0) {
+                return Err(SimError::EffortLimit {
+                    joint,
+                    name: info.name.clone(),
+                    effort_nm: info.effort_nm,
+                });
+            }
+        }
         let mut model = nominal.clone();
+        for i in 0..N {
+            model.scale_body_mass(i, params.mass_scale[i])?;
+            model.offset_body_com(i, Vector3::from(params.com_offset_m[i]))?;
+        }
+        // After the body errors, so the payload keeps exactly its given mass and inertia.
         let [ix, iy, iz] = params.payload_inertia_kgm2;
         model.add_payload(
             params.payload_mass_kg,
             Vector3::from(params.payload_com_m),
             Matrix3::from_diagonal(&Vector3::new(ix, iy, iz)),
         )?;
-        for i in 0..N_JOINTS {
-            model.scale_body_mass(i, params.mass_scale[i])?;
-            model.offset_body_com(i, Vector3::from(params.com_offset_m[i]))?;
-        }
         let joints = nominal.joints();
         let mut plant = Self {
             damping_nms_per_rad: core::array::from_fn(|i| {
@@ -264,9 +301,7 @@ impl Plant {
                 urdf + params.viscous_friction_nms_per_rad[i]
             }),
             coulomb_nm: params.coulomb_friction_nm,
-            effort_nm: core::array::from_fn(|i| {
-                params.effort_limit_nm[i].unwrap_or(joints[i].effort_nm)
-            }),
+            effort_nm: core::array::from_fn(|i| joints[i].effort_nm),
             lower_rad: core::array::from_fn(|i| joints[i].lower_rad),
             upper_rad: core::array::from_fn(|i| joints[i].upper_rad),
             disturbance: Disturbance::new(&params.disturbance),
@@ -291,17 +326,13 @@ impl Plant {
     pub fn from_urdf_file(
         path: &Path,
         spec: &ArmSpec,
-        params: &PlantParams,
+        params: &PlantParams<N>,
     ) -> Result<Self, SimError> {
-        let nominal = ArmModel::<N_JOINTS>::from_urdf_file(path, spec)?;
+        let nominal = ArmModel::<N>::from_urdf_file(path, spec)?;
         Self::new(&nominal, params)
     }
 
-    fn check_within_limits(
-        &self,
-        field: &'static str,
-        q: &[f64; N_JOINTS],
-    ) -> Result<(), SimError> {
+    fn check_within_limits(&self, field: &'static str, q: &[f64; N]) -> Result<(), SimError> {
         for (i, &value_rad) in q.iter().enumerate() {
             let (lo, hi) = (self.lower_rad[i], self.upper_rad[i]);
             if !(value_rad.is_finite() && value_rad >= lo && value_rad <= hi) {
@@ -319,7 +350,7 @@ impl Plant {
 
     /// Puts the arm at rest at `q_rad` (inside the limits), time 0, brakes as they were
     /// (engaged brakes now hold `q_rad`).
-    pub fn reset(&mut self, q_rad: &JointVector) -> Result<(), SimError> {
+    pub fn reset(&mut self, q_rad: &JointVector<N>) -> Result<(), SimError> {
         self.check_within_limits("reset.q_rad", &(*q_rad).into())?;
         self.prepared = None;
         self.q = *q_rad;
@@ -336,10 +367,10 @@ impl Plant {
     /// Sets position and velocity (e.g. to start a test in motion or inside a stop).
     pub fn set_state(
         &mut self,
-        q_rad: &JointVector,
-        qdot_rad_s: &JointVector,
+        q_rad: &JointVector<N>,
+        qdot_rad_s: &JointVector<N>,
     ) -> Result<(), SimError> {
-        for i in 0..N_JOINTS {
+        for i in 0..N {
             if !(q_rad[i].is_finite() && qdot_rad_s[i].is_finite()) {
                 return Err(SimError::NonFiniteState { joint: i });
             }
@@ -365,11 +396,11 @@ impl Plant {
     /// Advances by `dt_s` with the commanded torque held constant (zero-order hold),
     /// in `params.substeps` linearly implicit sub-steps. Allocation-free. On error the state
     /// is unchanged.
-    pub fn step(&mut self, tau_cmd_nm: &JointVector, dt_s: f64) -> Result<(), StepError> {
+    pub fn step(&mut self, tau_cmd_nm: &JointVector<N>, dt_s: f64) -> Result<(), StepError> {
         if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_STEP_S) {
             return Err(StepError::InvalidDt { dt_s });
         }
-        for joint in 0..N_JOINTS {
+        for joint in 0..N {
             if !tau_cmd_nm[joint].is_finite() {
                 return Err(StepError::NonFiniteTorque { joint });
             }
@@ -390,7 +421,7 @@ impl Plant {
         // Saturation at the effort limits.
         let mut saturated = false;
         let mut tau = JointVector::zeros();
-        for i in 0..N_JOINTS {
+        for i in 0..N {
             let e = self.effort_nm[i];
             tau[i] = tau_cmd_nm[i].clamp(-e, e);
             saturated |= tau[i] != tau_cmd_nm[i];
@@ -458,7 +489,7 @@ impl Plant {
     /// mid-step (≤ 2 Hz by default: it moves < 1.3 % of its bound in 1 ms); then the first
     /// sub-step's linearisation. The state-dependent bias, friction and stop torques are
     /// linearised again at every sub-step.
-    fn linearize_first(&self, dt_s: f64) -> Result<FirstSubstep, StepError> {
+    fn linearize_first(&self, dt_s: f64) -> Result<FirstSubstep<N>, StepError> {
         let h = dt_s / f64::from(self.params.substeps);
         let m = self.model.mass_matrix(&self.q);
         let lin = self.linearize(&m, h)?;
@@ -479,17 +510,13 @@ impl Plant {
     /// `M + h·(B + C_s) + h²·K_s` and collects `g = −(C q̇ + G) − friction + τ_stop` and
     /// `K_s q̇`.
     #[inline]
-    fn linearize(
-        &self,
-        m: &SMatrix<f64, N_JOINTS, N_JOINTS>,
-        h: f64,
-    ) -> Result<Linearization, StepError> {
+    fn linearize(&self, m: &SMatrix<f64, N, N>, h: f64) -> Result<Linearization<N>, StepError> {
         let bias = self.model.bias_torque(&self.q, &self.qdot);
         let eps = self.params.coulomb_velocity_scale_rad_s;
         let mut a = *m;
         let mut g = JointVector::zeros();
         let mut stiff_v = JointVector::zeros();
-        for i in 0..N_JOINTS {
+        for i in 0..N {
             let v = self.qdot[i];
             let th = (v / eps).tanh();
             let friction = self.damping_nms_per_rad[i] * v + self.coulomb_nm[i] * th;
@@ -506,9 +533,9 @@ impl Plant {
     /// Solves one sub-step with external torque `tau_ext` = sat(τ) + τ_d and advances the
     /// state: `Δq̇ = A⁻¹·h·(τ_ext + g − h·K_s q̇)`, `q̇ += Δq̇`, `q += h·q̇`.
     #[inline]
-    fn apply(&mut self, lin: &Linearization, tau_ext: &JointVector, h: f64) {
-        let mut rhs = JointVector::zeros();
-        for i in 0..N_JOINTS {
+    fn apply(&mut self, lin: &Linearization<N>, tau_ext: &JointVector<N>, h: f64) {
+        let mut rhs = JointVector::<N>::zeros();
+        for i in 0..N {
             rhs[i] = h * ((tau_ext[i] + lin.g[i]) - h * lin.stiff_v[i]);
         }
         let dv = lin.chol.solve(&rhs);
@@ -541,26 +568,26 @@ impl Plant {
     }
 
     fn outside_limits(&self) -> bool {
-        (0..N_JOINTS).any(|i| self.q[i] > self.upper_rad[i] || self.q[i] < self.lower_rad[i])
+        (0..N).any(|i| self.q[i] > self.upper_rad[i] || self.q[i] < self.lower_rad[i])
     }
 
     /// Joint positions, rad.
-    pub fn q(&self) -> &JointVector {
+    pub fn q(&self) -> &JointVector<N> {
         &self.q
     }
 
     /// Joint velocities, rad/s.
-    pub fn qdot(&self) -> &JointVector {
+    pub fn qdot(&self) -> &JointVector<N> {
         &self.qdot
     }
 
     /// Torque the motors applied in the last step (after saturation; zero when braked), N·m.
-    pub fn applied_torque_nm(&self) -> &JointVector {
+    pub fn applied_torque_nm(&self) -> &JointVector<N> {
         &self.tau_applied
     }
 
     /// The disturbance τ_d applied during the last step (its mid-step value), N·m.
-    pub fn disturbance_torque_nm(&self) -> &JointVector {
+    pub fn disturbance_torque_nm(&self) -> &JointVector<N> {
         &self.tau_disturbance
     }
 
@@ -579,23 +606,23 @@ impl Plant {
         self.flags
     }
 
-    /// Effort limits in force (URDF values with the overrides applied), N·m.
-    pub fn effort_limits_nm(&self) -> &[f64; N_JOINTS] {
+    /// Effort limits in force (the nominal model's), N·m.
+    pub fn effort_limits_nm(&self) -> &[f64; N] {
         &self.effort_nm
     }
 
     /// Viscous damping per joint in force (URDF damping + extra viscous friction), N·m·s/rad.
-    pub fn damping_nms_per_rad(&self) -> &[f64; N_JOINTS] {
+    pub fn damping_nms_per_rad(&self) -> &[f64; N] {
         &self.damping_nms_per_rad
     }
 
     /// The true plant's rigid-body model (payload, mass and COM errors applied).
-    pub fn true_model(&self) -> &BaxterArm {
+    pub fn true_model(&self) -> &ArmModel<N> {
         &self.model
     }
 
     /// The parameters the plant was built with.
-    pub fn params(&self) -> &PlantParams {
+    pub fn params(&self) -> &PlantParams<N> {
         &self.params
     }
 
@@ -618,4 +645,26 @@ impl Stop {
         stiffness: 0.0,
         damping: 0.0,
     };
+}
+
+/// The synthetic three-joint arm of `tests/data/three_joint.urdf`, for the unit tests.
+#[cfg(test)]
+mod test_arm {
+    use lfd_model::{ArmModel, ArmSpec};
+    use nalgebra::Vector3;
+
+    pub fn three_joint_arm() -> ArmModel<3> {
+        let spec = ArmSpec {
+            joints: vec!["turn".into(), "shoulder".into(), "elbow".into()],
+            end_frame: "tool".into(),
+            locked_joints: Vec::new(),
+            gravity_mps2: Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2),
+        };
+        ArmModel::from_urdf_str(
+            include_str!("../tests/data/three_joint.urdf"),
+            &spec,
+            "three_joint.urdf",
+        )
+        .expect("the synthetic arm loads")
+    }
 }

@@ -55,7 +55,9 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let names = ServiceNames::new(&cli.prefix)?;
     let config = lfd_config::Config::default();
-    let model = config.robot.load_model(&config.source)?;
+    // The embedded defaults' arm (Baxter's left, 7 joints): a probe of the IPC path, not of arms.
+    let model = config.robot.load_model::<7>(&config.source)?;
+    let arm = lfd_ipc::ArmIdentity::new(&config.robot.joints)?;
     let node = lfd_ipc::create_node::<IpcService>("lfd-plant-probe")?;
     let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &names)?;
     let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names)?;
@@ -80,7 +82,7 @@ fn main() -> anyhow::Result<()> {
         }
         std::thread::sleep(Duration::from_millis(1));
     };
-    let hold_q = SVector::<f64, 7>::from(latest.q_rad);
+    let hold_q = SVector::<f64, 7>::from(lfd_ipc::from_wire::<7>(&latest.q_rad));
 
     let period = 1_000_000u64;
     let wait = WaitStrategy::Hybrid {
@@ -106,18 +108,20 @@ fn main() -> anyhow::Result<()> {
             continue;
         }
         used_seq = latest.seq;
-        let q = SVector::<f64, 7>::from(latest.q_rad);
-        let qdot = SVector::<f64, 7>::from(latest.qdot_rad_s);
+        let q = SVector::<f64, 7>::from(lfd_ipc::from_wire::<7>(&latest.q_rad));
+        let qdot = SVector::<f64, 7>::from(lfd_ipc::from_wire::<7>(&latest.qdot_rad_s));
         let tau = model.gravity(&q) + (hold_q - q) * 50.0 - qdot * 5.0;
         seq += 1;
         let sent_at = monotonic_ns();
-        command.publish(&TorqueCommand {
+        let mut cmd = TorqueCommand {
             seq,
             tick: latest.tick,
             sent_at_ns: sent_at,
-            tau_nm: tau.into(),
+            tau_nm: lfd_ipc::to_wire::<7>(&tau.into()),
             ..TorqueCommand::default()
-        })?;
+        };
+        lfd_ipc::ArmMessage::set_arm(&mut cmd, &arm);
+        command.publish(&cmd)?;
         if let Some(n) = &notifier {
             n.notify()?;
         }

@@ -50,5 +50,5 @@ mod wait;
 pub use error::{Error, Result};
 pub use process::{Process, Stopped};
 pub use stack::{Stack, StackOptions, current_exe_dir, test_bin_dir};
-pub use telemetry::{JOINTS, JointTrace, Row, Telemetry};
+pub use telemetry::{JointTrace, Row, Telemetry};
 pub use wait::{DEFAULT_POLL, try_wait_for, wait_for};

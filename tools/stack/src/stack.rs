@@ -43,7 +43,12 @@ pub struct Stack {
     procs: Vec<Process>,
     /// Names whose log file this stack has started (truncated on the first start).
     logs_started: Vec<String>,
+    /// The robot preset the arm processes get as `--robot`, if any.
+    robot: Option<String>,
 }
+
+/// The processes that load the arm, and so take `--robot`.
+const ARM_PROCESSES: [&str; 3] = ["lfdd", "lfd-plant", "lfd-client"];
 
 impl Stack {
     /// A stack with no process running yet; creates the log directory.
@@ -57,7 +62,14 @@ impl Stack {
             options,
             procs: Vec::new(),
             logs_started: Vec::new(),
+            robot: None,
         })
+    }
+
+    /// Gives lfdd, lfd-plant and lfd-client `--robot NAME` from now on (`None`: their config
+    /// decides).
+    pub fn set_robot(&mut self, robot: Option<&str>) {
+        self.robot = robot.map(str::to_owned);
     }
 
     /// The iceoryx2 prefix.
@@ -114,14 +126,19 @@ impl Stack {
         }
     }
 
-    /// A command for binary `name` with `--config` (if any), `--prefix` and the stack's
-    /// environment, for running to completion (e.g. `lfdctl status`); add arguments and run.
+    /// A command for binary `name` with `--config` (if any), `--prefix`, `--robot` (for the arm
+    /// processes, if set) and the stack's environment, for running to completion (e.g. `lfdctl status`); add arguments and run.
     pub fn command(&self, name: &str) -> Result<Command> {
         let mut cmd = Command::new(self.bin(name)?);
         if let Some(c) = &self.options.config {
             cmd.arg("--config").arg(c);
         }
         cmd.arg("--prefix").arg(&self.options.prefix);
+        if let Some(r) = &self.robot
+            && ARM_PROCESSES.contains(&name)
+        {
+            cmd.arg("--robot").arg(r);
+        }
         if let Some(dir) = &self.options.state_directory_env {
             cmd.env("STATE_DIRECTORY", dir);
         }

@@ -6,9 +6,6 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// Joints of the arm: the telemetry has `q_0` … `q_6` and likewise for each per-joint field.
-pub const JOINTS: usize = 7;
-
 /// A parsed telemetry file: the header and every complete row, each with as many fields as
 /// the header (checked when parsing). Fields are converted on access, with errors naming the
 /// file, the line and the column.
@@ -106,14 +103,19 @@ impl Telemetry {
             })
     }
 
-    /// Indices of the per-joint columns `<stem>_0` … `<stem>_6` (stem `q`, `q_d`, `e1`, `tau`,
-    /// `w_norm`).
-    pub fn joint_columns(&self, stem: &str) -> Result<[usize; JOINTS]> {
-        let mut cols = [0; JOINTS];
-        for (j, c) in cols.iter_mut().enumerate() {
-            *c = self.column(&format!("{stem}_{j}"))?;
-        }
-        Ok(cols)
+    /// The arm's joint count: how many `q_<j>` columns the header has (`q_0`, `q_1`, …).
+    pub fn joint_count(&self) -> usize {
+        (0..)
+            .take_while(|j| self.header.iter().any(|h| *h == format!("q_{j}")))
+            .count()
+    }
+
+    /// Indices of the per-joint columns `<stem>_0` … `<stem>_<n-1>` for the
+    /// [`Telemetry::joint_count`] n (stem `q`, `q_d`, `e1`, `tau`, `w_norm`).
+    pub fn joint_columns(&self, stem: &str) -> Result<Vec<usize>> {
+        (0..self.joint_count())
+            .map(|j| self.column(&format!("{stem}_{j}")))
+            .collect()
     }
 
     /// Row `index` (0 is the first row after the header). Panics if `index >= len()`.
@@ -199,12 +201,8 @@ impl<'a> Row<'a> {
     }
 
     /// The per-joint numbers in columns `cols` (from [`Telemetry::joint_columns`]).
-    pub fn joints(&self, cols: &[usize; JOINTS]) -> Result<[f64; JOINTS]> {
-        let mut v = [0.0; JOINTS];
-        for (x, &c) in v.iter_mut().zip(cols) {
-            *x = self.f64(c)?;
-        }
-        Ok(v)
+    pub fn joints(&self, cols: &[usize]) -> Result<Vec<f64>> {
+        cols.iter().map(|&c| self.f64(c)).collect()
     }
 
     fn parse<T: std::str::FromStr>(&self, col: usize, expected: &'static str) -> Result<T> {
@@ -228,12 +226,12 @@ pub struct JointTrace {
     pub tick: Vec<u64>,
     /// `state == "tracking"`.
     pub tracking: Vec<bool>,
-    /// `q_0` … `q_6`, rad.
-    pub q: Vec<[f64; JOINTS]>,
-    /// `q_d_0` … `q_d_6`, rad.
-    pub q_d: Vec<[f64; JOINTS]>,
-    /// `e1_0` … `e1_6` (q − q_d), rad.
-    pub e1: Vec<[f64; JOINTS]>,
+    /// `q_0` … `q_<n-1>`, rad.
+    pub q: Vec<Vec<f64>>,
+    /// `q_d_0` … `q_d_<n-1>`, rad.
+    pub q_d: Vec<Vec<f64>>,
+    /// `e1_0` … `e1_<n-1>` (q − q_d), rad.
+    pub e1: Vec<Vec<f64>>,
 }
 
 impl JointTrace {
@@ -251,6 +249,8 @@ impl JointTrace {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const JOINTS: usize = 7;
 
     fn header() -> String {
         let mut h = String::from("t_s,tick,state,fault");

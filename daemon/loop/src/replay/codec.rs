@@ -6,11 +6,11 @@
 
 use lfd_control::{CmacAxis, CmacParams, ControllerParams, FaultThresholds, SwitchingTerm};
 
+use crate::JointVector;
 use crate::codes::{CodeError, DaemonState, FaultReason};
 use crate::core::CoreParams;
 use crate::safety::SafetyLimits;
 use crate::setpoints::SetpointLimits;
-use crate::{JointVector, N};
 
 /// A read past the end, or a value that is not valid where it stands.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -65,14 +65,14 @@ impl Encoder {
     pub fn f64(&mut self, v: f64) {
         self.u64(v.to_bits());
     }
-    /// `N` values.
+    /// Each value of `v`.
     pub fn f64s(&mut self, v: &[f64]) {
         for x in v {
             self.f64(*x);
         }
     }
     /// A joint vector.
-    pub fn joints(&mut self, v: &JointVector) {
+    pub fn joints<const N: usize>(&mut self, v: &JointVector<N>) {
         self.f64s(v.as_slice());
     }
     /// An answer: 0 for accepted/done, else the refusal's code (never 0 for either answer
@@ -158,8 +158,8 @@ impl<'a> Decoder<'a> {
         }
         Ok(out)
     }
-    /// A joint vector.
-    pub fn joints(&mut self) -> Result<JointVector, DecodeError> {
+    /// A joint vector of `N` values.
+    pub fn joints<const N: usize>(&mut self) -> Result<JointVector<N>, DecodeError> {
         Ok(JointVector::from(self.f64s::<N>()?))
     }
     /// A `usize` stored as `u64`.
@@ -213,7 +213,7 @@ impl<'a> Decoder<'a> {
     }
 }
 
-fn encode_axes(e: &mut Encoder, axes: &[CmacAxis; N]) {
+fn encode_axes<const N: usize>(e: &mut Encoder, axes: &[CmacAxis; N]) {
     for a in axes {
         e.f64(a.low);
         e.f64(a.high);
@@ -221,7 +221,7 @@ fn encode_axes(e: &mut Encoder, axes: &[CmacAxis; N]) {
     }
 }
 
-fn decode_axes(d: &mut Decoder<'_>) -> Result<[CmacAxis; N], DecodeError> {
+fn decode_axes<const N: usize>(d: &mut Decoder<'_>) -> Result<[CmacAxis; N], DecodeError> {
     let mut axes = [CmacAxis::new(0.0, 0.0, 0); N];
     for a in axes.iter_mut() {
         *a = CmacAxis {
@@ -233,8 +233,9 @@ fn decode_axes(d: &mut Decoder<'_>) -> Result<[CmacAxis; N], DecodeError> {
     Ok(axes)
 }
 
-/// Encodes every field of `p`.
-pub fn encode_params(e: &mut Encoder, p: &CoreParams) {
+/// Encodes every field of `p` (`N` values per per-joint field; the joint count itself is the
+/// header's).
+pub fn encode_params<const N: usize>(e: &mut Encoder, p: &CoreParams<N>) {
     e.u64(p.period_ns);
     let c = &p.controller;
     for arr in [
@@ -277,8 +278,8 @@ pub fn encode_params(e: &mut Encoder, p: &CoreParams) {
     e.f64(p.hold_decel_rad_s2);
 }
 
-/// Decodes what [`encode_params`] wrote.
-pub fn decode_params(d: &mut Decoder<'_>) -> Result<CoreParams, DecodeError> {
+/// Decodes what [`encode_params`] wrote for the same `N`.
+pub fn decode_params<const N: usize>(d: &mut Decoder<'_>) -> Result<CoreParams<N>, DecodeError> {
     let period_ns = d.u64()?;
     let k_e = d.f64s()?;
     let k_p1 = d.f64s()?;

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! header   magic "lfdlog\0\0" (8 bytes) · format version u32 · body length u32 · body · CRC-32 of body u32
-//!          body: writer (u16 length + UTF-8) · the core's parameters (codec::encode_params)
+//!          body: joint count N u16 · writer (u16 length + UTF-8) · the core's parameters
+//!                (codec::encode_params, N values per per-joint field)
 //! blocks   payload length u32 · CRC-32 of payload u32 · payload: entries, back to back
 //! entry    tag u8 · the input's fields · what the core answered
 //! ```
@@ -11,17 +12,19 @@
 //! process dies mid-write, is the last thing in the file: a reader names the byte offset of the
 //! first block that is short or whose checksum fails. Each tick entry counts the inputs
 //! recorded since the previous tick, so an entry the recorder dropped is detected, not skipped.
+//! Joint vectors carry N values; a reader parses a log at the N its header names (found by
+//! [`parse_header_info`]) and refuses it at any other.
 
+use crate::Reference;
 use crate::codes::{ControlReplyReason, SetpointRejectReason};
 use crate::core::CoreParams;
 use crate::input::{LoopInput, Recorded};
 use crate::replay::codec::{DecodeError, Decoder, Encoder, decode_params, encode_params};
-use crate::{N, Reference};
 
 /// The first eight bytes of every replay log.
 pub const MAGIC: [u8; 8] = *b"lfdlog\0\0";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Largest block payload a reader accepts (writers flush far below this).
 pub const MAX_BLOCK_BYTES: u32 = 64 << 20;
 
@@ -38,22 +41,32 @@ const TICK_BRAKE: u8 = 8;
 
 /// One recorded input with the core's answer.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LogEntry {
+pub struct LogEntry<const N: usize> {
     /// What the core consumed.
-    pub input: LoopInput,
+    pub input: LoopInput<N>,
     /// What it answered (for a tick: what lfdd published).
-    pub recorded: Recorded,
+    pub recorded: Recorded<N>,
     /// For ticks: inputs recorded since the previous tick (the recorder's own check).
     pub inputs_before: u16,
 }
 
-/// What the header says.
+/// What the header says (its joint count is `N`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct LogHeader {
+pub struct LogHeader<const N: usize> {
     /// Who wrote the log, e.g. `lfdd 0.1.0 prefix lfd`.
     pub writer: String,
     /// The parameters the core was built from.
-    pub params: CoreParams,
+    pub params: CoreParams<N>,
+}
+
+/// The part of a header that does not depend on the joint count: what a caller reads to pick
+/// the `N` to [`parse_log`] at.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HeaderInfo {
+    /// The joint count of the core that wrote the log.
+    pub joints: usize,
+    /// Who wrote the log.
+    pub writer: String,
 }
 
 /// Why a log could not be read.
@@ -80,6 +93,13 @@ pub enum LogError {
         /// What is wrong.
         what: String,
     },
+    /// The log was recorded by a core for another number of joints than it is read at.
+    JointCount {
+        /// The joint count in the log's header.
+        logged: usize,
+        /// The joint count it was read at.
+        expected: usize,
+    },
     /// Inputs are missing before a tick (the recorder fell behind and dropped some).
     Gap {
         /// Byte offset of the tick entry.
@@ -104,6 +124,11 @@ impl std::fmt::Display for LogError {
                 f,
                 "replay log format version {found} is not supported (this build reads version \
                  {FORMAT_VERSION})"
+            ),
+            LogError::JointCount { logged, expected } => write!(
+                f,
+                "the replay log was recorded for a {logged}-joint arm, not the {expected}-joint \
+                 arm it is read for"
             ),
             LogError::Truncated { offset, what } => {
                 write!(f, "truncated at byte offset {offset}: incomplete {what}")
@@ -156,8 +181,11 @@ pub fn crc32(bytes: &[u8]) -> u32 {
 }
 
 /// The header's bytes.
-pub fn encode_header(header: &LogHeader) -> Vec<u8> {
+pub fn encode_header<const N: usize>(header: &LogHeader<N>) -> Vec<u8> {
     let mut body = Encoder::default();
+    // Every N a core is built for is far below 2^16 joints (lfd-ipc's messages carry at most
+    // a handful).
+    body.u16(u16::try_from(N).expect("joint count below 2^16"));
     let writer = header.writer.as_bytes();
     let len = writer.len().min(usize::from(u16::MAX));
     body.u16(len as u16);
@@ -173,14 +201,14 @@ pub fn encode_header(header: &LogHeader) -> Vec<u8> {
     out.bytes
 }
 
-fn encode_reference(e: &mut Encoder, r: &Reference) {
+fn encode_reference<const N: usize>(e: &mut Encoder, r: &Reference<N>) {
     e.joints(&r.q_rad);
     e.joints(&r.qdot_rad_s);
     e.joints(&r.qddot_rad_s2);
 }
 
 /// Appends `entry` to a block payload.
-pub fn encode_entry(e: &mut Encoder, entry: &LogEntry) {
+pub fn encode_entry<const N: usize>(e: &mut Encoder, entry: &LogEntry<N>) {
     match (&entry.input, &entry.recorded) {
         (
             LoopInput::Setpoint {
@@ -251,7 +279,7 @@ pub fn encode_entry(e: &mut Encoder, entry: &LogEntry) {
     }
 }
 
-fn decode_reference(d: &mut Decoder<'_>) -> Result<Reference, DecodeError> {
+fn decode_reference<const N: usize>(d: &mut Decoder<'_>) -> Result<Reference<N>, DecodeError> {
     Ok(Reference {
         q_rad: d.joints()?,
         qdot_rad_s: d.joints()?,
@@ -259,7 +287,7 @@ fn decode_reference(d: &mut Decoder<'_>) -> Result<Reference, DecodeError> {
     })
 }
 
-fn decode_entry(d: &mut Decoder<'_>) -> Result<LogEntry, DecodeError> {
+fn decode_entry<const N: usize>(d: &mut Decoder<'_>) -> Result<LogEntry<N>, DecodeError> {
     let at = d.position();
     let tag = d.u8()?;
     let plain = |input, recorded| LogEntry {
@@ -343,11 +371,11 @@ fn decode_entry(d: &mut Decoder<'_>) -> Result<LogEntry, DecodeError> {
 
 /// A whole log, read and checked.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ReplayLog {
+pub struct ReplayLog<const N: usize> {
     /// The header.
-    pub header: LogHeader,
+    pub header: LogHeader<N>,
     /// Every entry, in the order the core consumed them.
-    pub entries: Vec<LogEntry>,
+    pub entries: Vec<LogEntry<N>>,
 }
 
 fn corrupt(offset: u64, base: usize, e: DecodeError, within: &str) -> LogError {
@@ -363,12 +391,15 @@ fn corrupt(offset: u64, base: usize, e: DecodeError, within: &str) -> LogError {
     }
 }
 
-/// Reads and checks a log from its bytes.
-pub fn parse_log(bytes: &[u8]) -> Result<ReplayLog, LogError> {
-    let truncated = |offset: usize, what| LogError::Truncated {
+fn truncated(offset: usize, what: &'static str) -> LogError {
+    LogError::Truncated {
         offset: offset as u64,
         what,
-    };
+    }
+}
+
+/// The header's checked body and the offset of the first block.
+fn header_body(bytes: &[u8]) -> Result<(&[u8], usize), LogError> {
     if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
         if bytes.len() < MAGIC.len() && MAGIC.starts_with(bytes) {
             return Err(truncated(0, "header"));
@@ -382,7 +413,7 @@ pub fn parse_log(bytes: &[u8]) -> Result<ReplayLog, LogError> {
         return Err(LogError::UnsupportedVersion { found: version });
     }
     let body_len = d.u32().map_err(|_| truncated(8, "header"))? as usize;
-    let body_start = 16;
+    let body_start = HEADER_BODY_START;
     let body_end = body_start + body_len;
     if bytes.len() < body_end + 4 {
         return Err(truncated(0, "header"));
@@ -395,23 +426,55 @@ pub fn parse_log(bytes: &[u8]) -> Result<ReplayLog, LogError> {
             what: "the header's checksum does not match".to_owned(),
         });
     }
+    Ok((body, body_end + 4))
+}
+
+/// Offset of the header's body: magic, version, body length.
+const HEADER_BODY_START: usize = 16;
+
+/// The joint count and writer at the start of the header's body.
+fn decode_header_info(h: &mut Decoder<'_>) -> Result<HeaderInfo, DecodeError> {
+    let joints = usize::from(h.u16()?);
+    let len = usize::from(h.u16()?);
+    let mut writer = Vec::with_capacity(len);
+    for _ in 0..len {
+        writer.push(h.u8()?);
+    }
+    Ok(HeaderInfo {
+        joints,
+        writer: String::from_utf8_lossy(&writer).into_owned(),
+    })
+}
+
+/// Reads and checks a log's header only (magic, version, checksum) and returns its joint count
+/// and writer, so a caller can choose the `N` to [`parse_log`] the log at.
+pub fn parse_header_info(bytes: &[u8]) -> Result<HeaderInfo, LogError> {
+    let (body, _) = header_body(bytes)?;
+    decode_header_info(&mut Decoder::new(body))
+        .map_err(|e| corrupt(0, HEADER_BODY_START, e, "header"))
+}
+
+/// Reads and checks a log from its bytes, for a core of `N` joints: a log whose header names
+/// another joint count is refused with [`LogError::JointCount`].
+pub fn parse_log<const N: usize>(bytes: &[u8]) -> Result<ReplayLog<N>, LogError> {
+    let (body, blocks_start) = header_body(bytes)?;
     let mut h = Decoder::new(body);
-    let header = (|| -> Result<LogHeader, DecodeError> {
-        let len = usize::from(h.u16()?);
-        let mut writer = Vec::with_capacity(len);
-        for _ in 0..len {
-            writer.push(h.u8()?);
-        }
-        let params = decode_params(&mut h)?;
-        Ok(LogHeader {
-            writer: String::from_utf8_lossy(&writer).into_owned(),
-            params,
-        })
-    })()
-    .map_err(|e| corrupt(0, body_start, e, "header"))?;
+    let info =
+        decode_header_info(&mut h).map_err(|e| corrupt(0, HEADER_BODY_START, e, "header"))?;
+    if info.joints != N {
+        return Err(LogError::JointCount {
+            logged: info.joints,
+            expected: N,
+        });
+    }
+    let params = decode_params(&mut h).map_err(|e| corrupt(0, HEADER_BODY_START, e, "header"))?;
+    let header = LogHeader {
+        writer: info.writer,
+        params,
+    };
 
     let mut entries = Vec::new();
-    let mut at = body_end + 4;
+    let mut at = blocks_start;
     let mut inputs_since_tick: u16 = 0;
     while at < bytes.len() {
         if bytes.len() < at + 8 {
@@ -470,7 +533,11 @@ pub struct EntryCounter {
 
 impl EntryCounter {
     /// The log entry for `input`, which the core answered with `recorded`.
-    pub fn entry(&mut self, input: LoopInput, recorded: Recorded) -> LogEntry {
+    pub fn entry<const N: usize>(
+        &mut self,
+        input: LoopInput<N>,
+        recorded: Recorded<N>,
+    ) -> LogEntry<N> {
         let inputs_before = if matches!(input, LoopInput::Tick { .. }) {
             std::mem::take(&mut self.inputs_since_tick)
         } else {
@@ -493,7 +560,7 @@ pub struct BlockEncoder {
 
 impl BlockEncoder {
     /// Adds one entry.
-    pub fn push(&mut self, entry: &LogEntry) {
+    pub fn push<const N: usize>(&mut self, entry: &LogEntry<N>) {
         encode_entry(&mut self.payload, entry);
     }
 

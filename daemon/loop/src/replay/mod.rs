@@ -4,14 +4,15 @@
 //! The core is a pure function of its parameters and its inputs (no clock, no randomness, no
 //! I/O), so a replay of a complete log reproduces every tick's torque bit for bit; a mismatch
 //! means the code or the parameters differ from the run that wrote the log. [`format`] is the
-//! file format, [`codec`] its byte encoding.
+//! file format, [`codec`] its byte encoding. A log records the joint count of the core that
+//! wrote it: [`parse_header_info`] reads it, so a caller can pick the `N` to parse the log at.
 
 pub mod codec;
 pub mod format;
 
 pub use format::{
-    BlockEncoder, EntryCounter, FORMAT_VERSION, LogEntry, LogError, LogHeader, MAGIC, ReplayLog,
-    encode_header, parse_log,
+    BlockEncoder, EntryCounter, FORMAT_VERSION, HeaderInfo, LogEntry, LogError, LogHeader, MAGIC,
+    ReplayLog, encode_header, parse_header_info, parse_log,
 };
 
 use lfd_control::ParamError;
@@ -27,15 +28,15 @@ use crate::safety::Transition;
 
 /// The first entry whose replayed answer differs from the recorded one.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mismatch {
+pub struct Mismatch<const N: usize> {
     /// The loop's tick (of the tick entry, or the tick a setpoint was offered at).
     pub tick: u64,
     /// Index of the entry in the log.
     pub entry: usize,
     /// What the log says the core answered.
-    pub recorded: Recorded,
+    pub recorded: Recorded<N>,
     /// What the replayed core answered.
-    pub replayed: Recorded,
+    pub replayed: Recorded<N>,
 }
 
 /// A SafeStop the replayed core entered.
@@ -49,7 +50,7 @@ pub struct SafeStopEvent {
 
 /// What a replay found.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ReplayReport {
+pub struct ReplayReport<const N: usize> {
     /// Tick entries replayed.
     pub ticks: u64,
     /// Entries replayed (ticks and the inputs between them).
@@ -57,13 +58,17 @@ pub struct ReplayReport {
     /// Entries whose answer differed.
     pub mismatches: u64,
     /// The first of them.
-    pub first_mismatch: Option<Mismatch>,
+    pub first_mismatch: Option<Mismatch<N>>,
     /// Every SafeStop of the replayed core, in order.
     pub faults: Vec<SafeStopEvent>,
 }
 
-/// Replays `log` through a core built from `params` (normally `log.header.params`).
-pub fn replay(log: &ReplayLog, params: &CoreParams) -> Result<ReplayReport, ParamError> {
+/// Replays `log` through a core built from `params` (normally `log.header.params`). Both are
+/// for the same `N`: [`parse_log`] refuses a log recorded for another joint count.
+pub fn replay<const N: usize>(
+    log: &ReplayLog<N>,
+    params: &CoreParams<N>,
+) -> Result<ReplayReport<N>, ParamError> {
     let mut core = LoopCore::new(*params)?;
     let mut report = ReplayReport {
         ticks: 0,

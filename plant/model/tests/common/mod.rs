@@ -1,9 +1,11 @@
-//! Shared test helpers: the Baxter model and sampling over lfd's PRNG.
+//! Shared test helpers: the Baxter model, the robot presets and sampling over lfd's PRNG.
 #![allow(dead_code)]
+
+pub mod presets;
 
 use std::path::PathBuf;
 
-use lfd_model::{ArmSpec, BaxterArm};
+use lfd_model::{ArmModel, ArmSpec, BaxterArm};
 use nalgebra::SVector;
 
 pub use lfd_prng::SplitMix64;
@@ -23,7 +25,7 @@ pub trait Sample {
     /// A vector with components uniform in [-scale, scale).
     fn vector<const N: usize>(&mut self, scale: f64) -> SVector<f64, N>;
     /// A configuration uniform within the joint limits.
-    fn config(&mut self, model: &BaxterArm) -> SVector<f64, 7>;
+    fn config<const N: usize>(&mut self, model: &ArmModel<N>) -> SVector<f64, N>;
 }
 
 impl Sample for SplitMix64 {
@@ -31,7 +33,7 @@ impl Sample for SplitMix64 {
         SVector::from_fn(|_, _| self.uniform(-scale, scale))
     }
 
-    fn config(&mut self, model: &BaxterArm) -> SVector<f64, 7> {
+    fn config<const N: usize>(&mut self, model: &ArmModel<N>) -> SVector<f64, N> {
         let j = model.joints();
         SVector::from_fn(|i, _| self.uniform(j[i].lower_rad, j[i].upper_rad))
     }

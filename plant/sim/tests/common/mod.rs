@@ -1,39 +1,228 @@
-//! Shared test helpers: the project's Baxter URDF and sampling over lfd's PRNG.
+//! Shared test helpers: the arms the plant is tested on (Baxter's left arm, the UR5, the
+//! Panda, a synthetic three-joint arm), a macro that runs a generic test on each of them, and
+//! sampling over lfd's PRNG.
 
 #![allow(dead_code)]
 
 use std::path::PathBuf;
 
-use lfd_model::{ArmSpec, BaxterArm};
-use lfd_sim::{JointVector, N_JOINTS};
+use lfd_model::{ArmModel, ArmSpec};
+use lfd_sim::{JointVector, PlantParams};
+use nalgebra::Vector3;
 
 pub use lfd_prng::SplitMix64;
 
-/// The Baxter URDF shipped with the project.
-pub fn urdf_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/baxter/baxter.urdf")
+/// Baxter's neutral pose (s1 −0.55, e1 0.75, w1 1.26 rad): the start pose of the paper's
+/// experiments, inside all limits.
+pub const BAXTER_NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+
+/// An arm as the tests use it.
+#[derive(Debug, Clone)]
+pub struct Arm<const N: usize> {
+    /// Which arm, for messages.
+    pub name: &'static str,
+    /// The nominal model (what the controller is told), effort overrides applied.
+    pub nominal: ArmModel<N>,
+    /// The same arm with gravity off.
+    pub nominal_no_gravity: ArmModel<N>,
+    /// The plant's default parameters: [`PlantParams::for_arm`] of the URDF model, with the
+    /// arm's start pose.
+    pub params: PlantParams<N>,
 }
 
-/// Baxter's left arm as the URDF describes it.
-pub fn baxter_left() -> BaxterArm {
-    BaxterArm::from_urdf_file(&urdf_path(), &ArmSpec::baxter_left()).expect("Baxter URDF loads")
+impl<const N: usize> Arm<N> {
+    /// The default parameters without the disturbance.
+    pub fn no_disturbance(&self) -> PlantParams<N> {
+        let mut p = self.params;
+        p.disturbance.amplitude_nm = [0.0; N];
+        p
+    }
+
+    /// [`PlantParams::ideal`] at the arm's start pose.
+    pub fn ideal(&self) -> PlantParams<N> {
+        PlantParams {
+            initial_q_rad: self.params.initial_q_rad,
+            ..PlantParams::ideal(&self.nominal)
+        }
+    }
+
+    /// The nominal effort limits, N·m.
+    pub fn effort_nm(&self) -> JointVector<N> {
+        JointVector::from_fn(|i, _| self.nominal.joints()[i].effort_nm)
+    }
+
+    /// Joints with finite position limits, in chain order.
+    pub fn limited_joints(&self) -> Vec<usize> {
+        (0..N)
+            .filter(|&i| {
+                let j = &self.nominal.joints()[i];
+                j.lower_rad.is_finite() && j.upper_rad.is_finite()
+            })
+            .collect()
+    }
+
+    /// A velocity of `scale_rad_s` on every joint, alternating in sign and growing toward
+    /// the end (distal joints move faster, as in a swing).
+    pub fn swing_rad_s(&self, scale_rad_s: f64) -> JointVector<N> {
+        JointVector::from_fn(|i, _| {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            sign * scale_rad_s * (0.5 + i as f64 / N as f64)
+        })
+    }
 }
 
-/// Baxter's left arm with gravity switched off.
-pub fn baxter_left_no_gravity() -> BaxterArm {
-    let spec = ArmSpec {
-        gravity_mps2: nalgebra::Vector3::zeros(),
-        ..ArmSpec::baxter_left()
+/// A robot URDF shipped with the project, by its path under `config/robots`.
+pub fn robot_urdf(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../config/robots")
+        .join(relative)
+}
+
+fn without_gravity(spec: &ArmSpec) -> ArmSpec {
+    ArmSpec {
+        gravity_mps2: Vector3::zeros(),
+        ..spec.clone()
+    }
+}
+
+fn standard_gravity() -> Vector3<f64> {
+    Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2)
+}
+
+/// Loads `relative` with `spec` (and without gravity), derives the parameters from the URDF
+/// model, then applies `effort_overrides_nm` by joint name, as lfd's configuration does.
+fn arm<const N: usize>(
+    name: &'static str,
+    relative: &str,
+    spec: &ArmSpec,
+    effort_overrides_nm: &[(&str, f64)],
+) -> Arm<N> {
+    let path = robot_urdf(relative);
+    let load = |spec: &ArmSpec| {
+        let mut model = ArmModel::<N>::from_urdf_file(&path, spec)
+            .unwrap_or_else(|e| panic!("{name} URDF loads: {e}"));
+        for (joint, effort_nm) in effort_overrides_nm {
+            model.set_effort_limit(joint, *effort_nm).unwrap();
+        }
+        model
     };
-    BaxterArm::from_urdf_file(&urdf_path(), &spec).expect("Baxter URDF loads")
+    let urdf = ArmModel::<N>::from_urdf_file(&path, spec).unwrap();
+    Arm {
+        name,
+        params: PlantParams::for_arm(&urdf),
+        nominal: load(spec),
+        nominal_no_gravity: load(&without_gravity(spec)),
+    }
+}
+
+/// Baxter's left arm, s1's effort at 100 N·m (its URDF's 50 N·m is below what gravity needs
+/// there), starting at [`BAXTER_NEUTRAL_RAD`].
+pub fn baxter() -> Arm<7> {
+    let mut a = arm(
+        "baxter",
+        "baxter/baxter.urdf",
+        &ArmSpec::baxter_left(),
+        &[("left_s1", 100.0)],
+    );
+    a.params.initial_q_rad = BAXTER_NEUTRAL_RAD;
+    a
+}
+
+/// The UR5, end frame tool0, at the middle of its limits (the arm stretched out level).
+pub fn ur5() -> Arm<6> {
+    let spec = ArmSpec {
+        joints: [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+        ]
+        .map(String::from)
+        .to_vec(),
+        end_frame: "tool0".into(),
+        locked_joints: Vec::new(),
+        gravity_mps2: standard_gravity(),
+    };
+    arm("ur5", "ur5/ur5.urdf", &spec, &[])
+}
+
+/// The Franka Panda, end frame panda_hand_tcp, at the middle of its limits.
+pub fn panda() -> Arm<7> {
+    let spec = ArmSpec {
+        joints: (1..=7).map(|i| format!("panda_joint{i}")).collect(),
+        end_frame: "panda_hand_tcp".into(),
+        locked_joints: Vec::new(),
+        gravity_mps2: standard_gravity(),
+    };
+    arm("panda", "panda/panda.urdf", &spec, &[])
+}
+
+/// The text of the synthetic three-joint arm (`tests/data/three_joint.urdf`).
+pub const THREE_JOINT_URDF: &str = include_str!("../data/three_joint.urdf");
+
+/// The synthetic arm's spec: joints turn, shoulder, elbow (continuous); end frame tool.
+pub fn three_joint_spec() -> ArmSpec {
+    ArmSpec {
+        joints: ["turn", "shoulder", "elbow"].map(String::from).to_vec(),
+        end_frame: "tool".into(),
+        locked_joints: Vec::new(),
+        gravity_mps2: standard_gravity(),
+    }
+}
+
+/// The synthetic three-joint arm, at the middle of its limits (upper arm level).
+pub fn three_joint() -> Arm<3> {
+    let spec = three_joint_spec();
+    let load = |spec: &ArmSpec| {
+        ArmModel::<3>::from_urdf_str(THREE_JOINT_URDF, spec, "three_joint.urdf").unwrap()
+    };
+    let nominal = load(&spec);
+    Arm {
+        name: "three_joint",
+        params: PlantParams::for_arm(&nominal),
+        nominal_no_gravity: load(&without_gravity(&spec)),
+        nominal,
+    }
+}
+
+/// Defines, for each generic test function `f(&Arm<N>)` named, a module `f` with one
+/// `#[test]` per arm (`f::baxter`, `f::ur5`, `f::panda`, `f::three_joint`).
+#[macro_export]
+macro_rules! on_every_arm {
+    ($($test:ident),* $(,)?) => {$(
+        mod $test {
+            #[test]
+            fn baxter() {
+                super::$test(&$crate::common::baxter());
+            }
+            #[test]
+            fn ur5() {
+                super::$test(&$crate::common::ur5());
+            }
+            #[test]
+            fn panda() {
+                super::$test(&$crate::common::panda());
+            }
+            #[test]
+            fn three_joint() {
+                super::$test(&$crate::common::three_joint());
+            }
+        }
+    )*};
 }
 
 /// Sampling helpers over lfd's PRNG.
 pub trait Sample {
     /// Uniform in [-1, 1).
     fn symmetric(&mut self) -> f64;
-    /// A torque vector with components in ±`scale_nm`.
-    fn torque(&mut self, scale_nm: f64) -> JointVector;
+    /// A torque vector with component i in ±`fraction`·`scale_nm[i]`.
+    fn torque<const N: usize>(
+        &mut self,
+        scale_nm: &JointVector<N>,
+        fraction: f64,
+    ) -> JointVector<N>;
 }
 
 impl Sample for SplitMix64 {
@@ -41,12 +230,11 @@ impl Sample for SplitMix64 {
         self.uniform(-1.0, 1.0)
     }
 
-    fn torque(&mut self, scale_nm: f64) -> JointVector {
-        JointVector::from_fn(|_, _| self.symmetric() * scale_nm)
+    fn torque<const N: usize>(
+        &mut self,
+        scale_nm: &JointVector<N>,
+        fraction: f64,
+    ) -> JointVector<N> {
+        JointVector::from_fn(|i, _| self.symmetric() * fraction * scale_nm[i])
     }
-}
-
-/// Per-joint array to vector.
-pub fn v(a: [f64; N_JOINTS]) -> JointVector {
-    JointVector::from(a)
 }
