@@ -7,7 +7,17 @@ use lfd_e2e::bin;
 #[test]
 fn shortened_demo_reaches_the_moved_goal_within_targets() {
     let dir = std::env::temp_dir().join(format!("lfd-e2e-demo-{}", std::process::id()));
+    // The subject here is tracking and arrival, not plant-loss detection (the reliability
+    // tests' subject): a throttled CI host sometimes leaves the plant unscheduled for 15 ms
+    // and more (seen: two plant-lost SafeStops with 958 overruns in 17 s), and the default
+    // timeout then rightly stops the arm mid-motion.
+    let config = dir.with_extension("toml");
+    // (With a [daemon] section of its own the demo leaves the per-tick telemetry to it.)
+    let toml = "[daemon]\nplant_timeout_ms = 250.0\ntelemetry_every_ticks = 1\n";
+    std::fs::write(&config, toml).expect("config");
     let out = Command::new(bin("lfdctl"))
+        .arg("--config")
+        .arg(&config)
         .args([
             "demo",
             "--tau-s",
@@ -99,4 +109,5 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         assert!(dir.join(f).exists(), "report lacks {f}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&config);
 }

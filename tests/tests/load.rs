@@ -96,10 +96,11 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
         "faults under load: {controller_faults:?}"
     );
 
-    // Load gone: one more motion, tracked within the demo's target.
+    // Load gone: one more motion, tracked within the demo's target. (A plant declared lost
+    // under load clears after 100 answered ticks and a motion under way must end first.)
     stack
-        .wait_status(Duration::from_secs(5), |s| state(s) == "holding")
-        .expect("holding after the last motion");
+        .wait_status(Duration::from_secs(20), |s| state(s) == "holding")
+        .unwrap_or_else(|| panic!("not holding after the last motion: {:?}", stack.status()));
     let r = stack
         .goal(goals[i % 2], &["--restart", "--tau-s", "2"])
         .expect("client answers");
