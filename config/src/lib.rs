@@ -113,7 +113,8 @@ impl Default for Config {
     }
 }
 
-/// Calls `$f::<N>($args…)` with `N` the joint count `$n` (1 to [`MAX_JOINTS`]), so a binary
+/// Calls `$f::<N>($args…)` with `N` the joint count `$n` (1 to [`MAX_JOINTS`], one arm per
+/// value), so a binary
 /// runs its generic, fixed-size code for the arm it was configured with. A count outside
 /// that range (impossible for a validated [`RobotConfig`]) yields `Err($on_other)`.
 #[macro_export]

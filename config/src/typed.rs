@@ -330,8 +330,7 @@ pub struct RobotConfig {
     pub effort_limit_overrides_nm: Vec<(String, f64)>,
 }
 
-/// The most moving joints an arm may have.
-pub const MAX_JOINTS: usize = 7;
+pub use lfd_model::MAX_JOINTS;
 
 impl RobotConfig {
     /// The number of moving joints.

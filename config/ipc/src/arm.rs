@@ -8,7 +8,7 @@ use core::fmt;
 use lfd_loop::codes::CodeError;
 
 /// The most joints a message carries (the longest serial arm lfd runs).
-pub const MAX_JOINTS: usize = 7;
+pub use lfd_model::MAX_JOINTS;
 
 /// One value per joint, the first `joint_count` used.
 pub type JointArray = [f64; MAX_JOINTS];

@@ -26,6 +26,10 @@ pub use error::ModelError;
 pub use nalgebra;
 pub use spec::ArmSpec;
 
+/// The most moving joints an arm lfd runs may have: the fixed size of every joint array
+/// that crosses a process boundary, and the largest joint count the binaries are built for.
+pub const MAX_JOINTS: usize = 7;
+
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
