@@ -8,7 +8,11 @@ use std::path::PathBuf;
 use anyhow::{Context as _, bail};
 use lfd_config::{Config, DemonstrationPlacement};
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
-use lfd_motion::learning::{FgmmRegression, LearnOptions, Learning, Method, Mixture, learn};
+use lfd_motion::fgmm::FgmmSelection;
+use lfd_motion::learning::{
+    FgmmRegression, LearnOptions, Learning, Method, Mixture, learn, leave_one_out_mse,
+    select_components,
+};
 use lfd_motion::{CentreSpacing, DmpParams};
 
 use crate::svg::{Figure, Panel};
@@ -37,9 +41,17 @@ pub struct LearnArgs {
     /// Fusion method.
     #[arg(long, default_value = "fgmm", value_parser = ["fgmm", "gmm", "lsm"])]
     pub method: String,
-    /// Mixture components.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=64))]
-    pub components: u64,
+    /// Mixture components (1–64), or `auto`: the fewest in 1..=--max-components whose
+    /// leave-one-demonstration-out error is within one standard error of the lowest.
+    #[arg(long, default_value = "2", value_parser = parse_components)]
+    pub components: Components,
+    /// Largest number of components `--components auto` tries.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub max_components: u64,
+    /// Which objective keeps the FGMM among its starts (the GMM itself is one): `conditional`
+    /// is Σ log p(f | s), what regression needs; `joint` the fuzzy EM's own likelihood.
+    #[arg(long, default_value = "conditional", value_parser = ["conditional", "joint"])]
+    pub selection: String,
     /// Seed of the mixture initialization.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -64,6 +76,25 @@ pub struct LearnArgs {
     /// over the `phase` s (the literal reading; cannot shape what happens after t ≈ 0.4 τ_s).
     #[arg(long, default_value = "time", value_parser = ["time", "phase"])]
     pub centres: String,
+}
+
+/// `--components`: a count or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Components {
+    /// This many.
+    Fixed(usize),
+    /// Chosen by leave-one-out error.
+    Auto,
+}
+
+fn parse_components(s: &str) -> Result<Components, String> {
+    if s == "auto" {
+        return Ok(Components::Auto);
+    }
+    match s.parse::<usize>() {
+        Ok(k) if (1..=64).contains(&k) => Ok(Components::Fixed(k)),
+        _ => Err(format!("`{s}`: expected an integer in 1..=64 or `auto`")),
+    }
 }
 
 /// Loads `--demos` as they are, or the embedded set moved by `placement` (the robot's
@@ -125,28 +156,56 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
         },
         ..Default::default()
     };
+    let base = LearnOptions {
+        fgmm_selection: if args.selection == "joint" {
+            FgmmSelection::Joint
+        } else {
+            FgmmSelection::Conditional
+        },
+        ..base
+    };
+    let method = args.method.parse::<Method>()?;
+    let (components, auto) = match args.components {
+        Components::Fixed(k) => (k, None),
+        Components::Auto => {
+            let (k, scores) = select_components(
+                &demos,
+                &LearnOptions { method, ..base },
+                args.max_components as usize,
+            )
+            .context("choosing the number of components by leave-one-out error")?;
+            (k, Some(scores))
+        }
+    };
     let runs = if args.compare {
-        compare_rows(base.fgmm_regression)
+        let mut rows = compare_rows(base.fgmm_regression);
+        if auto.is_some() && !rows.contains(&(method, components, base.fgmm_regression)) {
+            rows.push((method, components, base.fgmm_regression));
+        }
+        rows
     } else {
-        vec![(
-            args.method.parse::<Method>()?,
-            args.components as usize,
-            base.fgmm_regression,
-        )]
+        vec![(method, components, base.fgmm_regression)]
     };
     let mut learned = Vec::with_capacity(runs.len());
     for &(method, components, fgmm_regression) in &runs {
-        let l = learn(
-            &demos,
-            &LearnOptions {
-                method,
-                components,
-                fgmm_regression,
-                ..base
-            },
-        )
-        .with_context(|| format!("learning with {method}({components})"))?;
+        let opts = LearnOptions {
+            method,
+            components,
+            fgmm_regression,
+            ..base
+        };
+        let l = learn(&demos, &opts)
+            .with_context(|| format!("learning with {method}({components})"))?;
         let mse = l.mse()?;
+        // One demonstration leaves nothing to hold out.
+        let loo = if demos.len() >= 2 {
+            Some(
+                leave_one_out_mse(&demos, &opts)
+                    .with_context(|| format!("leave-one-out with {method}({components})"))?,
+            )
+        } else {
+            None
+        };
         let label = match method {
             Method::Fgmm if fgmm_regression == FgmmRegression::Axis => {
                 format!("{method}({components}) eq. 18–21")
@@ -154,7 +213,7 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
             _ => format!("{method}({components})"),
         };
         let regression = (method == Method::Fgmm).then_some(fgmm_regression.name());
-        learned.push((l, mse, label, regression));
+        learned.push((l, mse, loo, label, regression));
     }
     let axes = &demos[0].axes;
     let mse_json = |mse: &[f64]| {
@@ -168,11 +227,12 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
     if args.json {
         let rows: Vec<serde_json::Value> = learned
             .iter()
-            .map(|(l, mse, _, regression)| {
+            .map(|(l, mse, loo, _, regression)| {
                 let mut row = serde_json::json!({
                     "method": l.model.method.name(),
                     "components": l.model.components,
                     "mse": mse_json(mse),
+                    "loo_mse": loo.as_deref().map_or(serde_json::Value::Null, mse_json),
                 });
                 if let Some(r) = regression {
                     row["regression"] = serde_json::json!(r);
@@ -180,11 +240,25 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
                 row
             })
             .collect();
-        let out = if args.compare {
+        let mut out = if args.compare {
             serde_json::json!({ "rows": rows })
         } else {
             rows[0].clone()
         };
+        if let Some(scores) = &auto {
+            out["components_selected"] = serde_json::json!({
+                "components": components,
+                "by": "leave-one-out, one-standard-error rule",
+                "candidates": scores
+                    .iter()
+                    .map(|c| serde_json::json!({
+                        "components": c.components,
+                        "loo_mse_sum": c.loo_mse,
+                        "standard_error": c.standard_error,
+                    }))
+                    .collect::<Vec<_>>(),
+            });
+        }
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!(
@@ -195,15 +269,38 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
                 |d| d.display().to_string()
             )
         );
+        if let Some(scores) = &auto {
+            let list: Vec<String> = scores
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}: {:.4e} ± {:.1e}",
+                        c.components, c.loo_mse, c.standard_error
+                    )
+                })
+                .collect();
+            println!(
+                "components: {components}, the fewest within one standard error of the lowest \
+                 leave-one-out error (summed over axes, m²: {})",
+                list.join(", ")
+            );
+        }
         print!("{:<20}", "method");
         for a in axes {
             print!(" {:>14}", format!("MSE {a} (m²)"));
         }
+        for a in axes {
+            print!(" {:>14}", format!("LOO {a} (m²)"));
+        }
         println!();
-        for (_, mse, label, _) in &learned {
+        for (_, mse, loo, label, _) in &learned {
             print!("{label:<20}");
             for v in mse {
                 print!(" {v:>14.4e}");
+            }
+            match loo {
+                Some(loo) => loo.iter().for_each(|v| print!(" {v:>14.4e}")),
+                None => axes.iter().for_each(|_| print!(" {:>14}", "n/a")),
             }
             println!();
         }

@@ -1,5 +1,6 @@
 //! `lfdctl` as users run it: `model dynamics` on the UR5 preset (6 joints), the errors for a
-//! wrong number of values and an unknown robot, and `sim track` on every preset.
+//! wrong number of values and an unknown robot, `sim track` on every preset, and `learn` on the
+//! shipped real demonstrations (training and leave-one-out errors, `--components auto`).
 
 use std::process::{Command, Output};
 
@@ -168,4 +169,131 @@ fn paper_joints_where_it_does_not_fit_exits_2() {
         e.contains("panda_joint6") && e.contains("all-joints"),
         "{e}"
     );
+}
+
+/// A shipped set of real demonstrations (config/demos/lasa).
+fn lasa(shape: &str) -> String {
+    format!(
+        "{}/../config/demos/lasa/{shape}",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+#[test]
+fn learn_compare_reports_training_and_leave_one_out_errors_on_real_demonstrations() {
+    let dir = lasa("Angle");
+    let out = json(&lfdctl(&["learn", "--demos", &dir, "--compare", "--json"]));
+    let rows = out["rows"].as_array().expect("rows");
+    let names: Vec<String> = rows
+        .iter()
+        .map(|r| format!("{}({})", r["method"].as_str().unwrap(), r["components"]))
+        .collect();
+    assert_eq!(names, ["gmm(2)", "fgmm(2)", "gmm(3)", "fgmm(2)"]);
+    for r in rows {
+        for key in ["mse", "loo_mse"] {
+            let axes = r[key].as_object().unwrap_or_else(|| panic!("{key} in {r}"));
+            assert_eq!(axes.keys().collect::<Vec<_>>(), ["x", "y"], "{key} in {r}");
+            for v in axes.values() {
+                let v = v.as_f64().unwrap();
+                assert!(v.is_finite() && v > 0.0, "{key} in {r}");
+            }
+        }
+        // Held-out demonstrations are reproduced worse than the ones the model was fitted to.
+        let sum = |key: &str| -> f64 {
+            r[key]
+                .as_object()
+                .unwrap()
+                .values()
+                .map(|v| v.as_f64().unwrap())
+                .sum()
+        };
+        assert!(sum("loo_mse") > sum("mse"), "{r}");
+    }
+    assert_eq!(rows[1]["regression"], "conditional");
+    assert_eq!(rows[3]["regression"], "axis");
+}
+
+#[test]
+fn learn_components_auto_says_what_it_chose_and_why() {
+    let dir = lasa("NShape");
+    let out = json(&lfdctl(&[
+        "learn",
+        "--demos",
+        &dir,
+        "--components",
+        "auto",
+        "--max-components",
+        "4",
+        "--json",
+    ]));
+    let sel = &out["components_selected"];
+    let candidates = sel["candidates"].as_array().expect("candidates");
+    assert_eq!(candidates.len(), 4);
+    let k = sel["components"].as_u64().unwrap();
+    assert_eq!(out["components"].as_u64(), Some(k));
+    // The rule: the fewest components within one standard error of the lowest error.
+    let lowest = candidates
+        .iter()
+        .min_by(|a, b| {
+            a["loo_mse_sum"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["loo_mse_sum"].as_f64().unwrap())
+        })
+        .unwrap();
+    let bar = lowest["loo_mse_sum"].as_f64().unwrap() + lowest["standard_error"].as_f64().unwrap();
+    let first = candidates
+        .iter()
+        .find(|c| c["loo_mse_sum"].as_f64().unwrap() <= bar)
+        .unwrap();
+    assert_eq!(first["components"].as_u64(), Some(k), "{sel}");
+    let text = lfdctl(&["learn", "--demos", &dir, "--components", "auto"]);
+    assert!(text.status.success(), "{}", stderr(&text));
+    assert!(
+        String::from_utf8_lossy(&text.stdout).contains(&format!("components: {k}, the fewest")),
+        "{}",
+        String::from_utf8_lossy(&text.stdout)
+    );
+}
+
+#[test]
+fn learn_refuses_bad_component_counts_and_a_single_demonstration_has_no_leave_one_out() {
+    for bad in ["0", "65", "two"] {
+        let o = lfdctl(&["learn", "--components", bad]);
+        assert!(!o.status.success());
+        assert!(
+            stderr(&o).contains("expected an integer in 1..=64 or `auto`"),
+            "{bad}: {}",
+            stderr(&o)
+        );
+    }
+    let one = std::env::temp_dir().join(format!("lfd-learn-one-{}", std::process::id()));
+    std::fs::create_dir_all(&one).unwrap();
+    std::fs::copy(
+        format!("{}/demo_1.csv", lasa("Worm")),
+        one.join("demo_1.csv"),
+    )
+    .unwrap();
+    let out = json(&lfdctl(&[
+        "learn",
+        "--demos",
+        one.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(out["loo_mse"].is_null(), "{out}");
+    assert!(out["mse"]["x"].as_f64().unwrap() > 0.0);
+    let o = lfdctl(&[
+        "learn",
+        "--demos",
+        one.to_str().unwrap(),
+        "--components",
+        "auto",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("at least 2 demonstrations"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&one);
 }

@@ -5,7 +5,11 @@
 //! points gives T and Q (eq. 13), a weighted least-squares parabola r2 = a r1² + b (eq. 14) in the
 //! principal plane is the curved axis, and a point's density (eq. 17) multiplies a 1-D Gaussian in
 //! the arc length l_a from the vertex to the point's foot on the parabola with one in the distance
-//! l_b from the foot, summed over all feet. Fitting uses EM with fuzzy memberships.
+//! l_b from the foot, summed over all feet. Fitting uses EM with fuzzy memberships, started from
+//! the best GMM (straight components: eq. 17 is then eq. 8); of that GMM and the fuzzy-EM
+//! result the fit keeps the one with the higher conditional likelihood Σ log p(f | s), so
+//! FGMM(k) never ends below GMM(k) ([`FgmmSelection`]; the paper's joint likelihood is
+//! selectable).
 
 use nalgebra::{Matrix2, Vector2};
 
@@ -573,40 +577,74 @@ impl Sgm {
 /// Options of the FGMM fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FgmmOptions {
-    /// EM options (components, seed, restarts, iteration limit, tolerance, variance floor).
+    /// Fuzzy EM options: components, seed, `restarts` k-means++ starts tried besides the GMM
+    /// start, iteration limit, tolerance, variance floor.
     pub em: EmOptions,
     /// Fuzziness exponent m > 1 of the memberships (2 makes them the usual posteriors).
     pub fuzziness: f64,
     /// How the fuzzy EM starts.
     pub init: FgmmInit,
-    /// Convergence tolerance of the initializing GMM (per point).
+    /// Restarts of the initializing GMM (the GMM row's, [`EmOptions::default`]).
+    pub gmm_restarts: usize,
+    /// Convergence tolerance of the initializing GMM (per point; the GMM row's).
     pub gmm_tol: f64,
+    /// How the kept candidate is chosen.
+    pub selection: FgmmSelection,
+}
+
+/// The objective that picks the kept candidate among the fit's starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FgmmSelection {
+    /// The conditional log-likelihood Σ log p(f | s) (the default; see
+    /// [`Fgmm::conditional_log_likelihood`]).
+    #[default]
+    Conditional,
+    /// The joint log-likelihood of eq. 17, the fuzzy EM's own objective (the paper's fit).
+    Joint,
 }
 
 /// Initialization of the FGMM's fuzzy EM.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FgmmInit {
-    /// From the best of `restarts` GMM fits (the default: the FGMM likelihood is then never
-    /// below the GMM's, since the safeguarded iterations only accept improvements).
+    /// From the best of `gmm_restarts` GMM fits, and from `em.restarts` k-means++ hard
+    /// assignments; the GMM itself (straight components) is a candidate too, so the fit never
+    /// ends below it in the selection objective (the default).
     Gmm,
-    /// From `restarts` k-means++ hard assignments, keeping the best likelihood.
+    /// From `em.restarts` k-means++ hard assignments only.
     KMeans,
 }
 
 impl Default for FgmmOptions {
     fn default() -> Self {
+        let gmm = EmOptions::default();
         Self {
+            // The GMM start alone: k-means++ starts never gave a better reproduction on the
+            // shipped real demonstrations, and on a single clean one won the objective with a
+            // worse one (BENCHMARKS.md, "FGMM on real demonstrations").
             em: EmOptions {
                 restarts: 1,
                 max_iter: 50,
                 tol: 1e-5,
-                ..EmOptions::default()
+                ..gmm
             },
             fuzziness: 2.0,
             init: FgmmInit::Gmm,
-            gmm_tol: 1e-4,
+            gmm_restarts: gmm.restarts,
+            gmm_tol: gmm.tol,
+            selection: FgmmSelection::Conditional,
         }
     }
+}
+
+/// Which candidate of the fit was kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FgmmStart {
+    /// The initializing GMM unchanged (straight components): no curved fit did better.
+    StraightGmm,
+    /// Fuzzy EM from the GMM.
+    Gmm,
+    /// Fuzzy EM from the k-th k-means++ assignment.
+    KMeans(usize),
 }
 
 /// A fitted FGMM.
@@ -618,27 +656,53 @@ pub struct Fgmm {
     pub standardizer: Standardizer,
     /// Data-space log-likelihood Σ_t log Σ_i α_i p(o_t|θ_i) with eq. 17.
     pub log_likelihood: f64,
+    /// The selection objective Σ_t log p(f_t | s_t) ([`Fgmm::conditional_log_likelihood`]).
+    pub conditional_log_likelihood: f64,
+    /// Which candidate was kept.
+    pub start: FgmmStart,
     /// Iterations of the kept run.
     pub iterations: usize,
     /// Iterations whose M-step would have lowered the likelihood and were rejected (the run then
     /// stops): the fuzzy M-step is not an exact maximizer.
     pub rejected_steps: usize,
+    /// Steps refused over all runs because they made a component degenerate
+    /// ([`degeneracy`]): the run stopped at the iterate before.
+    pub degenerate_steps: usize,
+    /// E[f | s] at each distinct s of the training data (ascending), as computed for the
+    /// selection; [`Fgmm::regress_conditional_mean`] reuses it.
+    training_slices: Vec<(f64, f64)>,
+}
+
+/// A candidate's conditional log-likelihood and its E[f | s] at the training inputs.
+type KnownSlices = (f64, Vec<(f64, f64)>);
+
+/// One fuzzy EM run's outcome: components, standardized likelihood trace, rejected and
+/// degenerate steps.
+struct Run {
+    comps: Vec<Sgm>,
+    trace: Vec<f64>,
+    rejected: usize,
+    degenerate: usize,
 }
 
 impl Fgmm {
-    /// Fits by fuzzy EM from `restarts` k-means++ initializations, keeping the best likelihood.
+    /// Fits by fuzzy EM from the starts of `opts.init` and keeps the candidate with the highest
+    /// conditional log-likelihood (see [`Fgmm::conditional_log_likelihood`] for why that and not
+    /// the joint one).
     pub fn fit(points: &[Point], opts: &FgmmOptions) -> Result<Fgmm, MotionError> {
         Ok(Self::fit_traced(points, opts)?.0)
     }
 
-    /// As [`Fgmm::fit`], also returning the data-space log-likelihood after each accepted iteration.
+    /// As [`Fgmm::fit`], also returning the data-space log-likelihood after each accepted
+    /// iteration of the kept run (just the start's for [`FgmmStart::StraightGmm`]).
     ///
     /// Each iteration: E-step memberships u_it = 1/Σ_k (D_it/D_kt)^{1/(m−1)} with dissimilarity
     /// D_it = 1/(α_i p(o_t|θ_i)); M-step per component with weights u_it^m: PCA (eq. 13), weighted
     /// LS parabola (eq. 14), feet, and the variances of l_a and l_b (foot-responsibility weighted);
     /// α_i = Σ_t u_it / n. The M-step is a heuristic (no closed-form maximizer of eq. 17 exists),
     /// so a step that would lower the likelihood is rejected and the run ends: the recorded
-    /// likelihood is monotone by this safeguard, not by an EM theorem.
+    /// likelihood is monotone by this safeguard, not by an EM theorem. A step that makes a
+    /// component degenerate ([`degeneracy`]) ends the run the same way.
     pub fn fit_traced(
         points: &[Point],
         opts: &FgmmOptions,
@@ -655,35 +719,103 @@ impl Fgmm {
         let st = Standardizer::fit_isotropic(points);
         let z: Vec<Vector2<f64>> = points.iter().map(|p| st.forward(p)).collect();
         let mut rng = SplitMix64::new(opts.em.seed);
-        let mut best: Option<(Vec<Sgm>, Vec<f64>, usize)> = None;
         let mut ws = Workspace::new(z.len(), opts.em.components);
-        let starts: Vec<Start> = match opts.init {
-            FgmmInit::KMeans => (0..opts.em.restarts)
-                .map(|_| Start::Assign(kmeans_pp(&z, opts.em.components, &mut rng)))
-                .collect(),
-            FgmmInit::Gmm => vec![Start::Components(gmm_start(points, &st, opts)?)],
+        let jac = st.log_jacobian() * points.len() as f64;
+        // (start, run, its conditional log-likelihood and regression where known in closed
+        // form: the straight GMM's, eq. 10–12)
+        let mut candidates: Vec<(FgmmStart, Run, Option<KnownSlices>)> = Vec::new();
+        if opts.init == FgmmInit::Gmm {
+            let g = Gmm::fit(
+                points,
+                &EmOptions {
+                    components: opts.em.components,
+                    seed: opts.em.seed,
+                    restarts: opts.gmm_restarts,
+                    tol: opts.gmm_tol,
+                    var_floor: opts.em.var_floor,
+                    ..EmOptions::default()
+                },
+            )?;
+            let straight = straight_components(&g, &st, opts.em.var_floor);
+            candidates.push((
+                FgmmStart::StraightGmm,
+                Run {
+                    trace: vec![g.log_likelihood - jac],
+                    comps: straight.clone(),
+                    rejected: 0,
+                    degenerate: 0,
+                },
+                Some((
+                    g.conditional_log_likelihood(points),
+                    distinct_inputs(points)
+                        .into_iter()
+                        .map(|s| (s, g.regress(s)))
+                        .collect(),
+                )),
+            ));
+            candidates.push((
+                FgmmStart::Gmm,
+                fuzzy_em(&z, Start::Components(straight), opts, &mut ws),
+                None,
+            ));
+        }
+        let kmeans_starts = match opts.init {
+            FgmmInit::Gmm => opts.em.restarts - 1,
+            FgmmInit::KMeans => opts.em.restarts,
         };
-        for start in starts {
-            let run = fuzzy_em(&z, start, opts, &mut ws);
-            if best.as_ref().is_none_or(|b| run.1.last() > b.1.last()) {
-                best = Some(run);
+        for r in 0..kmeans_starts {
+            let assign = kmeans_pp(&z, opts.em.components, &mut rng);
+            candidates.push((
+                FgmmStart::KMeans(r),
+                fuzzy_em(&z, Start::Assign(assign), opts, &mut ws),
+                None,
+            ));
+        }
+        let degenerate_steps = candidates.iter().map(|(_, r, _)| r.degenerate).sum();
+        let mut best: Option<Fgmm> = None;
+        let mut best_trace = Vec::new();
+        for (start, run, closed_form) in candidates {
+            // A run whose very first M-step was degenerate has nothing sound to offer.
+            if run.comps.is_empty() || degeneracy(&run.comps, z.len()).is_some() {
+                continue;
+            }
+            let mut f = Fgmm {
+                components: run.comps,
+                standardizer: st,
+                log_likelihood: run.trace.last().map_or(f64::NEG_INFINITY, |l| l + jac),
+                conditional_log_likelihood: f64::NEG_INFINITY,
+                start,
+                iterations: run.trace.len(),
+                rejected_steps: run.rejected,
+                degenerate_steps,
+                training_slices: Vec::new(),
+            };
+            match closed_form {
+                Some(known) => (f.conditional_log_likelihood, f.training_slices) = known,
+                None => {
+                    (f.conditional_log_likelihood, f.training_slices) =
+                        f.conditional_slices(points);
+                }
+            }
+            let key = |f: &Fgmm| match opts.selection {
+                FgmmSelection::Conditional => f.conditional_log_likelihood,
+                FgmmSelection::Joint => f.log_likelihood,
+            };
+            if best
+                .as_ref()
+                .is_none_or(|b| key(&f) > key(b) || !key(b).is_finite())
+            {
+                best_trace = run.trace.iter().map(|l| l + jac).collect();
+                best = Some(f);
             }
         }
-        let (components, trace, rejected_steps) =
-            best.ok_or_else(|| MotionError::Degenerate("no EM run".into()))?;
-        let jac = st.log_jacobian() * points.len() as f64;
-        let trace: Vec<f64> = trace.iter().map(|l| l + jac).collect();
-        let log_likelihood = *trace.last().unwrap_or(&f64::NEG_INFINITY);
-        Ok((
-            Fgmm {
-                components,
-                standardizer: st,
-                log_likelihood,
-                iterations: trace.len(),
-                rejected_steps,
-            },
-            trace,
-        ))
+        let best = best.ok_or_else(|| {
+            MotionError::Degenerate(format!(
+                "every FGMM({}) start ended in a degenerate component",
+                opts.em.components
+            ))
+        })?;
+        Ok((best, best_trace))
     }
 
     /// Data-space log-likelihood of `points` under eq. 17.
@@ -735,7 +867,9 @@ impl Fgmm {
                 };
                 let m = straight.axis_at(x, &mut hits);
                 for &(y, la) in &hits[..m] {
-                    logw[n] = c.weight.ln() - 0.5 * la * la / c.var_arc;
+                    logw[n] = c.weight.ln()
+                        - 0.5 * la * la / c.var_arc
+                        - 0.5 * (std::f64::consts::TAU * c.var_arc).ln();
                     ys[n] = y;
                     n += 1;
                 }
@@ -766,6 +900,13 @@ impl Fgmm {
     /// both wide across the axis and strongly curved (σ̄_2^½ comparable to the radius of
     /// curvature 1/(2|a|)): measured up to 1e-2 (standardized units) on random such components.
     pub fn regress_conditional_mean(&self, s: f64) -> f64 {
+        // The fit computed it already at every input of its training data.
+        if let Ok(i) = self
+            .training_slices
+            .binary_search_by(|(t, _)| t.total_cmp(&s))
+        {
+            return self.training_slices[i].1;
+        }
         self.conditional_mean_with(s, &QUADRATURE)
     }
 
@@ -773,6 +914,15 @@ impl Fgmm {
     fn conditional_mean_with(&self, s: f64, quad: &Quadrature) -> f64 {
         let st = &self.standardizer;
         let x = (s - st.mean[0]) / st.scale[0];
+        match self.slice(x, quad) {
+            Some((_, y)) => st.mean[1] + st.scale[1] * y,
+            None => self.regress(s),
+        }
+    }
+
+    /// The mixture on the vertical line at standardized input `x`: (log Σ_i α_i ∫ p_i df, the
+    /// conditional mean in standardized units), None where no component has mass there.
+    fn slice(&self, x: f64, quad: &Quadrature) -> Option<(f64, f64)> {
         // Each component's ∫ p_i df and ∫ f p_i df on its own grid (trapezoid): windows around
         // each crossing of its axis with the line, where a thin component's mass sits, and around
         // its straight version's conditional mean. Kept as (log scale, mass, first moment).
@@ -801,7 +951,7 @@ impl Fgmm {
             .map(|p| p.0)
             .fold(f64::NEG_INFINITY, f64::max);
         if !top.is_finite() {
-            return self.regress(s);
+            return None;
         }
         let (mut mass, mut first) = (0.0, 0.0);
         for &(m, ms, fs) in &parts[..k] {
@@ -809,10 +959,52 @@ impl Fgmm {
             mass += sc * ms;
             first += sc * fs;
         }
-        if mass <= 0.0 {
-            return self.regress(s);
+        (mass > 0.0).then(|| (top + mass.ln(), first / mass))
+    }
+
+    /// Conditional log-likelihood Σ_t log p(f_t | s_t) of `points` under eq. 17, each slice
+    /// normalized by quadrature (data space). Regression is judged by it rather than by the joint
+    /// likelihood, which also rewards modelling where the phases s lie (crowded near s = 0 by the
+    /// canonical system) and the mass eq. 17's sum over feet adds where a component is strongly
+    /// curved — neither says anything about f given s. Points sharing an s (every demonstration
+    /// is sampled at the same phases) share one quadrature.
+    pub fn conditional_log_likelihood(&self, points: &[Point]) -> f64 {
+        self.conditional_slices(points).0
+    }
+
+    /// [`Fgmm::conditional_log_likelihood`] and E[f | s] (data units) at each distinct s of
+    /// `points`, ascending in s.
+    fn conditional_slices(&self, points: &[Point]) -> (f64, Vec<(f64, f64)>) {
+        let st = &self.standardizer;
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&i, &j| points[i][0].total_cmp(&points[j][0]));
+        let mut slices: Vec<(f64, f64)> = Vec::new();
+        let mut log_mass = f64::NEG_INFINITY;
+        let mut total = 0.0;
+        let mut lp = vec![0.0; self.components.len()];
+        for i in order {
+            let p = &points[i];
+            if slices.last().is_none_or(|&(s, _)| s != p[0]) {
+                let x = (p[0] - st.mean[0]) / st.scale[0];
+                let mean = match self.slice(x, &QUADRATURE) {
+                    Some((m, y)) => {
+                        log_mass = m;
+                        st.mean[1] + st.scale[1] * y
+                    }
+                    None => {
+                        log_mass = f64::NEG_INFINITY;
+                        self.regress(p[0])
+                    }
+                };
+                slices.push((p[0], mean));
+            }
+            let o = st.forward(p);
+            for (l, c) in lp.iter_mut().zip(&self.components) {
+                *l = c.log_weighted_density(&o);
+            }
+            total += log_sum_exp(&lp) - log_mass - st.scale[1].ln();
         }
-        st.mean[1] + st.scale[1] * first / mass
+        (total, slices)
     }
 
     /// Points of component `i`'s curved axis in the data space (eq. 19), for plotting: `n` points
@@ -843,22 +1035,18 @@ impl Fgmm {
     }
 }
 
-/// The best GMM (EM with `opts.em.restarts` k-means++ starts) as straight generalized SGMs in the
-/// FGMM's coordinates: T = μ, Q its eigenvectors, a = b = 0, σ̄ the eigenvalues — eq. 17 then
-/// equals eq. 8, so the FGMM starts at the GMM's likelihood and only curves where that helps.
-fn gmm_start(
-    points: &[Point],
-    st: &Standardizer,
-    opts: &FgmmOptions,
-) -> Result<Vec<Sgm>, MotionError> {
-    let g = Gmm::fit(
-        points,
-        &EmOptions {
-            tol: opts.gmm_tol,
-            ..opts.em
-        },
-    )?;
-    Ok(g.components
+/// The distinct inputs s of `points`, ascending.
+fn distinct_inputs(points: &[Point]) -> Vec<f64> {
+    let mut s: Vec<f64> = points.iter().map(|p| p[0]).collect();
+    s.sort_by(f64::total_cmp);
+    s.dedup();
+    s
+}
+
+/// A GMM's components as straight generalized SGMs in the standardization `st`: T = μ, Q its
+/// eigenvectors, a = b = 0, σ̄ the eigenvalues — eq. 17 then equals eq. 8.
+fn straight_components(g: &Gmm, st: &Standardizer, floor: f64) -> Vec<Sgm> {
+    g.components
         .iter()
         .map(|c| {
             let t = st.forward(&[c.mean[0], c.mean[1]]);
@@ -870,11 +1058,33 @@ fn gmm_start(
                 q,
                 a: 0.0,
                 b: 0.0,
-                var_arc: l1.max(opts.em.var_floor),
-                var_normal: l2.max(opts.em.var_floor),
+                var_arc: l1.max(floor),
+                var_normal: l2.max(floor),
             }
         })
-        .collect())
+        .collect()
+}
+
+impl Fgmm {
+    /// The GMM `g` of `points` as an FGMM of straight components (the same density, eq. 17 = eq. 8).
+    pub fn from_gmm(g: &Gmm, points: &[Point]) -> Fgmm {
+        let st = Standardizer::fit_isotropic(points);
+        let components = straight_components(g, &st, EmOptions::default().var_floor);
+        let mut f = Fgmm {
+            components,
+            standardizer: st,
+            log_likelihood: 0.0,
+            conditional_log_likelihood: 0.0,
+            start: FgmmStart::StraightGmm,
+            iterations: 0,
+            rejected_steps: 0,
+            degenerate_steps: 0,
+            training_slices: Vec::new(),
+        };
+        f.log_likelihood = f.log_likelihood(points);
+        f.conditional_log_likelihood = f.conditional_log_likelihood(points);
+        f
+    }
 }
 
 /// Preallocated buffers of one fit.
@@ -1171,14 +1381,8 @@ enum Start {
     Components(Vec<Sgm>),
 }
 
-/// One fuzzy EM run from a hard assignment: (components, likelihood trace in standardized space,
-/// rejected steps).
-fn fuzzy_em(
-    z: &[Vector2<f64>],
-    start: Start,
-    opts: &FgmmOptions,
-    ws: &mut Workspace,
-) -> (Vec<Sgm>, Vec<f64>, usize) {
+/// One fuzzy EM run (likelihood trace in standardized space).
+fn fuzzy_em(z: &[Vector2<f64>], start: Start, opts: &FgmmOptions, ws: &mut Workspace) -> Run {
     let (n, k, m) = (z.len(), opts.em.components, opts.fuzziness);
     let mut comps: Vec<Sgm> = Vec::new();
     let mut trace = Vec::new();
@@ -1194,7 +1398,7 @@ fn fuzzy_em(
             comps = c;
         }
     }
-    let mut rejected = 0;
+    let (mut rejected, mut degenerate) = (0, 0);
     for it in 0..opts.em.max_iter {
         let mut next = Vec::with_capacity(k);
         // The cached feet are valid only if every component came out of this M-step.
@@ -1250,8 +1454,13 @@ fn fuzzy_em(
                 next = cand;
                 h *= 0.5;
             }
-            if ll < prev {
-                rejected += 1;
+            let degenerate_step = ll >= prev && degeneracy(&next, n).is_some();
+            if ll < prev || degenerate_step {
+                if degenerate_step {
+                    degenerate += 1;
+                } else {
+                    rejected += 1;
+                }
                 if let Some(u) = saved_u {
                     ws.u = u;
                 }
@@ -1267,13 +1476,66 @@ fn fuzzy_em(
             trace.push(ll);
         }
     }
-    (comps, trace, rejected)
+    Run {
+        comps,
+        trace,
+        rejected,
+        degenerate,
+    }
+}
+
+/// Fewest points a component may hold (Σ_t u_it): below it, it has collapsed onto a few points.
+const MIN_COMPONENT_POINTS: f64 = 10.0;
+
+/// Why a set of components cannot serve regression of f over s. (A parabola fitted across the
+/// data's turning point is not refused here: such components fit the curved ends of real
+/// demonstrations well, and where one hurts the regression, its conditional likelihood is the
+/// lower and the selection drops it — BENCHMARKS.md, "FGMM on real demonstrations".)
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Degeneracy {
+    /// Component i holds fewer than `MIN_COMPONENT_POINTS` points: it has collapsed onto a few
+    /// points, its variances fall to the floor and its likelihood grows without bound.
+    Collapsed(usize),
+}
+
+/// The first degenerate component of `comps` fitted to `n` points, if any.
+pub fn degeneracy(comps: &[Sgm], n: usize) -> Option<Degeneracy> {
+    comps.iter().enumerate().find_map(|(i, c)| {
+        if c.weight * (n as f64) < MIN_COMPONENT_POINTS {
+            Some(Degeneracy::Collapsed(i))
+        } else {
+            None
+        }
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mixture::Standardizer;
+
+    /// An FGMM of given components, not fitted (its figures zero).
+    fn unfitted(components: Vec<Sgm>, standardizer: Standardizer) -> Fgmm {
+        Fgmm {
+            components,
+            standardizer,
+            log_likelihood: 0.0,
+            conditional_log_likelihood: 0.0,
+            start: FgmmStart::Gmm,
+            iterations: 0,
+            rejected_steps: 0,
+            degenerate_steps: 0,
+            training_slices: Vec::new(),
+        }
+    }
+
+    /// The identity standardization.
+    fn unit() -> Standardizer {
+        Standardizer {
+            mean: [0.0, 0.0],
+            scale: [1.0, 1.0],
+        }
+    }
 
     #[test]
     fn feet_are_the_nearest_points() {
@@ -1469,16 +1731,7 @@ mod tests {
             var_arc: 1.051,
             var_normal: 0.0287,
         };
-        let f = Fgmm {
-            components: vec![c],
-            standardizer: Standardizer {
-                mean: [0.0, 0.0],
-                scale: [1.0, 1.0],
-            },
-            log_likelihood: 0.0,
-            iterations: 0,
-            rejected_steps: 0,
-        };
+        let f = unfitted(vec![c], unit());
         let kernel = Kernel::new(&c);
         let mut beyond = 0;
         for i in 0..12 {
@@ -1591,6 +1844,200 @@ mod tests {
         }
     }
 
+    /// Points of a random mixture of `k` curved bundles over s ∈ [0, 1].
+    fn random_mixture(r: &mut SplitMix64, k: usize, n: usize) -> Vec<Point> {
+        let bundles: Vec<(f64, f64, f64, f64)> = (0..k)
+            .map(|_| {
+                (
+                    r.uniform(-1.0, 1.0),
+                    r.uniform(-2.0, 2.0),
+                    r.uniform(-4.0, 4.0),
+                    r.uniform(0.01, 0.2),
+                )
+            })
+            .collect();
+        (0..n)
+            .map(|t| {
+                let (c0, c1, c2, noise) = bundles[t % k];
+                let s = r.next_f64();
+                [s, c0 + c1 * s + c2 * (s - 0.5).powi(2) + noise * r.normal()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fgmm_never_ends_below_the_gmm_it_starts_from() {
+        // FGMM(k) contains GMM(k) (straight components): its fit must end at least as high in
+        // the selection objective as the GMM fitted with the same options, the GMM's figure
+        // computed independently in closed form (the FGMM's by quadrature), and with the joint
+        // selection at least as high in the joint likelihood.
+        let mut r = SplitMix64::new(77);
+        let mut curved_kept = 0;
+        for case in 0..24 {
+            let k = 1 + case % 3;
+            let pts = random_mixture(&mut r, k + case % 2, 240);
+            let gmm = Gmm::fit(
+                &pts,
+                &EmOptions {
+                    components: k,
+                    seed: case as u64,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            for selection in [FgmmSelection::Conditional, FgmmSelection::Joint] {
+                let opts = FgmmOptions {
+                    em: EmOptions {
+                        components: k,
+                        seed: case as u64,
+                        ..FgmmOptions::default().em
+                    },
+                    selection,
+                    ..Default::default()
+                };
+                let f = Fgmm::fit(&pts, &opts).unwrap();
+                let g_cll = gmm.conditional_log_likelihood(&pts);
+                match selection {
+                    FgmmSelection::Conditional => assert!(
+                        f.conditional_log_likelihood >= g_cll - 1e-6 * g_cll.abs(),
+                        "case {case} k {k}: FGMM {} < GMM {g_cll}",
+                        f.conditional_log_likelihood
+                    ),
+                    FgmmSelection::Joint => assert!(
+                        f.log_likelihood >= gmm.log_likelihood - 1e-9 * gmm.log_likelihood.abs(),
+                        "case {case} k {k}: FGMM {} < GMM {}",
+                        f.log_likelihood,
+                        gmm.log_likelihood
+                    ),
+                }
+                curved_kept += (f.start != FgmmStart::StraightGmm) as usize;
+            }
+        }
+        // Reported: how often a curved fit beat the GMM.
+        println!("curved fit kept in {curved_kept} of 48 fits");
+        assert!(curved_kept > 0);
+    }
+
+    #[test]
+    fn straight_fgmm_conditional_likelihood_is_the_gmm_closed_form() {
+        let mut r = SplitMix64::new(3);
+        let pts = random_mixture(&mut r, 2, 300);
+        let g = Gmm::fit(&pts, &EmOptions::default()).unwrap();
+        let f = Fgmm::from_gmm(&g, &pts);
+        let (a, b) = (
+            f.conditional_log_likelihood,
+            g.conditional_log_likelihood(&pts),
+        );
+        assert!(
+            (a - b).abs() < 1e-7 * b.abs(),
+            "quadrature {a} closed form {b}"
+        );
+        assert!((f.log_likelihood - g.log_likelihood).abs() < 1e-7 * g.log_likelihood.abs());
+    }
+
+    #[test]
+    fn a_component_collapsing_onto_a_few_points_is_refused() {
+        // 300 points along a curve and 4 coincident outliers: a component that takes the
+        // outliers has its variance at the floor and an unbounded likelihood. No kept fit may
+        // hold such a component, whatever the seed.
+        let mut r = SplitMix64::new(9);
+        let mut pts: Vec<Point> = (0..300)
+            .map(|_| {
+                let s = r.next_f64();
+                [s, (4.0 * s).sin() + 0.05 * r.normal()]
+            })
+            .collect();
+        pts.extend([[0.5, 6.0]; 4]);
+        let mut refused = 0;
+        for seed in 0..8 {
+            let opts = FgmmOptions {
+                em: EmOptions {
+                    components: 3,
+                    seed,
+                    ..FgmmOptions::default().em
+                },
+                ..Default::default()
+            };
+            match Fgmm::fit(&pts, &opts) {
+                Ok(f) => {
+                    assert_eq!(degeneracy(&f.components, pts.len()), None, "seed {seed}");
+                    refused += f.degenerate_steps;
+                }
+                Err(e) => assert!(e.to_string().contains("degenerate"), "seed {seed}: {e}"),
+            }
+        }
+        println!("degenerate steps refused over 8 seeds: {refused}");
+        assert_eq!(
+            degeneracy(
+                &[Sgm {
+                    weight: 4.0 / 304.0,
+                    t: Vector2::zeros(),
+                    q: Matrix2::identity(),
+                    a: 0.0,
+                    b: 0.0,
+                    var_arc: 1.0,
+                    var_normal: 1.0,
+                }],
+                304
+            ),
+            Some(Degeneracy::Collapsed(0))
+        );
+    }
+
+    #[test]
+    fn axis_regression_fallback_matches_brute_force() {
+        // Two curved components whose axes both miss the vertical line at s (each parabola
+        // turns before reaching it): eq. 20 falls back to the straight principal axes. Brute
+        // force: each straight axis' crossing y and arc length l_a computed by hand, weighted by
+        // α_i G(l_a | 0, σ̄_1i) normalized (eq. 20), with unequal σ̄_1 so the Gaussians'
+        // normalizers matter.
+        let comp = |t: [f64; 2], a: f64, var_arc: f64, weight: f64| Sgm {
+            weight,
+            t: Vector2::new(t[0], t[1]),
+            // Rotation by 30°: r1 = q (o − t).
+            q: {
+                let (sn, cs) = (std::f64::consts::PI / 6.0).sin_cos();
+                Matrix2::new(cs, sn, -sn, cs)
+            },
+            a,
+            b: 0.0,
+            var_arc,
+            var_normal: 0.01,
+        };
+        let f = unfitted(
+            vec![
+                comp([0.0, 0.0], -3.0, 0.05, 0.4),
+                comp([0.3, 0.5], -2.0, 0.4, 0.6),
+            ],
+            unit(),
+        );
+        let x = -2.5;
+        let mut hits = [(0.0, 0.0); 2];
+        for c in &f.components {
+            assert_eq!(
+                c.axis_at(x, &mut hits),
+                0,
+                "the curved axis must miss the line"
+            );
+        }
+        let (mut num, mut den) = (0.0, 0.0);
+        for c in &f.components {
+            // Straight axis: o = t + z·(first row of q); crossing where o_s = x.
+            let z = (x - c.t[0]) / c.q[(0, 0)];
+            let y = c.t[1] + z * c.q[(0, 1)];
+            let w = c.weight * (-0.5 * z * z / c.var_arc).exp()
+                / (std::f64::consts::TAU * c.var_arc).sqrt();
+            num += w * y;
+            den += w;
+        }
+        let brute = num / den;
+        assert!(
+            (f.regress(x) - brute).abs() < 1e-12,
+            "fallback {} brute force {brute}",
+            f.regress(x)
+        );
+    }
+
     #[test]
     fn likelihood_trace_never_decreases() {
         let mut total_rejected = 0;
@@ -1691,13 +2138,7 @@ mod tests {
                 }
             })
             .collect();
-        let f = Fgmm {
-            components,
-            standardizer: st,
-            log_likelihood: 0.0,
-            iterations: 0,
-            rejected_steps: 0,
-        };
+        let f = unfitted(components, st);
         assert!((f.log_likelihood(&pts) - g.log_likelihood).abs() < 1e-6 * g.log_likelihood.abs());
         for k in 0..=20 {
             let s = k as f64 / 20.0;

@@ -86,19 +86,45 @@ impl Gmm {
         let st = Standardizer::fit(points);
         let z: Vec<Vector2<f64>> = points.iter().map(|p| st.forward(p)).collect();
         let mut rng = SplitMix64::new(opts.seed);
-        let mut best: Option<(Vec<GmmComponent>, Vec<f64>)> = None;
+        // Every restart runs to a loose tolerance, which already tells the basins apart; only
+        // the best is then polished to `opts.tol` (EM converges linearly: the last digits cost
+        // most of the iterations).
+        let scout = EmOptions {
+            tol: opts.tol.max(SCOUT_TOL),
+            ..*opts
+        };
+        let mut best: Option<EmRun> = None;
+        // k-means often ends in the same partition from different seeds; EM from a partition
+        // already run would repeat that run exactly.
+        let mut seen: Vec<Vec<usize>> = Vec::with_capacity(opts.restarts);
         for _ in 0..opts.restarts {
             let assign = kmeans_pp(&z, opts.components, &mut rng);
-            let (comps, trace) = em_run(&z, &assign, opts);
-            let better = match &best {
-                None => true,
-                Some((_, t)) => trace.last() > t.last(),
-            };
-            if better {
-                best = Some((comps, trace));
+            if seen.contains(&assign) {
+                continue;
+            }
+            seen.push(assign.clone());
+            let run = em_run(&z, EmRun::from_assignment(&assign, opts.components), &scout);
+            if best
+                .as_ref()
+                .is_none_or(|b| run.trace.last() > b.trace.last())
+            {
+                best = Some(run);
             }
         }
-        let (comps, trace) = best.ok_or_else(|| MotionError::Degenerate("no EM run".into()))?;
+        let best = best.ok_or_else(|| MotionError::Degenerate("no EM run".into()))?;
+        let EmRun { comps, trace, .. } = if scout.tol > opts.tol {
+            let iterations = best.trace.len();
+            em_run(
+                &z,
+                best,
+                &EmOptions {
+                    max_iter: opts.max_iter.saturating_sub(iterations).max(1),
+                    ..*opts
+                },
+            )
+        } else {
+            best
+        };
         // Back to the data space: o = mean + diag(scale)·z.
         let sc = Matrix2::new(st.scale[0], 0.0, 0.0, st.scale[1]);
         let m = Vector2::new(st.mean[0], st.mean[1]);
@@ -138,6 +164,27 @@ impl Gmm {
             .sum()
     }
 
+    /// Conditional log-likelihood Σ_t log p(f_t | s_t) in closed form: the joint density over
+    /// the mixture of the marginal Gaussians in s.
+    pub fn conditional_log_likelihood(&self, points: &[Point]) -> f64 {
+        let k = self.components.len().min(64);
+        let (mut joint, mut marginal) = ([0.0; 64], [0.0; 64]);
+        points
+            .iter()
+            .map(|p| {
+                let o = Vector2::new(p[0], p[1]);
+                for (i, c) in self.components.iter().take(k).enumerate() {
+                    joint[i] = c.log_weighted_density(&o);
+                    let v = c.cov[(0, 0)];
+                    marginal[i] = c.weight.ln()
+                        - 0.5 * (p[0] - c.mean[0]).powi(2) / v
+                        - 0.5 * (std::f64::consts::TAU * v).ln();
+                }
+                log_sum_exp(&joint[..k]) - log_sum_exp(&marginal[..k])
+            })
+            .sum()
+    }
+
     /// GMR (eq. 10–12): f̄*(s) = Σ β_i(s) η_i(s), β from the marginal Gaussians in s.
     pub fn regress(&self, s: f64) -> f64 {
         let mut lb = [0.0; 64];
@@ -171,58 +218,184 @@ impl Gmm {
     }
 }
 
-/// One EM run in standardized space from a hard assignment; returns components and the
-/// log-likelihood trace (one entry per E-step).
-fn em_run(z: &[Vector2<f64>], assign: &[usize], opts: &EmOptions) -> (Vec<GmmComponent>, Vec<f64>) {
-    let (n, k) = (z.len(), opts.components);
-    let mut resp = vec![0.0; n * k];
-    for (t, a) in assign.iter().enumerate() {
-        resp[t * k + a] = 1.0;
-    }
-    let mut comps = vec![
-        GmmComponent {
-            weight: 1.0 / k as f64,
-            mean: Vector2::zeros(),
-            cov: Matrix2::identity()
-        };
-        k
-    ];
-    let mut trace = Vec::new();
-    for _ in 0..opts.max_iter {
-        // M-step (eigenvalue-clamped covariance = constrained maximizer).
-        for (i, c) in comps.iter_mut().enumerate() {
-            let (mean, cov, sw) = weighted_moments_strided(z, &resp, k, i);
-            if sw <= 1e-12 {
-                c.weight = 1e-300;
-                continue;
-            }
-            *c = GmmComponent {
-                weight: sw / n as f64,
-                mean,
-                cov: floor_cov(&cov, opts.var_floor),
+/// Per-point tolerance of the restarts before the best is polished (see [`Gmm::fit_traced`]).
+const SCOUT_TOL: f64 = 1e-6;
+
+/// The state of an EM run: responsibilities of the last E-step, components, log-likelihood
+/// trace (one entry per E-step).
+struct EmRun {
+    resp: Vec<f64>,
+    comps: Vec<GmmComponent>,
+    trace: Vec<f64>,
+}
+
+impl EmRun {
+    /// A run about to start from a hard assignment.
+    fn from_assignment(assign: &[usize], k: usize) -> Self {
+        let mut resp = vec![0.0; assign.len() * k];
+        for (t, a) in assign.iter().enumerate() {
+            resp[t * k + a] = 1.0;
+        }
+        let comps = vec![
+            GmmComponent {
+                weight: 1.0 / k as f64,
+                mean: Vector2::zeros(),
+                cov: Matrix2::identity()
             };
+            k
+        ];
+        Self {
+            resp,
+            comps,
+            trace: Vec::new(),
         }
-        // E-step in the log domain.
-        let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
-        let mut ll = LogSum::default();
-        for (t, p) in z.iter().enumerate() {
-            let r = &mut resp[t * k..(t + 1) * k];
-            for (l, c) in r.iter_mut().zip(&prepared) {
-                *l = c.eval(p);
-            }
-            // The log-sum-exp's exponentials become the responsibilities.
-            ll.add(softmax_in_place(r));
+    }
+}
+
+/// M-step (eigenvalue-clamped covariance = the constrained maximizer) from responsibilities.
+fn m_step(z: &[Vector2<f64>], resp: &[f64], floor: f64, comps: &mut [GmmComponent]) {
+    let (n, k) = (z.len(), comps.len());
+    for (i, c) in comps.iter_mut().enumerate() {
+        let (mean, cov, sw) = weighted_moments_strided(z, resp, k, i);
+        if sw <= 1e-12 {
+            c.weight = 1e-300;
+            continue;
         }
-        let ll = ll.total();
-        let done = trace
-            .last()
-            .is_some_and(|prev: &f64| ll - prev < opts.tol * n as f64);
-        trace.push(ll);
-        if done {
+        *c = GmmComponent {
+            weight: sw / n as f64,
+            mean,
+            cov: floor_cov(&cov, floor),
+        };
+    }
+}
+
+/// E-step in the log domain: fills `resp`, returns the log-likelihood.
+fn e_step(z: &[Vector2<f64>], comps: &[GmmComponent], resp: &mut [f64]) -> f64 {
+    let k = comps.len();
+    let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
+    let mut ll = LogSum::default();
+    for (t, p) in z.iter().enumerate() {
+        let r = &mut resp[t * k..(t + 1) * k];
+        for (l, c) in r.iter_mut().zip(&prepared) {
+            *l = c.eval(p);
+        }
+        // The log-sum-exp's exponentials become the responsibilities.
+        ll.add(softmax_in_place(r));
+    }
+    ll.total()
+}
+
+/// A component's parameters as a flat vector for extrapolation: α, μ, the covariance's upper
+/// triangle.
+fn flat(c: &GmmComponent) -> [f64; 6] {
+    [
+        c.weight,
+        c.mean[0],
+        c.mean[1],
+        c.cov[(0, 0)],
+        c.cov[(0, 1)],
+        c.cov[(1, 1)],
+    ]
+}
+
+/// SQUAREM's extrapolated point (Varadhan & Roland 2008, scheme S3) from three successive EM
+/// iterates, projected back onto valid parameters (weights positive and summing to 1,
+/// covariances floored); None where the projection fails.
+fn squarem_point(
+    t0: &[GmmComponent],
+    t1: &[GmmComponent],
+    t2: &[GmmComponent],
+    floor: f64,
+) -> Option<Vec<GmmComponent>> {
+    let (mut rr, mut vv) = (0.0, 0.0);
+    for ((a, b), c) in t0.iter().zip(t1).zip(t2) {
+        let (a, b, c) = (flat(a), flat(b), flat(c));
+        for j in 0..6 {
+            let r = b[j] - a[j];
+            let v = c[j] - 2.0 * b[j] + a[j];
+            rr += r * r;
+            vv += v * v;
+        }
+    }
+    if vv.is_nan() || vv <= 0.0 {
+        return None;
+    }
+    let alpha = (-(rr / vv).sqrt()).min(-1.0);
+    let mut out = Vec::with_capacity(t0.len());
+    for ((a, b), c) in t0.iter().zip(t1).zip(t2) {
+        let (a, b, c) = (flat(a), flat(b), flat(c));
+        let x: [f64; 6] = std::array::from_fn(|j| {
+            let r = b[j] - a[j];
+            let v = c[j] - 2.0 * b[j] + a[j];
+            a[j] - 2.0 * alpha * r + alpha * alpha * v
+        });
+        let cov = Matrix2::new(x[3], x[4], x[4], x[5]);
+        if !(x[0] > 0.0 && x[3] > 0.0 && cov.determinant() > 0.0 && x.iter().all(|v| v.is_finite()))
+        {
+            return None;
+        }
+        out.push(GmmComponent {
+            weight: x[0],
+            mean: Vector2::new(x[1], x[2]),
+            cov: floor_cov(&cov, floor),
+        });
+    }
+    let total: f64 = out.iter().map(|c| c.weight).sum();
+    out.iter_mut().for_each(|c| c.weight /= total);
+    Some(out)
+}
+
+/// Continues an EM run in standardized space for up to `opts.max_iter` E-steps, until an EM
+/// iteration gains less than `opts.tol` per point. Accelerated by SQUAREM: two EM steps give
+/// the direction of an extrapolation, kept only if its likelihood is at least the second
+/// iterate's (so the trace stays monotone); EM alone converges linearly, in over a hundred
+/// iterations on strongly overlapping components.
+fn em_run(z: &[Vector2<f64>], run: EmRun, opts: &EmOptions) -> EmRun {
+    let tol = opts.tol * z.len() as f64;
+    let floor = opts.var_floor;
+    let EmRun {
+        mut resp,
+        mut comps,
+        mut trace,
+    } = run;
+    m_step(z, &resp, floor, &mut comps);
+    let mut evals = 0;
+    loop {
+        let ll0 = e_step(z, &comps, &mut resp);
+        evals += 1;
+        let converged = trace.last().is_some_and(|prev: &f64| ll0 - prev < tol);
+        trace.push(ll0);
+        if converged || evals >= opts.max_iter {
             break;
         }
+        let mut t1 = comps.clone();
+        m_step(z, &resp, floor, &mut t1);
+        let ll1 = e_step(z, &t1, &mut resp);
+        evals += 1;
+        if ll1 - ll0 < tol || evals >= opts.max_iter {
+            trace.push(ll1);
+            comps = t1;
+            break;
+        }
+        let mut t2 = t1.clone();
+        m_step(z, &resp, floor, &mut t2);
+        trace.push(ll1);
+        if let Some(tp) = squarem_point(&comps, &t1, &t2, floor) {
+            let mut resp_p = resp.clone();
+            let llp = e_step(z, &tp, &mut resp_p);
+            evals += 1;
+            if llp >= ll1 {
+                trace.push(llp);
+                // The next cycle starts from the EM step after the extrapolated point.
+                comps = tp;
+                m_step(z, &resp_p, floor, &mut comps);
+                resp = resp_p;
+                continue;
+            }
+        }
+        comps = t2;
     }
-    (comps, trace)
+    EmRun { resp, comps, trace }
 }
 
 #[cfg(test)]

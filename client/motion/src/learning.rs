@@ -13,7 +13,7 @@ use std::str::FromStr;
 use crate::demo::{Demo, NormalizedDemo, check_same_axes};
 use crate::dmp::{Dmp, DmpParams, ForcingTargets, fit_weights, forcing_targets};
 use crate::error::MotionError;
-use crate::fgmm::{Fgmm, FgmmOptions};
+use crate::fgmm::{Fgmm, FgmmOptions, FgmmSelection};
 use crate::gmm::Gmm;
 use crate::mixture::{EmOptions, Point};
 
@@ -81,6 +81,8 @@ pub struct LearnOptions {
     pub fuzziness: f64,
     /// Which FGMM regression turns the mixture into the f̄*(s) curve.
     pub fgmm_regression: FgmmRegression,
+    /// Which objective picks the FGMM among its starts.
+    pub fgmm_selection: FgmmSelection,
 }
 
 /// The regression used with `Method::Fgmm`.
@@ -134,6 +136,7 @@ impl Default for LearnOptions {
             fgmm_restarts: FgmmOptions::default().em.restarts,
             fuzziness: 2.0,
             fgmm_regression: FgmmRegression::ConditionalMean,
+            fgmm_selection: FgmmSelection::Conditional,
         }
     }
 }
@@ -279,6 +282,205 @@ pub fn mse(model: &LearnedModel, demos: &[NormalizedDemo]) -> Result<Vec<f64>, M
         .collect())
 }
 
+/// Leave-one-demonstration-out error per axis: for each demonstration, the model learned from
+/// all the others (same options) is reproduced and compared with it as [`mse`] does; the mean
+/// over demonstrations. Unlike the training error it does not reward flexibility for its own
+/// sake: a model that fits the demonstrations' noise reproduces a new one worse.
+pub fn leave_one_out_mse(demos: &[Demo], opts: &LearnOptions) -> Result<Vec<f64>, MotionError> {
+    let per_demo = leave_one_out_errors(demos, opts)?;
+    let axes = per_demo.first().map_or(0, Vec::len);
+    Ok((0..axes)
+        .map(|a| per_demo.iter().map(|e| e[a]).sum::<f64>() / per_demo.len() as f64)
+        .collect())
+}
+
+/// The held-out error per axis of each demonstration in turn (see [`leave_one_out_mse`]).
+pub fn leave_one_out_errors(
+    demos: &[Demo],
+    opts: &LearnOptions,
+) -> Result<Vec<Vec<f64>>, MotionError> {
+    if demos.len() < 2 {
+        return Err(MotionError::Demos(format!(
+            "leave-one-out needs at least 2 demonstrations, got {}",
+            demos.len()
+        )));
+    }
+    (0..demos.len())
+        .map(|i| {
+            let rest: Vec<Demo> = demos
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, d)| d.clone())
+                .collect();
+            let model = learn(&rest, opts)?.model;
+            let held_out = demos[i].normalize(opts.dt_s)?;
+            mse(&model, std::slice::from_ref(&held_out))
+        })
+        .collect()
+}
+
+/// One candidate of [`select_components`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComponentScore {
+    /// Mixture components.
+    pub components: usize,
+    /// Leave-one-out MSE summed over axes, mean over the held-out demonstrations (m²).
+    pub loo_mse: f64,
+    /// Its standard error over the held-out demonstrations (m²).
+    pub standard_error: f64,
+}
+
+/// The number of mixture components among `1..=max_components` chosen by leave-one-out error
+/// with the one-standard-error rule (the fewest whose error is within one standard error of
+/// the lowest: more components than that only fit what the held-out demonstrations cannot
+/// confirm), and every candidate's score.
+pub fn select_components(
+    demos: &[Demo],
+    opts: &LearnOptions,
+    max_components: usize,
+) -> Result<(usize, Vec<ComponentScore>), MotionError> {
+    if max_components == 0 {
+        return Err(MotionError::InvalidParam {
+            field: "max_components",
+            value: 0.0,
+            allowed: ">= 1",
+        });
+    }
+    let mut scores = Vec::with_capacity(max_components);
+    for k in 1..=max_components {
+        let per_demo: Vec<f64> = leave_one_out_errors(
+            demos,
+            &LearnOptions {
+                components: k,
+                ..*opts
+            },
+        )?
+        .iter()
+        .map(|e| e.iter().sum())
+        .collect();
+        let n = per_demo.len() as f64;
+        let mean = per_demo.iter().sum::<f64>() / n;
+        let var = per_demo.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        scores.push(ComponentScore {
+            components: k,
+            loo_mse: mean,
+            standard_error: (var / n).sqrt(),
+        });
+    }
+    let best = scores
+        .iter()
+        .min_by(|a, b| a.loo_mse.total_cmp(&b.loo_mse))
+        .copied()
+        .ok_or(MotionError::Degenerate("no candidate".into()))?;
+    let chosen = scores
+        .iter()
+        .find(|c| c.loo_mse <= best.loo_mse + best.standard_error)
+        .map_or(best.components, |c| c.components);
+    Ok((chosen, scores))
+}
+
+/// The regressed forcing curve f̄*(s) at the phases `curve_s` from the pooled (s, f*) `points`
+/// of several demonstrations' `targets`, and the mixture it came from.
+fn fit_forcing(
+    points: &[Point],
+    targets: &[ForcingTargets],
+    curve_s: &[f64],
+    opts: &LearnOptions,
+) -> Result<(Mixture, Vec<f64>), MotionError> {
+    let nd = targets.len() as f64;
+    let em = EmOptions {
+        components: opts.components,
+        seed: opts.seed,
+        ..EmOptions::default()
+    };
+    Ok(match opts.method {
+        Method::Lsm => {
+            let mean: Vec<f64> = (0..curve_s.len())
+                .map(|k| targets.iter().map(|t| t.f[k]).sum::<f64>() / nd)
+                .collect();
+            (Mixture::None, mean)
+        }
+        Method::Gmm => {
+            let g = Gmm::fit(
+                points,
+                &EmOptions {
+                    restarts: opts.gmm_restarts,
+                    ..em
+                },
+            )?;
+            let c = curve_s.iter().map(|s| g.regress(*s)).collect();
+            (Mixture::Gmm(g), c)
+        }
+        Method::Fgmm => {
+            let fo = FgmmOptions::default();
+            let f = Fgmm::fit(
+                points,
+                &FgmmOptions {
+                    em: EmOptions {
+                        restarts: opts.fgmm_restarts,
+                        max_iter: fo.em.max_iter,
+                        tol: fo.em.tol,
+                        ..em
+                    },
+                    fuzziness: opts.fuzziness,
+                    gmm_restarts: opts.gmm_restarts,
+                    selection: opts.fgmm_selection,
+                    ..fo
+                },
+            )?;
+            let c = match opts.fgmm_regression {
+                FgmmRegression::Axis => curve_s.iter().map(|s| f.regress(*s)).collect(),
+                FgmmRegression::ConditionalMean => curve_s
+                    .iter()
+                    .map(|s| f.regress_conditional_mean(*s))
+                    .collect(),
+            };
+            (Mixture::Fgmm(f), c)
+        }
+    })
+}
+
+/// One axis of [`learn`]: its f* targets pooled over the demonstrations, the mixture fit, the
+/// regressed curve and the DMP weights.
+fn learn_axis(
+    normalized: &[NormalizedDemo],
+    a: usize,
+    name: &str,
+    opts: &LearnOptions,
+) -> Result<(AxisModel, AxisFit), MotionError> {
+    let dt = normalized[0].dt_s;
+    let targets: Vec<ForcingTargets> = normalized
+        .iter()
+        .map(|d| forcing_targets(&opts.dmp, &d.positions[a], dt))
+        .collect::<Result<_, _>>()?;
+    let nd = targets.len() as f64;
+    let start = targets.iter().map(|t| t.start).sum::<f64>() / nd;
+    let goal = targets.iter().map(|t| t.goal).sum::<f64>() / nd;
+    let curve_s = targets[0].s.clone();
+    let points: Vec<Point> = targets
+        .iter()
+        .flat_map(|t| t.s.iter().zip(&t.f).map(|(s, f)| [*s, *f]))
+        .collect();
+    let (mixture, curve_f) = fit_forcing(&points, &targets, &curve_s, opts)?;
+    let weights = fit_weights(&opts.dmp, &curve_s, &curve_f)?;
+    Ok((
+        AxisModel {
+            name: name.to_owned(),
+            start,
+            goal,
+            weights,
+        },
+        AxisFit {
+            name: name.to_owned(),
+            points,
+            mixture,
+            curve_s,
+            curve_f,
+        },
+    ))
+}
+
 /// Learns a model from demonstrations (all with the same axes).
 pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionError> {
     opts.dmp.validate()?;
@@ -287,85 +489,26 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
         .iter()
         .map(|d| d.normalize(opts.dt_s))
         .collect::<Result<Vec<_>, _>>()?;
-    let dt = normalized[0].dt_s;
     let axes_names = &demos[0].axes;
+    // The axes are independent fits: one thread each (the first on this one).
+    let results: Vec<Result<(AxisModel, AxisFit), MotionError>> = std::thread::scope(|scope| {
+        let normalized = &normalized;
+        let others: Vec<_> = (1..axes_names.len())
+            .map(|a| scope.spawn(move || learn_axis(normalized, a, &axes_names[a], opts)))
+            .collect();
+        let mut results = vec![learn_axis(normalized, 0, &axes_names[0], opts)];
+        results.extend(others.into_iter().map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err(MotionError::Degenerate("an axis' fit panicked".into())))
+        }));
+        results
+    });
     let mut fits = Vec::with_capacity(axes_names.len());
     let mut axes = Vec::with_capacity(axes_names.len());
-    for (a, name) in axes_names.iter().enumerate() {
-        let targets: Vec<ForcingTargets> = normalized
-            .iter()
-            .map(|d| forcing_targets(&opts.dmp, &d.positions[a], dt))
-            .collect::<Result<_, _>>()?;
-        let nd = targets.len() as f64;
-        let start = targets.iter().map(|t| t.start).sum::<f64>() / nd;
-        let goal = targets.iter().map(|t| t.goal).sum::<f64>() / nd;
-        let curve_s = targets[0].s.clone();
-        let points: Vec<Point> = targets
-            .iter()
-            .flat_map(|t| t.s.iter().zip(&t.f).map(|(s, f)| [*s, *f]))
-            .collect();
-        let em = EmOptions {
-            components: opts.components,
-            seed: opts.seed,
-            ..EmOptions::default()
-        };
-        let (mixture, curve_f): (Mixture, Vec<f64>) = match opts.method {
-            Method::Lsm => {
-                let mean: Vec<f64> = (0..curve_s.len())
-                    .map(|k| targets.iter().map(|t| t.f[k]).sum::<f64>() / nd)
-                    .collect();
-                (Mixture::None, mean)
-            }
-            Method::Gmm => {
-                let g = Gmm::fit(
-                    &points,
-                    &EmOptions {
-                        restarts: opts.gmm_restarts,
-                        ..em
-                    },
-                )?;
-                let c = curve_s.iter().map(|s| g.regress(*s)).collect();
-                (Mixture::Gmm(g), c)
-            }
-            Method::Fgmm => {
-                let fo = FgmmOptions::default();
-                let f = Fgmm::fit(
-                    &points,
-                    &FgmmOptions {
-                        em: EmOptions {
-                            restarts: opts.fgmm_restarts,
-                            max_iter: fo.em.max_iter,
-                            tol: fo.em.tol,
-                            ..em
-                        },
-                        fuzziness: opts.fuzziness,
-                        ..fo
-                    },
-                )?;
-                let c = match opts.fgmm_regression {
-                    FgmmRegression::Axis => curve_s.iter().map(|s| f.regress(*s)).collect(),
-                    FgmmRegression::ConditionalMean => curve_s
-                        .iter()
-                        .map(|s| f.regress_conditional_mean(*s))
-                        .collect(),
-                };
-                (Mixture::Fgmm(f), c)
-            }
-        };
-        let weights = fit_weights(&opts.dmp, &curve_s, &curve_f)?;
-        axes.push(AxisModel {
-            name: name.clone(),
-            start,
-            goal,
-            weights,
-        });
-        fits.push(AxisFit {
-            name: name.clone(),
-            points,
-            mixture,
-            curve_s,
-            curve_f,
-        });
+    for r in results {
+        let (axis, fit) = r?;
+        axes.push(axis);
+        fits.push(fit);
     }
     let model = LearnedModel {
         format_version: crate::model_file::FORMAT_VERSION,

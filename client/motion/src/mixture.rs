@@ -160,7 +160,15 @@ pub fn softmax_in_place(lp: &mut [f64]) -> (f64, f64) {
     }
     let mut sum = 0.0;
     for (i, l) in lp.iter_mut().enumerate() {
-        *l = if i == top { 1.0 } else { (*l - mx).exp() };
+        // Below e^-700 a term is lost in the sum anyway; `exp` takes a slow path there.
+        let d = *l - mx;
+        *l = if i == top {
+            1.0
+        } else if d < -700.0 {
+            0.0
+        } else {
+            d.exp()
+        };
         sum += *l;
     }
     let inv = 1.0 / sum;
@@ -255,21 +263,24 @@ pub fn kmeans_pp(z: &[Vector2<f64>], k: usize, rng: &mut SplitMix64) -> Vec<usiz
         }
     }
     let mut assign = vec![0usize; n];
+    let mut sum = vec![Vector2::zeros(); k];
+    let mut cnt = vec![0usize; k];
     for _ in 0..20 {
         let mut changed = false;
         for (a, p) in assign.iter_mut().zip(z) {
-            let best = (0..k)
-                .min_by(|&i, &j| {
-                    (p - centres[i])
-                        .norm_squared()
-                        .total_cmp(&(p - centres[j]).norm_squared())
-                })
-                .unwrap_or(0);
+            let mut best = 0;
+            let mut best_d2 = f64::INFINITY;
+            for (i, c) in centres.iter().enumerate() {
+                let d2 = (p - c).norm_squared();
+                if d2 < best_d2 {
+                    (best, best_d2) = (i, d2);
+                }
+            }
             changed |= *a != best;
             *a = best;
         }
-        let mut sum = vec![Vector2::zeros(); k];
-        let mut cnt = vec![0usize; k];
+        sum.iter_mut().for_each(|v| *v = Vector2::zeros());
+        cnt.iter_mut().for_each(|c| *c = 0);
         for (a, p) in assign.iter().zip(z) {
             sum[*a] += p;
             cnt[*a] += 1;
