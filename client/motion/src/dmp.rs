@@ -373,6 +373,8 @@ pub struct Dmp {
     s: f64,
     /// f(s) at the current phase (reused as the start value of the next step).
     f_now: f64,
+    /// Coupling acceleration (m/s²) added to ẍ over the last step ([`Dmp::step_coupled`]).
+    coupling_m_s2: f64,
     cache: StepCache,
 }
 
@@ -408,6 +410,7 @@ impl Dmp {
             v: 0.0,
             s: 1.0,
             f_now,
+            coupling_m_s2: 0.0,
             cache: StepCache::new(&params, 1e-3, params.tau_s),
         })
     }
@@ -432,6 +435,7 @@ impl Dmp {
         self.v = 0.0;
         self.s = 1.0;
         self.f_now = self.basis.forcing(self.weights(), 1.0);
+        self.coupling_m_s2 = 0.0;
         Ok(())
     }
 
@@ -482,21 +486,47 @@ impl Dmp {
         }
     }
 
-    /// Acceleration ẍ from eq. 1 at the current state with force term `f`.
+    /// Acceleration ẍ from eq. 1 at the current state with force term `f`, plus the coupling
+    /// term of the last step.
     fn accel(&self, f: f64) -> f64 {
         let p = &self.params;
         let tv =
             p.d1 * (self.goal - self.x) - p.d2 * self.v - p.d1 * (self.goal - self.x0) * self.s
                 + p.d1 * f;
-        tv / (p.tau_s * p.tau_s)
+        tv / (p.tau_s * p.tau_s) + self.coupling_m_s2
     }
 
     /// Advances the motion by `dt_s` seconds (allocation-free; any dt > 0).
     pub fn step(&mut self, dt_s: f64) -> Result<AxisState, MotionError> {
+        self.step_coupled(dt_s, 0.0)
+    }
+
+    /// [`Dmp::step`] with a coupling term (e.g. obstacle repulsion): `coupling_m_s2` is added to
+    /// the acceleration ẍ of eq. 1 (τ_s v̇ gains τ_s² · coupling) and held over the step, exactly
+    /// integrated with the linear part.
+    pub fn step_coupled(
+        &mut self,
+        dt_s: f64,
+        coupling_m_s2: f64,
+    ) -> Result<AxisState, MotionError> {
+        finite("coupling_m_s2", coupling_m_s2)?;
         let s1 = self.prepare(dt_s)?;
         let f1 = self.basis.forcing(&self.weights[..self.params.n_basis], s1);
-        self.advance(s1, f1);
+        self.advance(s1, f1, coupling_m_s2);
         Ok(self.state())
+    }
+
+    /// Coupling acceleration (m/s²) applied over the last step (0 after [`Dmp::step`] and
+    /// [`Dmp::reset`]).
+    pub fn coupling_m_s2(&self) -> f64 {
+        self.coupling_m_s2
+    }
+
+    /// Overwrites position x and physical velocity ẋ (used by the obstacle projection of
+    /// [`crate::obstacle`]); phase, goal and start are kept.
+    pub(crate) fn set_state(&mut self, position: f64, velocity: f64) {
+        self.x = position;
+        self.v = velocity * self.params.tau_s;
     }
 
     /// Checks dt, refreshes the discretization for (dt, τ_s) and returns the phase at the end of
@@ -515,18 +545,24 @@ impl Dmp {
         Ok(self.s * self.cache.decay)
     }
 
-    /// Advances the state over the prepared step to phase `s1`, where the force term is `f1`.
-    fn advance(&mut self, s1: f64, f1: f64) {
+    /// Advances the state over the prepared step to phase `s1`, where the force term is `f1`,
+    /// with the coupling acceleration `c` held over the step.
+    fn advance(&mut self, s1: f64, f1: f64, c: f64) {
         // Input u/d1 of τ v̇ = −d1 x − d2 v + u, averaged over the step (trapezoid): the
-        // equilibrium x* = u/d1 about which the linear part is propagated exactly.
+        // equilibrium x* = u/d1 about which the linear part is propagated exactly. The coupling
+        // adds τ² c to u.
         let span = self.goal - self.x0;
-        let x_star = self.goal - span * 0.5 * (self.s + s1) + 0.5 * (self.f_now + f1);
+        let tau = self.params.tau_s;
+        let x_star = self.goal - span * 0.5 * (self.s + s1)
+            + 0.5 * (self.f_now + f1)
+            + tau * tau * c / self.params.d1;
         let e = self.x - x_star;
         let phi = &self.cache.phi;
         self.x = x_star + phi[0][0] * e + phi[0][1] * self.v;
         self.v = phi[1][0] * e + phi[1][1] * self.v;
         self.s = s1;
         self.f_now = f1;
+        self.coupling_m_s2 = c;
     }
 
     /// Rolls out `n` steps of `dt_s` from the current state; element 0 is the current state.
@@ -765,6 +801,14 @@ impl<const D: usize> CartesianDmp<D> {
         self.axes.first().map_or(0.0, Dmp::phase)
     }
 
+    /// Overwrites position and velocity of every axis (the obstacle projection of
+    /// [`crate::obstacle`]); phase, goal and start are kept.
+    pub(crate) fn set_state(&mut self, position: &SVector<f64, D>, velocity: &SVector<f64, D>) {
+        for (i, a) in self.axes.iter_mut().enumerate() {
+            a.set_state(position[i], velocity[i]);
+        }
+    }
+
     /// Current state.
     pub fn state(&self) -> CartesianState<D> {
         let st: [AxisState; D] = std::array::from_fn(|i| self.axes[i].state());
@@ -773,6 +817,24 @@ impl<const D: usize> CartesianDmp<D> {
 
     /// Advances every axis by `dt_s` (allocation-free).
     pub fn step(&mut self, dt_s: f64) -> Result<CartesianState<D>, MotionError> {
+        self.step_coupled(dt_s, &[0.0; D])
+    }
+
+    /// [`CartesianDmp::step`] with a coupling acceleration per axis (m/s², added to ẍ and held
+    /// over the step; see [`Dmp::step_coupled`]), e.g. the obstacle term of
+    /// [`crate::obstacle::coupling_m_s2`].
+    pub fn step_coupled(
+        &mut self,
+        dt_s: f64,
+        coupling_m_s2: &[f64; D],
+    ) -> Result<CartesianState<D>, MotionError> {
+        if let Some(c) = coupling_m_s2.iter().find(|c| !c.is_finite()) {
+            return Err(MotionError::InvalidParam {
+                field: "coupling_m_s2",
+                value: *c,
+                allowed: "finite",
+            });
+        }
         let Some(first) = self.axes.first_mut() else {
             return Ok(self.state());
         };
@@ -782,14 +844,14 @@ impl<const D: usize> CartesianDmp<D> {
         let sum = first.basis.raw(s1, &mut self.basis_buf[..n]);
         let scale = s1 / sum;
         let mut st = [AxisState::default(); D];
-        for (o, a) in st.iter_mut().zip(self.axes.iter_mut()) {
+        for ((o, a), c) in st.iter_mut().zip(self.axes.iter_mut()).zip(coupling_m_s2) {
             a.prepare(dt_s)?;
             let acc: f64 = a.weights[..n]
                 .iter()
                 .zip(&self.basis_buf[..n])
                 .map(|(w, g)| w * g)
                 .sum();
-            a.advance(s1, acc * scale);
+            a.advance(s1, acc * scale, *c);
             *o = a.state();
         }
         Ok(pack(&st))

@@ -1,6 +1,9 @@
 //! Motion model: DMPs (eq. 1-6) learned from several demonstrations by GMM/GMR (eq. 7-12) and FGMM with its regression (eq. 13-21), and inverse kinematics; no IPC.
 //!
 //! * [`dmp`]: the DMP of eq. 1–6 ([`Dmp`], [`CartesianDmp`]) with online stepping.
+//! * [`quaternion`]: unit-quaternion log/exp maps (half-angle convention), sign unwrapping, angular distance, mean, slerp resampling.
+//! * [`orientation`]: the orientation DMP on the unit quaternion (Ude et al. 2014) and its per-component forcing targets.
+//! * [`obstacle`]: spherical obstacles, their coupling on the position DMP (acceleration modulation, Hoffmann et al. 2009 steering, braking, a last-resort projection) and the goal check.
 
 pub mod demo;
 pub mod dmp;
@@ -10,6 +13,9 @@ pub mod gmm;
 pub mod learning;
 pub mod mixture;
 pub mod model_file;
+pub mod obstacle;
+pub mod orientation;
+pub mod quaternion;
 pub mod synth;
 
 pub use dmp::{AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams};
