@@ -95,15 +95,22 @@ impl Gmm {
         };
         let mut best: Option<EmRun> = None;
         // k-means often ends in the same partition from different seeds; EM from a partition
-        // already run would repeat that run exactly.
+        // already run would repeat that run exactly. Runs from different partitions mostly end
+        // in the same optimum too: a run that comes within `SAME_OPTIMUM` of one already found
+        // stops there (EM would only walk it the rest of the way).
         let mut seen: Vec<Vec<usize>> = Vec::with_capacity(opts.restarts);
+        let mut optima: Vec<Vec<GmmComponent>> = Vec::with_capacity(opts.restarts);
         for _ in 0..opts.restarts {
             let assign = kmeans_pp(&z, opts.components, &mut rng);
             if seen.contains(&assign) {
                 continue;
             }
             seen.push(assign.clone());
-            let run = em_run(&z, EmRun::from_assignment(&assign, opts.components), &scout);
+            let start = EmRun::from_assignment(&assign, opts.components);
+            let Some(run) = em_run_until_known(&z, start, &scout, &optima) else {
+                continue;
+            };
+            optima.push(run.comps.clone());
             if best
                 .as_ref()
                 .is_none_or(|b| run.trace.last() > b.trace.last())
@@ -219,7 +226,7 @@ impl Gmm {
 }
 
 /// Per-point tolerance of the restarts before the best is polished (see [`Gmm::fit_traced`]).
-const SCOUT_TOL: f64 = 1e-6;
+const SCOUT_TOL: f64 = 1e-4;
 
 /// The state of an EM run: responsibilities of the last E-step, components, log-likelihood
 /// trace (one entry per E-step).
@@ -271,16 +278,54 @@ fn m_step(z: &[Vector2<f64>], resp: &[f64], floor: f64, comps: &mut [GmmComponen
 
 /// E-step in the log domain: fills `resp`, returns the log-likelihood.
 fn e_step(z: &[Vector2<f64>], comps: &[GmmComponent], resp: &mut [f64]) -> f64 {
-    let k = comps.len();
     let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
+    match prepared[..] {
+        [a, b] => e_step_two(z, a, b, resp),
+        _ => e_step_general(z, &prepared, resp),
+    }
+}
+
+/// [`e_step`] for any number of components.
+fn e_step_general(z: &[Vector2<f64>], prepared: &[Prepared], resp: &mut [f64]) -> f64 {
     let mut ll = LogSum::default();
-    for (t, p) in z.iter().enumerate() {
-        let r = &mut resp[t * k..(t + 1) * k];
-        for (l, c) in r.iter_mut().zip(&prepared) {
+    for (p, r) in z.iter().zip(resp.chunks_exact_mut(prepared.len())) {
+        for (l, c) in r.iter_mut().zip(prepared) {
             *l = c.eval(p);
         }
         // The log-sum-exp's exponentials become the responsibilities.
         ll.add(softmax_in_place(r));
+    }
+    ll.total()
+}
+
+/// [`e_step`] for two components (the paper's case) without the general loops' overhead (a
+/// quarter of the GMM's time): the larger log-density m, the smaller one's e = exp(l − m),
+/// responsibilities 1/(1+e) and e/(1+e), log-likelihood m + ln(1 + e), as
+/// [`softmax_in_place`] gives them.
+fn e_step_two(z: &[Vector2<f64>], a: Prepared, b: Prepared, resp: &mut [f64]) -> f64 {
+    let mut ll = LogSum::default();
+    for (p, r) in z.iter().zip(resp.chunks_exact_mut(2)) {
+        let (la, lb) = (a.eval(p), b.eval(p));
+        let (m, d) = if la >= lb {
+            (la, lb - la)
+        } else {
+            (lb, la - lb)
+        };
+        if !m.is_finite() {
+            // Both densities vanish (or are not numbers): uniform, as the general path.
+            (r[0], r[1]) = (0.5, 0.5);
+            ll.add((m, 1.0));
+            continue;
+        }
+        // Below e^-700 the term is lost in 1 + e anyway; `exp` takes a slow path there.
+        let e = if d < -700.0 { 0.0 } else { d.exp() };
+        let inv = 1.0 / (1.0 + e);
+        (r[0], r[1]) = if la >= lb {
+            (inv, e * inv)
+        } else {
+            (e * inv, inv)
+        };
+        ll.add((m, 1.0 + e));
     }
     ll.total()
 }
@@ -344,6 +389,68 @@ fn squarem_point(
     out.iter_mut().for_each(|c| c.weight /= total);
     Some(out)
 }
+
+/// Largest difference (standardized units; covariances relative to their size) at which two
+/// sets of components are taken for the same optimum.
+const SAME_OPTIMUM: f64 = 1e-3;
+
+/// Whether `a` and `b` are the same mixture up to the order of their components, within
+/// [`SAME_OPTIMUM`].
+fn same_optimum(a: &[GmmComponent], b: &[GmmComponent]) -> bool {
+    let sorted = |c: &[GmmComponent]| {
+        let mut c = c.to_vec();
+        c.sort_by(|x, y| {
+            x.mean[0]
+                .total_cmp(&y.mean[0])
+                .then(x.mean[1].total_cmp(&y.mean[1]))
+        });
+        c
+    };
+    let (a, b) = (sorted(a), sorted(b));
+    a.len() == b.len()
+        && a.iter().zip(&b).all(|(x, y)| {
+            let scale = x.cov.norm().max(y.cov.norm());
+            (x.weight - y.weight).abs() < SAME_OPTIMUM
+                && (x.mean - y.mean).amax() < SAME_OPTIMUM
+                && (x.cov - y.cov).amax() <= SAME_OPTIMUM * scale
+        })
+}
+
+/// [`em_run`], abandoned (None) once its components come within [`SAME_OPTIMUM`] of one of
+/// `known`, checked every `KNOWN_CHECK_EVERY` E-steps.
+fn em_run_until_known(
+    z: &[Vector2<f64>],
+    run: EmRun,
+    opts: &EmOptions,
+    known: &[Vec<GmmComponent>],
+) -> Option<EmRun> {
+    if known.is_empty() {
+        return Some(em_run(z, run, opts));
+    }
+    let mut run = run;
+    let mut evals = 0;
+    while evals < opts.max_iter {
+        let before = run.trace.len();
+        let chunk = EmOptions {
+            max_iter: KNOWN_CHECK_EVERY.min(opts.max_iter - evals),
+            ..*opts
+        };
+        run = em_run(z, run, &chunk);
+        let steps = run.trace.len() - before;
+        evals += steps.max(1);
+        if known.iter().any(|k| same_optimum(k, &run.comps)) {
+            return None;
+        }
+        // em_run stopped before its budget: converged.
+        if steps < chunk.max_iter {
+            break;
+        }
+    }
+    Some(run)
+}
+
+/// E-steps between two comparisons of a restart with the optima already found.
+const KNOWN_CHECK_EVERY: usize = 4;
 
 /// Continues an EM run in standardized space for up to `opts.max_iter` E-steps, until an EM
 /// iteration gains less than `opts.tol` per point. Accelerated by SQUAREM: two EM steps give
@@ -440,6 +547,36 @@ mod tests {
         assert!(
             (g.log_likelihood - g.log_likelihood(&sample(5))).abs() < 1e-6 * g.log_likelihood.abs()
         );
+    }
+
+    #[test]
+    fn two_component_e_step_is_the_general_one() {
+        let mut r = SplitMix64::new(8);
+        let z: Vec<Vector2<f64>> = (0..500)
+            .map(|_| Vector2::new(r.uniform(-4.0, 4.0), r.uniform(-40.0, 40.0)))
+            .collect();
+        let comps = [
+            GmmComponent {
+                weight: 0.3,
+                mean: Vector2::new(-1.0, 0.5),
+                cov: Matrix2::new(0.2, 0.05, 0.05, 0.1),
+            },
+            GmmComponent {
+                weight: 0.7,
+                mean: Vector2::new(1.5, -0.2),
+                cov: Matrix2::new(0.01, 0.0, 0.0, 0.3),
+            },
+        ];
+        let prepared: Vec<Prepared> = comps.iter().map(Prepared::new).collect();
+        let (mut r2, mut rg) = (vec![0.0; 1000], vec![0.0; 1000]);
+        let l2 = e_step_two(&z, prepared[0], prepared[1], &mut r2);
+        let lg = e_step_general(&z, &prepared, &mut rg);
+        assert!((l2 - lg).abs() <= 1e-12 * lg.abs(), "{l2} vs {lg}");
+        for (a, b) in r2.iter().zip(&rg) {
+            assert!((a - b).abs() <= 1e-15, "{a} vs {b}");
+        }
+        // Far points underflow one component entirely (the e^-700 cut) and both agree there.
+        assert!(r2.contains(&0.0));
     }
 
     #[test]
