@@ -2064,7 +2064,29 @@ mod tests {
                 for w in trace.windows(2) {
                     assert!(w[1] >= w[0], "seed {seed} k {k}: {} -> {}", w[0], w[1]);
                 }
-                assert!(f.log_likelihood.is_finite());
+                // The trace is the likelihood of real components: it starts at the GMM's,
+                // fitted independently with the start's options, and ends at the kept
+                // components' likelihood recomputed from scratch.
+                let gmm = Gmm::fit(
+                    &pts,
+                    &EmOptions {
+                        components: k,
+                        seed,
+                        restarts: opts.gmm_restarts,
+                        tol: opts.gmm_tol,
+                        ..EmOptions::default()
+                    },
+                )
+                .unwrap();
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+                assert!(
+                    rel(trace[0], gmm.log_likelihood) < 1e-9,
+                    "seed {seed} k {k}"
+                );
+                assert!(
+                    rel(*trace.last().unwrap(), f.log_likelihood(&pts)) < 1e-9,
+                    "seed {seed} k {k}"
+                );
             }
         }
         // Reported, not asserted: how often the fuzzy M-step overshot.
