@@ -165,17 +165,14 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     // tick, so the report sees each setpoint.
     let stack_config = report.join("lfd.toml");
     let base = match config_path {
-        Some(p) => std::fs::read_to_string(p)?,
-        None => String::new(),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            with_telemetry_every_tick(&text).with_context(|| p.display().to_string())?
+        }
+        None => with_telemetry_every_tick("")?,
     };
-    if base.contains("[daemon]") {
-        std::fs::write(&stack_config, &base)?;
-    } else {
-        std::fs::write(
-            &stack_config,
-            format!("{base}\n[daemon]\ntelemetry_every_ticks = 1\n"),
-        )?;
-    }
+    std::fs::write(&stack_config, base)?;
     let model_arg = model_path.to_str().context("model path")?.to_owned();
     let mut stack = Stack::new(StackOptions {
         prefix: prefix.clone(),
@@ -486,4 +483,39 @@ fn plot_tracking(path: &Path, t: &JointTrace, names: &[String]) -> anyhow::Resul
     }
     fig.panels.push(p);
     fig.save(path)
+}
+
+/// The user's configuration with `[daemon] telemetry_every_ticks = 1` set (the report plots
+/// every setpoint), whatever else its `[daemon]` table holds.
+fn with_telemetry_every_tick(user_toml: &str) -> anyhow::Result<String> {
+    let mut table: toml::Table = user_toml.parse().context("not valid TOML")?;
+    let daemon = table
+        .entry("daemon")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let Some(daemon) = daemon.as_table_mut() else {
+        bail!("`daemon` must be a table");
+    };
+    daemon.insert("telemetry_every_ticks".into(), toml::Value::Integer(1));
+    Ok(toml::to_string(&table)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::with_telemetry_every_tick;
+
+    #[test]
+    fn the_demo_config_keeps_the_users_daemon_section_and_logs_every_tick() {
+        let user = "[daemon]\nplant_timeout_ms = 250\ntelemetry_every_ticks = 10\n\n[client]\ntau_s = 3.0\n";
+        let out: toml::Table = with_telemetry_every_tick(user).unwrap().parse().unwrap();
+        assert_eq!(out["daemon"]["telemetry_every_ticks"].as_integer(), Some(1));
+        assert_eq!(out["daemon"]["plant_timeout_ms"].as_integer(), Some(250));
+        assert_eq!(out["client"]["tau_s"].as_float(), Some(3.0));
+        let empty: toml::Table = with_telemetry_every_tick("").unwrap().parse().unwrap();
+        assert_eq!(
+            empty["daemon"]["telemetry_every_ticks"].as_integer(),
+            Some(1)
+        );
+        assert!(with_telemetry_every_tick("daemon = 3").is_err());
+        assert!(with_telemetry_every_tick("[daemon").is_err());
+    }
 }
