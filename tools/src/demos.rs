@@ -26,15 +26,28 @@ pub enum DemosCommand {
         /// Number of demonstrations.
         #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
         count: u64,
+        /// Add orientation columns `qw,qx,qy,qz`: gripper down with a 75° wrist turn about the
+        /// vertical during the carry (the positions stay those without the flag).
+        #[arg(long)]
+        orientation: bool,
     },
 }
 
 /// Runs `lfdctl demos`.
 pub fn run(args: &DemosArgs) -> anyhow::Result<()> {
     match &args.command {
-        DemosCommand::Synth { seed, out, count } => {
+        DemosCommand::Synth {
+            seed,
+            out,
+            count,
+            orientation,
+        } => {
             std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-            let demos = lfd_motion::synth::synth_demos(*seed, *count as usize);
+            let demos = if *orientation {
+                lfd_motion::synth::synth_oriented_demos(*seed, *count as usize)
+            } else {
+                lfd_motion::synth::synth_demos(*seed, *count as usize)
+            };
             for (i, d) in demos.iter().enumerate() {
                 let path = out.join(format!("demo_{}.csv", i + 1));
                 std::fs::write(&path, d.to_csv())

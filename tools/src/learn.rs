@@ -197,6 +197,7 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
         let l = learn(&demos, &opts)
             .with_context(|| format!("learning with {method}({components})"))?;
         let mse = l.mse()?;
+        let orientation_rms = l.orientation_rms_rad()?;
         // One demonstration leaves nothing to hold out.
         let loo = if demos.len() >= 2 {
             Some(
@@ -213,7 +214,7 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
             _ => format!("{method}({components})"),
         };
         let regression = (method == Method::Fgmm).then_some(fgmm_regression.name());
-        learned.push((l, mse, loo, label, regression));
+        learned.push((l, mse, loo, label, regression, orientation_rms));
     }
     let axes = &demos[0].axes;
     let mse_json = |mse: &[f64]| {
@@ -227,7 +228,7 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
     if args.json {
         let rows: Vec<serde_json::Value> = learned
             .iter()
-            .map(|(l, mse, loo, _, regression)| {
+            .map(|(l, mse, loo, _, regression, orientation_rms)| {
                 let mut row = serde_json::json!({
                     "method": l.model.method.name(),
                     "components": l.model.components,
@@ -236,6 +237,9 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
                 });
                 if let Some(r) = regression {
                     row["regression"] = serde_json::json!(r);
+                }
+                if let Some(o) = orientation_rms {
+                    row["orientation_rms_rad"] = serde_json::json!(o);
                 }
                 row
             })
@@ -292,8 +296,12 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
         for a in axes {
             print!(" {:>14}", format!("LOO {a} (m²)"));
         }
+        let oriented = learned.iter().any(|r| r.5.is_some());
+        if oriented {
+            print!(" {:>16}", "orient. RMS (rad)");
+        }
         println!();
-        for (_, mse, loo, label, _) in &learned {
+        for (_, mse, loo, label, _, orientation_rms) in &learned {
             print!("{label:<20}");
             for v in mse {
                 print!(" {v:>14.4e}");
@@ -301,6 +309,9 @@ pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
             match loo {
                 Some(loo) => loo.iter().for_each(|v| print!(" {v:>14.4e}")),
                 None => axes.iter().for_each(|_| print!(" {:>14}", "n/a")),
+            }
+            if let Some(o) = orientation_rms {
+                print!(" {o:>16.4e}");
             }
             println!();
         }

@@ -1,7 +1,7 @@
 //! lfdctl: the one command-line tool of lfd.
 //!
-//! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn` and `demos` (the motion
-//! model), `sim` (the closed loop on a simulated clock), `replay` (a daemon's logged inputs
+//! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn`, `demos` and `rollout` (the
+//! motion model), `sim` (the closed loop on a simulated clock), `replay` (a daemon's logged inputs
 //! through the loop core again). Against a running stack on
 //! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`. Every command runs any serial arm of
 //! 1 to 7 joints: `--robot NAME` picks a preset, `--config FILE` anything else.
@@ -15,6 +15,7 @@ mod ipc_client;
 mod learn;
 mod model;
 mod replay;
+mod rollout;
 mod sim;
 mod soak;
 mod svg;
@@ -83,6 +84,9 @@ enum Command {
     Model(model::ModelArgs),
     /// The controller on a simulated clock: the paper's Fig. 11 experiment and more.
     Sim(sim::SimArgs),
+    /// Integrate a learned model offline as the client would: new goal, orientation, τ_s,
+    /// obstacles; CSV of poses, JSON summary, SVG plot.
+    Rollout(rollout::RolloutArgs),
     /// Replay a daemon's logged inputs through the loop core and compare every tick.
     Replay(replay::ReplayArgs),
     /// Repeated pick-and-place cycles to random reachable goals against a real stack.
@@ -124,6 +128,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
         Command::Sim(a) => sim::run(a, &flags.load()?).map(|()| true),
         Command::Soak(a) => soak::run(a, flags, &flags.load()?),
         Command::Replay(a) => replay::run(a),
+        Command::Rollout(a) => rollout::run(a, &flags.load()?).map(|()| true),
         Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
         Command::Stats(a) => {
             let config = flags.load()?;

@@ -1,6 +1,7 @@
 //! `lfdctl` as users run it: `model dynamics` on the UR5 preset (6 joints), the errors for a
 //! wrong number of values and an unknown robot, `sim track` on every preset, and `learn` on the
-//! shipped real demonstrations (training and leave-one-out errors, `--components auto`).
+//! shipped real demonstrations (training and leave-one-out errors, `--components auto`), and
+//! `rollout` of a model learned from the shipped oriented pick-and-place demonstrations.
 
 use std::process::{Command, Output};
 
@@ -296,4 +297,197 @@ fn learn_refuses_bad_component_counts_and_a_single_demonstration_has_no_leave_on
         stderr(&o)
     );
     let _ = std::fs::remove_dir_all(&one);
+}
+
+/// A model learned by `lfdctl learn` from config/demos/pick-and-place-oriented, in `dir`.
+fn oriented_model(dir: &std::path::Path) -> String {
+    std::fs::create_dir_all(dir).unwrap();
+    let model = dir.join("model.toml");
+    let demos = format!(
+        "{}/../config/demos/pick-and-place-oriented",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let out = json(&lfdctl(&[
+        "learn",
+        "--demos",
+        &demos,
+        "--out",
+        model.to_str().unwrap(),
+        "--json",
+    ]));
+    let rms = out["orientation_rms_rad"]
+        .as_f64()
+        .expect("orientation learned");
+    println!(
+        "learned from the oriented set: orientation RMS {rms:.4} rad, mse {}",
+        out["mse"]
+    );
+    model.to_str().unwrap().to_owned()
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"))
+}
+
+#[test]
+fn rollout_reaches_a_new_pose_at_twice_tau_and_writes_csv_and_plot() {
+    let dir = std::env::temp_dir().join(format!("lfd-rollout-goal-{}", std::process::id()));
+    let model = oriented_model(&dir);
+    let (csv, svg) = (dir.join("r.csv"), dir.join("r.svg"));
+    let out = json(&lfdctl(&[
+        "rollout",
+        "--model",
+        &model,
+        "--goal",
+        "0.76,0.2,0.14",
+        "--goal-rpy",
+        "-3.0,0.15,1.1",
+        "--tau",
+        "2",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--json",
+    ]));
+    println!("rollout to a new pose, tau 2 s: {out}");
+    assert!(num(&out, "final_position_error_m") <= 1e-3);
+    assert!(num(&out, "final_orientation_error_rad") <= 1e-3);
+    assert!(out["min_obstacle_clearance_m"].is_null());
+    assert_eq!(out["settled"], true);
+    assert_eq!(num(&out, "tau_s"), 2.0);
+    // Twice the learned τ_s (1 s): it cannot settle before 1.5 τ_s.
+    assert!(num(&out, "duration_s") >= 3.0);
+    let n = out["samples"].as_u64().unwrap() as usize;
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,x,y,z,qw,qx,qy,qz");
+    assert_eq!(lines.len(), n + 1);
+    let last: Vec<f64> = lines[n].split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(last.len(), 8);
+    assert!((last[0] - num(&out, "duration_s")).abs() < 1e-9);
+    for (v, g) in last[1..4].iter().zip([0.76, 0.2, 0.14]) {
+        assert!((v - g).abs() < 1e-3, "{last:?}");
+    }
+    let qn: f64 = last[4..].iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!((qn - 1.0).abs() < 1e-5);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rollout_goes_around_a_5_cm_obstacle_on_the_path() {
+    let dir = std::env::temp_dir().join(format!("lfd-rollout-obst-{}", std::process::id()));
+    let model = oriented_model(&dir);
+    let csv = dir.join("free.csv");
+    let free = json(&lfdctl(&[
+        "rollout",
+        "--model",
+        &model,
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]));
+    let rows: Vec<[f64; 3]> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            [v[1], v[2], v[3]]
+        })
+        .collect();
+    let dist = |a: &[f64; 3], b: &[f64; 3]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (start, goal) = (rows[0], *rows.last().unwrap());
+    // The obstacle is centred on the free path where it is farthest from start and goal.
+    let centre = *rows
+        .iter()
+        .max_by(|a, b| {
+            let d = |p: &[f64; 3]| dist(p, &start).min(dist(p, &goal));
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let obstacle = format!("{},{},{},0.05", centre[0], centre[1], centre[2]);
+    let out = json(&lfdctl(&[
+        "rollout",
+        "--model",
+        &model,
+        "--obstacle",
+        &obstacle,
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]));
+    println!("free: {free}\nwith obstacle {obstacle}: {out}");
+    let clearance = num(&out, "min_obstacle_clearance_m");
+    assert!(clearance >= 0.0, "{clearance}");
+    let closest = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            dist(&[v[1], v[2], v[3]], &centre)
+        })
+        .fold(f64::INFINITY, f64::min);
+    println!("closest sample {closest:.4} m from the centre (radius 0.05 m)");
+    assert!(closest >= 0.05, "{closest}");
+    assert!(num(&out, "final_position_error_m") <= 1e-3);
+    assert!(num(&out, "final_orientation_error_rad") <= 1e-3);
+    // A goal inside the obstacle is refused, naming the flags and the obstacle.
+    let goal = format!("{},{},{}", centre[0], centre[1], centre[2] + 0.01);
+    let o = lfdctl(&[
+        "rollout",
+        "--model",
+        &model,
+        "--obstacle",
+        &obstacle,
+        "--goal",
+        &goal,
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--goal / --obstacle") && stderr(&o).contains("unreachable"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rollout_refuses_bad_values_naming_the_flag() {
+    let dir = std::env::temp_dir().join(format!("lfd-rollout-bad-{}", std::process::id()));
+    let model = oriented_model(&dir);
+    for (args, expected) in [
+        (vec!["--goal", "1,2"], "--goal"),
+        (vec!["--goal", "1,x,2"], "`x`"),
+        (vec!["--tau", "-1"], "--tau"),
+        (vec!["--goal-quat", "1,0.2,0,0"], "--goal-quat"),
+        (
+            vec!["--goal-quat", "1,0,0,0", "--goal-rpy", "0,0,0"],
+            "cannot be used with",
+        ),
+        (vec!["--obstacle", "1,1,1,-0.1"], "--obstacle"),
+        (vec!["--dt", "5"], "--dt"),
+    ] {
+        let mut all = vec!["rollout", "--model", &model];
+        all.extend(&args);
+        let o = lfdctl(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
+    }
+    let o = lfdctl(&["rollout", "--model", "/nonexistent/model.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--model /nonexistent/model.toml"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

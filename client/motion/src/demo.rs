@@ -1,9 +1,21 @@
 //! Demonstrations: reading CSV recordings (`t,<axis>,…`), normalizing their duration to 1 s and
 //! resampling them on a uniform grid (section II-B).
+//!
+//! A recording of x, y, z may carry the end frame's orientation as a unit quaternion after the
+//! position: `t,x,y,z,qw,qx,qy,qz` (only in this order, only after exactly x, y, z). Each row's
+//! quaternion is validated by [`quaternion_from_wxyz`] (finite, |q| within 1e-3 of 1) and the
+//! samples are sign-unwrapped ([`unwrap_signs`]): q and −q are the same rotation and trackers
+//! print either.
 
 use std::path::Path;
 
+use nalgebra::UnitQuaternion;
+
 use crate::error::MotionError;
+use crate::quaternion::{normalize_orientations, quaternion_from_wxyz, unwrap_signs};
+
+/// Header names of the orientation columns, in the only accepted order.
+pub const ORIENTATION_COLUMNS: [&str; 4] = ["qw", "qx", "qy", "qz"];
 
 /// Fewest rows a demonstration may have (three are needed for a second derivative).
 pub const MIN_ROWS: usize = 3;
@@ -19,6 +31,9 @@ pub struct Demo {
     pub t_s: Vec<f64>,
     /// `positions[axis][sample]` in metres.
     pub positions: Vec<Vec<f64>>,
+    /// End-frame orientation per sample (`qw,qx,qy,qz` columns; sign-unwrapped by
+    /// [`Demo::parse_csv`]); `None` for a position-only recording.
+    pub orientations: Option<Vec<UnitQuaternion<f64>>>,
 }
 
 /// A demonstration normalized to 1 s and resampled every `dt_s` (t_k = k·dt_s, k = 0..n).
@@ -28,6 +43,8 @@ pub struct NormalizedDemo {
     pub dt_s: f64,
     /// `positions[axis][k]` in metres.
     pub positions: Vec<Vec<f64>>,
+    /// Orientation at t_k, resampled by slerp and sign-unwrapped (`None` without orientation).
+    pub orientations: Option<Vec<UnitQuaternion<f64>>>,
 }
 
 fn csv_err(file: &str, line: usize, column: usize, message: impl Into<String>) -> MotionError {
@@ -37,6 +54,70 @@ fn csv_err(file: &str, line: usize, column: usize, message: impl Into<String>) -
         column,
         message: message.into(),
     }
+}
+
+/// Whether the header carries orientation columns: any of `qw,qx,qy,qz` requires the header to
+/// be exactly `t,x,y,z,qw,qx,qy,qz`, so a quaternion is never mistaken for a position axis.
+fn orientation_header(source: &str, line: usize, names: &[String]) -> Result<bool, MotionError> {
+    let Some(first) = names
+        .iter()
+        .position(|n| ORIENTATION_COLUMNS.contains(&n.as_str()))
+    else {
+        return Ok(false);
+    };
+    let expected = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+    if names != expected {
+        return Err(csv_err(
+            source,
+            line,
+            first + 1,
+            format!(
+                "orientation columns must follow exactly x,y,z as `t,x,y,z,qw,qx,qy,qz`, found `{}`",
+                names.join(",")
+            ),
+        ));
+    }
+    Ok(true)
+}
+
+/// Parses one data row into `out` (cleared first): as many finite numbers as header columns.
+fn parse_row(
+    source: &str,
+    line_no: usize,
+    line: &str,
+    names: &[String],
+    out: &mut Vec<f64>,
+) -> Result<(), MotionError> {
+    out.clear();
+    let cells: Vec<&str> = line.split(',').collect();
+    if cells.len() != names.len() {
+        return Err(csv_err(
+            source,
+            line_no,
+            cells.len().min(names.len()) + 1,
+            format!("expected {} columns, found {}", names.len(), cells.len()),
+        ));
+    }
+    for (j, c) in cells.iter().enumerate() {
+        let v: f64 = c.trim().parse().map_err(|_| {
+            csv_err(
+                source,
+                line_no,
+                j + 1,
+                format!("`{}` is not a number ({})", c.trim(), names[j]),
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(csv_err(
+                source,
+                line_no,
+                j + 1,
+                format!("{} is {v}: values must be finite", names[j]),
+            ));
+        }
+        out.push(v);
+    }
+    Ok(())
 }
 
 impl Demo {
@@ -71,51 +152,35 @@ impl Demo {
                 ));
             }
         }
-        let axes = names[1..].to_vec();
+        let oriented = orientation_header(source, hl + 1, &names)?;
+        let n_pos = if oriented { 3 } else { names.len() - 1 };
+        let axes = names[1..=n_pos].to_vec();
         let mut t_s = Vec::new();
-        let mut positions = vec![Vec::new(); axes.len()];
+        let mut positions = vec![Vec::new(); n_pos];
+        let mut orientations = Vec::new();
+        let mut row = Vec::with_capacity(names.len());
         for (li, line) in lines {
-            let cells: Vec<&str> = line.split(',').collect();
-            if cells.len() != names.len() {
+            parse_row(source, li + 1, line, &names, &mut row)?;
+            if let Some(&prev) = t_s.last()
+                && row[0] <= prev
+            {
                 return Err(csv_err(
                     source,
                     li + 1,
-                    cells.len().min(names.len()) + 1,
-                    format!("expected {} columns, found {}", names.len(), cells.len()),
+                    1,
+                    format!("t = {} does not increase (previous {prev})", row[0]),
                 ));
             }
-            for (j, c) in cells.iter().enumerate() {
-                let v: f64 = c.trim().parse().map_err(|_| {
-                    csv_err(
-                        source,
-                        li + 1,
-                        j + 1,
-                        format!("`{}` is not a number ({})", c.trim(), names[j]),
-                    )
+            t_s.push(row[0]);
+            for (col, v) in positions.iter_mut().zip(&row[1..=n_pos]) {
+                col.push(*v);
+            }
+            if oriented {
+                let wxyz = [row[4], row[5], row[6], row[7]];
+                let q = quaternion_from_wxyz(wxyz).map_err(|e| {
+                    csv_err(source, li + 1, 5, format!("orientation qw,qx,qy,qz: {e}"))
                 })?;
-                if !v.is_finite() {
-                    return Err(csv_err(
-                        source,
-                        li + 1,
-                        j + 1,
-                        format!("{} is {v}: values must be finite", names[j]),
-                    ));
-                }
-                if j == 0 {
-                    if let Some(&prev) = t_s.last()
-                        && v <= prev
-                    {
-                        return Err(csv_err(
-                            source,
-                            li + 1,
-                            1,
-                            format!("t = {v} does not increase (previous {prev})"),
-                        ));
-                    }
-                    t_s.push(v);
-                } else {
-                    positions[j - 1].push(v);
-                }
+                orientations.push(q);
             }
         }
         if t_s.len() < MIN_ROWS {
@@ -126,11 +191,13 @@ impl Demo {
                 format!("{} data rows; at least {MIN_ROWS} are needed", t_s.len()),
             ));
         }
+        unwrap_signs(&mut orientations);
         Ok(Demo {
             source: source.to_string(),
             axes,
             t_s,
             positions,
+            orientations: oriented.then_some(orientations),
         })
     }
 
@@ -151,11 +218,17 @@ impl Demo {
             s.push(',');
             s.push_str(a);
         }
+        if self.orientations.is_some() {
+            s.push_str(",qw,qx,qy,qz");
+        }
         s.push('\n');
         for (k, t) in self.t_s.iter().enumerate() {
             s.push_str(&format!("{t:.4}"));
             for p in &self.positions {
                 s.push_str(&format!(",{:.6}", p[k]));
+            }
+            if let Some(q) = self.orientations.as_ref().and_then(|o| o.get(k)) {
+                s.push_str(&format!(",{:.6},{:.6},{:.6},{:.6}", q.w, q.i, q.j, q.k));
             }
             s.push('\n');
         }
@@ -169,6 +242,8 @@ impl Demo {
 
     /// The same demonstration with every sample of a 3-axis (x, y, z) recording moved by
     /// `place`, e.g. into another robot's workspace; `None` unless it has exactly 3 axes.
+    /// Orientations are kept as recorded (`place` moves points; a mirroring placement would
+    /// also have to reflect the rotations, which no shipped placement of an oriented set needs).
     pub fn placed(&self, place: impl Fn([f64; 3]) -> [f64; 3]) -> Option<Demo> {
         let [x, y, z] = self.positions.as_slice() else {
             return None;
@@ -214,9 +289,14 @@ impl Demo {
                 out.push(col[seg] + w * (col[seg + 1] - col[seg]));
             }
         }
+        let orientations = match &self.orientations {
+            Some(qs) => Some(normalize_orientations(&self.t_s, qs, dt_s)?),
+            None => None,
+        };
         Ok(NormalizedDemo {
             dt_s: dt,
             positions,
+            orientations,
         })
     }
 }
@@ -245,12 +325,33 @@ pub fn read_dir(dir: &Path) -> Result<Vec<Demo>, MotionError> {
     Ok(demos)
 }
 
-/// Errors unless every demonstration has the axes of the first (in the same order).
+/// Errors unless every demonstration has the axes of the first (in the same order) and all or
+/// none carry orientation columns.
 pub fn check_same_axes(demos: &[Demo]) -> Result<(), MotionError> {
     let first = demos
         .first()
         .ok_or_else(|| MotionError::Demos("no demonstrations".into()))?;
     for d in &demos[1..] {
+        if d.orientations.is_some() != first.orientations.is_some() {
+            let has = |d: &Demo| {
+                if d.orientations.is_some() {
+                    "has orientation columns qw,qx,qy,qz"
+                } else {
+                    "has no orientation columns"
+                }
+            };
+            return Err(MotionError::Csv {
+                file: d.source.clone(),
+                line: 1,
+                column: 0,
+                message: format!(
+                    "{} but {} {}: all demonstrations or none must carry orientation",
+                    has(d),
+                    first.source,
+                    has(first)
+                ),
+            });
+        }
         if d.axes != first.axes {
             return Err(MotionError::Csv {
                 file: d.source.clone(),
@@ -310,6 +411,86 @@ mod tests {
         assert!(err("time,x\n0,1\n").contains("d.csv:1:1: header"));
         assert!(err("").contains("empty file"));
         assert!(err("t,x,x\n0,1,1\n").contains("duplicate axis"));
+    }
+
+    #[test]
+    fn orientation_columns_parsed_unwrapped_and_written_back() {
+        // Rotations about z by 0, 20, 40, 60 degrees; the third row printed with the other sign.
+        let row = |t: f64, deg: f64, sign: f64| {
+            let h = (0.5 * deg).to_radians();
+            format!(
+                "{t},0.1,0.2,0.3,{},{},{},{}\n",
+                sign * h.cos(),
+                0.0,
+                0.0,
+                sign * h.sin()
+            )
+        };
+        let text = format!(
+            "t,x,y,z,qw,qx,qy,qz\n{}{}{}{}",
+            row(0.0, 0.0, 1.0),
+            row(0.1, 20.0, 1.0),
+            row(0.2, 40.0, -1.0),
+            row(0.3, 60.0, 1.0)
+        );
+        let d = Demo::parse_csv("o.csv", &text).unwrap();
+        assert_eq!(d.axes, vec!["x", "y", "z"]);
+        let qs = d.orientations.as_ref().unwrap();
+        assert_eq!(qs.len(), 4);
+        assert!(qs[2].w > 0.0, "the flipped sample is unwrapped");
+        assert!(qs.windows(2).all(|w| w[0].coords.dot(&w[1].coords) > 0.0));
+        let n = d.normalize(0.5).unwrap();
+        let nq = n.orientations.as_ref().unwrap();
+        assert_eq!(nq.len(), 3);
+        // Halfway in time is 30 degrees (slerp between the 20 and 40 degree samples).
+        let deg = 2.0 * nq[1].k.atan2(nq[1].w).to_degrees();
+        assert!((deg - 30.0).abs() < 1e-9, "{deg}");
+        let back = Demo::parse_csv("o2.csv", &d.to_csv()).unwrap();
+        for (a, b) in back.orientations.unwrap().iter().zip(qs) {
+            assert!(crate::quaternion::angular_distance_rad(a, b) < 1e-5);
+        }
+        let placed = d.placed(|p| [p[0] + 1.0, p[1], p[2]]).unwrap();
+        assert_eq!(placed.orientations, d.orientations);
+    }
+
+    #[test]
+    fn bad_orientation_rows_name_file_and_line() {
+        let head = "t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n";
+        assert_eq!(
+            err(&format!("{head}1,0,0,0,nan,0,0,0\n2,0,0,0,1,0,0,0\n")),
+            "d.csv:3:5: qw is NaN: values must be finite"
+        );
+        let e = err(&format!("{head}1,0,0,0,1,0.2,0,0\n2,0,0,0,1,0,0,0\n"));
+        assert!(
+            e.starts_with("d.csv:3:5: orientation qw,qx,qy,qz:") && e.contains("norm"),
+            "{e}"
+        );
+        let e = err(&format!("{head}1,0,0,0,1,0,0,0\n2,0,0,0,0,0,0,0\n"));
+        assert!(e.starts_with("d.csv:4:5:") && e.contains("norm"), "{e}");
+        // Orientation columns only after exactly x, y, z, all four in order.
+        for h in [
+            "t,x,y,qw,qx,qy,qz",
+            "t,x,y,z,qw,qx,qy",
+            "t,x,y,z,qx,qw,qy,qz",
+        ] {
+            let e = err(&format!("{h}\n0,0,0,0,1,0,0\n"));
+            assert!(
+                e.starts_with("d.csv:1:") && e.contains("t,x,y,z,qw,qx,qy,qz"),
+                "{e}"
+            );
+        }
+        // All or none of a set carry orientation.
+        let a = Demo::parse_csv(
+            "a.csv",
+            &format!("{head}1,0,0,0,1,0,0,0\n2,0,0,0,1,0,0,0\n"),
+        )
+        .unwrap();
+        let b = Demo::parse_csv("b.csv", "t,x,y,z\n0,0,0,0\n1,1,1,1\n2,2,2,2\n").unwrap();
+        let e = check_same_axes(&[a, b]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("b.csv:1:") && e.contains("orientation"),
+            "{e}"
+        );
     }
 
     #[test]

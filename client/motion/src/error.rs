@@ -44,6 +44,8 @@ pub enum MotionError {
     },
     /// A mixture fit has no sound solution for the data (e.g. all points identical in s).
     Degenerate(String),
+    /// A goal lies inside an obstacle (plus margin): the motion could not reach it.
+    GoalInObstacle(crate::obstacle::GoalConflict),
 }
 
 impl fmt::Display for MotionError {
@@ -75,6 +77,7 @@ impl fmt::Display for MotionError {
             MotionError::Demos(m) => write!(f, "demonstrations: {m}"),
             MotionError::ModelFile { path, message } => write!(f, "model file {path}: {message}"),
             MotionError::Degenerate(m) => write!(f, "degenerate data: {m}"),
+            MotionError::GoalInObstacle(c) => write!(f, "{c}"),
         }
     }
 }

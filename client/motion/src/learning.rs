@@ -6,9 +6,19 @@
 //! demonstrations are pooled and fitted by a mixture (GMM or FGMM); the regressed curve, sampled
 //! at the phases of the time grid, is turned into DMP weights by least squares (eq. 3). `Lsm`
 //! skips the mixture and fits the mean f* directly.
+//!
+//! Orientation (demonstrations with `qw,qx,qy,qz` columns): the orientation DMP of
+//! [`crate::orientation`] has one forcing component per rotation-vector component; each
+//! demonstration's targets come from [`orientation_forcing_targets`] (its own start and goal),
+//! and each component is pooled and fitted exactly like a position axis (same method, components,
+//! seed and selection). Start and goal are the intrinsic means ([`mean_quaternion`]) of the
+//! demonstrations' starts and goals. Without orientation columns the model has none and the
+//! caller keeps its constant task orientation.
 
 use std::fmt;
 use std::str::FromStr;
+
+use nalgebra::UnitQuaternion;
 
 use crate::demo::{Demo, NormalizedDemo, check_same_axes};
 use crate::dmp::{Dmp, DmpParams, ForcingTargets, fit_weights, forcing_targets};
@@ -16,6 +26,12 @@ use crate::error::MotionError;
 use crate::fgmm::{Fgmm, FgmmOptions, FgmmSelection};
 use crate::gmm::Gmm;
 use crate::mixture::{EmOptions, Point};
+use crate::orientation::{OrientationDmp, orientation_forcing_targets};
+use crate::quaternion::{angular_distance_rad, mean_quaternion, quaternion_from_wxyz};
+
+/// Names of the orientation forcing components in [`AxisFit::name`]: the x, y, z components of
+/// the rotation vector 2 log(g ∗ q̄) (rad).
+pub const ORIENTATION_COMPONENTS: [&str; 3] = ["rot_x", "rot_y", "rot_z"];
 
 /// How the demonstrations' f* are fused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -181,6 +197,34 @@ pub struct AxisModel {
     pub weights: Vec<f64>,
 }
 
+/// The orientation part of a learned model (the orientation DMP of [`crate::orientation`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrientationModel {
+    /// Intrinsic mean of the demonstrations' start orientations, (w, x, y, z).
+    pub start_wxyz: [f64; 4],
+    /// Intrinsic mean of the demonstrations' goal orientations, (w, x, y, z).
+    pub goal_wxyz: [f64; 4],
+    /// DMP weights per rotation-vector component x, y, z (rad).
+    pub weights: [Vec<f64>; 3],
+}
+
+fn wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+impl OrientationModel {
+    /// The mean start orientation (validated unit quaternion).
+    pub fn start(&self) -> Result<UnitQuaternion<f64>, MotionError> {
+        quaternion_from_wxyz(self.start_wxyz)
+    }
+
+    /// The mean goal orientation (validated unit quaternion).
+    pub fn goal(&self) -> Result<UnitQuaternion<f64>, MotionError> {
+        quaternion_from_wxyz(self.goal_wxyz)
+    }
+}
+
 /// A learned motion model: what the streamer needs to generate the motion.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -199,6 +243,10 @@ pub struct LearnedModel {
     pub dmp: DmpParams,
     /// Per-axis start, goal and weights.
     pub axes: Vec<AxisModel>,
+    /// The orientation DMP, when the demonstrations carried orientation (absent in the TOML
+    /// otherwise, and in every format-version-2 file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationModel>,
 }
 
 impl LearnedModel {
@@ -212,6 +260,41 @@ impl LearnedModel {
         let mut d = Dmp::new(self.dmp, &a.weights)?;
         d.reset(a.start, a.goal)?;
         Ok(d)
+    }
+
+    /// A fresh orientation DMP at the model's mean start orientation with its mean goal, or
+    /// `None` when the model has no orientation.
+    pub fn orientation_dmp(&self) -> Result<Option<OrientationDmp>, MotionError> {
+        let Some(o) = &self.orientation else {
+            return Ok(None);
+        };
+        let mut d = OrientationDmp::new(self.dmp, &o.weights)?;
+        d.reset(&o.start()?, &o.goal()?)?;
+        Ok(Some(d))
+    }
+
+    /// Reproduced orientation from the mean start to the mean goal, sampled every `dt_s` over
+    /// `duration_s` (1 ms sub-steps as [`LearnedModel::reproduce`]); `None` without orientation.
+    pub fn reproduce_orientation(
+        &self,
+        dt_s: f64,
+        duration_s: f64,
+    ) -> Result<Option<Vec<UnitQuaternion<f64>>>, MotionError> {
+        let Some(mut d) = self.orientation_dmp()? else {
+            return Ok(None);
+        };
+        let n = (duration_s / dt_s).round() as usize;
+        let sub = ((dt_s / 1e-3).round() as usize).max(1);
+        let h = dt_s / sub as f64;
+        let mut out = Vec::with_capacity(n + 1);
+        out.push(d.state().q);
+        for _ in 0..n {
+            for _ in 0..sub {
+                d.step(h)?;
+            }
+            out.push(d.state().q);
+        }
+        Ok(Some(out))
     }
 
     /// Reproduction x̂ per axis from the mean start to the mean goal, sampled every `dt_s` over
@@ -244,6 +327,8 @@ pub struct Learning {
     pub model: LearnedModel,
     /// Per-axis fits.
     pub fits: Vec<AxisFit>,
+    /// Per orientation component fits ([`ORIENTATION_COMPONENTS`]); empty without orientation.
+    pub orientation_fits: Vec<AxisFit>,
     /// The normalized demonstrations used.
     pub normalized: Vec<NormalizedDemo>,
 }
@@ -253,6 +338,40 @@ impl Learning {
     pub fn mse(&self) -> Result<Vec<f64>, MotionError> {
         mse(&self.model, &self.normalized)
     }
+
+    /// The orientation reproduction error (see [`orientation_rms_rad`]).
+    pub fn orientation_rms_rad(&self) -> Result<Option<f64>, MotionError> {
+        orientation_rms_rad(&self.model, &self.normalized)
+    }
+}
+
+/// The orientation analogue of [`mse`]: the RMS over demonstrations and samples of the angle
+/// (rad) between each demonstration's orientation and the model's reproduction from the mean
+/// start to the mean goal over the normalized duration. `None` when the model has no
+/// orientation; an error when it has but a demonstration has none.
+pub fn orientation_rms_rad(
+    model: &LearnedModel,
+    demos: &[NormalizedDemo],
+) -> Result<Option<f64>, MotionError> {
+    let first = demos
+        .first()
+        .ok_or_else(|| MotionError::Demos("no demonstrations".into()))?;
+    let dt = first.dt_s;
+    let n = first.positions.first().map_or(0, Vec::len);
+    let Some(rep) = model.reproduce_orientation(dt, dt * (n.saturating_sub(1)) as f64)? else {
+        return Ok(None);
+    };
+    let (mut sum, mut count) = (0.0, 0usize);
+    for d in demos {
+        let qs = d.orientations.as_ref().ok_or_else(|| {
+            MotionError::Demos("the model has orientation but a demonstration has none".into())
+        })?;
+        for (q, r) in qs.iter().zip(&rep) {
+            sum += angular_distance_rad(q, r).powi(2);
+            count += 1;
+        }
+    }
+    Ok(Some((sum / count.max(1) as f64).sqrt()))
 }
 
 /// Table II: per axis, the mean over demonstrations of the mean over time of (x_i(t) − x̂(t))², x̂
@@ -441,36 +560,23 @@ fn fit_forcing(
     })
 }
 
-/// One axis of [`learn`]: its f* targets pooled over the demonstrations, the mixture fit, the
-/// regressed curve and the DMP weights.
-fn learn_axis(
-    normalized: &[NormalizedDemo],
-    a: usize,
+/// One forcing component (a position axis or an orientation component) of [`learn`]: its f*
+/// targets pooled over the demonstrations, the mixture fit, the regressed curve and the DMP
+/// weights.
+fn fit_component(
+    targets: &[ForcingTargets],
     name: &str,
     opts: &LearnOptions,
-) -> Result<(AxisModel, AxisFit), MotionError> {
-    let dt = normalized[0].dt_s;
-    let targets: Vec<ForcingTargets> = normalized
-        .iter()
-        .map(|d| forcing_targets(&opts.dmp, &d.positions[a], dt))
-        .collect::<Result<_, _>>()?;
-    let nd = targets.len() as f64;
-    let start = targets.iter().map(|t| t.start).sum::<f64>() / nd;
-    let goal = targets.iter().map(|t| t.goal).sum::<f64>() / nd;
+) -> Result<(Vec<f64>, AxisFit), MotionError> {
     let curve_s = targets[0].s.clone();
     let points: Vec<Point> = targets
         .iter()
         .flat_map(|t| t.s.iter().zip(&t.f).map(|(s, f)| [*s, *f]))
         .collect();
-    let (mixture, curve_f) = fit_forcing(&points, &targets, &curve_s, opts)?;
+    let (mixture, curve_f) = fit_forcing(&points, targets, &curve_s, opts)?;
     let weights = fit_weights(&opts.dmp, &curve_s, &curve_f)?;
     Ok((
-        AxisModel {
-            name: name.to_owned(),
-            start,
-            goal,
-            weights,
-        },
+        weights,
         AxisFit {
             name: name.to_owned(),
             points,
@@ -481,7 +587,58 @@ fn learn_axis(
     ))
 }
 
-/// Learns a model from demonstrations (all with the same axes).
+/// The orientation forcing targets of every demonstration split into the three components (as
+/// position-axis targets with start and goal 0), and the mean start and goal; `None` when the
+/// demonstrations carry no orientation.
+#[allow(clippy::type_complexity)]
+fn orientation_targets(
+    normalized: &[NormalizedDemo],
+    opts: &LearnOptions,
+) -> Result<Option<([Vec<ForcingTargets>; 3], [f64; 4], [f64; 4])>, MotionError> {
+    let mut per_demo = Vec::with_capacity(normalized.len());
+    for d in normalized {
+        let Some(qs) = &d.orientations else {
+            return Ok(None);
+        };
+        per_demo.push(orientation_forcing_targets(&opts.dmp, qs, d.dt_s)?);
+    }
+    let start = mean_quaternion(&per_demo.iter().map(|t| t.start).collect::<Vec<_>>())?;
+    let goal = mean_quaternion(&per_demo.iter().map(|t| t.goal).collect::<Vec<_>>())?;
+    let split = std::array::from_fn(|j| {
+        per_demo
+            .iter()
+            .map(|t| ForcingTargets {
+                s: t.s.clone(),
+                f: t.f[j].clone(),
+                start: 0.0,
+                goal: 0.0,
+            })
+            .collect()
+    });
+    Ok(Some((split, wxyz(&start), wxyz(&goal))))
+}
+
+/// Fits every component on its own thread (the first on this one): they are independent.
+fn fit_all(
+    jobs: &[(String, Vec<ForcingTargets>)],
+    opts: &LearnOptions,
+) -> Result<Vec<(Vec<f64>, AxisFit)>, MotionError> {
+    let results: Vec<Result<(Vec<f64>, AxisFit), MotionError>> = std::thread::scope(|scope| {
+        let others: Vec<_> = jobs[1..]
+            .iter()
+            .map(|(name, t)| scope.spawn(move || fit_component(t, name, opts)))
+            .collect();
+        let mut results = vec![fit_component(&jobs[0].1, &jobs[0].0, opts)];
+        results.extend(others.into_iter().map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err(MotionError::Degenerate("an axis' fit panicked".into())))
+        }));
+        results
+    });
+    results.into_iter().collect()
+}
+
+/// Learns a model from demonstrations (all with the same axes, all or none with orientation).
 pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionError> {
     opts.dmp.validate()?;
     check_same_axes(demos)?;
@@ -490,26 +647,51 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
         .map(|d| d.normalize(opts.dt_s))
         .collect::<Result<Vec<_>, _>>()?;
     let axes_names = &demos[0].axes;
-    // The axes are independent fits: one thread each (the first on this one).
-    let results: Vec<Result<(AxisModel, AxisFit), MotionError>> = std::thread::scope(|scope| {
-        let normalized = &normalized;
-        let others: Vec<_> = (1..axes_names.len())
-            .map(|a| scope.spawn(move || learn_axis(normalized, a, &axes_names[a], opts)))
-            .collect();
-        let mut results = vec![learn_axis(normalized, 0, &axes_names[0], opts)];
-        results.extend(others.into_iter().map(|h| {
-            h.join()
-                .unwrap_or_else(|_| Err(MotionError::Degenerate("an axis' fit panicked".into())))
-        }));
-        results
-    });
+    let dt = normalized[0].dt_s;
+    let mut jobs = Vec::with_capacity(axes_names.len() + 3);
+    let mut ends = Vec::with_capacity(axes_names.len());
+    for (a, name) in axes_names.iter().enumerate() {
+        let targets: Vec<ForcingTargets> = normalized
+            .iter()
+            .map(|d| forcing_targets(&opts.dmp, &d.positions[a], dt))
+            .collect::<Result<_, _>>()?;
+        let nd = targets.len() as f64;
+        let start = targets.iter().map(|t| t.start).sum::<f64>() / nd;
+        let goal = targets.iter().map(|t| t.goal).sum::<f64>() / nd;
+        ends.push((start, goal));
+        jobs.push((name.clone(), targets));
+    }
+    let orientation = orientation_targets(&normalized, opts)?;
+    let mut ends_wxyz = None;
+    if let Some((split, start, goal)) = orientation {
+        for (name, t) in ORIENTATION_COMPONENTS.iter().zip(split) {
+            jobs.push((name.to_string(), t));
+        }
+        ends_wxyz = Some((start, goal));
+    }
+    let mut fitted = fit_all(&jobs, opts)?;
+    let orientation_fitted = fitted.split_off(axes_names.len());
     let mut fits = Vec::with_capacity(axes_names.len());
     let mut axes = Vec::with_capacity(axes_names.len());
-    for r in results {
-        let (axis, fit) = r?;
-        axes.push(axis);
+    for ((weights, fit), (start, goal)) in fitted.into_iter().zip(ends) {
+        axes.push(AxisModel {
+            name: fit.name.clone(),
+            start,
+            goal,
+            weights,
+        });
         fits.push(fit);
     }
+    let (orientation_weights, orientation_fits): (Vec<Vec<f64>>, Vec<AxisFit>) =
+        orientation_fitted.into_iter().unzip();
+    let orientation = ends_wxyz.map(|(start_wxyz, goal_wxyz)| {
+        let mut w = orientation_weights.into_iter();
+        OrientationModel {
+            start_wxyz,
+            goal_wxyz,
+            weights: std::array::from_fn(|_| w.next().unwrap_or_default()),
+        }
+    });
     let model = LearnedModel {
         format_version: crate::model_file::FORMAT_VERSION,
         method: opts.method,
@@ -522,10 +704,12 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
         source_files: demos.iter().map(|d| d.source.clone()).collect(),
         dmp: opts.dmp,
         axes,
+        orientation,
     };
     Ok(Learning {
         model,
         fits,
+        orientation_fits,
         normalized,
     })
 }
@@ -543,6 +727,7 @@ mod tests {
             axes: vec!["x".into()],
             t_s: t,
             positions: vec![x],
+            orientations: None,
         }
     }
 
@@ -599,6 +784,7 @@ mod tests {
             axes: vec!["x".into()],
             t_s: vec![0.0, 1.0, 2.0],
             positions: vec![vec![0.0, 0.0, 0.0]],
+            orientations: None,
         };
         let e = learn(
             &[few],
@@ -616,6 +802,105 @@ mod tests {
         other.axes = vec!["y".into()];
         assert!(learn(&[demo("a", smooth), other], &LearnOptions::default()).is_err());
         assert!(learn(&[], &LearnOptions::default()).is_err());
+    }
+
+    /// A wrist turn about `axis` by `turn_rad` on a minimum-jerk profile over normalized time,
+    /// after gripper-down, with `noise_rad` per sample, over `duration_s` at 100 Hz, on a
+    /// position path of its own.
+    fn oriented_demo(
+        name: &str,
+        turn_rad: f64,
+        duration_s: f64,
+        offset_m: f64,
+        noise: &mut lfd_prng::SplitMix64,
+    ) -> Demo {
+        let n = (duration_s * 100.0).round() as usize + 1;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+        let mj = |u: f64| u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+        let down = crate::synth::gripper_down();
+        let axis = nalgebra::Vector3::new(0.2, -0.1, 1.0).normalize();
+        let qs = t
+            .iter()
+            .map(|&ts| {
+                let u = ts / t[n - 1];
+                let e = nalgebra::Vector3::new(noise.normal(), noise.normal(), noise.normal());
+                crate::quaternion::from_rotation_vector(&(e * 2e-4 + axis * turn_rad * mj(u)))
+                    * down
+            })
+            .collect();
+        let path = |c: f64| {
+            t.iter()
+                .map(|&ts| c + offset_m * mj(ts / t[n - 1]))
+                .collect()
+        };
+        Demo {
+            source: name.into(),
+            axes: vec!["x".into(), "y".into(), "z".into()],
+            t_s: t.clone(),
+            positions: vec![path(0.6), path(0.3), path(0.1)],
+            orientations: Some(qs),
+        }
+    }
+
+    #[test]
+    fn orientation_learned_from_several_demonstrations() {
+        let mut noise = lfd_prng::SplitMix64::new(5);
+        // Three demonstrations of the same 80-degree turn at different paces and paths.
+        let demos: Vec<Demo> = [(3.0, 0.10), (4.2, 0.12), (5.1, 0.08)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(dur, off))| {
+                oriented_demo(&format!("d{i}"), 80f64.to_radians(), dur, off, &mut noise)
+            })
+            .collect();
+        // Two components underfit a minimum-jerk turn's f*(s) (as they do a position axis):
+        // measured 0.040 rad (GMM) and 0.025 rad (FGMM); the bound is for enough components.
+        let cases = [
+            (Method::Lsm, 1, 0.01),
+            (Method::Gmm, 5, 0.01),
+            (Method::Fgmm, 4, 0.01),
+            (Method::Gmm, 2, 0.05),
+            (Method::Fgmm, 2, 0.05),
+        ];
+        for (m, k, bound) in cases {
+            let l = learn(
+                &demos,
+                &LearnOptions {
+                    method: m,
+                    components: k,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let rms = l.orientation_rms_rad().unwrap().unwrap();
+            let o = l.model.orientation.as_ref().unwrap();
+            let turn = angular_distance_rad(&o.start().unwrap(), &o.goal().unwrap());
+            println!(
+                "{m}({k}): orientation RMS {rms:.2e} rad over 3 demonstrations, learned turn \
+                 {:.3} deg, {} component fits",
+                turn.to_degrees(),
+                l.orientation_fits.len()
+            );
+            assert!(rms <= bound, "{m}({k}): {rms}");
+            assert!((turn.to_degrees() - 80.0).abs() < 0.05);
+            assert_eq!(l.orientation_fits.len(), 3);
+            assert_eq!(l.orientation_fits[2].name, "rot_z");
+        }
+        // The shipped-style synthetic set (5 demonstrations, varied timing and turn).
+        // The shipped-style synthetic set: the timing of the carry (and the turn with it)
+        // varies between demonstrations, so the mean reproduction is further from each.
+        let l = learn(
+            &crate::synth::synth_oriented_demos(1, 5),
+            &LearnOptions::default(),
+        )
+        .unwrap();
+        let rms = l.orientation_rms_rad().unwrap().unwrap();
+        println!("synthetic pick-and-place with wrist turn, fgmm(2): orientation RMS {rms:.4} rad");
+        assert!(rms < 0.15, "{rms}");
+        // Position-only demonstrations: no orientation part.
+        let plain = learn(&crate::synth::synth_demos(1, 3), &LearnOptions::default()).unwrap();
+        assert!(plain.model.orientation.is_none() && plain.orientation_fits.is_empty());
+        assert_eq!(plain.orientation_rms_rad().unwrap(), None);
     }
 
     #[test]

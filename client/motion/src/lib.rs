@@ -3,6 +3,7 @@
 //! * [`dmp`]: the DMP of eq. 1–6 ([`Dmp`], [`CartesianDmp`]) with online stepping.
 //! * [`quaternion`]: unit-quaternion log/exp maps (half-angle convention), sign unwrapping, angular distance, mean, slerp resampling.
 //! * [`orientation`]: the orientation DMP on the unit quaternion (Ude et al. 2014) and its per-component forcing targets.
+//! * [`rollout`]: the pose generator ([`rollout::PoseDmp`]: position DMP with obstacle avoidance and orientation DMP, stepped in ≤ 1 ms sub-steps) and the offline rollout of a learned model to a settled end.
 //! * [`obstacle`]: spherical obstacles, their coupling on the position DMP (acceleration modulation, Hoffmann et al. 2009 steering, braking, a last-resort projection) and the goal check.
 
 pub mod demo;
@@ -16,6 +17,7 @@ pub mod model_file;
 pub mod obstacle;
 pub mod orientation;
 pub mod quaternion;
+pub mod rollout;
 pub mod synth;
 
 pub use dmp::{AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams};

@@ -22,8 +22,21 @@
 //! z ∈ [0.0, 0.35] m (reachable by the left arm with the gripper pointing down; the neutral pose is
 //! near (0.65, 0.45, 0.1)); minimum-jerk blends of points in a box stay in the box up to the tiny
 //! overshoot of overlapping strokes, and samples are clamped to it.
+//!
+//! **Orientation** ([`synth_oriented_demos`]): the same positions (same seed, same random
+//! stream) plus the gripper's orientation: pointing down (roll −π, Baxter's task orientation)
+//! with a wrist turn about the vertical during the carry — a yaw of [`WRIST_TURN_RAD`] (75°,
+//! σ 1° per demonstration, as the canister's slot fixes the final orientation) on the carry
+//! stroke's own minimum-jerk profile, so it starts with the lift and ends over the canister.
+//! Sensor noise: a random rotation of σ = 1 mrad per axis on every sample. Rows are printed
+//! as many trackers print them, the representative with w ≥ 0; since gripper-down has w = 0
+//! this flips the sign between samples all the time, which [`crate::demo::Demo::parse_csv`]
+//! unwraps.
+
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::demo::Demo;
+use crate::quaternion::from_rotation_vector;
 use lfd_prng::SplitMix64;
 
 /// Workspace box (min, max) per axis in metres that every synthetic sample stays inside.
@@ -57,7 +70,70 @@ pub fn synth_demos(seed: u64, n: usize) -> Vec<Demo> {
         .collect()
 }
 
+/// Mean wrist turn about the vertical during the carry of [`synth_oriented_demos`] (75°).
+pub const WRIST_TURN_RAD: f64 = 75.0 * std::f64::consts::PI / 180.0;
+
+/// The gripper pointing down in Baxter's base frame: roll −π (rpy [−π, 0, 0]).
+pub fn gripper_down() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(-std::f64::consts::PI, 0.0, 0.0)
+}
+
+/// The timing of one synthetic demonstration, shared by its position and orientation.
+struct Timing {
+    onsets: [f64; 4],
+    durs: [f64; 4],
+    kappa: f64,
+    end: f64,
+}
+
+impl Timing {
+    /// The warped motion time u of the sample at `t_s` (see the module doc).
+    fn warp(&self, t_s: f64) -> f64 {
+        let tau = std::f64::consts::TAU;
+        t_s - self.kappa * self.end / tau * (tau * t_s / self.end).sin()
+    }
+}
+
+/// `n` synthetic demonstrations with orientation columns (see the module doc): the positions are
+/// exactly those of [`synth_demos`] with the same seed.
+pub fn synth_oriented_demos(seed: u64, n: usize) -> Vec<Demo> {
+    let mut rng = SplitMix64::new(seed);
+    // A separate stream, so that the positions stay those of `synth_demos(seed, n)`.
+    let mut orng = SplitMix64::new(seed ^ 0x0057_5249_5354);
+    (0..n)
+        .map(|i| {
+            let (mut d, timing) = timed_demo(&mut rng, format!("demo_{}", i + 1));
+            let turn_rad = WRIST_TURN_RAD + 1f64.to_radians() * orng.normal();
+            let down = gripper_down();
+            let qs = d
+                .t_s
+                .iter()
+                .map(|&t| {
+                    let u = timing.warp(t);
+                    let yaw = turn_rad * min_jerk((u - timing.onsets[2]) / timing.durs[2]);
+                    let noise = Vector3::new(orng.normal(), orng.normal(), orng.normal()) * 1e-3;
+                    let q = from_rotation_vector(&noise)
+                        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+                        * down;
+                    // The w >= 0 representative, as a tracker prints it.
+                    if q.w < 0.0 {
+                        UnitQuaternion::new_unchecked(-q.into_inner())
+                    } else {
+                        q
+                    }
+                })
+                .collect();
+            d.orientations = Some(qs);
+            d
+        })
+        .collect()
+}
+
 fn one_demo(rng: &mut SplitMix64, source: String) -> Demo {
+    timed_demo(rng, source).0
+}
+
+fn timed_demo(rng: &mut SplitMix64, source: String) -> (Demo, Timing) {
     let mut via = VIA_POINTS_M;
     for (k, p) in via.iter_mut().enumerate() {
         let sigma = match k {
@@ -86,12 +162,18 @@ fn one_demo(rng: &mut SplitMix64, source: String) -> Demo {
     }
     let end = onsets[3] + durs[3] + rng.uniform(0.2, 0.4);
     let kappa = rng.uniform(-0.15, 0.15);
+    let timing = Timing {
+        onsets,
+        durs,
+        kappa,
+        end,
+    };
     let samples = (end * SAMPLE_RATE_HZ).round() as usize + 1;
     let mut t_s = Vec::with_capacity(samples);
     let mut positions: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
     for i in 0..samples {
         let ts = i as f64 / SAMPLE_RATE_HZ;
-        let u = ts - kappa * end / std::f64::consts::TAU * (std::f64::consts::TAU * ts / end).sin();
+        let u = timing.warp(ts);
         t_s.push(ts);
         for (c, col) in positions.iter_mut().enumerate() {
             let mut x = via[0][c];
@@ -102,12 +184,14 @@ fn one_demo(rng: &mut SplitMix64, source: String) -> Demo {
             col.push(x.clamp(WORKSPACE_M[c][0], WORKSPACE_M[c][1]));
         }
     }
-    Demo {
+    let demo = Demo {
         source,
         axes: vec!["x".into(), "y".into(), "z".into()],
         t_s,
         positions,
-    }
+        orientations: None,
+    };
+    (demo, timing)
 }
 
 #[cfg(test)]
@@ -138,6 +222,28 @@ mod tests {
             }
         }
         let durs: Vec<f64> = a.iter().map(Demo::duration_s).collect();
+        // The oriented set: the same positions, gripper down at the start, turned about z by
+        // about 75 degrees at the end, and it survives the CSV round trip (sign flips and all).
+        let o = synth_oriented_demos(1, 5);
+        for (d, p) in o.iter().zip(&a) {
+            assert_eq!(d.positions, p.positions);
+            let qs = d.orientations.as_ref().unwrap();
+            let ang = |a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>| {
+                crate::quaternion::angular_distance_rad(a, b)
+            };
+            assert!(ang(&qs[0], &gripper_down()) < 0.01);
+            let turn = ang(qs.last().unwrap(), &qs[0]);
+            assert!((turn - WRIST_TURN_RAD).abs() < 0.06, "{turn}");
+            let flips = qs
+                .windows(2)
+                .filter(|w| w[0].coords.dot(&w[1].coords) < 0.0)
+                .count();
+            assert!(flips > 10, "{flips}");
+            let back = Demo::parse_csv("d.csv", &d.to_csv()).unwrap();
+            for (a, b) in back.orientations.unwrap().iter().zip(qs) {
+                assert!(ang(a, b) < 1e-5);
+            }
+        }
         assert!(
             durs.iter().any(|d| (d - durs[0]).abs() > 0.05),
             "timing varies: {durs:?}"
