@@ -587,14 +587,17 @@ fn fit_component(
     ))
 }
 
+/// Per component, every demonstration's orientation targets; the mean start and goal (w, x,
+/// y, z).
+type OrientationTargetSet = ([Vec<ForcingTargets>; 3], [f64; 4], [f64; 4]);
+
 /// The orientation forcing targets of every demonstration split into the three components (as
 /// position-axis targets with start and goal 0), and the mean start and goal; `None` when the
 /// demonstrations carry no orientation.
-#[allow(clippy::type_complexity)]
 fn orientation_targets(
     normalized: &[NormalizedDemo],
     opts: &LearnOptions,
-) -> Result<Option<([Vec<ForcingTargets>; 3], [f64; 4], [f64; 4])>, MotionError> {
+) -> Result<Option<OrientationTargetSet>, MotionError> {
     let mut per_demo = Vec::with_capacity(normalized.len());
     for d in normalized {
         let Some(qs) = &d.orientations else {
