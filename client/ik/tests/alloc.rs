@@ -16,7 +16,13 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn solving_and_differentiating_do_not_allocate<const N: usize>(preset: &str) {
     let model: ArmModel<N> = presets::preset(preset).model();
-    let mut cold = IkSolver::new(model.clone(), IkParams::cold_start()).unwrap();
+    // No wall-clock budget: which targets a budget lets through depends on the machine's load,
+    // not on the code (the restarts still bound every solve).
+    let params = IkParams {
+        time_budget_s: f64::INFINITY,
+        ..IkParams::cold_start()
+    };
+    let mut cold = IkSolver::new(model.clone(), params).unwrap();
     let mut warm = IkSolver::new(model.clone(), IkParams::streaming()).unwrap();
     let mut rng = SplitMix64::new(3);
     let targets: Vec<_> = (0..50)
@@ -41,7 +47,7 @@ fn solving_and_differentiating_do_not_allocate<const N: usize>(preset: &str) {
     let allocations = CountingAllocator::this_thread() - before;
 
     assert_eq!(allocations, 0, "{preset}");
-    // Every path above ran: all targets solved (5 ms budget each) and the far one failed.
+    // Every path above ran: all targets solved and the far one failed.
     assert_eq!(solved, targets.len(), "{preset}");
     assert!(unreachable, "{preset}");
 }

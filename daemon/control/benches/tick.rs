@@ -14,7 +14,7 @@ type V7 = SVector<f64, 7>;
 
 /// One 3 s period of the paper's trajectory at 1 kHz: (q_d, q̇_d, q̈_d).
 fn setpoints() -> Vec<(V7, V7, V7)> {
-    let neutral = V7::from(common::BAXTER_NEUTRAL_RAD);
+    let neutral = V7::from(common::baxter_neutral_rad());
     let w = 2.0 * std::f64::consts::PI / 3.0;
     (0..3000)
         .map(|k| {

@@ -27,7 +27,7 @@ fn tick_allocates_nothing_after_warm_up() {
         let mut p = common::baxter_left_params();
         p.switching = switching;
         let mut c = BarrierLyapunov::new(p).unwrap();
-        let neutral = SVector::<f64, 7>::from(common::BAXTER_NEUTRAL_RAD);
+        let neutral = SVector::<f64, 7>::from(common::baxter_neutral_rad());
         let run = |c: &mut BarrierLyapunov<7>, ticks: usize| {
             let mut checksum = 0.0;
             for k in 0..ticks {

@@ -68,18 +68,22 @@ fn baxter_left_design_succeeds() {
     check_design(
         "baxter",
         &common::baxter_left_model(),
-        &common::BAXTER_NEUTRAL_RAD,
+        &common::baxter_neutral_rad(),
     );
 }
 
 #[test]
 fn panda_design_succeeds() {
-    check_design("panda", &common::panda_model(), &common::PANDA_NEUTRAL_RAD);
+    check_design(
+        "panda",
+        &common::panda_model(),
+        &common::panda_neutral_rad(),
+    );
 }
 
 #[test]
 fn ur5_design_succeeds() {
-    check_design("ur5", &common::ur5_model(), &common::UR5_NEUTRAL_RAD);
+    check_design("ur5", &common::ur5_model(), &common::ur5_neutral_rad());
 }
 
 /// The UR5's joints turn ±2π: its envelope samples only one turn around neutral, and its
@@ -87,7 +91,7 @@ fn ur5_design_succeeds() {
 #[test]
 fn ur5_envelope_samples_one_turn_and_peaks_at_the_shoulder_lift() {
     let model = common::ur5_model();
-    let env = gravity_envelope(&model, &common::UR5_NEUTRAL_RAD).unwrap();
+    let env = gravity_envelope(&model, &common::ur5_neutral_rad()).unwrap();
     let heaviest = (0..6)
         .max_by(|&a, &b| env.load_nm[a].total_cmp(&env.load_nm[b]))
         .unwrap();

@@ -4,17 +4,14 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
 use lfd_model::{ArmModel, ArmSpec};
 use lfd_sim::{JointVector, PlantParams};
 use nalgebra::Vector3;
 
 pub use lfd_prng::SplitMix64;
 
-/// Baxter's neutral pose (s1 −0.55, e1 0.75, w1 1.26 rad): the start pose of the paper's
-/// experiments, inside all limits.
-pub const BAXTER_NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+#[path = "../../../model/tests/common/presets.rs"]
+pub mod presets;
 
 /// An arm as the tests use it.
 #[derive(Debug, Clone)]
@@ -71,13 +68,6 @@ impl<const N: usize> Arm<N> {
     }
 }
 
-/// A robot URDF shipped with the project, by its path under `config/robots`.
-pub fn robot_urdf(relative: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../config/robots")
-        .join(relative)
-}
-
 fn without_gravity(spec: &ArmSpec) -> ArmSpec {
     ArmSpec {
         gravity_mps2: Vector3::zeros(),
@@ -89,74 +79,45 @@ fn standard_gravity() -> Vector3<f64> {
     Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2)
 }
 
-/// Loads `relative` with `spec` (and without gravity), derives the parameters from the URDF
-/// model, then applies `effort_overrides_nm` by joint name, as lfd's configuration does.
-fn arm<const N: usize>(
-    name: &'static str,
-    relative: &str,
-    spec: &ArmSpec,
-    effort_overrides_nm: &[(&str, f64)],
-) -> Arm<N> {
-    let path = robot_urdf(relative);
+/// The arm of robot preset `name` (`config/robots/<name>.toml`): the nominal models with the
+/// preset's effort overrides, as lfd's configuration applies them, and the plant's parameters
+/// derived from the URDF model.
+fn arm<const N: usize>(name: &'static str) -> Arm<N> {
+    let preset = presets::preset(name);
     let load = |spec: &ArmSpec| {
-        let mut model = ArmModel::<N>::from_urdf_file(&path, spec)
+        let mut model = ArmModel::<N>::from_urdf_file(&presets::repo_path(&preset.urdf), spec)
             .unwrap_or_else(|e| panic!("{name} URDF loads: {e}"));
-        for (joint, effort_nm) in effort_overrides_nm {
+        for (joint, effort_nm) in &preset.effort_overrides_nm {
             model.set_effort_limit(joint, *effort_nm).unwrap();
         }
         model
     };
-    let urdf = ArmModel::<N>::from_urdf_file(&path, spec).unwrap();
+    let spec = preset.spec();
     Arm {
         name,
-        params: PlantParams::for_arm(&urdf),
-        nominal: load(spec),
-        nominal_no_gravity: load(&without_gravity(spec)),
+        params: PlantParams::for_arm(&preset.model::<N>()),
+        nominal: load(&spec),
+        nominal_no_gravity: load(&without_gravity(&spec)),
     }
 }
 
-/// Baxter's left arm, s1's effort at 100 N·m (its URDF's 50 N·m is below what gravity needs
-/// there), starting at [`BAXTER_NEUTRAL_RAD`].
+/// Baxter's left arm (s1's effort at its preset's 100 N·m: the URDF's 50 N·m is below what
+/// gravity needs there), starting at its preset's neutral pose, the start pose of the paper's
+/// experiments.
 pub fn baxter() -> Arm<7> {
-    let mut a = arm(
-        "baxter",
-        "baxter/baxter.urdf",
-        &ArmSpec::baxter_left(),
-        &[("left_s1", 100.0)],
-    );
-    a.params.initial_q_rad = BAXTER_NEUTRAL_RAD;
+    let mut a = arm("baxter-left");
+    a.params.initial_q_rad = presets::preset("baxter-left").neutral();
     a
 }
 
 /// The UR5, end frame tool0, at the middle of its limits (the arm stretched out level).
 pub fn ur5() -> Arm<6> {
-    let spec = ArmSpec {
-        joints: [
-            "shoulder_pan_joint",
-            "shoulder_lift_joint",
-            "elbow_joint",
-            "wrist_1_joint",
-            "wrist_2_joint",
-            "wrist_3_joint",
-        ]
-        .map(String::from)
-        .to_vec(),
-        end_frame: "tool0".into(),
-        locked_joints: Vec::new(),
-        gravity_mps2: standard_gravity(),
-    };
-    arm("ur5", "ur5/ur5.urdf", &spec, &[])
+    arm("ur5")
 }
 
 /// The Franka Panda, end frame panda_hand_tcp, at the middle of its limits.
 pub fn panda() -> Arm<7> {
-    let spec = ArmSpec {
-        joints: (1..=7).map(|i| format!("panda_joint{i}")).collect(),
-        end_frame: "panda_hand_tcp".into(),
-        locked_joints: Vec::new(),
-        gravity_mps2: standard_gravity(),
-    };
-    arm("panda", "panda/panda.urdf", &spec, &[])
+    arm("panda")
 }
 
 /// The text of the synthetic three-joint arm (`tests/data/three_joint.urdf`).
