@@ -2,8 +2,10 @@
 # Latency benchmark of the real processes (targets in BENCHMARKS.md): for each daemon wait
 # strategy it runs lfd-plant + lfdd holding (no client) for N seconds, stops them with SIGTERM
 # and collects the daemon's final stats.json, the plant's own step timing and the CPU use of
-# each process; cyclictest (rt-tests) runs first, alone, in the same invocation, as the
-# machine's wake-up latency reference. Prints a Markdown table and, with --write FILE, puts it
+# each process; cyclictest (rt-tests) runs alone before each run, in the same invocation (A B A
+# B), as the machine's wake-up latency floor beside it, and every window records the host's
+# steal time on the daemon's CPU. Prints a Markdown table with lfdd ÷ floor ratios and, with
+# --write FILE, puts it
 # into FILE between the markers <!-- bench-latency:begin --> and <!-- bench-latency:end -->.
 #
 #   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
@@ -126,32 +128,49 @@ busy_others() {
 }
 us() { awk -v ns="$1" 'BEGIN { printf "%.1f", ns / 1000 }'; }
 
+# ---- host steal time: what the hypervisor took from this guest over a window ----
+# Jiffies (total, steal) of /proc/stat's line for CPU $1 ("" = all CPUs).
+cpu_jiffies() {
+    awk -v want="cpu$1" '$1 == want { t = 0; for (i = 2; i <= 9; i++) t += $i; print t, $9; exit }' /proc/stat
+}
+# Steal as a percentage of the window between two cpu_jiffies snapshots.
+steal_pct() { # "total0 steal0" "total1 steal1"
+    awk -v a="$1" -v b="$2" 'BEGIN { split(a, x, " "); split(b, y, " "); d = y[1] - x[1];
+        printf "%.2f", (d > 0 ? 100 * (y[2] - x[2]) / d : 0) }'
+}
+
 # ---- cyclictest: the machine's wake-up latency at SCHED_FIFO 80, 1 ms, pinned like lfdd ----
-cyc_summary=""
+# Run before every lfdd run (A B A B), so each run has a floor measured beside it. Prints
+# "samples p50 p99 p99.9 max over_1ms steal_pct" (µs; over_1ms = samples later than one
+# period, the floor of lfdd's deadline misses).
+cyclictest_window() { # index
+    local dir="$out_dir/cyclictest-$1" j0 j1
+    mkdir -p "$dir"
+    j0="$(cpu_jiffies "$daemon_cpu")"
+    cyclictest -m -p 80 -i 1000 -t 1 -a "$daemon_cpu" -l $((seconds * 1000)) -q -h 20000 \
+        > "$dir/cyclictest.txt" 2> "$dir/cyclictest.err"
+    j1="$(cpu_jiffies "$daemon_cpu")"
+    # Percentiles from the 1 µs histogram; overflows (> 20 ms) count at the reported max.
+    awk -v steal="$(steal_pct "$j0" "$j1")" '
+        /^# Max Latencies:/ { max = $4 + 0 }
+        /^# Histogram Overflows:/ { over = $4 + 0 }
+        /^[0-9]+[ \t]+[0-9]+/ { bin[n] = $1 + 0; cnt[n] = $2 + 0; total += $2; if ($1 + 0 > 1000) late += $2; n++ }
+        END {
+            total += over; late += over
+            split("0.5 0.99 0.999", ps, " ")
+            for (k = 1; k <= 3; k++) {
+                want = ps[k] * total; acc = 0; v[k] = max
+                for (i = 0; i < n; i++) { acc += cnt[i]; if (acc >= want) { v[k] = bin[i]; break } }
+            }
+            printf "%d %d %d %d %d %d %s\n", total, v[1], v[2], v[3], max, late, steal
+        }' "$dir/cyclictest.txt" | tee "$dir/summary"
+}
+have_cyclictest=0
 if [[ $cyclictest_on -eq 1 ]]; then
     if command -v cyclictest >/dev/null; then
-        echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu (load $(loadavg))" >&2
-        cyc_load_before="$(loadavg)"
-        cyclictest -m -p 80 -i 1000 -t 1 -a "$daemon_cpu" -l $((seconds * 1000)) -q -h 20000 \
-            > "$out_dir/cyclictest.txt" 2> "$out_dir/cyclictest.err"
-        # Percentiles from the 1 µs histogram; overflows (> 20 ms) count at the reported max.
-        cyc_summary="$(awk '
-            /^# Max Latencies:/ { max = $4 + 0 }
-            /^# Histogram Overflows:/ { over = $4 + 0 }
-            /^[0-9]+[ \t]+[0-9]+/ { bin[n] = $1 + 0; cnt[n] = $2 + 0; total += $2; n++ }
-            END {
-                total += over
-                split("0.5 0.99 0.999", ps, " ")
-                for (k = 1; k <= 3; k++) {
-                    want = ps[k] * total; acc = 0; v[k] = max
-                    for (i = 0; i < n; i++) { acc += cnt[i]; if (acc >= want) { v[k] = bin[i]; break } }
-                }
-                printf "%d %d %d %d %d\n", total, v[1], v[2], v[3], max
-            }' "$out_dir/cyclictest.txt")"
-        cyc_load_after="$(loadavg)"
-        echo "$cyc_summary" > "$out_dir/cyclictest.summary"
+        have_cyclictest=1
     else
-        echo "bench-latency: cyclictest not installed (apt-get install rt-tests); skipped" >&2
+        echo "bench-latency: cyclictest not installed (apt-get install rt-tests); no floor" >&2
     fi
 fi
 
@@ -203,6 +222,7 @@ wait_for() { # timeout_s command...
 }
 
 rows=()
+ratios=()
 run_index=0
 for run in $runs; do
     run_index=$((run_index + 1))
@@ -212,6 +232,14 @@ for run in $runs; do
     write_config "$run" "$rdir/config.toml" "$rdir/state"
     if [[ "${run%-norec}" == spin-fifo ]]; then
         echo -1 > "$rt_runtime_file"
+    fi
+    cyc=""
+    if [[ $have_cyclictest -eq 1 ]]; then
+        echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu before run '$run' (load $(loadavg))" >&2
+        cyc_load="$(loadavg)"
+        cyc="$(cyclictest_window "$run_index")"
+        read -r cyc_n cyc_p50 cyc_p99 cyc_p999 cyc_max cyc_late cyc_steal <<< "$cyc"
+        rows+=("| cyclictest (floor of the next row) | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples, $cyc_late later than 1 ms) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | $cyc_late | | | $cyc_n | | | $cyc_steal | $cyc_load → $(loadavg) |")
     fi
     load_before="$(loadavg)"; others_before="$(busy_others)"
     echo "bench-latency: run '$run' ($sched_desc), ${seconds} s, load $load_before" >&2
@@ -224,9 +252,10 @@ for run in $runs; do
     wait_for 15 holding || { echo "bench-latency: lfdd did not reach holding:" >&2; cat "$rdir/lfdd.log" >&2; exit 1; }
     sleep "$warmup_s"
     "$bin/lfdctl" --prefix "$prefix" stats --reset --json > "$rdir/warmup-stats.json"
-    t0=$(now_ns); d0=$(cpu_ticks "$daemon_pid"); p0=$(cpu_ticks "$plant_pid")
+    t0=$(now_ns); d0=$(cpu_ticks "$daemon_pid"); p0=$(cpu_ticks "$plant_pid"); j0="$(cpu_jiffies "$daemon_cpu")"
     sleep "$seconds"
-    t1=$(now_ns); d1=$(cpu_ticks "$daemon_pid"); p1=$(cpu_ticks "$plant_pid")
+    t1=$(now_ns); d1=$(cpu_ticks "$daemon_pid"); p1=$(cpu_ticks "$plant_pid"); j1="$(cpu_jiffies "$daemon_cpu")"
+    run_steal="$(steal_pct "$j0" "$j1")"
     load_after="$(loadavg)"
     kill -TERM "$daemon_pid"; wait "$daemon_pid" || echo "bench-latency: lfdd exited with $?" >&2
     kill -TERM "$plant_pid"; wait "$plant_pid" || echo "bench-latency: lfd-plant exited with $?" >&2
@@ -246,9 +275,14 @@ for run in $runs; do
     # ... and daemon's send stamp -> plant's answer published (forward path + step).
     fwd=$(sed -n 's/.*command sent → state published: p50 \([0-9]*\) p99 \([0-9]*\) p99.9 [0-9]* max \([0-9]*\) ns.*/\1 \2 \3/p' "$rdir/plant.log")
     read -r fwd_p50 fwd_p99 fwd_max <<< "${fwd:-0 0 0}"
-    row="| $run | $sched_desc | $(us "$(h wake_error_ns p50)") | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns p999)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $load_before → $load_after ($others_before → $others_after) |"
+    row="| $run | $sched_desc | $(us "$(h wake_error_ns p50)") | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns p999)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $run_steal | $load_before → $load_after ($others_before → $others_after) |"
     rows+=("$row")
     echo "$row" >&2
+    if [[ -n "$cyc" ]]; then
+        ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "–" }'; }
+        w99=$(us "$(h wake_error_ns p99)"); w999=$(us "$(h wake_error_ns p999)"); wmax=$(us "$(h wake_error_ns max)")
+        ratios+=("| $run | $(ratio "$w99" "$cyc_p99") | $(ratio "$w999" "$cyc_p999") | $(ratio "$wmax" "$cyc_max") | $(c deadline_misses) vs $cyc_late | $run_steal / $cyc_steal |")
+    fi
     jq -n --arg run "$run" --arg sched "$sched_desc" --argjson wall "$wall_s" \
         --argjson dcpu "$d_cpu" --argjson pcpu "$p_cpu" --arg lb "$load_before" --arg la "$load_after" \
         --argjson sp50 "$step_p50" --argjson sp99 "$step_p99" --argjson smax "$step_max" \
@@ -267,20 +301,25 @@ table="$out_dir/table.md"
     echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")$([[ $idle_poll -eq 1 ]] && echo " --idle-poll")\`. All times µs."
     echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client.$([[ $idle_poll -eq 1 ]] && echo " A SCHED_IDLE busy loop on each CPU kept the vCPUs out of HLT (--idle-poll).")"
     echo
-    echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | load avg before → after (what else ran) |"
-    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    if [[ -n "$cyc_summary" ]]; then
-        read -r cyc_n cyc_p50 cyc_p99 cyc_p999 cyc_max <<< "$cyc_summary"
-        echo "| cyclictest | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | | | | | | | $cyc_load_before → $cyc_load_after |"
-    fi
+    echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | host steal % (daemon CPU) | load avg before → after (what else ran) |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     printf '%s\n' "${rows[@]}"
     echo
+    if [[ ${#ratios[@]} -gt 0 ]]; then
+        echo "lfdd against the cyclictest window just before it (floor (a) without the companion load):"
+        echo
+        echo "| run | wake p99 ÷ floor | wake p99.9 ÷ floor | wake max ÷ floor | deadline misses vs floor samples > 1 ms | steal % run / floor |"
+        echo "|---|---|---|---|---|---|"
+        printf '%s\n' "${ratios[@]}"
+        echo
+    fi
     echo "wake = tick wake-up error (actual − scheduled); RTT = plant round trip (command sent →"
     echo "state of that tick received); compute = the daemon's tick work (state receive → command"
     echo "published); sent → plant published = the daemon's send stamp → the plant's answer published"
     echo "(forward path + step, the plant's clock = same CLOCK_MONOTONIC); plant step = the plant's"
     echo "command received → answer published. Both from lfd-plant's exit line. CPU % = (utime +"
-    echo "stime) over the run / wall time, 100 = one core. cyclictest ran alone, before the runs."
+    echo "stime) over the run / wall time, 100 = one core. cyclictest ran alone before each run (A B A B);"
+    echo "host steal % = /proc/stat steal jiffies of the daemon's CPU over the window."
 } > "$table"
 cat "$table"
 
