@@ -459,13 +459,7 @@ impl Dmp {
     /// Changes the duration factor τ_s mid-motion. Position and the physical velocity ẋ are kept
     /// (v = τ_s ẋ is rescaled), so the motion stays continuous and only its pace changes.
     pub fn set_tau_s(&mut self, tau_s: f64) -> Result<(), MotionError> {
-        if !(tau_s.is_finite() && tau_s > 0.0) {
-            return Err(MotionError::InvalidParam {
-                field: "tau_s",
-                value: tau_s,
-                allowed: "finite and > 0",
-            });
-        }
+        positive("tau_s", tau_s)?;
         self.v *= tau_s / self.params.tau_s;
         self.params.tau_s = tau_s;
         Ok(())
@@ -532,13 +526,7 @@ impl Dmp {
     /// Checks dt, refreshes the discretization for (dt, τ_s) and returns the phase at the end of
     /// the step.
     fn prepare(&mut self, dt_s: f64) -> Result<f64, MotionError> {
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(MotionError::InvalidParam {
-                field: "dt_s",
-                value: dt_s,
-                allowed: "finite and > 0",
-            });
-        }
+        positive("dt_s", dt_s)?;
         if self.cache.dt_s != dt_s || self.cache.tau_s != self.params.tau_s {
             self.cache = StepCache::new(&self.params, dt_s, self.params.tau_s);
         }
@@ -573,6 +561,19 @@ impl Dmp {
             out.push(self.step(dt_s)?);
         }
         Ok(out)
+    }
+}
+
+/// Errors unless `v` is finite and positive, naming `field`.
+pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), MotionError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(MotionError::InvalidParam {
+            field,
+            value: v,
+            allowed: "finite and > 0",
+        })
     }
 }
 
@@ -783,13 +784,7 @@ impl<const D: usize> CartesianDmp<D> {
 
     /// Changes τ_s of every axis (continuous position and velocity).
     pub fn set_tau_s(&mut self, tau_s: f64) -> Result<(), MotionError> {
-        if !(tau_s.is_finite() && tau_s > 0.0) {
-            return Err(MotionError::InvalidParam {
-                field: "tau_s",
-                value: tau_s,
-                allowed: "finite and > 0",
-            });
-        }
+        positive("tau_s", tau_s)?;
         for a in self.axes.iter_mut() {
             a.set_tau_s(tau_s)?;
         }

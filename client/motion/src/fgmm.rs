@@ -375,6 +375,18 @@ impl Kernel {
 }
 
 impl Sgm {
+    /// The straight unit Gaussian at the origin with weight 1 (a placeholder for a component
+    /// that lost all its points).
+    pub const UNIT: Sgm = Sgm {
+        weight: 1.0,
+        t: Vector2::new(0.0, 0.0),
+        q: Matrix2::new(1.0, 0.0, 0.0, 1.0),
+        a: 0.0,
+        b: 0.0,
+        var_arc: 1.0,
+        var_normal: 1.0,
+    };
+
     /// log(α_i p(o|θ_i)) by eq. 17 for a standardized point `o`.
     pub fn log_weighted_density(&self, o: &Vector2<f64>) -> f64 {
         Kernel::new(self).log_kernel(o) + self.log_norm()
@@ -1418,21 +1430,10 @@ fn fuzzy_em(z: &[Vector2<f64>], start: Start, opts: &FgmmOptions, ws: &mut Works
                 }
                 None => {
                     all_fresh = false;
-                    next.push(prev.copied().map_or(
-                        Sgm {
-                            weight: 1e-300,
-                            t: Vector2::zeros(),
-                            q: Matrix2::identity(),
-                            a: 0.0,
-                            b: 0.0,
-                            var_arc: 1.0,
-                            var_normal: 1.0,
-                        },
-                        |p| Sgm {
-                            weight: 1e-300,
-                            ..p
-                        },
-                    ))
+                    next.push(Sgm {
+                        weight: 1e-300,
+                        ..prev.copied().unwrap_or(Sgm::UNIT)
+                    })
                 }
             }
         }
@@ -1971,12 +1972,7 @@ mod tests {
             degeneracy(
                 &[Sgm {
                     weight: 4.0 / 304.0,
-                    t: Vector2::zeros(),
-                    q: Matrix2::identity(),
-                    a: 0.0,
-                    b: 0.0,
-                    var_arc: 1.0,
-                    var_normal: 1.0,
+                    ..Sgm::UNIT
                 }],
                 304
             ),

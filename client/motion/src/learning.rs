@@ -283,41 +283,54 @@ impl LearnedModel {
         let Some(mut d) = self.orientation_dmp()? else {
             return Ok(None);
         };
-        let n = (duration_s / dt_s).round() as usize;
-        let sub = ((dt_s / 1e-3).round() as usize).max(1);
-        let h = dt_s / sub as f64;
-        let mut out = Vec::with_capacity(n + 1);
-        out.push(d.state().q);
-        for _ in 0..n {
-            for _ in 0..sub {
-                d.step(h)?;
-            }
-            out.push(d.state().q);
-        }
-        Ok(Some(out))
+        sampled(
+            &mut d,
+            dt_s,
+            duration_s,
+            |d, h| d.step(h).map(drop),
+            |d| d.state().q,
+        )
+        .map(Some)
     }
 
     /// Reproduction x̂ per axis from the mean start to the mean goal, sampled every `dt_s` over
     /// `duration_s` (integrated at 1 ms sub-steps, so the result does not depend on `dt_s`).
     pub fn reproduce(&self, dt_s: f64, duration_s: f64) -> Result<Vec<Vec<f64>>, MotionError> {
-        let n = (duration_s / dt_s).round() as usize;
-        let sub = ((dt_s / 1e-3).round() as usize).max(1);
-        let h = dt_s / sub as f64;
         (0..self.axes.len())
             .map(|i| {
-                let mut d = self.axis_dmp(i)?;
-                let mut out = Vec::with_capacity(n + 1);
-                out.push(d.state().position);
-                for _ in 0..n {
-                    for _ in 0..sub {
-                        d.step(h)?;
-                    }
-                    out.push(d.state().position);
-                }
-                Ok(out)
+                sampled(
+                    &mut self.axis_dmp(i)?,
+                    dt_s,
+                    duration_s,
+                    |d, h| d.step(h).map(drop),
+                    |d| d.state().position,
+                )
             })
             .collect()
     }
+}
+
+/// `read(dmp)` at the start and then every `dt_s` over `duration_s`, `dmp` advanced by `step`
+/// in 1 ms sub-steps (so the samples do not depend on `dt_s`).
+fn sampled<D, T>(
+    dmp: &mut D,
+    dt_s: f64,
+    duration_s: f64,
+    mut step: impl FnMut(&mut D, f64) -> Result<(), MotionError>,
+    read: impl Fn(&D) -> T,
+) -> Result<Vec<T>, MotionError> {
+    let n = (duration_s / dt_s).round() as usize;
+    let sub = ((dt_s / 1e-3).round() as usize).max(1);
+    let h = dt_s / sub as f64;
+    let mut out = Vec::with_capacity(n + 1);
+    out.push(read(dmp));
+    for _ in 0..n {
+        for _ in 0..sub {
+            step(dmp, h)?;
+        }
+        out.push(read(dmp));
+    }
+    Ok(out)
 }
 
 /// The result of [`learn`].

@@ -45,7 +45,7 @@ use std::fmt;
 
 use nalgebra::Vector3;
 
-use crate::dmp::{CartesianDmp, CartesianState};
+use crate::dmp::{CartesianDmp, CartesianState, positive};
 use crate::error::MotionError;
 
 /// Largest capacity of an [`Obstacles`] set.
@@ -71,14 +71,7 @@ impl Obstacle {
                 allowed: "finite",
             });
         }
-        if !(self.radius_m.is_finite() && self.radius_m > 0.0) {
-            return Err(MotionError::InvalidParam {
-                field: "obstacle radius_m",
-                value: self.radius_m,
-                allowed: "finite and > 0",
-            });
-        }
-        Ok(())
+        positive("obstacle radius_m", self.radius_m)
     }
 
     fn centre(&self) -> Vector3<f64> {

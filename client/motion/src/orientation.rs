@@ -50,7 +50,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::dmp::{Basis, DmpParams, MAX_BASIS, gradient};
+use crate::dmp::{Basis, DmpParams, MAX_BASIS, gradient, positive};
 use crate::error::MotionError;
 use crate::quaternion::{angular_distance_rad, exp_map, rotation_vector};
 
@@ -135,18 +135,6 @@ fn check_quaternion(field: &'static str, q: &UnitQuaternion<f64>) -> Result<(), 
         });
     }
     Ok(())
-}
-
-fn check_dt(dt_s: f64) -> Result<(), MotionError> {
-    if dt_s.is_finite() && dt_s > 0.0 {
-        Ok(())
-    } else {
-        Err(MotionError::InvalidParam {
-            field: "dt_s",
-            value: dt_s,
-            allowed: "finite and > 0",
-        })
-    }
 }
 
 impl OrientationDmp {
@@ -249,13 +237,7 @@ impl OrientationDmp {
 
     /// Changes τ_s mid-motion keeping q and the physical ω (η = τ_s ω is rescaled).
     pub fn set_tau_s(&mut self, tau_s: f64) -> Result<(), MotionError> {
-        if !(tau_s.is_finite() && tau_s > 0.0) {
-            return Err(MotionError::InvalidParam {
-                field: "tau_s",
-                value: tau_s,
-                allowed: "finite and > 0",
-            });
-        }
+        positive("tau_s", tau_s)?;
         self.eta *= tau_s / self.params.tau_s;
         self.params.tau_s = tau_s;
         Ok(())
@@ -277,7 +259,7 @@ impl OrientationDmp {
 
     /// Advances by `dt_s` seconds (allocation-free; any 0 < dt_s ≤ 200 τ_s).
     pub fn step(&mut self, dt_s: f64) -> Result<OrientationState, MotionError> {
-        check_dt(dt_s)?;
+        positive("dt_s", dt_s)?;
         let tau = self.params.tau_s;
         if dt_s / (SUBSTEP_PER_TAU * tau) > MAX_SUBSTEPS {
             return Err(MotionError::InvalidParam {
@@ -330,7 +312,7 @@ pub fn angular_velocities(
     qs: &[UnitQuaternion<f64>],
     dt_s: f64,
 ) -> Result<Vec<Vector3<f64>>, MotionError> {
-    check_dt(dt_s)?;
+    positive("dt_s", dt_s)?;
     let n = qs.len();
     if n < 3 {
         return Err(MotionError::InvalidParam {

@@ -25,7 +25,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::dmp::CartesianDmp;
+use crate::dmp::{CartesianDmp, positive};
 use crate::error::MotionError;
 use crate::learning::LearnedModel;
 use crate::obstacle::{AvoidanceParams, Obstacles, step_avoiding};
@@ -92,18 +92,6 @@ pub struct PoseDmp {
     last: PoseSample,
 }
 
-fn finite_positive(field: &'static str, v: f64) -> Result<(), MotionError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(MotionError::InvalidParam {
-            field,
-            value: v,
-            allowed: "finite and > 0",
-        })
-    }
-}
-
 impl PoseDmp {
     /// The model's motion at rest at its mean start, towards `target`'s goal (or the model's),
     /// with `obstacles` avoided by `avoidance`. Errors for a model without exactly 3 axes and a
@@ -124,7 +112,7 @@ impl PoseDmp {
         };
         let mut params = model.dmp;
         if let Some(tau) = target.tau_s {
-            finite_positive("tau_s", tau)?;
+            positive("tau_s", tau)?;
             params.tau_s = tau;
         }
         let weights = [x.weights.clone(), y.weights.clone(), z.weights.clone()];
@@ -186,7 +174,7 @@ impl PoseDmp {
 
     /// Changes τ_s of both DMPs mid-motion (continuous position and velocities).
     pub fn set_tau_s(&mut self, tau_s: f64) -> Result<(), MotionError> {
-        finite_positive("tau_s", tau_s)?;
+        positive("tau_s", tau_s)?;
         self.position.set_tau_s(tau_s)?;
         self.orientation.set_tau_s(tau_s)
     }
@@ -226,7 +214,7 @@ impl PoseDmp {
     /// Advances both DMPs by `dt_s` in equal sub-steps of at most [`MAX_SUBSTEP_S`]
     /// (allocation-free).
     pub fn step(&mut self, dt_s: f64) -> Result<PoseSample, MotionError> {
-        finite_positive("dt_s", dt_s)?;
+        positive("dt_s", dt_s)?;
         // The tiny shrink keeps dt = k ms at exactly k sub-steps despite rounding in the ratio.
         let n = ((dt_s / MAX_SUBSTEP_S) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = dt_s / n as f64;
@@ -323,7 +311,7 @@ pub fn rollout(
     let mut pose = PoseDmp::new(model, &opts.target, obstacles, opts.avoidance)?;
     let tau = pose.tau_s();
     let max_s = opts.max_duration_s.unwrap_or(MAX_DURATION_TAU * tau);
-    finite_positive("max_duration_s", max_s)?;
+    positive("max_duration_s", max_s)?;
     let max_steps = (max_s / opts.dt_s).ceil();
     if max_steps >= MAX_SAMPLES as f64 {
         return Err(MotionError::InvalidParam {
