@@ -30,9 +30,10 @@
 //!   distance to the goal is then measured at the joint positions the daemon reports.
 
 use lfd_ipc::{DaemonState, GoalReplyReason, SetpointFlags};
-use nalgebra::Vector3;
+use lfd_motion::quaternion::angular_distance_rad;
+use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::streamer::{JointVector, StreamError, Streamer};
+use crate::streamer::{JointVector, ObstacleChange, PoseGoal, StreamError, Streamer};
 
 /// Default ticks between the daemon's tick a motion starts at and its first setpoint's due
 /// tick: the daemon may tick once more before the setpoint is sent, and a setpoint due at a
@@ -76,6 +77,9 @@ pub struct ArmView<const N: usize> {
 pub struct GoalCommand {
     /// End-frame goal position in the base frame.
     pub xyz_m: Vector3<f64>,
+    /// End-frame goal orientation; `None`: the model's (see [`Streamer`]), or for a retarget
+    /// the running motion's.
+    pub orientation: Option<UnitQuaternion<f64>>,
     /// Motion duration τ_s of a new motion; `None`: the configured default. Ignored by a
     /// retarget (the running motion keeps its duration).
     pub tau_s: Option<f64>,
@@ -134,6 +138,8 @@ pub enum MotionEvent {
         motion_id: u64,
         /// End-frame distance to the goal at the joint positions the daemon reported then.
         distance_to_goal_m: f64,
+        /// End-frame angle to the goal orientation there.
+        angle_to_goal_rad: f64,
     },
 }
 
@@ -223,14 +229,19 @@ impl<const N: usize> MotionClient<N> {
             Some(a) if matches!(a.state, DaemonState::Holding | DaemonState::Tracking) => a,
             _ => return Err(GoalReplyReason::NotReady),
         };
+        let pose = PoseGoal {
+            xyz_m: goal.xyz_m,
+            orientation: goal.orientation,
+            tau_s: goal.tau_s,
+        };
         if goal.retarget && self.streaming() {
-            self.streamer.retarget(&goal.xyz_m)?;
+            self.streamer.retarget(&pose)?;
             return Ok(GoalAccepted {
                 motion_id: self.motion_id,
                 retargeted: true,
             });
         }
-        self.streamer.start(&arm.q_rad, &goal.xyz_m, goal.tau_s)?;
+        self.streamer.start(&arm.q_rad, &pose)?;
         self.motion_id += 1;
         self.phase = Phase::Streaming {
             next_tick: arm.tick + self.params.start_margin_ticks,
@@ -240,6 +251,19 @@ impl<const N: usize> MotionClient<N> {
             motion_id: self.motion_id,
             retargeted: false,
         })
+    }
+
+    /// Adds, moves or removes an obstacle, checked against where the end frame is: the running
+    /// motion's DMP position while streaming, else the position the daemon measures. Needs an
+    /// observed arm state ([`GoalReplyReason::NotReady`] before).
+    pub fn request_obstacle(&mut self, change: &ObstacleChange) -> Result<(), GoalReplyReason> {
+        let arm = self.arm.ok_or(GoalReplyReason::NotReady)?;
+        let end_frame_m = if self.streaming() {
+            Vector3::from(self.streamer.pose().sample().position_m)
+        } else {
+            self.streamer.position_at(&arm.q_rad)
+        };
+        self.streamer.change_obstacle(change, &end_frame_m)
     }
 
     /// One loop period: passes the setpoints now due for sending to `sink` (in due-tick order,
@@ -262,10 +286,14 @@ impl<const N: usize> MotionClient<N> {
                     return None;
                 }
                 self.phase = Phase::Idle;
-                let end_m = self.streamer.position_at(&arm.q_rad);
+                let end = self.streamer.pose_at(&arm.q_rad);
                 Some(MotionEvent::Finished {
                     motion_id: self.motion_id,
-                    distance_to_goal_m: (end_m - self.streamer.goal()).norm(),
+                    distance_to_goal_m: (end.translation.vector - self.streamer.goal()).norm(),
+                    angle_to_goal_rad: angular_distance_rad(
+                        &end.rotation,
+                        &self.streamer.goal_orientation(),
+                    ),
                 })
             }
             Phase::Streaming { next_tick, first } => self.stream(&arm, next_tick, first, &mut sink),

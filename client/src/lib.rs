@@ -1,6 +1,6 @@
-//! lfd-client's motion streaming for an arm of `N` joints, without IPC: the learned Cartesian
-//! DMP stepped at the loop rate and turned into joint setpoints by inverse kinematics
-//! ([`streamer`]), and the policy that decides which goals are taken and which tick each
+//! lfd-client's motion streaming for an arm of `N` joints, without IPC: the learned pose DMP
+//! (position with obstacle avoidance, and orientation) stepped at the loop rate and turned into
+//! joint setpoints by inverse kinematics ([`streamer`]), and the policy that decides which goals are taken and which tick each
 //! setpoint is due at ([`core`]). The `lfd-client` binary only moves messages between
 //! iceoryx2 and these types, and logs.
 
@@ -14,5 +14,6 @@ pub use crate::core::{
 };
 pub use crate::demos::shipped_demonstrations;
 pub use streamer::{
-    JointSample, JointVector, MAX_TAU_S, MIN_TAU_S, StreamError, Streamer, StreamerParams,
+    JointSample, JointVector, MAX_OBSTACLE_RADIUS_M, MAX_TAU_S, MIN_TAU_S, ObstacleChange,
+    PoseGoal, StreamError, Streamer, StreamerParams,
 };

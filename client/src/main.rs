@@ -3,8 +3,9 @@
 //! Thin: load the configuration, the arm model and the learned motion model (a model file,
 //! or FGMM(2) learned from the shipped demonstrations), then run a 1 kHz loop on an absolute
 //! clock that moves messages between iceoryx2 and [`MotionClient`]: the daemon's arm state
-//! in, goal requests (`lfdctl goal`, the request-response service `<prefix>/goal`) in and
-//! each answered at once with its [`GoalReply`], the setpoints it streams
+//! in, goal and obstacle requests (`lfdctl goal`, `lfdctl obstacle`: the request-response
+//! service `<prefix>/goal`) in and each answered at once with its [`GoalReply`], the setpoints
+//! it streams
 //! `lead_ticks` ahead of the daemon's tick out, and a log line for each goal and motion
 //! event. Every decision about goals and due ticks lives in [`MotionClient`], where it is
 //! tested without IPC or a clock.
@@ -15,18 +16,20 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::Parser;
 use lfd_client::{
-    ArmView, GoalCommand, JointVector, MotionClient, MotionClientParams, MotionEvent, Streamer,
-    StreamerParams,
+    ArmView, GoalCommand, JointVector, MotionClient, MotionClientParams, MotionEvent,
+    ObstacleChange, Streamer, StreamerParams,
 };
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{
     ActiveRequest, ArmIdentity, ArmMessage, ArmMismatch, ArmState, DaemonState, GoalFlags,
-    GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION, ServiceNames, Setpoint,
-    from_wire, monotonic_now_ns, to_wire,
+    GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION, MotionRequestKind,
+    ServiceNames, Setpoint, from_wire, monotonic_now_ns, to_wire,
 };
-use lfd_motion::CartesianDmp;
 use lfd_motion::learning::{LearnOptions, LearnedModel, learn};
+use lfd_motion::obstacle::{AvoidanceParams, Obstacle, Obstacles};
+use lfd_motion::quaternion::quaternion_from_wxyz;
+use lfd_motion::rollout::{PoseDmp, PoseTarget};
 use lfd_rt::{WaitStrategy, wait_until};
 use nalgebra::Vector3;
 
@@ -53,22 +56,39 @@ fn learned_model(config: &Config, path: Option<&std::path::Path>) -> anyhow::Res
     if let Some(p) = path {
         return LearnedModel::load(p).with_context(|| format!("loading model {}", p.display()));
     }
-    let demos = lfd_client::shipped_demonstrations(&config.client.demonstrations)
-        .context("shipped demonstrations")?;
+    let demos =
+        lfd_client::shipped_demonstrations(&config.client).context("shipped demonstrations")?;
     Ok(learn(&demos, &LearnOptions::default())
         .context("learning FGMM(2) from the shipped demonstrations")?
         .model)
 }
 
-fn cartesian_dmp(m: &LearnedModel) -> anyhow::Result<CartesianDmp<3>> {
+/// The pose generator of the learned model with the configured obstacles (`[[client.obstacles]]`,
+/// room for `client.max_obstacles`).
+fn pose_dmp(m: &LearnedModel, config: &Config, params: &StreamerParams) -> anyhow::Result<PoseDmp> {
     if m.axes.len() != 3 {
         bail!(
             "the model has {} axes; lfd-client needs x, y, z",
             m.axes.len()
         );
     }
-    let weights: [Vec<f64>; 3] = std::array::from_fn(|i| m.axes[i].weights.clone());
-    Ok(CartesianDmp::new(m.dmp, &weights)?)
+    let c = &config.client;
+    let mut obstacles = Obstacles::with_capacity(c.max_obstacles)?;
+    for o in &c.obstacles {
+        obstacles.add(Obstacle {
+            id: o.id,
+            centre_m: o.centre_m,
+            radius_m: o.radius_m,
+        })?;
+    }
+    let target = PoseTarget {
+        goal_m: None,
+        goal_orientation: None,
+        tau_s: Some(c.tau_s),
+        task_orientation: params.task_orientation(),
+    };
+    PoseDmp::new(m, &target, obstacles, AvoidanceParams::default())
+        .context("the configured obstacles and the learned model")
 }
 
 fn reply(request: ActiveRequest<IpcService, GoalRequest>, reason: GoalReplyReason) {
@@ -112,7 +132,8 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
         config,
         cli.model.as_deref().or(config.client.model.as_deref()),
     )?;
-    let dmp = cartesian_dmp(&learned)?;
+    let params = StreamerParams::from_config(config);
+    let pose = pose_dmp(&learned, config, &params)?;
     // The null-space posture bias pulls toward the arm's neutral pose: the middle of the
     // limits can be a singular alignment (the Panda's joints 1 and 3 at joint 2 = 0).
     let neutral = config.robot.neutral_for(&model, &config.source)?;
@@ -124,7 +145,7 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
     let ik = IkSolver::new(model.clone(), with_rest(IkParams::streaming()))
         .map_err(|e| anyhow::anyhow!("IK parameters: {e}"))?;
-    let streamer = Streamer::new(dmp, model, ik_goal, ik, StreamerParams::from_config(config));
+    let streamer = Streamer::new(pose, model, ik_goal, ik, params);
 
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
     let names = ServiceNames::new(prefix)?;
@@ -140,8 +161,17 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
     };
     let c = &config.client;
     eprintln!(
-        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s)",
-        learned.method, learned.components, c.tau_s
+        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s, \
+         {}, {} obstacles)",
+        learned.method,
+        learned.components,
+        c.tau_s,
+        if learned.orientation.is_some() {
+            "learned orientation"
+        } else {
+            "task orientation"
+        },
+        c.obstacles.len()
     );
     let client = MotionClient::new(
         streamer,
@@ -237,7 +267,7 @@ fn observe<const N: usize>(client: &mut MotionClient<N>, a: &ArmState, mismatch:
     }
 }
 
-/// Answers every pending goal request at once.
+/// Answers every pending goal and obstacle request at once.
 fn answer_goals<const N: usize>(
     client: &mut MotionClient<N>,
     ports: &ClientPorts,
@@ -245,33 +275,68 @@ fn answer_goals<const N: usize>(
 ) {
     while let Ok(Some(request)) = ports.goals.receive() {
         let g = *request.request();
-        if daemon_mismatch != ArmMismatch::None {
-            reply(request, GoalReplyReason::ArmMismatch);
-            continue;
-        }
-        let goal = GoalCommand {
-            xyz_m: Vector3::from(g.xyz_m),
-            tau_s: g.tau_s(),
-            retarget: g.goal_flags().contains(GoalFlags::RETARGET),
+        let result = if daemon_mismatch != ArmMismatch::None {
+            Err(GoalReplyReason::ArmMismatch)
+        } else {
+            answer(client, &g)
         };
-        match client.request_goal(&goal) {
-            Ok(accepted) => {
-                eprintln!(
-                    "lfd-client: goal {:.4} {:.4} {:.4} accepted (motion {})",
-                    goal.xyz_m[0], goal.xyz_m[1], goal.xyz_m[2], accepted.motion_id
-                );
-                reply(request, GoalReplyReason::Accepted);
-            }
-            Err(reason) => {
-                eprintln!(
-                    "lfd-client: goal {:?} refused: {}",
-                    g.xyz_m,
-                    reason.as_str()
-                );
-                reply(request, reason);
-            }
+        match &result {
+            Ok(what) => eprintln!("lfd-client: {what}"),
+            Err(reason) => eprintln!(
+                "lfd-client: {} request {:?} refused: {}",
+                g.kind().map_or("unknown", |k| k.as_str()),
+                g.xyz_m,
+                reason.as_str()
+            ),
         }
+        reply(request, result.err().unwrap_or(GoalReplyReason::Accepted));
     }
+}
+
+/// Carries out one request; the log line on success.
+fn answer<const N: usize>(
+    client: &mut MotionClient<N>,
+    g: &GoalRequest,
+) -> Result<String, GoalReplyReason> {
+    let kind = g.kind().map_err(|_| GoalReplyReason::UnknownRequest)?;
+    let [x, y, z] = g.xyz_m;
+    let obstacle = Obstacle {
+        id: g.obstacle_id,
+        centre_m: g.xyz_m,
+        radius_m: g.radius_m,
+    };
+    let change = match kind {
+        MotionRequestKind::Goal => {
+            let orientation = match g.orientation_wxyz() {
+                // Refused, not normalized: a silent fix would turn a typo into a motion.
+                Some(q) => {
+                    Some(quaternion_from_wxyz(q).map_err(|_| GoalReplyReason::InvalidOrientation)?)
+                }
+                None => None,
+            };
+            let goal = GoalCommand {
+                xyz_m: Vector3::from(g.xyz_m),
+                orientation,
+                tau_s: g.tau_s(),
+                retarget: g.goal_flags().contains(GoalFlags::RETARGET),
+            };
+            let accepted = client.request_goal(&goal)?;
+            return Ok(format!(
+                "goal {x:.4} {y:.4} {z:.4} accepted (motion {})",
+                accepted.motion_id
+            ));
+        }
+        MotionRequestKind::ObstacleAdd => ObstacleChange::Add(obstacle),
+        MotionRequestKind::ObstacleMove => ObstacleChange::Move(obstacle),
+        MotionRequestKind::ObstacleRemove => ObstacleChange::Remove(g.obstacle_id),
+    };
+    client.request_obstacle(&change)?;
+    Ok(format!(
+        "{} {} at {x:.4} {y:.4} {z:.4} r {:.4} done",
+        kind.as_str(),
+        g.obstacle_id,
+        g.radius_m
+    ))
 }
 
 fn log_event(event: Option<MotionEvent>) {
@@ -286,10 +351,13 @@ fn log_event(event: Option<MotionEvent>) {
         Some(MotionEvent::Finished {
             motion_id,
             distance_to_goal_m,
+            angle_to_goal_rad,
         }) => {
             eprintln!(
-                "lfd-client: motion {motion_id} finished; end frame {:.2} mm from the goal",
-                distance_to_goal_m * 1000.0
+                "lfd-client: motion {motion_id} finished; end frame {:.2} mm and {:.2} mrad from \
+                 the goal",
+                distance_to_goal_m * 1000.0,
+                angle_to_goal_rad * 1000.0
             );
         }
     }

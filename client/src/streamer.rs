@@ -1,20 +1,24 @@
-//! The motion streamer of an `N`-joint arm: the learned Cartesian DMP (eq. 1–3) stepped at
-//! the loop rate, the end-frame orientation interpolated alongside, and inverse kinematics
-//! turning each sample into a joint setpoint (q_d, q̇_d = J⁺[ẋ; ω], q̈_d = J⁺([ẍ; ω̇] − J̇q̇)).
-//! No IPC.
+//! The motion streamer of an `N`-joint arm: the learned pose DMP ([`PoseDmp`]: the position
+//! DMP of eq. 1–3 with the obstacles' coupling, and the orientation DMP on the unit quaternion)
+//! stepped at the loop rate, and inverse kinematics turning each pose into a joint setpoint
+//! (q_d, q̇_d = J⁺[ẋ; ω], q̈_d = J⁺([ẍ; ω̇] − J̇q̇)). No IPC.
 //!
-//! The DMP models position only, as in the paper; the orientation goes from where the end
-//! frame is at the start to the task orientation of [`StreamerParams`] (the paper's gripper
-//! pointing down is rpy [−π, 0, 0] on Baxter) along a minimum-jerk profile over τ_s, so
-//! neither q̇_d nor q̈_d steps at the start. Goal changes mid-motion retarget the running DMP
-//! (Fig. 10): its state is untouched, so the commanded motion stays continuous. Which goals
-//! are taken — the workspace box, the arrival tolerance — comes from [`StreamerParams`],
+//! Each motion starts at rest where the end frame is. Its goal orientation is the one the goal
+//! asks for, else the model's learned goal orientation, or — for a model learned from positions
+//! only — the task orientation of [`StreamerParams`] (the paper's gripper pointing down is rpy
+//! [−π, 0, 0] on Baxter). Goal changes mid-motion retarget the running DMPs (Fig. 10): their
+//! state is untouched, so the commanded motion stays continuous. Obstacles live as long as the
+//! streamer, across motions; one that would enclose the goal or the end frame is refused, and a
+//! sample whose end frame (at the IK solution) lies inside an obstacle is never returned. Which
+//! goals are taken — the workspace box, the arrival tolerances — comes from [`StreamerParams`],
 //! never from a particular robot.
 
 use lfd_ik::{IkError, IkSolver};
 use lfd_ipc::GoalReplyReason;
 use lfd_model::ArmModel;
-use lfd_motion::{CartesianDmp, MotionError};
+use lfd_motion::MotionError;
+use lfd_motion::obstacle::Obstacle;
+use lfd_motion::rollout::PoseDmp;
 use nalgebra::{Isometry3, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// One value per joint of an `N`-joint arm.
@@ -25,8 +29,12 @@ pub type JointVector<const N: usize> = SVector<f64, N>;
 pub const MIN_TAU_S: f64 = 0.05;
 /// Longest motion duration τ_s a goal may ask for, s (the upper end of that range).
 pub const MAX_TAU_S: f64 = 100.0;
+/// Largest obstacle radius taken, m (bigger than any arm's reach: a typo, not an obstacle).
+pub const MAX_OBSTACLE_RADIUS_M: f64 = 2.0;
 /// Arrival also needs the DMP at rest: its speed below this, m/s.
 const ARRIVAL_SPEED_M_S: f64 = 1e-3;
+/// … and its angular speed below this, rad/s.
+const ARRIVAL_OMEGA_RAD_S: f64 = 1e-2;
 
 /// What the streamer needs besides the learned model and the arm: everything robot-specific
 /// it checks is here.
@@ -34,13 +42,15 @@ const ARRIVAL_SPEED_M_S: f64 = 1e-3;
 pub struct StreamerParams {
     /// Step (the loop period).
     pub dt_s: f64,
-    /// Task orientation of the end frame (roll, pitch, yaw in the base frame), held during
-    /// the motion and required of every goal.
+    /// Task orientation of the end frame (roll, pitch, yaw in the base frame): the goal
+    /// orientation of a model learned from positions only.
     pub orientation_rpy_rad: [f64; 3],
     /// Default motion duration τ_s.
     pub tau_s: f64,
     /// Arrival: end-frame distance to the goal.
     pub arrival_tolerance_m: f64,
+    /// Arrival: end-frame angle to the goal orientation.
+    pub arrival_tolerance_rad: f64,
     /// Goals must lie inside this box (base frame).
     pub workspace_min_m: [f64; 3],
     /// Goals must lie inside this box (base frame).
@@ -56,9 +66,16 @@ impl StreamerParams {
             orientation_rpy_rad: c.orientation_rpy_rad,
             tau_s: c.tau_s,
             arrival_tolerance_m: c.arrival_tolerance_m,
+            arrival_tolerance_rad: c.arrival_tolerance_rad,
             workspace_min_m: c.workspace_min_m,
             workspace_max_m: c.workspace_max_m,
         }
+    }
+
+    /// The task orientation as a quaternion.
+    pub fn task_orientation(&self) -> UnitQuaternion<f64> {
+        let [r, p, y] = self.orientation_rpy_rad;
+        UnitQuaternion::from_euler_angles(r, p, y)
     }
 }
 
@@ -71,8 +88,10 @@ pub struct JointSample<const N: usize> {
     pub qdot_rad_s: JointVector<N>,
     /// q̈_d.
     pub qddot_rad_s2: JointVector<N>,
-    /// The Cartesian DMP position this sample tracks.
+    /// The DMP position this sample tracks.
     pub x_m: Vector3<f64>,
+    /// The DMP orientation this sample tracks.
+    pub orientation: UnitQuaternion<f64>,
 }
 
 /// Why a step failed.
@@ -82,6 +101,14 @@ pub enum StreamError {
     Dmp(MotionError),
     /// IK found no solution for the sample (the motion leaves the reachable space).
     Ik(IkError),
+    /// The end frame at the sample's IK solution lies inside an obstacle (overlapping obstacles
+    /// enclosing the DMP, or IK missing the DMP's position): the sample is not streamed.
+    InsideObstacle {
+        /// The obstacle.
+        id: u32,
+        /// Signed distance from the end frame to its surface, m (negative).
+        clearance_m: f64,
+    },
 }
 
 impl std::fmt::Display for StreamError {
@@ -89,75 +116,87 @@ impl std::fmt::Display for StreamError {
         match self {
             StreamError::Dmp(e) => write!(f, "DMP: {e}"),
             StreamError::Ik(e) => write!(f, "inverse kinematics: {e}"),
+            StreamError::InsideObstacle { id, clearance_m } => write!(
+                f,
+                "the end frame would be {:.1} mm inside obstacle {id}",
+                -clearance_m * 1e3
+            ),
         }
     }
 }
 
 impl std::error::Error for StreamError {}
 
+/// A goal request as the streamer checks it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseGoal {
+    /// End-frame goal position in the base frame, m.
+    pub xyz_m: Vector3<f64>,
+    /// Goal orientation; `None`: the default (see the module doc), or for a retarget the
+    /// running motion's.
+    pub orientation: Option<UnitQuaternion<f64>>,
+    /// Motion duration τ_s; `None`: the configured default.
+    pub tau_s: Option<f64>,
+}
+
+impl PoseGoal {
+    /// A position goal with the default orientation and duration.
+    pub fn position(xyz_m: Vector3<f64>) -> Self {
+        Self {
+            xyz_m,
+            orientation: None,
+            tau_s: None,
+        }
+    }
+}
+
+/// A change to the obstacle set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObstacleChange {
+    /// Adds an obstacle under a new id.
+    Add(Obstacle),
+    /// Moves and/or resizes the obstacle with this id.
+    Move(Obstacle),
+    /// Removes the obstacle with this id.
+    Remove(u32),
+}
+
 /// The streamer of an `N`-joint arm. Allocation-free after [`Streamer::new`].
 #[derive(Debug)]
 pub struct Streamer<const N: usize> {
     params: StreamerParams,
-    dmp: CartesianDmp<3>,
+    pose: PoseDmp,
     model: ArmModel<N>,
     /// Goal checks: restarts, a time budget.
     ik_goal: IkSolver<N>,
     /// Per-tick solves from the previous solution, never restarting (a restart could land on
     /// another arm configuration and make the setpoint leap).
     ik: IkSolver<N>,
-    task_orientation: UnitQuaternion<f64>,
-    start_orientation: UnitQuaternion<f64>,
-    /// Axis·angle from the start to the task orientation, in the start frame.
-    rotation: Vector3<f64>,
     q: JointVector<N>,
-    qdot: JointVector<N>,
     t_s: f64,
-    tau_s: f64,
     active: bool,
-    goal: Vector3<f64>,
-}
-
-/// Minimum-jerk blend σ(u) = 10u³ − 15u⁴ + 6u⁵ and its first two derivatives in u.
-fn min_jerk(u: f64) -> (f64, f64, f64) {
-    if u >= 1.0 {
-        return (1.0, 0.0, 0.0);
-    }
-    let u = u.max(0.0);
-    let (u2, u3) = (u * u, u * u * u);
-    (
-        10.0 * u3 - 15.0 * u3 * u + 6.0 * u3 * u2,
-        30.0 * u2 - 60.0 * u3 + 30.0 * u3 * u,
-        60.0 * u - 180.0 * u2 + 120.0 * u3,
-    )
 }
 
 impl<const N: usize> Streamer<N> {
-    /// A streamer for the learned `dmp` on `model`; `ik_goal` checks goals (cold start with
-    /// restarts), `ik` solves every tick (warm, tight tolerance).
+    /// A streamer for the learned `pose` generator on `model` (its obstacles are the initial
+    /// set); `ik_goal` checks goals (cold start with restarts), `ik` solves every tick (warm,
+    /// tight tolerance).
     pub fn new(
-        dmp: CartesianDmp<3>,
+        pose: PoseDmp,
         model: ArmModel<N>,
         ik_goal: IkSolver<N>,
         ik: IkSolver<N>,
         params: StreamerParams,
     ) -> Self {
-        let [r, p, y] = params.orientation_rpy_rad;
         Streamer {
-            task_orientation: UnitQuaternion::from_euler_angles(r, p, y),
-            start_orientation: UnitQuaternion::identity(),
-            rotation: Vector3::zeros(),
             params,
-            dmp,
+            pose,
             model,
             ik_goal,
             ik,
             q: JointVector::zeros(),
-            qdot: JointVector::zeros(),
             t_s: 0.0,
-            tau_s: params.tau_s,
             active: false,
-            goal: Vector3::zeros(),
         }
     }
 
@@ -166,9 +205,19 @@ impl<const N: usize> Streamer<N> {
         self.active
     }
 
-    /// The current goal.
+    /// The current goal position.
     pub fn goal(&self) -> Vector3<f64> {
-        self.goal
+        Vector3::from(self.pose.goal_position_m())
+    }
+
+    /// The current goal orientation.
+    pub fn goal_orientation(&self) -> UnitQuaternion<f64> {
+        self.pose.goal_orientation()
+    }
+
+    /// The end-frame pose at `q`.
+    pub fn pose_at(&self, q: &JointVector<N>) -> Isometry3<f64> {
+        self.model.fk(q)
     }
 
     /// The end-frame position at `q`.
@@ -181,29 +230,59 @@ impl<const N: usize> Streamer<N> {
         &self.params
     }
 
-    /// Checks a goal: finite, a duration (if given) in [[`MIN_TAU_S`], [`MAX_TAU_S`]], inside
-    /// the parameters' workspace box, reachable with their task orientation.
-    pub fn check_goal(
+    /// The pose generator (its obstacles, goals, τ_s).
+    pub fn pose(&self) -> &PoseDmp {
+        &self.pose
+    }
+
+    /// The goal orientation a goal without one gets: the running motion's for a retarget,
+    /// else the model's default.
+    fn goal_orientation_for(&self, goal: &PoseGoal, retarget: bool) -> UnitQuaternion<f64> {
+        goal.orientation.unwrap_or(if retarget {
+            self.pose.goal_orientation()
+        } else {
+            self.pose.default_goal_orientation()
+        })
+    }
+
+    /// Checks a goal: finite, a unit orientation, a duration (if given) in [[`MIN_TAU_S`],
+    /// [`MAX_TAU_S`]], inside the parameters' workspace box, clear of every obstacle, reachable
+    /// by IK with its orientation.
+    fn check_goal(
         &mut self,
-        goal: &Vector3<f64>,
-        tau_s: Option<f64>,
+        goal: &PoseGoal,
+        orientation: &UnitQuaternion<f64>,
         seed: &JointVector<N>,
     ) -> Result<(), GoalReplyReason> {
-        if goal.iter().any(|v| !v.is_finite()) {
+        if goal
+            .xyz_m
+            .iter()
+            .chain(orientation.coords.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(GoalReplyReason::NonFinite);
         }
-        if let Some(t) = tau_s
+        if let Some(t) = goal.tau_s
             && !(t.is_finite() && (MIN_TAU_S..=MAX_TAU_S).contains(&t))
         {
             return Err(GoalReplyReason::InvalidDuration);
         }
         for i in 0..3 {
-            if goal[i] < self.params.workspace_min_m[i] || goal[i] > self.params.workspace_max_m[i]
-            {
+            let v = goal.xyz_m[i];
+            if v < self.params.workspace_min_m[i] || v > self.params.workspace_max_m[i] {
                 return Err(GoalReplyReason::OutsideWorkspace);
             }
         }
-        let target = Isometry3::from_parts(Translation3::from(*goal), self.task_orientation);
+        let margin = self.pose.avoidance().margin_m;
+        if self
+            .pose
+            .obstacles()
+            .goal_conflict(&goal.xyz_m.into(), margin)
+            .is_some()
+        {
+            return Err(GoalReplyReason::GoalInObstacle);
+        }
+        let target = Isometry3::from_parts(Translation3::from(goal.xyz_m), *orientation);
         match self.ik_goal.solve(&target, seed) {
             Ok(_) => Ok(()),
             Err(_) => Err(GoalReplyReason::Unreachable),
@@ -214,40 +293,115 @@ impl<const N: usize> Streamer<N> {
     pub fn start(
         &mut self,
         q_now: &JointVector<N>,
-        goal: &Vector3<f64>,
-        tau_s: Option<f64>,
+        goal: &PoseGoal,
     ) -> Result<(), GoalReplyReason> {
-        self.check_goal(goal, tau_s, q_now)?;
-        let pose = self.model.fk(q_now);
-        let x0 = pose.translation.vector;
-        self.tau_s = tau_s.unwrap_or(self.params.tau_s);
-        self.dmp
-            .set_tau_s(self.tau_s)
+        let orientation = self.goal_orientation_for(goal, false);
+        self.check_goal(goal, &orientation, q_now)?;
+        let from = self.model.fk(q_now);
+        if let Some((_, c)) = self
+            .pose
+            .obstacles()
+            .clearance_m(&from.translation.vector.into())
+            && c < 0.0
+        {
+            return Err(GoalReplyReason::ArmInObstacle);
+        }
+        self.pose
+            .set_tau_s(goal.tau_s.unwrap_or(self.params.tau_s))
             .map_err(|_| GoalReplyReason::InvalidDuration)?;
-        self.dmp
-            .reset(&x0, goal)
-            .map_err(|_| GoalReplyReason::NonFinite)?;
-        self.start_orientation = pose.rotation;
-        self.rotation = (pose.rotation.inverse() * self.task_orientation).scaled_axis();
+        self.pose
+            .reset(
+                from.translation.vector.into(),
+                &from.rotation,
+                goal.xyz_m.into(),
+                &orientation,
+            )
+            .map_err(|e| match e {
+                MotionError::GoalInObstacle(_) => GoalReplyReason::GoalInObstacle,
+                _ => GoalReplyReason::NonFinite,
+            })?;
         self.q = *q_now;
-        self.qdot = JointVector::zeros();
         self.t_s = 0.0;
-        self.goal = *goal;
         self.active = true;
         Ok(())
     }
 
     /// Moves the goal of the running motion (Fig. 10); the DMP state is kept, so the motion
-    /// stays continuous.
-    pub fn retarget(&mut self, goal: &Vector3<f64>) -> Result<(), GoalReplyReason> {
+    /// stays continuous. The duration of a retarget is the running motion's.
+    pub fn retarget(&mut self, goal: &PoseGoal) -> Result<(), GoalReplyReason> {
+        let orientation = self.goal_orientation_for(goal, true);
         let seed = self.q;
-        self.check_goal(goal, None, &seed)?;
-        self.dmp
-            .set_goal(goal)
-            .map_err(|_| GoalReplyReason::NonFinite)?;
-        self.goal = *goal;
+        let goal = PoseGoal {
+            tau_s: None,
+            ..*goal
+        };
+        self.check_goal(&goal, &orientation, &seed)?;
+        self.pose
+            .set_goal_position(goal.xyz_m.into())
+            .and_then(|()| self.pose.set_goal_orientation(&orientation))
+            .map_err(|e| match e {
+                MotionError::GoalInObstacle(_) => GoalReplyReason::GoalInObstacle,
+                _ => GoalReplyReason::NonFinite,
+            })?;
         self.active = true;
         Ok(())
+    }
+
+    /// Adds, moves or removes an obstacle. `end_frame_m` is where the end frame is now (the
+    /// running motion's DMP position, or the measured one at rest). Refused when the obstacle
+    /// (with the avoidance margin) would enclose the current goal of a running motion or the end
+    /// frame, or is not a finite sphere of radius in (0, [`MAX_OBSTACLE_RADIUS_M`]].
+    pub fn change_obstacle(
+        &mut self,
+        change: &ObstacleChange,
+        end_frame_m: &Vector3<f64>,
+    ) -> Result<(), GoalReplyReason> {
+        let obstacles = self.pose.obstacles();
+        let new = match change {
+            ObstacleChange::Remove(id) => {
+                return self
+                    .pose
+                    .obstacles_mut()
+                    .remove(*id)
+                    .map(|_| ())
+                    .map_err(|_| GoalReplyReason::UnknownObstacle);
+            }
+            ObstacleChange::Add(o) | ObstacleChange::Move(o) => o,
+        };
+        if new
+            .centre_m
+            .iter()
+            .chain([&new.radius_m])
+            .any(|v| !v.is_finite())
+        {
+            return Err(GoalReplyReason::NonFinite);
+        }
+        if !(new.radius_m > 0.0 && new.radius_m <= MAX_OBSTACLE_RADIUS_M) {
+            return Err(GoalReplyReason::InvalidObstacle);
+        }
+        let exists = obstacles.get(new.id).is_some();
+        match change {
+            ObstacleChange::Add(_) if exists => return Err(GoalReplyReason::ObstacleExists),
+            ObstacleChange::Add(_) if obstacles.len() >= obstacles.capacity() => {
+                return Err(GoalReplyReason::TooManyObstacles);
+            }
+            ObstacleChange::Move(_) if !exists => return Err(GoalReplyReason::UnknownObstacle),
+            _ => {}
+        }
+        let safe_m = new.radius_m + self.pose.avoidance().margin_m;
+        let centre = Vector3::from(new.centre_m);
+        if self.active && (self.goal() - centre).norm() < safe_m {
+            return Err(GoalReplyReason::GoalInObstacle);
+        }
+        if (end_frame_m - centre).norm() < safe_m {
+            return Err(GoalReplyReason::ArmInObstacle);
+        }
+        let o = self.pose.obstacles_mut();
+        match change {
+            ObstacleChange::Add(_) => o.add(*new),
+            _ => o.update(new.id, new.centre_m, new.radius_m),
+        }
+        .map_err(|_| GoalReplyReason::InvalidObstacle)
     }
 
     /// Ends the running motion without arrival (the daemon stopped the arm).
@@ -255,51 +409,45 @@ impl<const N: usize> Streamer<N> {
         self.active = false;
     }
 
-    /// Whether the motion has arrived: the DMP is within tolerance of the goal and at rest.
+    /// Whether the motion has arrived: the DMPs are within tolerance of the goal pose and at
+    /// rest.
     pub fn arrived(&self) -> bool {
-        let st = self.dmp.state();
-        (st.position - self.goal).norm() <= self.params.arrival_tolerance_m
-            && st.velocity.norm() <= ARRIVAL_SPEED_M_S
-            && self.t_s >= self.tau_s
+        let s = self.pose.sample();
+        let (distance_m, angle_rad) = self.pose.goal_errors();
+        distance_m <= self.params.arrival_tolerance_m
+            && angle_rad <= self.params.arrival_tolerance_rad
+            && Vector3::from(s.velocity_m_s).norm() <= ARRIVAL_SPEED_M_S
+            && Vector3::from(s.omega_rad_s).norm() <= ARRIVAL_OMEGA_RAD_S
+            && self.t_s >= self.pose.tau_s()
     }
 
-    /// One tick: step the DMP and the orientation, solve IK, differentiate.
+    /// One tick: step the pose DMP, solve IK, differentiate, check the end frame against the
+    /// obstacles.
     pub fn step(&mut self) -> Result<JointSample<N>, StreamError> {
         let dt = self.params.dt_s;
         self.t_s += dt;
-        let st = self.dmp.step(dt).map_err(StreamError::Dmp)?;
-        let (sigma, dsigma, ddsigma) = min_jerk(self.t_s / self.tau_s);
-        let orientation =
-            self.start_orientation * UnitQuaternion::from_scaled_axis(self.rotation * sigma);
-        let axis_world = self.start_orientation * self.rotation;
-        let omega = axis_world * (dsigma / self.tau_s);
-        let omega_dot = axis_world * (ddsigma / (self.tau_s * self.tau_s));
-        let target = Isometry3::from_parts(Translation3::from(st.position), orientation);
+        let s = self.pose.step(dt).map_err(StreamError::Dmp)?;
+        let target = Isometry3::from_parts(Translation3::from(s.position_m), s.orientation);
         let q = self
             .ik
             .solve_warm(&target, &self.q)
             .map_err(StreamError::Ik)?
             .q_rad;
-        let xdot = Vector6::new(
-            st.velocity[0],
-            st.velocity[1],
-            st.velocity[2],
-            omega[0],
-            omega[1],
-            omega[2],
-        );
-        let xddot = Vector6::new(
-            st.acceleration[0],
-            st.acceleration[1],
-            st.acceleration[2],
-            omega_dot[0],
-            omega_dot[1],
-            omega_dot[2],
-        );
+        if !self.pose.obstacles().is_empty() {
+            let end = self.model.fk(&q).translation.vector;
+            if let Some((id, clearance_m)) = self.pose.obstacles().clearance_m(&end.into())
+                && clearance_m < 0.0
+            {
+                return Err(StreamError::InsideObstacle { id, clearance_m });
+            }
+        }
+        let [v, w] = [s.velocity_m_s, s.omega_rad_s];
+        let xdot = Vector6::new(v[0], v[1], v[2], w[0], w[1], w[2]);
+        let [a, wd] = [s.acceleration_m_s2, s.omega_dot_rad_s2];
+        let xddot = Vector6::new(a[0], a[1], a[2], wd[0], wd[1], wd[2]);
         let qdot = self.ik.joint_velocity(&q, &xdot);
         let qddot = self.ik.joint_acceleration(&q, &qdot, &xddot);
         self.q = q;
-        self.qdot = qdot;
         if self.arrived() {
             self.active = false;
         }
@@ -307,7 +455,8 @@ impl<const N: usize> Streamer<N> {
             q_rad: q,
             qdot_rad_s: qdot,
             qddot_rad_s2: qddot,
-            x_m: st.position,
+            x_m: Vector3::from(s.position_m),
+            orientation: s.orientation,
         })
     }
 }

@@ -108,6 +108,7 @@ impl<const N: usize> Rig<N> {
     ) -> Result<GoalAccepted, GoalReplyReason> {
         self.client.request_goal(&GoalCommand {
             xyz_m: Vector3::from(xyz_m),
+            orientation: None,
             tau_s,
             retarget,
         })
@@ -245,6 +246,7 @@ fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final
     let MotionEvent::Finished {
         motion_id,
         distance_to_goal_m,
+        angle_to_goal_rad,
     } = event
     else {
         panic!("expected Finished, got {event:?}");
@@ -257,6 +259,13 @@ fn a_goal_streams_lead_ticks_ahead_without_gaps_starts_with_start_and_ends_final
         distance_to_goal_m < 2.0 * tolerance_m,
         "{distance_to_goal_m} m"
     );
+    // A position-only model ends at the task orientation.
+    assert!(
+        angle_to_goal_rad < 2.0 * arm.params.arrival_tolerance_rad,
+        "{angle_to_goal_rad} rad"
+    );
+    let end = rig.client.streamer().pose_at(&last.q_rad).rotation;
+    assert!(end.angle_to(&arm.params.task_orientation()) < 2.0 * arm.params.arrival_tolerance_rad);
     assert!((last.x_m - goal).norm() <= tolerance_m);
     assert!(
         last.qdot_rad_s.amax() < 1e-2,
@@ -297,6 +306,7 @@ fn a_retarget_mid_motion_keeps_the_motion_id_without_a_jump_and_ends_at_the_new_
     let MotionEvent::Finished {
         motion_id,
         distance_to_goal_m,
+        ..
     } = event
     else {
         panic!("expected Finished, got {event:?}");
@@ -597,6 +607,7 @@ fn goals_need_a_holding_or_tracking_daemon<const N: usize>(arm: &Arm<N>) {
     let mut client = client(arm);
     let goal = GoalCommand {
         xyz_m: Vector3::from(arm.goal_a_m),
+        orientation: None,
         tau_s: None,
         retarget: false,
     };

@@ -45,6 +45,32 @@ pub const SHIPPED_DEMOS: [(&str, &str); 5] = [
     ),
 ];
 
+/// The same five demonstrations with the gripper's orientation, shipped in
+/// `config/demos/pick-and-place-oriented/` (gripper down with a wrist turn during the carry;
+/// selected by `client.demonstrations.oriented = true`).
+pub const SHIPPED_ORIENTED_DEMOS: [(&str, &str); 5] = [
+    (
+        "demo_1.csv",
+        include_str!("../demos/pick-and-place-oriented/demo_1.csv"),
+    ),
+    (
+        "demo_2.csv",
+        include_str!("../demos/pick-and-place-oriented/demo_2.csv"),
+    ),
+    (
+        "demo_3.csv",
+        include_str!("../demos/pick-and-place-oriented/demo_3.csv"),
+    ),
+    (
+        "demo_4.csv",
+        include_str!("../demos/pick-and-place-oriented/demo_4.csv"),
+    ),
+    (
+        "demo_5.csv",
+        include_str!("../demos/pick-and-place-oriented/demo_5.csv"),
+    ),
+];
+
 /// The documented default configuration, identical to what [`Config::default`] yields.
 pub const DEFAULT_TOML: &str = include_str!("../presets/default.toml");
 

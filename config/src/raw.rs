@@ -32,9 +32,19 @@ pub(crate) struct RawDemo {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawDemonstrations {
+    pub oriented: Option<bool>,
     pub scale: Option<[f64; 3]>,
     pub from_m: Option<[f64; 3]>,
     pub to_m: Option<[f64; 3]>,
+    pub from_rpy_rad: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawObstacle {
+    pub id: u32,
+    pub centre_m: [f64; 3],
+    pub radius_m: f64,
 }
 
 /// `[plant]`: what the simulated arm has that the controller is not told.
@@ -176,9 +186,12 @@ pub(crate) struct RawClient {
     pub tau_s: Option<f64>,
     pub orientation_rpy_rad: Option<[f64; 3]>,
     pub arrival_tolerance_m: Option<f64>,
+    pub arrival_tolerance_rad: Option<f64>,
     pub workspace_min_m: Option<[f64; 3]>,
     pub workspace_max_m: Option<[f64; 3]>,
     pub demonstrations: Option<RawDemonstrations>,
+    pub max_obstacles: Option<u32>,
+    pub obstacles: Option<Vec<RawObstacle>>,
 }
 
 /// Parses TOML text into the raw structs, reporting the key path of the first problem.

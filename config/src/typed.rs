@@ -536,38 +536,110 @@ pub struct ClientConfig {
     pub orientation_rpy_rad: [f64; 3],
     /// End-frame distance to the goal counted as arrival.
     pub arrival_tolerance_m: f64,
+    /// End-frame angle to the goal orientation counted as arrival.
+    pub arrival_tolerance_rad: f64,
     /// Goals outside this box (URDF root frame) are refused.
     pub workspace_min_m: [f64; 3],
     /// Goals outside this box (URDF root frame) are refused.
     pub workspace_max_m: [f64; 3],
     /// Where the shipped demonstrations are placed for this robot.
     pub demonstrations: DemonstrationPlacement,
+    /// Most obstacles the client holds at once (`lfdctl obstacle add` beyond it is refused).
+    pub max_obstacles: usize,
+    /// Obstacles present from the start (`[[client.obstacles]]`).
+    pub obstacles: Vec<ObstacleConfig>,
 }
 
-/// `[client.demonstrations]`: a demonstrated position p is used as `to_m + scale ⊙ (p − from_m)`
-/// — the shipped pick-and-place demonstrations, recorded in Baxter's base frame, moved (and
-/// mirrored by a negative scale) to where another arm can do them with the gripper down.
+/// One `[[client.obstacles]]` entry: a sphere the motion keeps out of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleConfig {
+    /// Identifier (`lfdctl obstacle move|remove ID`), unique.
+    pub id: u32,
+    /// Centre in the URDF root frame, m.
+    pub centre_m: [f64; 3],
+    /// Radius, m, in (0, 2].
+    pub radius_m: f64,
+}
+
+/// `[client.demonstrations]`: which shipped set, and where it goes. A demonstrated position p is
+/// used as `to_m + scale ⊙ (p − from_m)` — the shipped pick-and-place demonstrations, recorded
+/// in Baxter's base frame, moved (and mirrored by a negative scale) to where another arm can do
+/// them. A demonstrated orientation q is used as M(q ∗ q̄_from) ∗ q_task: its rotation away from
+/// the demonstrations' task orientation q_from (`from_rpy_rad`, Baxter's gripper down), mirrored
+/// like the positions (M), applied to this robot's task orientation `client.orientation_rpy_rad`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DemonstrationPlacement {
+    /// Use the set with orientation (`config/demos/pick-and-place-oriented`).
+    pub oriented: bool,
     /// Per-axis scale (negative mirrors).
     pub scale: [f64; 3],
     /// A point in the demonstrations' frame, m.
     pub from_m: [f64; 3],
     /// Where that point goes in this robot's URDF root frame, m.
     pub to_m: [f64; 3],
+    /// The task orientation the demonstrations were recorded with (roll, pitch, yaw).
+    pub from_rpy_rad: [f64; 3],
 }
 
 impl DemonstrationPlacement {
-    /// Leaves every position where it is.
+    /// Leaves every position where it is; the position-only set.
     pub const IDENTITY: Self = Self {
+        oriented: false,
         scale: [1.0; 3],
         from_m: [0.0; 3],
         to_m: [0.0; 3],
+        from_rpy_rad: [-std::f64::consts::PI, 0.0, 0.0],
     };
+
+    /// Whether positions are left exactly as recorded (scale 1, from = to).
+    pub fn moves_nothing(&self) -> bool {
+        self.scale == [1.0; 3] && self.from_m == self.to_m
+    }
 
     /// Where the demonstrated position `p_m` goes.
     pub fn place(&self, p_m: [f64; 3]) -> [f64; 3] {
         std::array::from_fn(|i| self.to_m[i] + self.scale[i] * (p_m[i] - self.from_m[i]))
+    }
+
+    /// Where the demonstrated orientation `q` goes for a robot whose task orientation is
+    /// `task_rpy_rad` (see the type's doc).
+    pub fn place_orientation(
+        &self,
+        q: &nalgebra::UnitQuaternion<f64>,
+        task_rpy_rad: [f64; 3],
+    ) -> nalgebra::UnitQuaternion<f64> {
+        use nalgebra::{Quaternion, UnitQuaternion};
+        let rpy = |[r, p, y]: [f64; 3]| UnitQuaternion::from_euler_angles(r, p, y);
+        let delta = q * rpy(self.from_rpy_rad).inverse();
+        // Reflecting a rotation by S = diag(±1) maps its axis v to det(S)·S·v, angle kept.
+        let s = self.scale.map(f64::signum);
+        let det = s[0] * s[1] * s[2];
+        let v = delta.imag();
+        let mirrored = UnitQuaternion::new_unchecked(Quaternion::new(
+            delta.w,
+            det * s[0] * v.x,
+            det * s[1] * v.y,
+            det * s[2] * v.z,
+        ));
+        mirrored * rpy(task_rpy_rad)
+    }
+
+    /// The shipped set this placement uses (file name, CSV text).
+    pub fn shipped_texts(&self) -> &'static [(&'static str, &'static str)] {
+        if self.oriented {
+            &crate::SHIPPED_ORIENTED_DEMOS
+        } else {
+            &crate::SHIPPED_DEMOS
+        }
+    }
+
+    /// The repository folder of [`DemonstrationPlacement::shipped_texts`] (for messages).
+    pub fn shipped_dir(&self) -> &'static str {
+        if self.oriented {
+            "config/demos/pick-and-place-oriented"
+        } else {
+            "config/demos/pick-and-place"
+        }
     }
 }
 
@@ -979,12 +1051,29 @@ impl Validator<'_> {
                 ));
             }
         }
+        let max_obstacles = c.max_obstacles.unwrap_or(16);
+        if !(1..=256).contains(&max_obstacles) {
+            return Err(self.err(
+                "client.max_obstacles",
+                max_obstacles,
+                "an integer in [1, 256]",
+            ));
+        }
+        let max_obstacles = max_obstacles as usize;
+        let obstacles = self.obstacles(c.obstacles, max_obstacles)?;
         let d = c.demonstrations.unwrap_or_default();
         let id = DemonstrationPlacement::IDENTITY;
         let demonstrations = DemonstrationPlacement {
+            oriented: d.oriented.unwrap_or(false),
             scale: self.xyz("client.demonstrations.scale", d.scale, id.scale, 10.0)?,
             from_m: self.xyz("client.demonstrations.from_m", d.from_m, id.from_m, 5.0)?,
             to_m: self.xyz("client.demonstrations.to_m", d.to_m, id.to_m, 5.0)?,
+            from_rpy_rad: self.xyz(
+                "client.demonstrations.from_rpy_rad",
+                d.from_rpy_rad,
+                id.from_rpy_rad,
+                7.0,
+            )?,
         };
         if let Some(i) = demonstrations.scale.iter().position(|s| s.abs() < 1e-3) {
             return Err(self.err(
@@ -1007,6 +1096,48 @@ impl Validator<'_> {
                 1e-5,
                 0.1,
             )?,
+            arrival_tolerance_rad: self.finite_in(
+                "client.arrival_tolerance_rad",
+                c.arrival_tolerance_rad.unwrap_or(0.002),
+                1e-5,
+                0.5,
+            )?,
+            max_obstacles,
+            obstacles,
         })
+    }
+
+    /// `[[client.obstacles]]`: finite centres inside ±5 m, radii in (0, 2] m, unique ids, at
+    /// most `max_obstacles`.
+    fn obstacles(
+        &self,
+        raw: Option<Vec<crate::raw::RawObstacle>>,
+        max_obstacles: usize,
+    ) -> Result<Vec<ObstacleConfig>, ConfigError> {
+        let raw = raw.unwrap_or_default();
+        if raw.len() > max_obstacles {
+            return Err(self.err(
+                "client.obstacles",
+                raw.len(),
+                &format!("at most client.max_obstacles = {max_obstacles} entries"),
+            ));
+        }
+        let mut out: Vec<ObstacleConfig> = Vec::with_capacity(raw.len());
+        for (k, o) in raw.into_iter().enumerate() {
+            let key = format!("client.obstacles[{k}]");
+            let centre_m = self.xyz(&format!("{key}.centre_m"), Some(o.centre_m), [0.0; 3], 5.0)?;
+            if !(o.radius_m.is_finite() && o.radius_m > 0.0 && o.radius_m <= 2.0) {
+                return Err(self.err(&format!("{key}.radius_m"), o.radius_m, "in (0, 2] m"));
+            }
+            if out.iter().any(|p| p.id == o.id) {
+                return Err(self.err(&format!("{key}.id"), o.id, "an id no other obstacle has"));
+            }
+            out.push(ObstacleConfig {
+                id: o.id,
+                centre_m,
+                radius_m: o.radius_m,
+            });
+        }
+        Ok(out)
     }
 }

@@ -406,12 +406,12 @@ fn a_differently_built_message_is_refused_never_read() {
     // changes it, and then this test would only show that another name is refused).
     assert_eq!(
         format!("lfd::Setpoint@v{}", lfd_ipc::MESSAGE_VERSION),
-        "lfd::Setpoint@v3"
+        "lfd::Setpoint@v4"
     );
     use iceoryx2::prelude::ZeroCopySend;
     #[derive(Debug, Clone, Copy, ZeroCopySend)]
     #[repr(C)]
-    #[type_name("lfd::Setpoint@v3")]
+    #[type_name("lfd::Setpoint@v4")]
     struct OldSetpoint {
         version: u32,
         tick: u64,

@@ -20,6 +20,54 @@ impl std::fmt::Display for UsageError {
 
 impl std::error::Error for UsageError {}
 
+/// `N` comma-separated finite numbers.
+pub fn parse_n<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let cells: Vec<&str> = s.split(',').collect();
+    if cells.len() != N {
+        return Err(format!(
+            "`{s}`: expected {N} comma-separated numbers, found {}",
+            cells.len()
+        ));
+    }
+    let mut out = [0.0; N];
+    for (o, c) in out.iter_mut().zip(&cells) {
+        *o = c
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{}` in `{s}` is not a finite number", c.trim()))?;
+    }
+    Ok(out)
+}
+
+/// A finite number > 0.
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}`: expected a finite number > 0")),
+    }
+}
+
+/// An orientation given as roll, pitch, yaw (rad, extrinsic X-Y-Z about the base frame's axes)
+/// or as a unit quaternion w, x, y, z (refused, not normalized, unless within 1e-3 of unit);
+/// `quat_flag` names the quaternion's option in the error.
+pub fn orientation_arg(
+    quat_flag: &str,
+    rpy: Option<[f64; 3]>,
+    quat: Option<[f64; 4]>,
+) -> anyhow::Result<Option<nalgebra::UnitQuaternion<f64>>> {
+    if let Some([r, p, y]) = rpy {
+        return Ok(Some(nalgebra::UnitQuaternion::from_euler_angles(r, p, y)));
+    }
+    match quat {
+        Some(q) => lfd_motion::quaternion::quaternion_from_wxyz(q)
+            .map(Some)
+            .map_err(|e| UsageError(format!("{quat_flag} {q:?}: {e}")).into()),
+        None => Ok(None),
+    }
+}
+
 /// The error for a joint count no validated configuration has (lfd-config allows 1 to 7).
 pub fn unsupported_joint_count(n: usize) -> anyhow::Error {
     anyhow::anyhow!(

@@ -145,7 +145,7 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let state_base = report.join("state");
 
     // 1. Learn FGMM(2) from the shipped demonstrations (Fig. 9).
-    let demos = crate::learn::load_demos(None, &config.client.demonstrations)?;
+    let demos = crate::learn::load_demos(None, &config.client)?;
     let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;

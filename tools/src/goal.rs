@@ -1,23 +1,49 @@
-//! `lfdctl goal X Y Z`: send a Cartesian goal to lfd-client and print its answer.
+//! `lfdctl goal X Y Z [--rpy R,P,Y | --quat W,X,Y,Z]` and `lfdctl obstacle add|move|remove`:
+//! requests on lfd-client's goal service, answered with the client's accept/refuse reason.
 
 use lfd_ipc::{
-    GoalFlags, GoalReply, GoalReplyReason, GoalRequest, MESSAGE_VERSION, monotonic_now_ns,
+    GoalFlags, GoalReply, GoalReplyReason, GoalRequest, MESSAGE_VERSION, MotionRequestKind,
+    monotonic_now_ns,
 };
+use nalgebra::UnitQuaternion;
 
+use crate::arm::{orientation_arg, parse_n};
 use crate::ipc_client::Connection;
+
+/// A point in the base frame, as three positional numbers X Y Z (m).
+#[derive(clap::Args, Debug)]
+pub struct Xyz {
+    /// x, m.
+    #[arg(allow_hyphen_values = true)]
+    pub x: f64,
+    /// y, m.
+    #[arg(allow_hyphen_values = true)]
+    pub y: f64,
+    /// z, m.
+    #[arg(allow_hyphen_values = true)]
+    pub z: f64,
+}
+
+impl Xyz {
+    fn array(&self) -> [f64; 3] {
+        [self.x, self.y, self.z]
+    }
+}
 
 /// `lfdctl goal`.
 #[derive(clap::Args, Debug)]
 pub struct GoalArgs {
-    /// Goal x of the end frame in the base frame, m.
-    #[arg(allow_hyphen_values = true)]
-    pub x: f64,
-    /// Goal y, m.
-    #[arg(allow_hyphen_values = true)]
-    pub y: f64,
-    /// Goal z, m.
-    #[arg(allow_hyphen_values = true)]
-    pub z: f64,
+    /// Goal position of the end frame in the base frame.
+    #[command(flatten)]
+    pub at: Xyz,
+    /// Goal orientation as roll,pitch,yaw (rad, extrinsic X-Y-Z about the base frame's axes);
+    /// default the learned goal orientation (or the running motion's, for a retarget).
+    #[arg(long, value_name = "R,P,Y", value_parser = parse_n::<3>, allow_hyphen_values = true,
+          conflicts_with = "quat")]
+    pub rpy: Option<[f64; 3]>,
+    /// Goal orientation as a unit quaternion w,x,y,z.
+    #[arg(long, value_name = "W,X,Y,Z", value_parser = parse_n::<4>, allow_hyphen_values = true)]
+    pub quat: Option<[f64; 4]>,
     /// Motion duration τ_s (default: the client's configured one).
     #[arg(long, value_name = "S")]
     pub tau_s: Option<f64>,
@@ -29,36 +55,49 @@ pub struct GoalArgs {
     pub json: bool,
 }
 
-/// Sends `xyz` and waits for the client's answer.
+/// A goal request: position, optional orientation and τ_s, retarget or a new motion.
+pub fn goal_request(
+    xyz: [f64; 3],
+    orientation: Option<UnitQuaternion<f64>>,
+    tau_s: Option<f64>,
+    retarget: bool,
+) -> GoalRequest {
+    let mut flags = GoalFlags::EMPTY;
+    flags.set(GoalFlags::HAS_TAU, tau_s.is_some());
+    flags.set(GoalFlags::RETARGET, retarget);
+    flags.set(GoalFlags::HAS_ORIENTATION, orientation.is_some());
+    let q = orientation.unwrap_or_else(UnitQuaternion::identity);
+    GoalRequest {
+        version: MESSAGE_VERSION,
+        flags: flags.0,
+        stamp_ns: monotonic_now_ns(),
+        xyz_m: xyz,
+        tau_s: tau_s.unwrap_or(0.0),
+        orientation_wxyz: [q.w, q.i, q.j, q.k],
+        ..GoalRequest::default()
+    }
+}
+
+/// Sends a goal and waits for the client's answer.
 pub fn send_goal(
     conn: &Connection,
     xyz: [f64; 3],
     tau_s: Option<f64>,
     retarget: bool,
 ) -> anyhow::Result<GoalReply> {
-    let mut flags = GoalFlags::EMPTY;
-    flags.set(GoalFlags::HAS_TAU, tau_s.is_some());
-    flags.set(GoalFlags::RETARGET, retarget);
-    conn.request(
-        "lfd-client",
-        "goal",
-        &GoalRequest {
-            version: MESSAGE_VERSION,
-            flags: flags.0,
-            stamp_ns: monotonic_now_ns(),
-            xyz_m: xyz,
-            tau_s: tau_s.unwrap_or(0.0),
-        },
-    )
+    send(conn, &goal_request(xyz, None, tau_s, retarget))
 }
 
-/// Runs `lfdctl goal`; returns whether the goal was accepted.
-pub fn run(args: &GoalArgs, prefix: &str) -> anyhow::Result<bool> {
-    let conn = Connection::open(prefix, "goal")?;
-    let r = send_goal(&conn, [args.x, args.y, args.z], args.tau_s, !args.restart)?;
+/// Sends any request of the goal service and waits for the client's answer.
+pub fn send(conn: &Connection, request: &GoalRequest) -> anyhow::Result<GoalReply> {
+    conn.request("lfd-client", "goal", request)
+}
+
+/// Prints the answer to `what` (text or `--json`); returns whether it was accepted.
+fn report(what: &str, r: &GoalReply, json: bool) -> bool {
     let reason = r.reason().unwrap_or(GoalReplyReason::NotReady);
     let accepted = r.accepted == 1;
-    if args.json {
+    if json {
         println!(
             "{}",
             serde_json::json!({
@@ -67,15 +106,95 @@ pub fn run(args: &GoalArgs, prefix: &str) -> anyhow::Result<bool> {
             })
         );
     } else if accepted {
-        println!("goal {} {} {} accepted", args.x, args.y, args.z);
+        println!("{what} accepted");
     } else {
-        println!(
-            "goal {} {} {} refused: {}",
-            args.x,
-            args.y,
-            args.z,
-            reason.as_str()
-        );
+        println!("{what} refused: {}", reason.as_str());
     }
-    Ok(accepted)
+    accepted
+}
+
+/// Runs `lfdctl goal`; returns whether the goal was accepted.
+pub fn run(args: &GoalArgs, prefix: &str) -> anyhow::Result<bool> {
+    let orientation = orientation_arg("--quat", args.rpy, args.quat)?;
+    let conn = Connection::open(prefix, "goal")?;
+    let r = send(
+        &conn,
+        &goal_request(args.at.array(), orientation, args.tau_s, !args.restart),
+    )?;
+    let [x, y, z] = args.at.array();
+    let what = format!("goal {x} {y} {z}");
+    Ok(report(&what, &r, args.json))
+}
+
+/// `lfdctl obstacle`.
+#[derive(clap::Args, Debug)]
+pub struct ObstacleArgs {
+    #[command(subcommand)]
+    pub action: ObstacleAction,
+    /// Print JSON.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+/// What to do with an obstacle.
+#[derive(clap::Subcommand, Debug)]
+pub enum ObstacleAction {
+    /// Add a sphere the motion keeps out of, under a new id.
+    Add(SphereArgs),
+    /// Move and/or resize an obstacle (also mid-motion).
+    Move(SphereArgs),
+    /// Remove an obstacle.
+    Remove {
+        /// The obstacle's id.
+        id: u32,
+    },
+}
+
+/// An obstacle's id, centre and radius.
+#[derive(clap::Args, Debug)]
+pub struct SphereArgs {
+    /// The obstacle's id.
+    pub id: u32,
+    /// Centre in the base frame.
+    #[command(flatten)]
+    pub centre: Xyz,
+    /// Radius, m.
+    pub r: f64,
+}
+
+/// An obstacle request.
+pub fn obstacle_request(kind: MotionRequestKind, id: u32, xyz: [f64; 3], r: f64) -> GoalRequest {
+    GoalRequest {
+        version: MESSAGE_VERSION,
+        stamp_ns: monotonic_now_ns(),
+        kind: kind.code(),
+        obstacle_id: id,
+        xyz_m: xyz,
+        radius_m: r,
+        ..GoalRequest::default()
+    }
+}
+
+/// Runs `lfdctl obstacle`; returns whether the change was accepted.
+pub fn run_obstacle(args: &ObstacleArgs, prefix: &str) -> anyhow::Result<bool> {
+    let (request, what) = match &args.action {
+        ObstacleAction::Add(s) | ObstacleAction::Move(s) => {
+            let (kind, verb) = match args.action {
+                ObstacleAction::Add(_) => (MotionRequestKind::ObstacleAdd, "add"),
+                _ => (MotionRequestKind::ObstacleMove, "move"),
+            };
+            let [x, y, z] = s.centre.array();
+            (
+                obstacle_request(kind, s.id, [x, y, z], s.r),
+                format!("obstacle {verb} {} {x} {y} {z} {}", s.id, s.r),
+            )
+        }
+        ObstacleAction::Remove { id } => (
+            obstacle_request(MotionRequestKind::ObstacleRemove, *id, [0.0; 3], 0.0),
+            format!("obstacle remove {id}"),
+        ),
+    };
+    let conn = Connection::open(prefix, "goal")?;
+    let r = send(&conn, &request)?;
+    Ok(report(&what, &r, args.json))
 }

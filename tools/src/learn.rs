@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context as _, bail};
-use lfd_config::{Config, DemonstrationPlacement};
+use anyhow::Context as _;
+use lfd_config::{ClientConfig, Config};
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
 use lfd_motion::fgmm::FgmmSelection;
 use lfd_motion::learning::{
@@ -97,52 +97,20 @@ fn parse_components(s: &str) -> Result<Components, String> {
     }
 }
 
-/// Loads `--demos` as they are, or the embedded set moved by `placement` (the robot's
-/// `[client.demonstrations]`).
-pub fn load_demos(
-    dir: Option<&PathBuf>,
-    placement: &DemonstrationPlacement,
-) -> anyhow::Result<Vec<Demo>> {
+/// Loads `--demos` as they are, or the embedded set `[client.demonstrations]` selects,
+/// placed for the robot.
+pub fn load_demos(dir: Option<&PathBuf>, client: &ClientConfig) -> anyhow::Result<Vec<Demo>> {
     if let Some(d) = dir {
         return Ok(read_dir(d)?);
     }
-    let mut demos = lfd_config::SHIPPED_DEMOS
-        .iter()
-        .map(|(n, t)| Demo::parse_csv(&format!("config/demos/pick-and-place/{n}"), t))
-        .collect::<Result<Vec<_>, _>>()?;
+    let demos = lfd_client::shipped_demonstrations(client)?;
     check_same_axes(&demos)?;
-    for d in &mut demos {
-        place(d, placement)?;
-    }
     Ok(demos)
-}
-
-/// Moves the positions of `demo` (axes x, y, z) by `placement`. A placement that moves
-/// nothing (scale 1, from = to: Baxter's left arm) leaves the numbers untouched bit for bit,
-/// so the Table II figures of the recorded frame stay exact.
-fn place(demo: &mut Demo, placement: &DemonstrationPlacement) -> anyhow::Result<()> {
-    if placement.scale == [1.0; 3] && placement.from_m == placement.to_m {
-        return Ok(());
-    }
-    if demo.axes != ["x", "y", "z"] {
-        bail!(
-            "{}: axes {:?}; placing demonstrations for a robot needs x, y, z",
-            demo.source,
-            demo.axes
-        );
-    }
-    for k in 0..demo.t_s.len() {
-        let p = placement.place(std::array::from_fn(|a| demo.positions[a][k]));
-        for (a, v) in p.into_iter().enumerate() {
-            demo.positions[a][k] = v;
-        }
-    }
-    Ok(())
 }
 
 /// Runs `lfdctl learn` for the robot of `config`.
 pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
-    let demos = load_demos(args.demos.as_ref(), &config.client.demonstrations)?;
+    let demos = load_demos(args.demos.as_ref(), &config.client)?;
     let base = LearnOptions {
         seed: args.seed,
         fgmm_regression: args.regression.parse()?,
@@ -447,35 +415,4 @@ pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()>
         fig.panels.push(p);
     }
     fig.save(path)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shipped_demos_are_placed_for_the_robot() {
-        let left = Config::load_for(None, Some("baxter-left")).unwrap();
-        let right = Config::load_for(None, Some("baxter-right")).unwrap();
-        let recorded = load_demos(None, &DemonstrationPlacement::IDENTITY).unwrap();
-        // Baxter's left arm: the recording itself, bit for bit.
-        assert_eq!(
-            load_demos(None, &left.client.demonstrations).unwrap(),
-            recorded
-        );
-        // The right arm: mirrored in y about the arms' symmetry plane.
-        let mirrored = load_demos(None, &right.client.demonstrations).unwrap();
-        for (m, r) in mirrored.iter().zip(&recorded) {
-            for k in 0..r.t_s.len() {
-                assert_eq!(m.positions[0][k], r.positions[0][k]);
-                assert!((m.positions[1][k] + r.positions[1][k]).abs() < 1e-12);
-            }
-        }
-        let ur5 = Config::load_for(None, Some("ur5")).unwrap();
-        let placed = load_demos(None, &ur5.client.demonstrations).unwrap();
-        let p = &ur5.client.demonstrations;
-        let start = |d: &Demo| [0, 1, 2].map(|a| d.positions[a][0]);
-        let expected = p.place(start(&recorded[0]));
-        assert_eq!(start(&placed[0]), expected);
-    }
 }

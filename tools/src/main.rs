@@ -78,8 +78,10 @@ enum Command {
     Learn(learn::LearnArgs),
     /// Demonstration files: synthesize human-like pick-and-place demonstrations.
     Demos(demos::DemosArgs),
-    /// Send a Cartesian goal to the running motion (or start one) through lfd-client.
+    /// Send a goal pose to the running motion (or start one) through lfd-client.
     Goal(goal::GoalArgs),
+    /// Add, move or remove a spherical obstacle the running client keeps out of.
+    Obstacle(goal::ObstacleArgs),
     /// The arm model: joints, limits, masses; rigid-body dynamics at a configuration.
     Model(model::ModelArgs),
     /// The controller on a simulated clock: the paper's Fig. 11 experiment and more.
@@ -124,6 +126,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
         Command::Learn(a) => learn::run(a, &flags.load()?).map(|()| true),
         Command::Demos(a) => demos::run(a).map(|()| true),
         Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
+        Command::Obstacle(a) => goal::run_obstacle(a, &prefix(prefix_flag)?),
         Command::Model(a) => model::run(a, &flags.load()?).map(|()| true),
         Command::Sim(a) => sim::run(a, &flags.load()?).map(|()| true),
         Command::Soak(a) => soak::run(a, flags, &flags.load()?),

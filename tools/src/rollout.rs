@@ -10,11 +10,11 @@ use anyhow::{Context as _, bail};
 use lfd_config::Config;
 use lfd_motion::learning::LearnedModel;
 use lfd_motion::obstacle::{AvoidanceParams, MAX_OBSTACLES, Obstacle, Obstacles};
-use lfd_motion::quaternion::{angular_distance_rad, quaternion_from_wxyz};
+use lfd_motion::quaternion::angular_distance_rad;
 use lfd_motion::rollout::{PoseTarget, Rollout, RolloutOptions, rollout};
 use nalgebra::UnitQuaternion;
 
-use crate::arm::UsageError;
+use crate::arm::{UsageError, parse_n, parse_positive};
 use crate::svg::{Figure, Panel};
 
 /// Arguments of `lfdctl rollout`.
@@ -54,45 +54,9 @@ pub struct RolloutArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// `N` comma-separated finite numbers.
-fn parse_n<const N: usize>(s: &str) -> Result<[f64; N], String> {
-    let cells: Vec<&str> = s.split(',').collect();
-    if cells.len() != N {
-        return Err(format!(
-            "`{s}`: expected {N} comma-separated numbers, found {}",
-            cells.len()
-        ));
-    }
-    let mut out = [0.0; N];
-    for (o, c) in out.iter_mut().zip(&cells) {
-        *o = c
-            .trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{}` in `{s}` is not a finite number", c.trim()))?;
-    }
-    Ok(out)
-}
-
-fn parse_positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("`{s}`: expected a finite number > 0")),
-    }
-}
-
 /// The goal orientation of `--goal-rpy` or `--goal-quat` (clap refuses both).
 fn goal_orientation(args: &RolloutArgs) -> anyhow::Result<Option<UnitQuaternion<f64>>> {
-    if let Some([r, p, y]) = args.goal_rpy {
-        return Ok(Some(UnitQuaternion::from_euler_angles(r, p, y)));
-    }
-    match args.goal_quat {
-        Some(q) => quaternion_from_wxyz(q)
-            .map(Some)
-            .map_err(|e| UsageError(format!("--goal-quat {q:?}: {e}")).into()),
-        None => Ok(None),
-    }
+    crate::arm::orientation_arg("--goal-quat", args.goal_rpy, args.goal_quat)
 }
 
 fn obstacles(list: &[[f64; 4]]) -> anyhow::Result<Obstacles> {

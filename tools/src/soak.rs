@@ -210,7 +210,7 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         .unwrap_or_else(|| state_base.clone());
 
     // The client streams a model learned here, so the soak does not depend on a file.
-    let demos = crate::learn::load_demos(None, &config.client.demonstrations)?;
+    let demos = crate::learn::load_demos(None, &config.client)?;
     let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;

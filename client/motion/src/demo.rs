@@ -241,10 +241,13 @@ impl Demo {
     }
 
     /// The same demonstration with every sample of a 3-axis (x, y, z) recording moved by
-    /// `place`, e.g. into another robot's workspace; `None` unless it has exactly 3 axes.
-    /// Orientations are kept as recorded (`place` moves points; a mirroring placement would
-    /// also have to reflect the rotations, which no shipped placement of an oriented set needs).
-    pub fn placed(&self, place: impl Fn([f64; 3]) -> [f64; 3]) -> Option<Demo> {
+    /// `place` and every orientation (if any) by `orient`, e.g. into another robot's workspace;
+    /// `None` unless it has exactly 3 axes.
+    pub fn placed(
+        &self,
+        place: impl Fn([f64; 3]) -> [f64; 3],
+        orient: impl Fn(&UnitQuaternion<f64>) -> UnitQuaternion<f64>,
+    ) -> Option<Demo> {
         let [x, y, z] = self.positions.as_slice() else {
             return None;
         };
@@ -257,6 +260,10 @@ impl Demo {
         }
         Some(Demo {
             positions,
+            orientations: self
+                .orientations
+                .as_ref()
+                .map(|qs| qs.iter().map(&orient).collect()),
             ..self.clone()
         })
     }
@@ -449,7 +456,7 @@ mod tests {
         for (a, b) in back.orientations.unwrap().iter().zip(qs) {
             assert!(crate::quaternion::angular_distance_rad(a, b) < 1e-5);
         }
-        let placed = d.placed(|p| [p[0] + 1.0, p[1], p[2]]).unwrap();
+        let placed = d.placed(|p| [p[0] + 1.0, p[1], p[2]], |q| *q).unwrap();
         assert_eq!(placed.orientations, d.orientations);
     }
 

@@ -67,6 +67,8 @@ pub struct OrientationState {
     pub q: UnitQuaternion<f64>,
     /// Spatial angular velocity ω = η/τ_s (rad/s, world frame).
     pub omega_rad_s: Vector3<f64>,
+    /// Spatial angular acceleration ω̇ = η̇/τ_s (rad/s², world frame) at this state.
+    pub omega_dot_rad_s2: Vector3<f64>,
     /// Canonical phase s.
     pub phase: f64,
 }
@@ -250,9 +252,14 @@ impl OrientationDmp {
 
     /// Current state.
     pub fn state(&self) -> OrientationState {
+        let tau = self.params.tau_s;
+        // τ_s η̇ is the transformation system's right-hand side at the current state.
+        let eta_dot_tau = self.params.d1 * (self.e_now - self.e0 * self.s + self.f_now)
+            - self.params.d2 * self.eta;
         OrientationState {
             q: self.q,
-            omega_rad_s: self.eta / self.params.tau_s,
+            omega_rad_s: self.eta / tau,
+            omega_dot_rad_s2: eta_dot_tau / (tau * tau),
             phase: self.s,
         }
     }

@@ -69,10 +69,14 @@ pub struct PoseSample {
     pub position_m: [f64; 3],
     /// Velocity (m/s).
     pub velocity_m_s: [f64; 3],
+    /// Acceleration (m/s², the obstacles' coupling included).
+    pub acceleration_m_s2: [f64; 3],
     /// Orientation.
     pub orientation: UnitQuaternion<f64>,
     /// Spatial angular velocity (rad/s).
     pub omega_rad_s: [f64; 3],
+    /// Spatial angular acceleration (rad/s²).
+    pub omega_dot_rad_s2: [f64; 3],
     /// Canonical phase s.
     pub phase: f64,
     /// Smallest clearance to an obstacle's surface over the step's sub-steps (m); `None`
@@ -89,7 +93,29 @@ pub struct PoseDmp {
     orientation: OrientationDmp,
     obstacles: Obstacles,
     avoidance: AvoidanceParams,
+    /// The goal orientation when none is asked for: the model's mean, or the task orientation.
+    default_goal_orientation: UnitQuaternion<f64>,
     last: PoseSample,
+}
+
+/// The sample at rest at a pose, phase 1.
+fn at_rest(
+    position_m: [f64; 3],
+    orientation: UnitQuaternion<f64>,
+    obstacles: &Obstacles,
+) -> PoseSample {
+    PoseSample {
+        t_s: 0.0,
+        position_m,
+        velocity_m_s: [0.0; 3],
+        acceleration_m_s2: [0.0; 3],
+        orientation,
+        omega_rad_s: [0.0; 3],
+        omega_dot_rad_s2: [0.0; 3],
+        phase: 1.0,
+        clearance_m: obstacles.clearance_m(&position_m).map(|(_, c)| c),
+        projected: false,
+    }
 }
 
 impl PoseDmp {
@@ -136,24 +162,54 @@ impl PoseDmp {
             }
         };
         orientation.reset(&q0, &target.goal_orientation.unwrap_or(g))?;
-        let mut d = Self {
+        Ok(Self {
             position,
             orientation,
+            last: at_rest(start.into(), q0, &obstacles),
             obstacles,
             avoidance,
-            last: PoseSample {
-                t_s: 0.0,
-                position_m: start.into(),
-                velocity_m_s: [0.0; 3],
-                orientation: q0,
-                omega_rad_s: [0.0; 3],
-                phase: 1.0,
-                clearance_m: None,
-                projected: false,
-            },
-        };
-        d.last.clearance_m = d.obstacles.clearance_m(&start.into()).map(|(_, c)| c);
-        Ok(d)
+            default_goal_orientation: g,
+        })
+    }
+
+    /// Restarts at rest at the pose (`start_m`, `start`) towards (`goal_m`, `goal`), phase 1,
+    /// keeping τ_s and the obstacles: the client starts each motion where the arm is. Refused
+    /// for a goal inside an obstacle (plus the margin).
+    pub fn reset(
+        &mut self,
+        start_m: [f64; 3],
+        start: &UnitQuaternion<f64>,
+        goal_m: [f64; 3],
+        goal: &UnitQuaternion<f64>,
+    ) -> Result<(), MotionError> {
+        if let Some(c) = self
+            .obstacles
+            .goal_conflict(&goal_m, self.avoidance.margin_m)
+        {
+            return Err(MotionError::GoalInObstacle(c));
+        }
+        self.position
+            .reset(&Vector3::from(start_m), &Vector3::from(goal_m))?;
+        self.orientation.reset(start, goal)?;
+        self.last = at_rest(start_m, *start, &self.obstacles);
+        Ok(())
+    }
+
+    /// The goal orientation used when none is asked for: the learned mean goal orientation, or
+    /// the task orientation of a model without orientation.
+    pub fn default_goal_orientation(&self) -> UnitQuaternion<f64> {
+        self.default_goal_orientation
+    }
+
+    /// The avoidance parameters (the margin a goal must keep from every obstacle).
+    pub fn avoidance(&self) -> &AvoidanceParams {
+        &self.avoidance
+    }
+
+    /// The obstacles, to add, move or remove one mid-motion (allocation-free within the
+    /// capacity). The caller checks what a change means for the goal and the current pose.
+    pub fn obstacles_mut(&mut self) -> &mut Obstacles {
+        &mut self.obstacles
     }
 
     /// Moves the position goal mid-motion (continuous state); refused inside an obstacle.
@@ -237,8 +293,10 @@ impl PoseDmp {
             t_s: self.last.t_s + dt_s,
             position_m: pos.position.into(),
             velocity_m_s: pos.velocity.into(),
+            acceleration_m_s2: pos.acceleration.into(),
             orientation: o.q,
             omega_rad_s: o.omega_rad_s.into(),
+            omega_dot_rad_s2: o.omega_dot_rad_s2.into(),
             phase: o.phase,
             clearance_m: (!self.obstacles.is_empty()).then_some(clearance),
             projected,

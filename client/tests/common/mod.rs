@@ -10,9 +10,10 @@ use lfd_client::{JointVector, MotionClient, MotionClientParams, Streamer, Stream
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_model::{ArmModel, ArmSpec};
-use lfd_motion::CartesianDmp;
 use lfd_motion::demo::Demo;
-use lfd_motion::learning::{LearnOptions, learn};
+use lfd_motion::learning::{LearnOptions, LearnedModel, learn};
+use lfd_motion::obstacle::{AvoidanceParams, Obstacles};
+use lfd_motion::rollout::{PoseDmp, PoseTarget};
 use nalgebra::Vector3;
 
 /// Streaming lead used throughout (the configured default).
@@ -79,6 +80,7 @@ pub fn ur5() -> Arm<6> {
             orientation_rpy_rad: [std::f64::consts::PI, 0.0, -half_pi],
             tau_s: 4.0,
             arrival_tolerance_m: 1e-3,
+            arrival_tolerance_rad: 2e-3,
             workspace_min_m: [0.25, -0.4, 0.05],
             workspace_max_m: [0.75, 0.5, 0.7],
         },
@@ -88,30 +90,76 @@ pub fn ur5() -> Arm<6> {
     }
 }
 
-/// The Cartesian DMP learned (FGMM, the defaults) from the shipped demonstrations, learned
-/// once for all tests.
-pub fn learned_dmp() -> CartesianDmp<3> {
-    static DMP: OnceLock<CartesianDmp<3>> = OnceLock::new();
-    DMP.get_or_init(|| {
+/// The model learned (FGMM, the defaults) from the shipped position-only demonstrations,
+/// learned once for all tests.
+pub fn learned_model() -> &'static LearnedModel {
+    static MODEL: OnceLock<LearnedModel> = OnceLock::new();
+    MODEL.get_or_init(|| {
         let demos = lfd_config::SHIPPED_DEMOS
             .iter()
             .map(|(name, text)| Demo::parse_csv(name, text))
             .collect::<Result<Vec<_>, _>>()
             .expect("shipped demonstrations");
-        let learned = learn(&demos, &LearnOptions::default())
+        learn(&demos, &LearnOptions::default())
             .expect("learning from the shipped demonstrations")
-            .model;
-        let weights: [Vec<f64>; 3] = std::array::from_fn(|i| learned.axes[i].weights.clone());
-        CartesianDmp::new(learned.dmp, &weights).expect("a Cartesian DMP")
+            .model
     })
-    .clone()
+}
+
+/// The model learned (FGMM, the defaults) from the shipped demonstrations with orientation (a
+/// wrist turn during the carry), placed for `arm` by its preset and turned onto its task
+/// orientation, learned once per arm for all tests.
+pub fn oriented_model<const N: usize>(arm: &Arm<N>) -> &'static LearnedModel {
+    static BAXTER: OnceLock<LearnedModel> = OnceLock::new();
+    static UR5: OnceLock<LearnedModel> = OnceLock::new();
+    let (cell, preset) = match arm.name {
+        "baxter" => (&BAXTER, "baxter-left"),
+        "ur5" => (&UR5, "ur5"),
+        other => panic!("no preset for the test arm {other}"),
+    };
+    cell.get_or_init(|| {
+        let mut client = Config::load_for(None, Some(preset)).expect("preset").client;
+        client.demonstrations.oriented = true;
+        client.orientation_rpy_rad = arm.params.orientation_rpy_rad;
+        let demos = lfd_client::shipped_demonstrations(&client).expect("oriented demonstrations");
+        learn(&demos, &LearnOptions::default())
+            .expect("learning from the oriented demonstrations")
+            .model
+    })
+}
+
+/// Room for this many obstacles in the tests' pose generators.
+pub const MAX_OBSTACLES: usize = 8;
+
+/// The pose generator of `model` for `arm` (its task orientation), as lfd-client builds it,
+/// without obstacles.
+pub fn pose_dmp<const N: usize>(arm: &Arm<N>, model: &LearnedModel) -> PoseDmp {
+    let target = PoseTarget {
+        goal_m: None,
+        goal_orientation: None,
+        tau_s: Some(arm.params.tau_s),
+        task_orientation: arm.params.task_orientation(),
+    };
+    let obstacles = Obstacles::with_capacity(MAX_OBSTACLES).expect("capacity");
+    PoseDmp::new(model, &target, obstacles, AvoidanceParams::default()).expect("a pose DMP")
 }
 
 /// A client around a freshly built streamer for `arm`, as lfd-client builds them.
 pub fn client<const N: usize>(arm: &Arm<N>) -> MotionClient<N> {
+    client_with(arm, learned_model())
+}
+
+/// A client streaming `model` for `arm`.
+pub fn client_with<const N: usize>(arm: &Arm<N>, model: &LearnedModel) -> MotionClient<N> {
     let ik_goal = IkSolver::new(arm.model.clone(), IkParams::cold_start()).expect("IK");
     let ik = IkSolver::new(arm.model.clone(), IkParams::streaming()).expect("IK");
-    let streamer = Streamer::new(learned_dmp(), arm.model.clone(), ik_goal, ik, arm.params);
+    let streamer = Streamer::new(
+        pose_dmp(arm, model),
+        arm.model.clone(),
+        ik_goal,
+        ik,
+        arm.params,
+    );
     MotionClient::new(streamer, MotionClientParams::with_lead_ticks(LEAD_TICKS))
 }
 

@@ -23,7 +23,7 @@
 //!
 //! # Version and layout safety
 //!
-//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v3"`).
+//! The iceoryx2 type name of each message contains the version (`"lfd::PlantState@v4"`).
 //! iceoryx2 stores type name, size and alignment in the service and compares them when another
 //! process opens it, so a process built with a different [`MESSAGE_VERSION`] or a different
 //! layout gets [`IpcError::IncompatibleMessage`] ("the peer was built with a different message
@@ -111,7 +111,7 @@ mod request_response;
 pub use arm::{ArmIdentity, ArmMismatch, JointCountError, from_wire, to_wire};
 pub use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
-    SetpointRejectReason,
+    MotionRequestKind, SetpointRejectReason,
 };
 pub use messages::{
     ArmMessage, ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags,

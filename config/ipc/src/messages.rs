@@ -14,12 +14,12 @@ use crate::names::Topic;
 use crate::ports::{Qos, RequestResponseQos};
 use lfd_loop::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
-    SetpointRejectReason,
+    MotionRequestKind, SetpointRejectReason,
 };
 
 /// Version of the message layouts. Bump it with any change to any message; it is also part of
 /// every iceoryx2 type name (`@v<MESSAGE_VERSION>`), checked by a unit test.
-pub const MESSAGE_VERSION: u32 = 3;
+pub const MESSAGE_VERSION: u32 = 4;
 
 /// "No command applied yet" in [`PlantState::command_seq`] / [`PlantState::command_tick`].
 pub const NO_COMMAND: u64 = u64::MAX;
@@ -126,6 +126,8 @@ flag_set! {
         HAS_TAU = 1 << 0,
         /// Retarget the running motion instead of starting a new one (paper Fig. 10).
         RETARGET = 1 << 1,
+        /// [`GoalRequest::orientation_wxyz`] is set; otherwise the model's goal orientation.
+        HAS_ORIENTATION = 1 << 2,
     }
 }
 
@@ -161,7 +163,7 @@ pub trait ResponseMessage: fmt::Debug + Copy + ZeroCopySend + 'static {
 /// Percentile summary of one latency histogram, in nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::LatencySummary@v3")]
+#[type_name("lfd::LatencySummary@v4")]
 pub struct LatencySummary {
     /// Number of recorded values.
     pub count: u64,
@@ -185,7 +187,7 @@ pub struct LatencySummary {
 /// (see the crate docs for the protocol).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v3")]
+#[type_name("lfd::PlantState@v4")]
 pub struct PlantState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -224,7 +226,7 @@ pub struct PlantState {
 /// Daemon → plant: the torque for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::TorqueCommand@v3")]
+#[type_name("lfd::TorqueCommand@v4")]
 pub struct TorqueCommand {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -249,7 +251,7 @@ pub struct TorqueCommand {
 /// Client → daemon: the desired joint trajectory point for one tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::Setpoint@v3")]
+#[type_name("lfd::Setpoint@v4")]
 pub struct Setpoint {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -277,10 +279,11 @@ pub struct Setpoint {
     pub qddot_d_rad_s2: JointArray,
 }
 
-/// lfdctl → client: move the end frame to a Cartesian goal.
+/// lfdctl → client: move the end frame to a goal pose ([`MotionRequestKind::Goal`]), or add,
+/// move or remove a spherical obstacle — one request-reply path, one set of refusal reasons.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalRequest@v3")]
+#[type_name("lfd::GoalRequest@v4")]
 pub struct GoalRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -288,16 +291,25 @@ pub struct GoalRequest {
     pub flags: u32,
     /// CLOCK_MONOTONIC when sent.
     pub stamp_ns: u64,
-    /// Goal position of the end frame in the URDF root frame.
+    /// Goal position of the end frame in the URDF root frame; an obstacle's centre.
     pub xyz_m: [f64; 3],
     /// Motion duration (DMP τ) when [`GoalFlags::HAS_TAU`] is set.
     pub tau_s: f64,
+    /// Goal orientation of the end frame (unit quaternion w, x, y, z in the URDF root frame)
+    /// when [`GoalFlags::HAS_ORIENTATION`] is set.
+    pub orientation_wxyz: [f64; 4],
+    /// A [`MotionRequestKind`] code.
+    pub kind: u32,
+    /// The obstacle's id (obstacle requests).
+    pub obstacle_id: u32,
+    /// The obstacle's radius, m (add and move).
+    pub radius_m: f64,
 }
 
 /// Client → lfdctl: the answer to a [`GoalRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::GoalReply@v3")]
+#[type_name("lfd::GoalReply@v4")]
 pub struct GoalReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -314,7 +326,7 @@ pub struct GoalReply {
 /// Daemon → clients: the arm state republished each tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ArmState@v3")]
+#[type_name("lfd::ArmState@v4")]
 pub struct ArmState {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -343,7 +355,7 @@ pub struct ArmState {
 /// Daemon → lfdctl: state, counters and latency percentiles (10 Hz).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::DaemonStatus@v3")]
+#[type_name("lfd::DaemonStatus@v4")]
 pub struct DaemonStatus {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -402,7 +414,7 @@ pub struct DaemonStatus {
 /// lfdctl → daemon: reset, stats reset, stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlRequest@v3")]
+#[type_name("lfd::ControlRequest@v4")]
 pub struct ControlRequest {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -415,7 +427,7 @@ pub struct ControlRequest {
 /// Daemon → lfdctl: the answer to a [`ControlRequest`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlReply@v3")]
+#[type_name("lfd::ControlReply@v4")]
 pub struct ControlReply {
     /// [`MESSAGE_VERSION`].
     pub version: u32,
@@ -542,6 +554,10 @@ impl Default for GoalRequest {
             stamp_ns: 0,
             xyz_m: [0.0; 3],
             tau_s: 0.0,
+            orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
+            kind: MotionRequestKind::Goal.code(),
+            obstacle_id: 0,
+            radius_m: 0.0,
         }
     }
 }
@@ -557,6 +573,18 @@ impl GoalRequest {
         self.goal_flags()
             .contains(GoalFlags::HAS_TAU)
             .then_some(self.tau_s)
+    }
+
+    /// The requested goal orientation (w, x, y, z), if [`GoalFlags::HAS_ORIENTATION`] is set.
+    pub fn orientation_wxyz(&self) -> Option<[f64; 4]> {
+        self.goal_flags()
+            .contains(GoalFlags::HAS_ORIENTATION)
+            .then_some(self.orientation_wxyz)
+    }
+
+    /// The decoded request kind.
+    pub fn kind(&self) -> Result<MotionRequestKind, CodeError> {
+        MotionRequestKind::try_from(self.kind)
     }
 }
 
@@ -875,7 +903,7 @@ mod tests {
         assert_eq!(size_of::<PlantState>(), 16 + 9 * 8 + 3 * j);
         assert_eq!(size_of::<TorqueCommand>(), 16 + 4 * 8 + j);
         assert_eq!(size_of::<Setpoint>(), 16 + 5 * 8 + 3 * j);
-        assert_eq!(size_of::<GoalRequest>(), 8 + 8 + 4 * 8);
+        assert_eq!(size_of::<GoalRequest>(), 8 + 8 + 4 * 8 + 4 * 8 + 8 + 8);
         assert_eq!(size_of::<GoalReply>(), 16 + 8);
         assert_eq!(size_of::<ArmState>(), 16 + 4 * 8 + 3 * j);
         assert_eq!(size_of::<LatencySummary>(), 7 * 8);

@@ -292,7 +292,7 @@ fn a_wrong_request_version_is_dropped_unanswered() {
 /// What a `ControlRequest` of a future message version looks like to this build.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::ControlRequest@v3")]
+#[type_name("lfd::ControlRequest@v4")]
 struct ControlRequestV3 {
     version: u32,
     command: u32,
@@ -315,7 +315,7 @@ fn a_request_response_peer_with_another_message_version_is_refused() {
     let _server = open_server::<IpcService, ControlRequest>(&node_a, &n).unwrap();
     let err = open_client::<IpcService, ControlRequestV3>(&node_b, &n).unwrap_err();
     assert!(
-        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::ControlRequest@v3"),
+        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::ControlRequest@v4"),
         "{err:?}"
     );
     assert!(
@@ -383,7 +383,7 @@ fn a_wrong_version_field_is_dropped_on_receive() {
 /// What a `PlantState` of a future message version looks like to this build.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("lfd::PlantState@v3")]
+#[type_name("lfd::PlantState@v4")]
 struct PlantStateV2 {
     version: u32,
     flags: u32,
@@ -425,7 +425,7 @@ fn a_peer_with_another_message_version_or_layout_is_refused() {
 
     let err = open_subscriber::<IpcService, PlantStateV2>(&node_b, &n).unwrap_err();
     assert!(
-        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::PlantState@v3"),
+        matches!(err, IpcError::IncompatibleMessage { expected_type, .. } if expected_type == "lfd::PlantState@v4"),
         "{err:?}"
     );
     let text = err.to_string();

@@ -175,6 +175,37 @@ code_enum! {
         WrongVersion = 6 => "wrong-version",
         /// The daemon runs another arm (joint count or joint names) than the client.
         ArmMismatch = 7 => "arm-mismatch",
+        /// The goal lies inside an obstacle (plus the avoidance margin), or the obstacle asked
+        /// for would enclose the running motion's goal.
+        GoalInObstacle = 8 => "goal-in-obstacle",
+        /// The end frame is inside an obstacle, or the obstacle asked for would enclose it.
+        ArmInObstacle = 9 => "arm-in-obstacle",
+        /// No obstacle has the id to move or remove.
+        UnknownObstacle = 10 => "unknown-obstacle",
+        /// An obstacle with the id to add exists already.
+        ObstacleExists = 11 => "obstacle-exists",
+        /// The obstacle set is full (`client.max_obstacles`).
+        TooManyObstacles = 12 => "too-many-obstacles",
+        /// The obstacle's radius is not in (0, 2] m.
+        InvalidObstacle = 13 => "invalid-obstacle",
+        /// The request kind code is not a `MotionRequestKind`.
+        UnknownRequest = 14 => "unknown-request",
+        /// The goal orientation is not a finite unit quaternion (norm within 1e-6 of 1).
+        InvalidOrientation = 15 => "invalid-orientation",
+    }
+}
+
+code_enum! {
+    /// What a request on the goal service (`lfd_ipc::GoalRequest`) asks the client to do.
+    MotionRequestKind {
+        /// Start a motion to a goal pose, or retarget the running one.
+        Goal = 0 => "goal",
+        /// Add a spherical obstacle.
+        ObstacleAdd = 1 => "obstacle-add",
+        /// Move and/or resize an obstacle.
+        ObstacleMove = 2 => "obstacle-move",
+        /// Remove an obstacle.
+        ObstacleRemove = 3 => "obstacle-remove",
     }
 }
 
@@ -232,6 +263,7 @@ mod tests {
         check_all(FaultReason::ALL);
         check_all(SetpointRejectReason::ALL);
         check_all(GoalReplyReason::ALL);
+        check_all(MotionRequestKind::ALL);
         check_all(ControlCommand::ALL);
         check_all(ControlReplyReason::ALL);
     }

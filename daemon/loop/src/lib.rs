@@ -29,7 +29,7 @@ pub mod setpoints;
 
 pub use codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
-    SetpointRejectReason,
+    MotionRequestKind, SetpointRejectReason,
 };
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
 pub use input::{LoopEffect, LoopInput, Recorded};
