@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
-use lfd_config::{Config, ConfigError, Coupling, EMBEDDED, UrdfSource, WaitStrategy};
+use lfd_config::{
+    Config, ConfigError, Coupling, EMBEDDED, ObstacleConfig, UrdfSource, WaitStrategy,
+};
 
 fn parse(text: &str) -> Result<Config, ConfigError> {
     Config::from_toml_str(text, "test.toml", Path::new("/etc/lfd"))
@@ -228,4 +230,43 @@ fn controller_overrides_apply_and_are_validated_with_joint_index() {
     let c = parse("[controller]\nswitching = \"bang\"\n").unwrap();
     let e = c.controller_params(&model).unwrap_err();
     assert_eq!(e.key(), Some("controller.switching"), "{e}");
+}
+
+#[test]
+fn obstacles_and_the_oriented_set_are_read_and_bad_entries_name_their_key() {
+    let c = parse(
+        "[client]\nmax_obstacles = 2\n[client.demonstrations]\noriented = true\n\
+         [[client.obstacles]]\nid = 4\ncentre_m = [0.7, 0.3, 0.2]\nradius_m = 0.05\n",
+    )
+    .unwrap();
+    assert!(c.client.demonstrations.oriented);
+    assert_eq!(c.client.max_obstacles, 2);
+    assert_eq!(
+        c.client.obstacles,
+        vec![ObstacleConfig {
+            id: 4,
+            centre_m: [0.7, 0.3, 0.2],
+            radius_m: 0.05
+        }]
+    );
+    let entry = |id: u32, r: &str| {
+        format!("[[client.obstacles]]\nid = {id}\ncentre_m = [0.7, 0.3, 0.2]\nradius_m = {r}\n")
+    };
+    let e = parse(&format!("[client]\n{}", entry(1, "0.0"))).unwrap_err();
+    assert!(
+        e.to_string().contains("client.obstacles[0].radius_m"),
+        "{e}"
+    );
+    let e = parse(&format!("{}{}", entry(1, "0.1"), entry(1, "0.1"))).unwrap_err();
+    assert!(e.to_string().contains("client.obstacles[1].id"), "{e}");
+    let e = parse(&format!(
+        "[client]\nmax_obstacles = 1\n{}{}",
+        entry(1, "0.1"),
+        entry(2, "0.1")
+    ))
+    .unwrap_err();
+    assert!(e.to_string().contains("client.max_obstacles = 1"), "{e}");
+    let e = parse("[[client.obstacles]]\nid = 1\ncentre = [0.0, 0.0, 0.0]\nradius_m = 0.1\n")
+        .unwrap_err();
+    assert!(e.to_string().contains("centre"), "{e}");
 }

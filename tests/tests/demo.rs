@@ -1,4 +1,5 @@
-//! `lfdctl demo` end to end, shortened: three real processes, the goal moved halfway.
+//! `lfdctl demo` end to end, shortened: three real processes, an obstacle on the path, the
+//! learned wrist turn, the goal moved halfway.
 
 use std::process::Command;
 
@@ -38,6 +39,20 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     assert_eq!(s["processes_exited_cleanly"], true, "{s}");
     let final_error = s["final_error_m"].as_f64().unwrap();
     assert!(final_error <= 1e-3, "final end-frame error {final_error} m");
+    // The demonstrations carry a wrist turn: the client streams the learned orientation and
+    // the arm ends at the learned goal orientation.
+    assert_eq!(s["orientation_learned"], true, "{s}");
+    let angle = s["final_orientation_error_rad"].as_f64().unwrap();
+    assert!(angle <= 0.01, "final orientation error {angle} rad");
+    // The obstacle placed on the straight path at the start: the end frame, as the daemon
+    // measured it, never entered it.
+    let radius = s["obstacle"]["radius_m"].as_f64().unwrap();
+    assert!(radius >= 0.01, "{s}");
+    let clearance = s["min_obstacle_clearance_m"].as_f64().unwrap();
+    assert!(
+        clearance >= 0.0,
+        "the end frame came {clearance} m inside the obstacle"
+    );
     // Timing is the machine's: the zero-miss target is measured in BENCHMARKS.md, not here.
     // A shared VM stalls a 1 kHz loop now and then (cyclictest's own max reaches 1–20 ms; a
     // busy host made 3 % of a run's ticks late here); a tenth of the ticks missed would be
@@ -101,6 +116,8 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "fig9_reproduction.svg",
         "fig10_generalization.svg",
         "fig11_joint_tracking.svg",
+        "orientation.svg",
+        "path_obstacle.svg",
         "latency.svg",
         "wake_error_ns.hgrm",
         "telemetry.csv",

@@ -307,6 +307,56 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
         assert_eq!(r["accepted"], false, "{r}");
         assert_eq!(r["reason"], reason, "{r}");
     }
+    // Obstacles over the same request path, with their reasons.
+    let json = |args: &[&str]| -> serde_json::Value {
+        let mut a = args.to_vec();
+        a.push("--json");
+        let out = stack.lfdctl(&a);
+        serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|_| panic!("lfdctl {args:?}: {}", String::from_utf8_lossy(&out.stderr)))
+    };
+    let [x, y, z] = GOAL.map(|v| v.to_string());
+    let above = (GOAL[2] + 0.3).to_string();
+    for (args, reason) in [
+        (vec!["obstacle", "add", "1", &x, &y, &above, "0.05"], None),
+        (
+            vec!["obstacle", "add", "1", &x, &y, &above, "0.05"],
+            Some("obstacle-exists"),
+        ),
+        (
+            vec!["obstacle", "add", "2", &x, &y, &above, "3"],
+            Some("invalid-obstacle"),
+        ),
+        (
+            vec!["obstacle", "move", "7", &x, &y, &above, "0.05"],
+            Some("unknown-obstacle"),
+        ),
+        (vec!["obstacle", "add", "2", &x, &y, &z, "0.05"], None),
+        (
+            vec!["goal", &x, &y, &z, "--restart"],
+            Some("goal-in-obstacle"),
+        ),
+        (vec!["obstacle", "remove", "2"], None),
+        (vec!["obstacle", "remove", "2"], Some("unknown-obstacle")),
+    ] {
+        let r = json(&args);
+        assert_eq!(r["accepted"], reason.is_none(), "{args:?}: {r}");
+        assert_eq!(
+            r["reason"],
+            reason.map_or(serde_json::Value::Null, Into::into),
+            "{args:?}: {r}"
+        );
+    }
+    // A quaternion that is not a unit one is the caller's mistake: lfdctl refuses it (exit 2)
+    // before anything is sent.
+    let out = stack.lfdctl(&["goal", &x, &y, &z, "--quat", "2,0,0,0"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--quat"));
     let s = stack.status().unwrap();
     assert_eq!(state(&s), "holding", "refused goals move nothing: {s}");
 }

@@ -5,7 +5,7 @@
 use anyhow::Context as _;
 use lfd_config::{Config, for_joint_count};
 use lfd_ipc::{ArmIdentity, ArmMismatch};
-use nalgebra::{SVector, Vector3};
+use nalgebra::{Isometry3, SVector, Vector3};
 
 /// A command-line mistake (wrong number of values, a missing goal, …): lfdctl exits with
 /// status 2, as for a configuration it cannot load.
@@ -77,15 +77,15 @@ pub fn unsupported_joint_count(n: usize) -> anyhow::Error {
 }
 
 /// End-frame kinematics of an `N`-joint model behind a joint-count-free interface.
-type PositionFn = Box<dyn Fn(&[f64]) -> Vector3<f64>>;
+type PoseFn = Box<dyn Fn(&[f64]) -> Isometry3<f64>>;
 
-/// The configured arm: its joint names, identity on the wire, and end-frame position.
+/// The configured arm: its joint names, identity on the wire, and end-frame pose.
 pub struct Arm {
     /// Joint names, root to tip.
     pub joint_names: Vec<String>,
     /// What the arm's messages carry (`joint_count`, `arm_names_hash`).
     pub identity: ArmIdentity,
-    position: PositionFn,
+    pose: PoseFn,
 }
 
 impl Arm {
@@ -104,7 +104,13 @@ impl Arm {
     /// [`joint_count`](Self::joint_count) values of `q_rad` (a message array or a telemetry
     /// row; panics if it is shorter).
     pub fn position_m(&self, q_rad: &[f64]) -> Vector3<f64> {
-        (self.position)(q_rad)
+        (self.pose)(q_rad).translation.vector
+    }
+
+    /// End-frame pose in the URDF root frame for the first
+    /// [`joint_count`](Self::joint_count) values of `q_rad` (panics if it is shorter).
+    pub fn pose(&self, q_rad: &[f64]) -> Isometry3<f64> {
+        (self.pose)(q_rad)
     }
 
     /// Refuses a message from a stack that runs another arm: its joints would be read as
@@ -130,10 +136,7 @@ fn load_arm<const N: usize>(config: &Config) -> anyhow::Result<Arm> {
     Ok(Arm {
         joint_names,
         identity,
-        position: Box::new(move |q| {
-            let q = SVector::<f64, N>::from_column_slice(&q[..N]);
-            model.fk(&q).translation.vector
-        }),
+        pose: Box::new(move |q| model.fk(&SVector::<f64, N>::from_column_slice(&q[..N]))),
     })
 }
 

@@ -1,24 +1,29 @@
 //! `lfdctl demo`: the paper's pick-and-place (section IV-B) end to end across three processes.
 //!
-//! Learns FGMM(2) from the shipped demonstrations (placed for the robot), starts `lfd-plant`,
-//! `lfdd` and `lfd-client` on a unique prefix — all three on the same configuration and
-//! `--robot` — sends the goal at the start and moves it halfway through the motion over the
-//! same path `lfdctl goal` uses (Fig. 10), waits for arrival, stops every process with SIGTERM,
-//! and writes a report folder: Fig. 9, 10 and 11-style plots, the daemon's `.hgrm` latency
-//! files and telemetry, and `summary.json`. The goals default to the robot's `[demo]` ones.
+//! Learns FGMM(2) — position and orientation — from the shipped demonstrations with the
+//! gripper's orientation (a wrist turn during the carry; placed for the robot), starts
+//! `lfd-plant`, `lfdd` and `lfd-client` on a unique prefix — all three on the same
+//! configuration and `--robot` — places a spherical obstacle on the straight path (over the
+//! same request path `lfdctl obstacle` uses), sends the goal at the start and moves it halfway
+//! through the motion as `lfdctl goal` does (Fig. 10), waits for arrival, stops every process
+//! with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the orientation
+//! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry, and
+//! `summary.json`. The goals default to the robot's `[demo]` ones.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_config::Config;
-use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService, JointArray};
+use lfd_ipc::{
+    ArmState, DaemonState, DaemonStatus, GoalReplyReason, IpcService, JointArray, MotionRequestKind,
+};
 use lfd_motion::learning::{LearnOptions, learn};
 use lfd_stack::{JointTrace, Stack, StackOptions, Stopped, try_wait_for};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::ConfigArgs;
-use crate::arm::{Arm, UsageError};
+use crate::arm::{Arm, UsageError, parse_n};
 use crate::ipc_client::Connection;
 use crate::svg::{Figure, Panel};
 
@@ -27,11 +32,20 @@ use crate::svg::{Figure, Panel};
 pub struct DemoArgs {
     /// Goal sent at the start (the canister's new place), m in the URDF root frame: X,Y,Z
     /// (default: the robot's `[demo] goal_m`).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_n::<3>)]
     pub goal: Option<[f64; 3]>,
     /// Goal the motion is moved to halfway through, X,Y,Z (default: `[demo] goal2_m`).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_n::<3>)]
     pub goal2: Option<[f64; 3]>,
+    /// Spherical obstacle X,Y,Z,R (m) placed before the motion (default: halfway along the
+    /// straight line from the end frame to the first goal, radius 5 cm, smaller where the start
+    /// or a goal would be within 2 cm of it).
+    #[arg(long, value_name = "X,Y,Z,R", allow_hyphen_values = true, value_parser = parse_n::<4>,
+          conflicts_with = "no_obstacle")]
+    pub obstacle: Option<[f64; 4]>,
+    /// Run without an obstacle.
+    #[arg(long)]
+    pub no_obstacle: bool,
     /// Motion duration τ_s (default: the client's configured one).
     #[arg(long, value_name = "S")]
     pub tau_s: Option<f64>,
@@ -44,21 +58,6 @@ pub struct DemoArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-fn parse_xyz(s: &str) -> Result<[f64; 3], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("{p:?} is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
-    match v.as_slice() {
-        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
-        _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
-    }
 }
 
 /// How often the demo and the soak poll while they wait for a state.
@@ -144,8 +143,10 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let prefix = lfd_ipc::unique_prefix("demo");
     let state_base = report.join("state");
 
-    // 1. Learn FGMM(2) from the shipped demonstrations (Fig. 9).
-    let demos = crate::learn::load_demos(None, &config.client)?;
+    // 1. Learn FGMM(2) from the shipped demonstrations with orientation (Fig. 9).
+    let mut client = config.client.clone();
+    client.demonstrations.oriented = true;
+    let demos = crate::learn::load_demos(None, &client)?;
     let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;
@@ -206,7 +207,37 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         );
     }
 
-    // 3. Goal at the start, moved halfway (Fig. 10).
+    // 3. The obstacle, then the goal at the start, moved halfway (Fig. 10).
+    let start_m = try_wait_for::<_, anyhow::Error>(Duration::from_secs(5), POLL, || {
+        Ok(arm_sub.receive_latest()?.map(|a| arm.position_m(&a.q_rad)))
+    })?
+    .context("no arm state from lfdd")?;
+    let obstacle = match (args.no_obstacle, args.obstacle) {
+        (true, _) => None,
+        (false, Some(o)) => Some(o),
+        (false, None) => default_obstacle(start_m, goal.into(), goal2_m.into()),
+    };
+    if let Some([x, y, z, r]) = obstacle {
+        let request =
+            crate::goal::obstacle_request(MotionRequestKind::ObstacleAdd, 1, [x, y, z], r);
+        let placed = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
+            match crate::goal::send(&conn, &request) {
+                Ok(r) if r.accepted == 1 => Ok(Some(())),
+                Ok(r) if r.reason() == Ok(GoalReplyReason::NotReady) => Ok(None),
+                Ok(r) => bail!(
+                    "the obstacle {x},{y},{z},{r:?} was refused: {:?}",
+                    r.reason()
+                ),
+                Err(_) => Ok(None), // the client is still starting
+            }
+        })?;
+        if placed.is_none() {
+            bail!(
+                "lfd-client did not take the obstacle; see {}",
+                stack.log_path("lfd-client").display()
+            );
+        }
+    }
     let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
     let accepted = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
         match crate::goal::send_goal(&conn, goal, args.tau_s, false) {
@@ -300,6 +331,22 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     // 5. The report.
     let final_q = arm_log.last().map_or([0.0; lfd_ipc::MAX_JOINTS], |a| a.1);
     let final_error_m = (arm.position_m(&final_q) - goal2).norm();
+    // No orientation was commanded: the motion ends at the learned goal orientation.
+    let goal_orientation = match &learning.model.orientation {
+        Some(o) => o.goal()?,
+        None => {
+            let [r, p, y] = config.client.orientation_rpy_rad;
+            UnitQuaternion::from_euler_angles(r, p, y)
+        }
+    };
+    let final_orientation_error_rad = arm.pose(&final_q).rotation.angle_to(&goal_orientation);
+    let min_obstacle_clearance_m = obstacle.map(|[x, y, z, r]| {
+        let c = Vector3::new(x, y, z);
+        arm_log
+            .iter()
+            .map(|(_, q, _)| (arm.position_m(q) - c).norm() - r)
+            .fold(f64::INFINITY, f64::min)
+    });
     let telemetry = crate::telemetry::joint_trace(&stack.read_telemetry()?, arm.joint_count())?;
     let mut max_err: f64 = 0.0;
     let mut max_step: f64 = 0.0;
@@ -334,6 +381,19 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         &arm,
         [goal, goal2_m],
         tau_s,
+    )?;
+    plot_orientation(
+        &report.join("orientation.svg"),
+        &arm_log,
+        &arm,
+        &goal_orientation,
+    )?;
+    plot_path(
+        &report.join("path_obstacle.svg"),
+        &arm_log,
+        &arm,
+        [goal, goal2_m],
+        obstacle,
     )?;
     plot_tracking(
         &report.join("fig11_joint_tracking.svg"),
@@ -371,6 +431,13 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         "goal2_m": goal2_m,
         "goal_reached": reached,
         "final_error_m": final_error_m,
+        "final_orientation_error_rad": final_orientation_error_rad,
+        "orientation_learned": learning.model.orientation.is_some(),
+        "obstacle": obstacle.map(|[x, y, z, r]| serde_json::json!({
+            "centre_m": [x, y, z],
+            "radius_m": r,
+        })),
+        "min_obstacle_clearance_m": min_obstacle_clearance_m,
         "max_tracking_error_rad": max_err,
         "max_setpoint_step_elsewhere_rad": max_step,
         "setpoint_step_at_goal_change_rad": step_at_change,
@@ -395,9 +462,11 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         println!("{summary}");
     } else {
         println!(
-            "goal {} (final error {:.3} mm); max tracking error {:.4} rad; deadline misses {}; wake-up p99 {} ns",
+            "goal {} (final error {:.3} mm, {:.2} mrad); obstacle clearance {}; max tracking error {:.4} rad; deadline misses {}; wake-up p99 {} ns",
             if reached { "reached" } else { "NOT reached" },
             final_error_m * 1000.0,
+            final_orientation_error_rad * 1000.0,
+            min_obstacle_clearance_m.map_or("none".into(), |c| format!("{:.1} mm", c * 1000.0)),
             max_err,
             stats["deadline_misses"],
             stats["histograms"]["wake_error_ns"]["p99"],
@@ -411,6 +480,80 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         println!("report: {}", report.display());
     }
     Ok(reached && healthy)
+}
+
+/// The default obstacle: halfway along the straight line from the end frame at the start to
+/// the first goal, radius 5 cm, shrunk so that the start and both goals stay 2 cm outside it;
+/// `None` when that leaves less than 1 cm.
+fn default_obstacle(
+    start: Vector3<f64>,
+    goal: Vector3<f64>,
+    goal2: Vector3<f64>,
+) -> Option<[f64; 4]> {
+    let c = 0.5 * (start + goal);
+    let room_m = [start, goal, goal2]
+        .iter()
+        .map(|p| (p - c).norm() - 0.02)
+        .fold(f64::INFINITY, f64::min);
+    let r = 0.05f64.min(room_m);
+    (r >= 0.01).then_some([c.x, c.y, c.z, r])
+}
+
+/// The end frame's orientation: its angle to the goal orientation, and its rotation away from
+/// the goal orientation as a rotation vector (the wrist turn shows in its vertical component).
+fn plot_orientation(
+    path: &Path,
+    arm_log: &[(f64, JointArray, u64)],
+    arm: &Arm,
+    goal: &UnitQuaternion<f64>,
+) -> anyhow::Result<()> {
+    let rv: Vec<(f64, Vector3<f64>)> = arm_log
+        .iter()
+        .map(|(t, q, _)| (*t, (arm.pose(q).rotation * goal.inverse()).scaled_axis()))
+        .collect();
+    let mut fig = Figure::new("End-frame orientation (learned wrist turn)", 2);
+    let mut p = Panel::new("angle to the goal orientation", "t (s)", "rad");
+    p.line("angle", rv.iter().map(|(t, v)| (*t, v.norm())).collect(), 0);
+    fig.panels.push(p);
+    let mut p = Panel::new("rotation from the goal orientation", "t (s)", "rad");
+    for (i, axis) in ["about x", "about y", "about z"].iter().enumerate() {
+        p.line(axis, rv.iter().map(|(t, v)| (*t, v[i])).collect(), i);
+    }
+    fig.panels.push(p);
+    fig.save(path)
+}
+
+/// The end frame's path seen from above and from the side, with the goals and the obstacle.
+fn plot_path(
+    path: &Path,
+    arm_log: &[(f64, JointArray, u64)],
+    arm: &Arm,
+    [goal, goal2]: [[f64; 3]; 2],
+    obstacle: Option<[f64; 4]>,
+) -> anyhow::Result<()> {
+    let xs: Vec<Vector3<f64>> = arm_log.iter().map(|(_, q, _)| arm.position_m(q)).collect();
+    let mut fig = Figure::new("End-frame path around the obstacle", 2);
+    for (title, (a, b), labels) in [
+        ("top view", (0, 1), ("x (m)", "y (m)")),
+        ("side view", (0, 2), ("x (m)", "z (m)")),
+    ] {
+        let mut p = Panel::new(title, labels.0, labels.1);
+        p.line("end frame", xs.iter().map(|x| (x[a], x[b])).collect(), 0);
+        p.scatter("goal 1", vec![(goal[a], goal[b])], 1);
+        p.scatter("goal 2", vec![(goal2[a], goal2[b])], 2);
+        if let Some(o) = obstacle {
+            // The sphere's outline in this view.
+            let circle = (0..=72)
+                .map(|k| {
+                    let phi = f64::from(k) * std::f64::consts::TAU / 72.0;
+                    (o[a] + o[3] * phi.cos(), o[b] + o[3] * phi.sin())
+                })
+                .collect();
+            p.line("obstacle", circle, 3);
+        }
+        fig.panels.push(p);
+    }
+    fig.save(path)
 }
 
 /// Fig. 10: the end frame's path against the two goals.

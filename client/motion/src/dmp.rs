@@ -212,7 +212,7 @@ impl Basis {
 
     /// Writes ψ_i(s) of eq. 4 into `out[..n]` (unnormalized, relative to the largest) and
     /// returns their sum; ψ_i = out[i] / sum.
-    fn raw(&self, s: f64, out: &mut [f64]) -> f64 {
+    pub(crate) fn raw(&self, s: f64, out: &mut [f64]) -> f64 {
         let n = self.n.min(out.len());
         if n == 0 {
             return 1.0;

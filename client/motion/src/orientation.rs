@@ -193,9 +193,22 @@ impl OrientationDmp {
             .map_or(&[], |w| &w[..self.params.n_basis])
     }
 
+    /// f(s) of the three components, the basis evaluated once for all of them.
     fn forcing(&self, s: f64) -> Vector3<f64> {
         let n = self.params.n_basis;
-        Vector3::from_fn(|j, _| self.basis.forcing(&self.weights[j][..n], s))
+        if n == 0 {
+            return Vector3::zeros();
+        }
+        let mut buf = [0.0; MAX_BASIS];
+        let sum = self.basis.raw(s, &mut buf[..n]);
+        Vector3::from_fn(|j, _| {
+            let acc: f64 = self.weights[j][..n]
+                .iter()
+                .zip(&buf[..n])
+                .map(|(w, g)| w * g)
+                .sum();
+            acc / sum * s
+        })
     }
 
     /// Restarts at rest at `q0` towards `goal`, phase s = 1 (either sign of each is fine).
