@@ -7,9 +7,10 @@
 //!   current tick (lockstep) or holds the newest (free-running), engages the brakes after the
 //!   command timeout, and builds the [`lfd_ipc::PlantState`] messages.
 //! * [`server`]: the loops over iceoryx2 with the configurable command wait
-//!   ([`CommandWait`]: spin, hybrid, event). Once the ports are open the loops allocate
-//!   nothing of their own; iceoryx2 0.10 makes one small allocation per published state
-//!   (see `lfd_ipc`'s port docs; counted in `tests/alloc.rs`).
+//!   ([`CommandWait`]: spin, hybrid, event), the lockstep one generic over its
+//!   [`LockstepCore`] (the echo probe serves through it without a plant step). Once the
+//!   ports are open the loops allocate nothing of their own; iceoryx2 0.10 makes one small
+//!   allocation per published state (see `lfd_ipc`'s port docs; counted in `tests/alloc.rs`).
 //!
 //! The protocol itself (who publishes first, how ticks and sequence numbers match) is
 //! documented in `lfd_ipc`'s crate docs.
@@ -18,4 +19,7 @@ pub mod protocol;
 pub mod server;
 
 pub use crate::protocol::{CommandOutcome, CoreCounters, Coupling, PlantCore};
-pub use crate::server::{CommandWait, PlantPorts, RunStats, ServeOptions, open_ports, serve};
+pub use crate::server::{
+    CommandWait, LockstepCore, PlantPorts, RunStats, ServeOptions, open_ports, serve,
+    serve_lockstep,
+};

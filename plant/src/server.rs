@@ -12,6 +12,55 @@ use lfd_rt::latency::LatencyHistogram;
 
 use crate::protocol::{CommandOutcome, Coupling, PlantCore};
 
+/// What the lockstep serving loop asks of the core it serves: [`PlantCore`] (a plant step per
+/// command), or a core that answers without stepping (the echo probe's floor of the IPC path),
+/// so both wait for and answer commands through the same code.
+pub trait LockstepCore {
+    /// The tick period, ns.
+    fn period_ns(&self) -> u64;
+    /// Whether the command timeout has engaged the brakes.
+    fn timed_out(&self) -> bool;
+    /// When the command timeout fires (if it has not yet).
+    fn timeout_deadline_ns(&self) -> u64;
+    /// `sent_at_ns` of the last accepted command (0 before the first).
+    fn last_command_sent_at_ns(&self) -> u64;
+    /// Handles one received command at `now_ns`.
+    fn on_command(&mut self, cmd: &TorqueCommand, now_ns: u64) -> CommandOutcome;
+    /// Engages the brakes once the timeout has passed; returns whether that happened now.
+    fn check_timeout(&mut self, now_ns: u64) -> bool;
+    /// The state message of the current tick.
+    fn state_message(&mut self, now_ns: u64) -> PlantState;
+    /// Work done off the round trip, after an answer is published.
+    fn prepare(&mut self);
+}
+
+impl<const N: usize> LockstepCore for PlantCore<N> {
+    fn period_ns(&self) -> u64 {
+        PlantCore::period_ns(self)
+    }
+    fn timed_out(&self) -> bool {
+        PlantCore::timed_out(self)
+    }
+    fn timeout_deadline_ns(&self) -> u64 {
+        PlantCore::timeout_deadline_ns(self)
+    }
+    fn last_command_sent_at_ns(&self) -> u64 {
+        PlantCore::last_command_sent_at_ns(self)
+    }
+    fn on_command(&mut self, cmd: &TorqueCommand, now_ns: u64) -> CommandOutcome {
+        PlantCore::on_command(self, cmd, now_ns)
+    }
+    fn check_timeout(&mut self, now_ns: u64) -> bool {
+        PlantCore::check_timeout(self, now_ns)
+    }
+    fn state_message(&mut self, now_ns: u64) -> PlantState {
+        PlantCore::state_message(self, now_ns)
+    }
+    fn prepare(&mut self) {
+        PlantCore::prepare(self)
+    }
+}
+
 /// How the lockstep plant waits for the next command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CommandWait {
@@ -150,8 +199,8 @@ impl Default for RunStats {
     }
 }
 
-fn publish<const N: usize>(
-    core: &mut PlantCore<N>,
+fn publish<C: LockstepCore>(
+    core: &mut C,
     ports: &PlantPorts,
     stats: &mut RunStats,
 ) -> Result<u64, IpcError> {
@@ -247,8 +296,10 @@ pub fn serve<const N: usize>(
     }
 }
 
-fn serve_lockstep<const N: usize>(
-    core: &mut PlantCore<N>,
+/// The lockstep loop (wait for the command of the current tick, answer at once) for any
+/// [`LockstepCore`], until `stop()` returns true. Allocates nothing of its own.
+pub fn serve_lockstep<C: LockstepCore>(
+    core: &mut C,
     ports: &PlantPorts,
     opts: &ServeOptions,
     stop: &dyn Fn() -> bool,
