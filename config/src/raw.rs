@@ -149,6 +149,7 @@ pub(crate) struct RawDaemon {
     pub state_dir: Option<String>,
     pub plant_timeout_ms: Option<f64>,
     pub plant_wait_us: Option<u32>,
+    pub warm_tick: Option<bool>,
     pub setpoint_timeout_ms: Option<f64>,
     pub setpoint_buffer: Option<u32>,
     pub hold_decel_rad_s2: Option<f64>,

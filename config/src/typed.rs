@@ -467,6 +467,9 @@ pub struct DaemonConfig {
     pub plant_timeout_ns: u64,
     /// How long a tick polls for the plant's answer before counting it late.
     pub plant_wait_ns: u64,
+    /// Whether the hybrid wait runs a dry run of the controller on the last plant state when
+    /// it wakes into its spin window (warm caches for the tick); only with `wait` hybrid.
+    pub warm_tick: bool,
     /// No setpoint due for this long while tracking → hold, `setpoint_lost`; counted in ticks
     /// like `plant_timeout_ns`.
     pub setpoint_timeout_ns: u64,
@@ -860,8 +863,19 @@ impl Validator<'_> {
                 "an integer in [0, 900] µs",
             ));
         }
+        let wait = self.wait("daemon", d.wait, "hybrid")?;
+        let warm_tick = d.warm_tick.unwrap_or(false);
+        if warm_tick && !matches!(wait, WaitStrategy::Hybrid { .. }) {
+            return Err(self.err(
+                "daemon.warm_tick",
+                true,
+                "false unless daemon.wait.strategy = \"hybrid\" (the dry run fills its spin \
+                 window)",
+            ));
+        }
         Ok(DaemonConfig {
-            wait: self.wait("daemon", d.wait, "hybrid")?,
+            wait,
+            warm_tick,
             realtime: self.realtime("daemon", d.realtime, Some(1))?,
             state_dir: d
                 .state_dir

@@ -66,6 +66,18 @@ fn out_of_range_names_key_value_and_range() {
 }
 
 #[test]
+fn warm_tick_is_off_by_default_and_only_with_the_hybrid_wait() {
+    assert!(!Config::default().daemon.warm_tick);
+    let c = parse("[daemon]\nwarm_tick = true\n").unwrap();
+    assert!(c.daemon.warm_tick);
+    let e = parse("[daemon]\nwarm_tick = true\n[daemon.wait]\nstrategy = \"sleep\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("daemon.warm_tick"), "{e}");
+    assert!(e.to_string().contains("hybrid"), "{e}");
+    let e = parse("[daemon]\nwarm_tick = 1\n").unwrap_err();
+    assert_eq!(e.key(), Some("daemon.warm_tick"), "{e}");
+}
+
+#[test]
 fn syntax_error_reports_line() {
     let e = parse("[timing\nrate_hz = 1000\n").unwrap_err();
     let msg = e.to_string();

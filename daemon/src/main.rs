@@ -117,6 +117,7 @@ fn loop_config(start: &Start, names: &ServiceNames, arm: ArmIdentity) -> LoopCon
         arm,
         period_ns: config.timing.period_ns,
         wait: config.daemon.wait,
+        warm_tick: config.daemon.warm_tick,
         plant_wait_ns: config.daemon.plant_wait_ns,
         realtime: config.daemon.realtime,
         stall_after_ticks: std::env::var("LFDD_FAULT_STALL_AFTER_TICKS")

@@ -3,7 +3,8 @@
 //! Set-up (allowed to allocate): node, ports, buffers, RT scheduling, memory lock. Then the
 //! loop is armed and each tick runs in phases:
 //!
-//! 1. **wait** for the absolute deadline;
+//! 1. **wait** for the absolute deadline (with `warm_tick`, a dry run of the tick in the
+//!    hybrid wait's spin window);
 //! 2. **read inputs**: supervisor requests, the newest plant state, client setpoints — each
 //!    applied to the core as a [`LoopInput`] through [`LoopCore::apply`];
 //! 3. **core tick**;
@@ -29,7 +30,7 @@ use lfd_ipc::{
     ControlReplyReason, IpcError, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint,
     Subscriber, Topic, TorqueCommand, from_wire, to_wire,
 };
-use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
+use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until, wait_until_warming};
 
 use lfd_loop::replay::{EntryCounter, LogEntry};
 use lfd_loop::{DaemonState, LoopCore, LoopEffect, LoopInput, Reference, TickOutput};
@@ -50,6 +51,9 @@ pub struct LoopConfig {
     pub period_ns: u64,
     /// How the tick waits for its deadline.
     pub wait: WaitStrategy,
+    /// With the hybrid wait: a dry run of the tick (controller on the last plant state, the
+    /// ports' buffers) when the wait wakes into its spin window, instead of spinning cold.
+    pub warm_tick: bool,
     /// How long after publishing a command the tick polls for the plant's answer.
     pub plant_wait_ns: u64,
     /// Scheduling set-up before arming.
@@ -606,9 +610,24 @@ impl<const N: usize> ArmedLoop<N> {
         }
     }
 
-    /// Phase 1: wait for the deadline; records wake-up error and period.
+    /// What the warm tick touches while the hybrid wait spins: the controller's dry run for
+    /// the coming tick and the buffers the read-inputs phase polls. Reads only (the dry run is
+    /// `&self` all the way down), so the tick that follows is the same with or without it.
+    fn warm(&self) {
+        std::hint::black_box(self.core.warm(self.tick + 1));
+        let _ = std::hint::black_box(self.ports.state.has_messages());
+        let _ = std::hint::black_box(self.ports.setpoints.has_messages());
+        std::hint::black_box(self.ch.requests.is_empty());
+    }
+
+    /// Phase 1: wait for the deadline (warming, if configured); records wake-up error and
+    /// period.
     fn wait(&mut self) -> (u64, u64) {
-        let woke = wait_until(self.cfg.wait, self.deadline);
+        let woke = if self.cfg.warm_tick {
+            wait_until_warming(self.cfg.wait, self.deadline, || self.warm())
+        } else {
+            wait_until(self.cfg.wait, self.deadline)
+        };
         let wake_error = woke.saturating_sub(self.deadline);
         self.stats.wake_error_ns.record(wake_error);
         self.stats.period_ns.record(woke - self.last_woke);

@@ -170,6 +170,7 @@ fn loop_config(names: &ServiceNames, arm: ArmIdentity, period_ns: u64) -> LoopCo
         arm,
         period_ns,
         wait: WaitStrategy::Sleep,
+        warm_tick: false,
         plant_wait_ns: 500_000,
         realtime: RealtimeSetup::NONE,
         stall_after_ticks: None,

@@ -1,6 +1,7 @@
-//! lfdd's real loop thread (`rt_loop::run`, every phase, replay recording on) allocates after
-//! arming only inside iceoryx2's sample loan: one block per published sample, i.e. two per tick
-//! (the command and the arm state) — nothing of ours.
+//! lfdd's real loop thread (`rt_loop::run`, every phase, replay recording on; sleeping, and
+//! with the hybrid wait's warm tick) allocates after arming only inside iceoryx2's sample
+//! loan: one block per published sample, i.e. two per tick (the command and the arm state) —
+//! nothing of ours.
 //!
 //! A lockstep plant runs on a thread of this test and a setpoint stream is published from the
 //! test thread; both count their own allocations, which are subtracted from the process total.
@@ -69,20 +70,40 @@ fn plant(
     }
 }
 
+/// The hybrid wait with the warm tick: the dry run between ticks.
+const WARMING: (WaitStrategy, bool) = (
+    WaitStrategy::Hybrid {
+        spin_window_ns: 100_000,
+    },
+    true,
+);
+
 #[test]
 fn the_armed_loop_allocates_only_inside_iceoryx2s_loan() {
     let _turn = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
-    armed_loop_allocates_only_inside_iceoryx2s_loan::<7>(Config::default());
+    armed_loop_allocates_only_inside_iceoryx2s_loan::<7>(
+        Config::default(),
+        (WaitStrategy::Sleep, false),
+    );
 }
 
 #[test]
 fn the_armed_loop_of_a_six_joint_ur5_allocates_only_inside_iceoryx2s_loan() {
     let _turn = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
     let config = Config::load_for(None, Some("ur5")).unwrap();
-    armed_loop_allocates_only_inside_iceoryx2s_loan::<6>(config);
+    armed_loop_allocates_only_inside_iceoryx2s_loan::<6>(config, (WaitStrategy::Sleep, false));
 }
 
-fn armed_loop_allocates_only_inside_iceoryx2s_loan<const N: usize>(config: Config) {
+#[test]
+fn the_armed_loop_warming_in_its_spin_window_allocates_only_inside_iceoryx2s_loan() {
+    let _turn = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
+    armed_loop_allocates_only_inside_iceoryx2s_loan::<7>(Config::default(), WARMING);
+}
+
+fn armed_loop_allocates_only_inside_iceoryx2s_loan<const N: usize>(
+    config: Config,
+    (wait, warm_tick): (WaitStrategy, bool),
+) {
     assert_eq!(config.robot.joint_count(), N);
     let prefix = lfd_ipc::unique_prefix("loopalloc");
     let names = ServiceNames::new(&prefix).unwrap();
@@ -115,7 +136,8 @@ fn armed_loop_allocates_only_inside_iceoryx2s_loan<const N: usize>(config: Confi
         node_name: "loop-alloc-lfdd".into(),
         arm,
         period_ns: params.period_ns,
-        wait: WaitStrategy::Sleep,
+        wait,
+        warm_tick,
         plant_wait_ns: 500_000,
         realtime: RealtimeSetup::NONE,
         stall_after_ticks: None,
@@ -207,6 +229,11 @@ fn armed_loop_allocates_only_inside_iceoryx2s_loan<const N: usize>(config: Confi
     plant_thread.join().unwrap();
 
     let (ticks, sent, loop_allocations) = measured.expect("the loop ran 3000 ticks within 60 s");
+    if warm_tick {
+        // Most waits woke inside their spin window, where the dry run runs.
+        let wake = stats.wake_error_ns.summary();
+        assert!(wake.p50 < 50_000, "the hybrid wait woke late: {wake:?}");
+    }
     assert!(entries > 3000, "replay entries were recorded: {entries}");
     assert!(
         stats.counters.setpoints_accepted > 1000,

@@ -267,6 +267,64 @@ impl<const N: usize> BarrierLyapunov<N> {
         self.saturated_s = [0.0; N];
     }
 
+    /// eq. 31: γ = -K_e (e1/2) sinc(π e1²/k_b²) + q̇_d; e2 = q̇ - γ.
+    #[inline]
+    fn e2(
+        &self,
+        e1: &SVector<f64, N>,
+        qdot_rad_s: &SVector<f64, N>,
+        qdot_d_rad_s: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let p = &self.params;
+        SVector::<f64, N>::from_fn(|i, _| {
+            let gamma_i = -p.k_e[i] * blf_gamma_term(e1[i], p.k_b_rad[i]) + qdot_d_rad_s[i];
+            qdot_rad_s[i] - gamma_i
+        })
+    }
+
+    /// eq. 38 for joint `i`, before saturation.
+    #[inline]
+    fn raw_torque(&self, i: usize, e1: f64, e2: f64, compensation: f64) -> f64 {
+        let p = &self.params;
+        -blf_barrier_torque(e1, p.k_b_rad[i])
+            - (p.k_p1[i] + p.k_p2[i]) * e2
+            - p.k_s[i] * p.switching.value(e2)
+            + compensation
+    }
+
+    /// The saturated torque [`tick`](Self::tick) would command for these inputs, bit for bit,
+    /// without changing anything: no update law, no saturation timers, no CMAC bookkeeping
+    /// ([`Cmac::evaluate_dry`]). It runs the tick's arithmetic on the rows the tick will read,
+    /// so a loop can warm its caches with it while it waits. Non-finite inputs give zeros.
+    pub fn torque_dry(
+        &self,
+        q_rad: &SVector<f64, N>,
+        qdot_rad_s: &SVector<f64, N>,
+        q_d_rad: &SVector<f64, N>,
+        qdot_d_rad_s: &SVector<f64, N>,
+        qddot_d_rad_s2: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let finite = |v: &SVector<f64, N>| v.iter().all(|x| x.is_finite());
+        if !(finite(q_rad)
+            && finite(qdot_rad_s)
+            && finite(q_d_rad)
+            && finite(qdot_d_rad_s)
+            && finite(qddot_d_rad_s2))
+        {
+            return SVector::zeros();
+        }
+        let e1 = q_rad - q_d_rad;
+        let e2 = self.e2(&e1, qdot_rad_s, qdot_d_rad_s);
+        let compensation = self
+            .cmac
+            .evaluate_dry(q_d_rad, qdot_d_rad_s, qddot_d_rad_s2);
+        SVector::<f64, N>::from_fn(|i, _| {
+            let limit = self.params.effort_limit_nm[i];
+            self.raw_torque(i, e1[i], e2[i], compensation[i])
+                .clamp(-limit, limit)
+        })
+    }
+
     /// One control period: torque for state (q, q̇) tracking (q_d, q̇_d, q̈_d), then one step
     /// of the update law if learning is on. Allocation-free; faults are returned, never panicked.
     pub fn tick(
@@ -299,21 +357,13 @@ impl<const N: usize> BarrierLyapunov<N> {
                 fault: Some(Fault::NonFiniteInput),
             };
         }
-        // eq. 31: γ = -K_e (e1/2) sinc(π e1²/k_b²) + q̇_d; e2 = q̇ - γ.
-        let e2 = SVector::<f64, N>::from_fn(|i, _| {
-            let gamma_i = -p.k_e[i] * blf_gamma_term(e1[i], p.k_b_rad[i]) + qdot_d_rad_s[i];
-            qdot_rad_s[i] - gamma_i
-        });
+        let e2 = self.e2(&e1, qdot_rad_s, qdot_d_rad_s);
         let compensation = self.cmac.evaluate(q_d_rad, qdot_d_rad_s, qddot_d_rad_s2);
         let mut tau = SVector::<f64, N>::zeros();
         let mut saturated = [false; N];
         let mut fault = None;
         for i in 0..N {
-            // eq. 38.
-            let raw = -blf_barrier_torque(e1[i], p.k_b_rad[i])
-                - (p.k_p1[i] + p.k_p2[i]) * e2[i]
-                - p.k_s[i] * p.switching.value(e2[i])
-                + compensation[i];
+            let raw = self.raw_torque(i, e1[i], e2[i], compensation[i]);
             let limit = p.effort_limit_nm[i];
             tau[i] = raw.clamp(-limit, limit);
             saturated[i] = raw.abs() > limit;
@@ -668,5 +718,50 @@ mod tests {
         p.k_s = [0.0; 2];
         p.switching = SwitchingTerm::Sign;
         assert_eq!(p.validate(), Ok(()));
+    }
+
+    /// The dry torque is the next tick's torque bit for bit, on a trained controller whose
+    /// rows lag behind their decay (moving references, learning on), and changes nothing: a
+    /// controller that ran it between ticks ticks exactly like one that did not.
+    #[test]
+    fn dry_torque_is_the_next_ticks_torque_and_changes_nothing() {
+        let p = params2();
+        let mut warmed = BarrierLyapunov::new(p).unwrap();
+        let mut plain = BarrierLyapunov::new(p).unwrap();
+        let mut rng = SplitMix64::new(18);
+        for k in 0..3000 {
+            let t = k as f64 * 1e-3;
+            let q_d = V2::new(0.5 * t.sin(), -0.3 * (2.0 * t).cos());
+            let qd_d = V2::new(0.5 * t.cos(), 0.6 * (2.0 * t).sin());
+            let qdd_d = V2::new(-0.5 * t.sin(), 1.2 * (2.0 * t).cos());
+            let q = q_d + V2::new(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05));
+            let qd = qd_d + V2::new(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+            let dry = warmed.torque_dry(&q, &qd, &q_d, &qd_d, &qdd_d);
+            let a = warmed.tick(&q, &qd, &q_d, &qd_d, &qdd_d, 1e-3);
+            let b = plain.tick(&q, &qd, &q_d, &qd_d, &qdd_d, 1e-3);
+            for i in 0..2 {
+                assert_eq!(
+                    dry[i].to_bits(),
+                    a.tau_nm[i].to_bits(),
+                    "tick {k} joint {i}"
+                );
+                assert_eq!(
+                    a.tau_nm[i].to_bits(),
+                    b.tau_nm[i].to_bits(),
+                    "tick {k} joint {i}"
+                );
+            }
+            assert_eq!(a.fault, b.fault);
+        }
+        assert!(
+            warmed.cmac().column_norms_tracked().norm() > 0.0,
+            "it learned"
+        );
+        assert_eq!(
+            warmed.cmac().column_norms_tracked(),
+            plain.cmac().column_norms_tracked()
+        );
+        let nan = V2::new(f64::NAN, 0.0);
+        assert_eq!(warmed.torque_dry(&nan, &nan, &nan, &nan, &nan), V2::zeros());
     }
 }

@@ -302,33 +302,12 @@ impl<const N: usize> Cmac<N> {
         // `self` swaps in an empty Vec: no allocation.)
         let mut z = std::mem::take(&mut self.scaled);
         for (i, zi) in z.iter_mut().enumerate() {
-            let [low, inv_w, high] = self.axes[i];
-            let x = Self::input(i, q_d, qdot_d, qddot_d).max(low).min(high);
-            *zi = (x - low) * inv_w;
+            *zi = self.scaled_input(i, q_d, qdot_d, qddot_d);
         }
         self.active.clear();
-        let table = self.weights.len() as u128;
         let mut out = SVector::<f64, N>::zeros();
         for l in 0..self.layers {
-            let offs = &self.offsets[l * self.inputs..(l + 1) * self.inputs];
-            // Hash of the cell's integer coordinates: Σ c_i K_i with random odd keys (independent
-            // multiplies, no serial chain), then a strong finalizer.
-            let mut h = self.hash_keys[0].wrapping_mul(l as u64 + 1);
-            let mut dist2 = 0.0;
-            for ((zi, oi), ki) in z.iter().zip(offs).zip(&self.hash_keys[1..]) {
-                // Cell index c = round(v - 1/2) (= floor(v) except on cell borders, where either
-                // neighbour is a valid, deterministic choice) by the 1.5·2^52 rounding trick:
-                // no float-int conversion, which is slow on baseline x86-64.
-                let v = zi + oi;
-                let t = (v - 0.5) + ROUNDING_MAGIC;
-                let c = t.to_bits().wrapping_sub(ROUNDING_MAGIC.to_bits());
-                let u = v - (t - ROUNDING_MAGIC) - 0.5; // offset from the cell centre, in [-1/2, 1/2]
-                dist2 += u * u;
-                h = h.wrapping_add(c.wrapping_mul(*ki));
-            }
-            // Lemire's range reduction: unbiased enough and no division.
-            let slot = ((u128::from(mix64(h)) * table) >> 64) as usize;
-            let b = (self.exponent_scale * dist2).exp();
+            let (slot, b) = self.locate(l, |i| z[i]);
             self.refresh(slot);
             let row = &self.weights[slot];
             for j in 0..N {
@@ -338,6 +317,65 @@ impl<const N: usize> Cmac<N> {
         }
         self.scaled = z;
         self.evaluated = true;
+        out
+    }
+
+    /// Axis `i` of q_r in cell units (clamped to the axis' range).
+    #[inline]
+    fn scaled_input(
+        &self,
+        i: usize,
+        q_d: &SVector<f64, N>,
+        qdot_d: &SVector<f64, N>,
+        qddot_d: &SVector<f64, N>,
+    ) -> f64 {
+        let [low, inv_w, high] = self.axes[i];
+        let x = Self::input(i, q_d, qdot_d, qddot_d).max(low).min(high);
+        (x - low) * inv_w
+    }
+
+    /// The active cell of layer `l` for the scaled input `z` (axis i ↦ z(i)): its row and its
+    /// Gaussian basis value.
+    #[inline]
+    fn locate(&self, l: usize, z: impl Fn(usize) -> f64) -> (usize, f64) {
+        let offs = &self.offsets[l * self.inputs..(l + 1) * self.inputs];
+        // Hash of the cell's integer coordinates: Σ c_i K_i with random odd keys (independent
+        // multiplies, no serial chain), then a strong finalizer.
+        let mut h = self.hash_keys[0].wrapping_mul(l as u64 + 1);
+        let mut dist2 = 0.0;
+        for (i, (oi, ki)) in offs.iter().zip(&self.hash_keys[1..]).enumerate() {
+            // Cell index c = round(v - 1/2) (= floor(v) except on cell borders, where either
+            // neighbour is a valid, deterministic choice) by the 1.5·2^52 rounding trick:
+            // no float-int conversion, which is slow on baseline x86-64.
+            let v = z(i) + oi;
+            let t = (v - 0.5) + ROUNDING_MAGIC;
+            let c = t.to_bits().wrapping_sub(ROUNDING_MAGIC.to_bits());
+            let u = v - (t - ROUNDING_MAGIC) - 0.5; // offset from the cell centre, in [-1/2, 1/2]
+            dist2 += u * u;
+            h = h.wrapping_add(c.wrapping_mul(*ki));
+        }
+        // Lemire's range reduction: unbiased enough and no division.
+        let slot = ((u128::from(mix64(h)) * self.weights.len() as u128) >> 64) as usize;
+        (slot, (self.exponent_scale * dist2).exp())
+    }
+
+    /// Ŵᵀ B for q_r like [`evaluate`](Self::evaluate), bit for bit, without changing anything:
+    /// no row is brought up to date (the pending decay is applied on the fly) and the active
+    /// cells stay those of the last `evaluate`. It reads the rows `evaluate` would, so it warms
+    /// the caches for it.
+    pub fn evaluate_dry(
+        &self,
+        q_d: &SVector<f64, N>,
+        qdot_d: &SVector<f64, N>,
+        qddot_d: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        for l in 0..self.layers {
+            let (slot, b) = self.locate(l, |i| self.scaled_input(i, q_d, qdot_d, qddot_d));
+            for j in 0..N {
+                out[j] += self.weight(slot, j) * b;
+            }
+        }
         out
     }
 

@@ -245,6 +245,28 @@ impl<const N: usize> LoopCore<N> {
         }
     }
 
+    /// The torque the controller would give the last plant state against the reference of
+    /// tick `tick` (the setpoint due then if it has arrived, else the hold reference), computed
+    /// without changing anything ([`BarrierLyapunov::torque_dry`]). A loop that waits by
+    /// spinning runs it instead, so the tick's data and code are in the caches when the tick
+    /// comes. Zero before the first plant state. Allocation-free.
+    pub fn warm(&self, tick: u64) -> JointVector<N> {
+        let Some(p) = &self.last_plant else {
+            return JointVector::zeros();
+        };
+        let r = self
+            .setpoints
+            .peek(tick)
+            .unwrap_or_else(|| self.hold.current());
+        self.controller.torque_dry(
+            &p.q_rad,
+            &p.qdot_rad_s,
+            &r.q_rad,
+            &r.qdot_rad_s,
+            &r.qddot_rad_s2,
+        )
+    }
+
     /// One tick at daemon tick `tick`. `plant` is this tick's fresh state, if it arrived;
     /// `overrun` tells whether the previous tick finished after its deadline. The rules count
     /// ticks, not time, so the core needs no clock.

@@ -121,7 +121,7 @@ impl<const N: usize> SetpointBuffer<N> {
     }
 
     /// The setpoint stored for `tick`, or the last one taken if that was for `tick`.
-    fn peek(&self, tick: u64) -> Option<&Reference<N>> {
+    pub(crate) fn peek(&self, tick: u64) -> Option<&Reference<N>> {
         let slot = &self.slots[(tick % self.slots.len() as u64) as usize];
         if slot.occupied && slot.tick == tick {
             return Some(&slot.reference);

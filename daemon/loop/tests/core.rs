@@ -307,3 +307,55 @@ fn only_consecutive_silent_ticks_make_the_plant_lost() {
     }
     assert_eq!(core.counters().plant_late, 450);
 }
+
+/// `warm` (the dry run lfdd's hybrid wait makes) changes nothing: a core warmed before every
+/// tick answers every tick — holding, tracking, falling back — bit for bit like one that is not.
+fn warming_changes_nothing_on<const N: usize>(arm: &Arm<N>) {
+    let name = arm.name;
+    let (mut warmed, mut plain) = (arm.core(), arm.core());
+    let mut plant = arm.plant();
+    assert_eq!(
+        warmed.warm(1),
+        JointVector::<N>::zeros(),
+        "{name}: no plant seen yet"
+    );
+    let mut warm_nonzero = 0;
+    for k in 1..2000u64 {
+        if (300..1500).contains(&k) {
+            for ahead in 0..5 {
+                let due = k + ahead;
+                let r = arm.setpoint((due - 300) as f64 * 1e-3);
+                let _ = warmed.offer_setpoint(due, r, false, k);
+                let _ = plain.offer_setpoint(due, r, false, k);
+            }
+        }
+        let dry = warmed.warm(k);
+        assert!(dry.iter().all(|t| t.is_finite()), "{name} tick {k}");
+        if dry != JointVector::<N>::zeros() {
+            warm_nonzero += 1;
+        }
+        let s = plant.sample();
+        let a = warmed.tick(k, Some(&s), false);
+        let b = plain.tick(k, Some(&s), false);
+        assert_eq!(a.state, b.state, "{name} tick {k}");
+        for i in 0..N {
+            assert_eq!(
+                a.tau_nm[i].to_bits(),
+                b.tau_nm[i].to_bits(),
+                "{name} tick {k}"
+            );
+        }
+        plant.step(&a.tau_nm, a.brake);
+    }
+    assert!(
+        // The toy arm has no gravity: at rest on its hold reference the torque is exactly 0.
+        warm_nonzero > 1000,
+        "{name}: the dry run ran ({warm_nonzero})"
+    );
+    assert_eq!(warmed.counters(), plain.counters());
+}
+
+#[test]
+fn warming_changes_nothing() {
+    on_every_arm!(warming_changes_nothing_on);
+}

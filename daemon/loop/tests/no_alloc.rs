@@ -1,6 +1,6 @@
-//! The loop core allocates nothing after warm-up: its tick, its setpoint intake, and the
-//! apply-and-record path lfdd drives it through — on Baxter's 7 joints, the UR5's 6 and a
-//! synthetic 3-joint arm.
+//! The loop core allocates nothing after warm-up: its tick, its dry run (`warm`), its setpoint
+//! intake, and the apply-and-record path lfdd drives it through — on Baxter's 7 joints, the
+//! UR5's 6 and a synthetic 3-joint arm.
 
 mod common;
 
@@ -33,6 +33,8 @@ fn tick_and_setpoint_intake<const N: usize>(arm: &Arm<N>) {
                 }
                 let out = core.tick(*k, Some(&plant.sample()), false);
                 plant.step(&out.tau_nm, out.brake);
+                // The dry run of lfdd's warm tick, between two ticks.
+                std::hint::black_box(core.warm(*k + 1));
             }
         };
     // Warm-up: every state path once.

@@ -82,6 +82,28 @@ pub fn wait_until(strategy: WaitStrategy, deadline_ns: u64) -> u64 {
     monotonic_ns()
 }
 
+/// [`wait_until`], with `warm` run once when a [`WaitStrategy::Hybrid`] wait wakes into its
+/// spin window (before spinning the rest of it), so the work the deadline starts finds its
+/// data and code in the caches. `Sleep` and `Spin` never call it; neither does a hybrid wait
+/// that wakes too late for a window.
+#[inline]
+pub fn wait_until_warming(strategy: WaitStrategy, deadline_ns: u64, warm: impl FnOnce()) -> u64 {
+    match strategy {
+        WaitStrategy::Hybrid { spin_window_ns } => {
+            let wake = deadline_ns.saturating_sub(spin_window_ns);
+            if monotonic_ns() < wake {
+                sleep_until_ns(wake);
+            }
+            if monotonic_ns() < deadline_ns {
+                warm();
+            }
+            spin_until(deadline_ns);
+            monotonic_ns()
+        }
+        other => wait_until(other, deadline_ns),
+    }
+}
+
 #[inline]
 fn spin_until(deadline_ns: u64) {
     while monotonic_ns() < deadline_ns {
@@ -120,6 +142,38 @@ mod tests {
                 s.name(),
                 deadline - woke
             );
+        }
+    }
+
+    #[test]
+    fn the_hybrid_wait_warms_once_inside_its_window_and_still_wakes_on_time() {
+        let window_ns = 200_000;
+        let mut warmed = 0;
+        // A loaded test host may oversleep a window now and then: then nothing is warmed.
+        for _ in 0..20 {
+            let deadline = monotonic_ns() + 1_000_000;
+            let mut warmed_at = None;
+            let woke = wait_until_warming(
+                WaitStrategy::Hybrid {
+                    spin_window_ns: window_ns,
+                },
+                deadline,
+                || warmed_at = Some(monotonic_ns()),
+            );
+            assert!(woke >= deadline);
+            if let Some(at) = warmed_at {
+                assert!(
+                    at >= deadline - window_ns && at < deadline,
+                    "warmed outside the window"
+                );
+                warmed += 1;
+            }
+        }
+        assert!(warmed > 0, "never warmed in 20 windows");
+        for s in [WaitStrategy::Sleep, WaitStrategy::Spin] {
+            let mut called = false;
+            wait_until_warming(s, monotonic_ns() + 100_000, || called = true);
+            assert!(!called, "{} does not warm", s.name());
         }
     }
 
