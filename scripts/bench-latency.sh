@@ -2,20 +2,42 @@
 # Latency benchmark of the real processes (targets in BENCHMARKS.md): for each daemon wait
 # strategy it runs lfd-plant + lfdd holding (no client) for N seconds, stops them with SIGTERM
 # and collects the daemon's final stats.json, the plant's own step timing and the CPU use of
-# each process; cyclictest (rt-tests) runs alone before each run, in the same invocation (A B A
-# B), as the machine's wake-up latency floor beside it, and every window records the host's
-# steal time on the daemon's CPU. Prints a Markdown table with lfdd ÷ floor ratios and, with
-# --write FILE, puts it
-# into FILE between the markers <!-- bench-latency:begin --> and <!-- bench-latency:end -->.
+# each process. Before each lfdd run, in the same invocation (A B A B), it measures the floors
+# of that run's configuration, each for the same N seconds:
+#   (a)  cyclictest alone on the daemon's CPU (SCHED_FIFO 80, 1 ms, mlockall);
+#   (a') cyclictest on the daemon's CPU while the companion load of the run runs: the run's
+#        lfd-plant (its own config) on the plant's CPU, driven at 1 kHz by
+#        `lfd-echo-probe loop --hold-torque` pinned to the plant's CPU at SCHED_FIFO 90 with
+#        the `sleep` wait and no answer polling: it sends one real command (gravity + PD hold,
+#        for the newest state's tick) per fresh state, so the plant waits, steps and answers as
+#        in the run while nothing but cyclictest runs on the daemon's CPU. Above the plant's
+#        priority and sleeping, because below it the plant's spin window would hold the
+#        driver off the CPU until the window ends (the commands would come 600 µs late);
+#   (b)  the bare iceoryx2 echo pair, `lfd-echo-probe pair`: lfdd's scheduling, wait and
+#        answer polling against lfd-plant's command wait on the same CPUs, the same messages,
+#        no controller and no plant step;
+# then lfdd. Every window records the host's steal time on the daemon's CPU. Prints a Markdown
+# table and lfdd ÷ floor ratios (wake-up p99, p99.9, max against (a), (a') and (b); the plant
+# round trip p99 against (b)'s; deadline misses against each floor's samples later than one
+# period) and, with --write FILE, puts them into FILE between the markers
+# <!-- bench-latency:begin --> and <!-- bench-latency:end -->.
 #
 #   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
-#                            [--out-dir DIR] [--build] [--no-cyclictest] [--spin-fifo]
-#                            [--spin-window-us US] [--idle-poll]
+#                            [--out-dir DIR] [--build] [--no-cyclictest] [--no-echo]
+#                            [--spin-fifo] [--spin-window-us US] [--idle-poll]
+#
+# Binaries: $CARGO_TARGET_DIR/release (default target/release), built with --build or when
+# missing. cyclictest comes from Debian's rt-tests: installed with apt-get when missing and
+# running as root; otherwise (or with --no-cyclictest) floors (a) and (a') are skipped, with a
+# note. --no-echo skips floor (b).
 #
 # Runs (daemon on CPU 1, plant on CPU 0, both mlockall'ed):
 # (100 µs is the default hybrid window; --spin-window-us changes both sides' windows.)
 #   sleep   daemon `sleep`            SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
 #   hybrid  daemon `hybrid` 100 µs    SCHED_FIFO 80 | plant `hybrid` 100 µs SCHED_FIFO 80
+#   hybrid-warm  as hybrid with [daemon] warm_tick = true: a dry run of the controller in the
+#           spin window; name both to alternate them, e.g. --runs "hybrid hybrid-warm hybrid
+#           hybrid-warm"
 #   spin    daemon `spin`             SCHED_OTHER   | plant `spin`          SCHED_OTHER
 #   event   (only when named in --runs) daemon `sleep` FIFO 80 | plant `sleep` FIFO 80: the
 #           plant blocks on the `command_event` listener and lfdd's notify wakes it
@@ -29,13 +51,14 @@
 # spinners with throttling off would starve this very script on a 2-core machine, so
 # spin-fifo keeps the plant sleeping between commands.
 #
-# --idle-poll starts one SCHED_IDLE busy loop per CPU for the whole benchmark (cyclictest
+# --idle-poll starts one SCHED_IDLE busy loop per CPU for the whole benchmark (the floors
 # included): it runs only when nothing else wants the CPU, so the guest never halts its vCPU
 # (the effect of booting with idle=poll). On this KVM guest waking a halted vCPU is what
 # makes sleeping wake-ups late; the option measures that.
 #
 # Histograms are reset (lfdctl stats --reset) once the daemon holds and after a 1 s warm-up,
 # so they and the CPU figures cover the same N seconds (plus the controlled stop after SIGTERM, which is a few ticks at rest).
+# The echo pair and the companion driver skip the same 1 s warm-up.
 set -euo pipefail
 
 seconds=60
@@ -44,6 +67,7 @@ write_file=""
 out_dir=""
 build=0
 cyclictest_on=1
+echo_on=1
 spin_fifo=0
 daemon_cpu=1
 plant_cpu=0
@@ -60,6 +84,7 @@ while [[ $# -gt 0 ]]; do
         --out-dir) out_dir="$2"; shift 2 ;;
         --build) build=1; shift ;;
         --no-cyclictest) cyclictest_on=0; shift ;;
+        --no-echo) echo_on=0; shift ;;
         --spin-fifo) spin_fifo=1; shift ;;
         --spin-window-us) window_us="$2"; shift 2 ;;
         --idle-poll) idle_poll=1; shift ;;
@@ -71,14 +96,14 @@ done
 [[ "$window_us" =~ ^[0-9]+$ && "$window_us" -ge 1 && "$window_us" -lt 1000 ]] || { echo "bench-latency: --spin-window-us must be an integer in 1..999" >&2; exit 2; }
 if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo"* ]]; then runs="$runs spin-fifo"; fi
 for r in $runs; do
-    case "${r%-norec}" in sleep|hybrid|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid spin spin-fifo event, each optionally -norec)" >&2; exit 2 ;; esac
+    case "${r%-norec}" in sleep|hybrid|hybrid-warm|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid hybrid-warm spin spin-fifo event, each optionally -norec)" >&2; exit 2 ;; esac
 done
 command -v jq >/dev/null || { echo "bench-latency: needs jq" >&2; exit 2; }
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/target/release"
-if [[ $build -eq 1 || ! -x "$bin/lfdd" || ! -x "$bin/lfd-plant" || ! -x "$bin/lfdctl" ]]; then
-    (cd "$root" && cargo build --release --workspace --bins)
+bin="${CARGO_TARGET_DIR:-$root/target}/release"
+if [[ $build -eq 1 || ! -x "$bin/lfdd" || ! -x "$bin/lfd-plant" || ! -x "$bin/lfdctl" || ! -x "$bin/lfd-echo-probe" ]]; then
+    (cd "$root" && cargo build --release -p lfd-daemon -p lfd-plant -p lfd-tools -p lfd-echo-probe)
 fi
 [[ -z "$out_dir" ]] && out_dir="/tmp/lfd-bench-latency-$(date -u +%Y%m%dT%H%M%SZ)"
 mkdir -p "$out_dir"
@@ -166,22 +191,36 @@ cyclictest_window() { # index
         }' "$dir/cyclictest.txt" | tee "$dir/summary"
 }
 have_cyclictest=0
+cyc_note=""
 if [[ $cyclictest_on -eq 1 ]]; then
+    if ! command -v cyclictest >/dev/null; then
+        if [[ "$(id -u)" -eq 0 ]] && command -v apt-get >/dev/null; then
+            echo "bench-latency: cyclictest missing; apt-get install -y rt-tests" >&2
+            apt-get install -y rt-tests >&2 || { apt-get update >&2 && apt-get install -y rt-tests >&2; } || true
+        else
+            echo "bench-latency: cyclictest missing and not root: install Debian's rt-tests (sudo apt-get install rt-tests) for floors (a) and (a')" >&2
+        fi
+    fi
     if command -v cyclictest >/dev/null; then
         have_cyclictest=1
     else
-        echo "bench-latency: cyclictest not installed (apt-get install rt-tests); no floor" >&2
+        cyc_note="cyclictest (rt-tests) was not available: floors (a) and (a') skipped."
+        echo "bench-latency: $cyc_note" >&2
     fi
+else
+    cyc_note="--no-cyclictest: floors (a) and (a') skipped."
 fi
+[[ $echo_on -eq 0 ]] && cyc_note="$cyc_note --no-echo: floor (b) skipped."
 
 # ---- one run of plant + daemon ----
 write_config() { # run cfg_file state_dir
-    local run="${1%-norec}" cfg="$2" state="$3" replay_mb=256
+    local run="${1%-norec}" cfg="$2" state="$3" replay_mb=256 warm=false
     local d_wait d_prio p_wait p_prio
     [[ "$1" == *-norec ]] && replay_mb=0
     case "$run" in
         sleep) d_wait=sleep; d_prio=80; p_wait=hybrid; p_prio=80 ;;
         hybrid) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80 ;;
+        hybrid-warm) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80; warm=true ;;
         spin) d_wait=spin; d_prio=0; p_wait=spin; p_prio=0 ;;
         spin-fifo) d_wait=spin; d_prio=80; p_wait=hybrid; p_prio=80 ;;
         event) d_wait=sleep; d_prio=80; p_wait=sleep; p_prio=80 ;;
@@ -191,6 +230,7 @@ write_config() { # run cfg_file state_dir
 [daemon]
 state_dir = "$state"
 replay_log_max_mb = $replay_mb
+warm_tick = $warm
 
 [daemon.wait]
 strategy = "$d_wait"
@@ -210,7 +250,7 @@ cpu = $plant_cpu
 priority = $p_prio
 lock_memory = true
 EOF
-    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant $([[ $p_wait == sleep ]] && echo event || echo "$p_wait")$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER), replay log $([[ $replay_mb -gt 0 ]] && echo on || echo off)"
+    sched_desc="daemon ${d_wait}$([[ $d_wait == hybrid ]] && echo " $window_us µs")$([[ $warm == true ]] && echo " + warm tick") $([[ $d_prio -gt 0 ]] && echo "FIFO $d_prio" || echo OTHER), plant $([[ $p_wait == sleep ]] && echo event || echo "$p_wait")$([[ $p_wait == hybrid ]] && echo " $window_us µs") $([[ $p_prio -gt 0 ]] && echo "FIFO $p_prio" || echo OTHER), replay log $([[ $replay_mb -gt 0 ]] && echo on || echo off)"
 }
 
 wait_for() { # timeout_s command...
@@ -220,6 +260,53 @@ wait_for() { # timeout_s command...
         sleep 0.1
     done
 }
+
+# Stops one process we started (SIGTERM, then waits for it); never fails the script.
+stop_pid() { # pid name
+    kill -TERM "$1" 2>/dev/null || true
+    wait "$1" || echo "bench-latency: $2 exited with $?" >&2
+}
+
+# ---- floor (a'): cyclictest while the run's lfd-plant is driven on the plant's CPU ----
+# Prints cyclictest_window's line followed by "commands plant_steps".
+companion_window() { # index cfg prefix
+    local dir="$out_dir/companion-$1" cfg="$2" prefix="$3" plant_pid driver_pid line steps
+    mkdir -p "$dir"
+    "$bin/lfd-plant" --config "$cfg" --prefix "$prefix" > "$dir/plant.log" 2>&1 &
+    plant_pid=$!; started_pids+=("$plant_pid")
+    wait_for 10 grep -q "serving" "$dir/plant.log" || { echo "bench-latency: lfd-plant (companion) did not start:" >&2; cat "$dir/plant.log" >&2; exit 1; }
+    "$bin/lfd-echo-probe" --config "$cfg" --json "$dir/driver.json" loop --prefix "$prefix" \
+        --seconds $((seconds + 30)) --warmup-s 0 --cpu "$plant_cpu" --priority 90 \
+        --wait sleep --answer-wait-us 0 --hold-torque > "$dir/driver.log" 2>&1 &
+    driver_pid=$!; started_pids+=("$driver_pid")
+    sleep "$warmup_s"
+    line="$(cyclictest_window "$1-loaded")"
+    stop_pid "$driver_pid" "the companion driver"
+    stop_pid "$plant_pid" "lfd-plant (companion)"
+    steps=$(sed -n 's/.*after \([0-9]*\) steps.*/\1/p' "$dir/plant.log")
+    echo "$line $(jq -r '.commands' "$dir/driver.json" 2>/dev/null || echo 0) ${steps:-0}"
+}
+
+# ---- floor (b): the bare iceoryx2 echo pair with the run's scheduling and waits ----
+# Prints "wake_p50 wake_p99 wake_p999 wake_max rtt_p50 rtt_p99 rtt_p999 compute_p50 compute_p99
+# misses overruns missing ticks wake_over_period steal" (ns for the times).
+echo_window() { # index cfg
+    local dir="$out_dir/echo-$1" j0 j1 steal
+    mkdir -p "$dir"
+    j0="$(cpu_jiffies "$daemon_cpu")"
+    "$bin/lfd-echo-probe" --config "$2" --json "$dir/pair.json" pair --seconds "$seconds" \
+        --warmup-s "$warmup_s" > "$dir/pair.log" 2>&1 || { echo "bench-latency: the echo pair failed:" >&2; cat "$dir/pair.log" >&2; exit 1; }
+    j1="$(cpu_jiffies "$daemon_cpu")"
+    steal="$(steal_pct "$j0" "$j1")"
+    jq -r --arg steal "$steal" '.loop as $l | $l.histograms as $h |
+        [$h.wake_error_ns.p50, $h.wake_error_ns.p99, $h.wake_error_ns.p999, $h.wake_error_ns.max,
+         $h.plant_rtt_ns.p50, $h.plant_rtt_ns.p99, $h.plant_rtt_ns.p999,
+         $h.compute_ns.p50, $h.compute_ns.p99,
+         $l.deadline_misses, $l.overruns, $l.answers_missing, $l.ticks, $l.wake_over_period, $steal]
+        | map(tostring) | join(" ")' "$dir/pair.json"
+}
+
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "–" }'; }
 
 rows=()
 ratios=()
@@ -233,13 +320,27 @@ for run in $runs; do
     if [[ "${run%-norec}" == spin-fifo ]]; then
         echo -1 > "$rt_runtime_file"
     fi
-    cyc=""
+    cyc=""; cmp=""; ech=""
     if [[ $have_cyclictest -eq 1 ]]; then
         echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu before run '$run' (load $(loadavg))" >&2
         cyc_load="$(loadavg)"
-        cyc="$(cyclictest_window "$run_index")"
+        cyc="$(cyclictest_window "$run_index-alone")"
         read -r cyc_n cyc_p50 cyc_p99 cyc_p999 cyc_max cyc_late cyc_steal <<< "$cyc"
-        rows+=("| cyclictest (floor of the next row) | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples, $cyc_late later than 1 ms) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | $cyc_late | | | $cyc_n | | | $cyc_steal | $cyc_load → $(loadavg) |")
+        rows+=("| (a) cyclictest alone | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples, $cyc_late later than 1 ms) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | $cyc_late | | | $cyc_n | | | $cyc_steal | $cyc_load → $(loadavg) |")
+        echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu with the companion load of '$run' (load $(loadavg))" >&2
+        cmp_load="$(loadavg)"
+        # Not in a $(…) subshell: the processes it starts stay in started_pids for clean-up.
+        companion_window "$run_index" "$rdir/config.toml" "${prefix}_cmp" > "$rdir/companion.summary"
+        cmp="$(cat "$rdir/companion.summary")"
+        read -r cmp_n cmp_p50 cmp_p99 cmp_p999 cmp_max cmp_late cmp_steal cmp_cmds cmp_steps <<< "$cmp"
+        rows+=("| (a') cyclictest + companion | the same, while lfd-plant (CPU $plant_cpu, this run's config) is driven by \`lfd-echo-probe loop --hold-torque\` on CPU $plant_cpu, FIFO 90, sleep ($cmp_cmds commands, $cmp_steps plant steps) | $cmp_p50 | $cmp_p99 | $cmp_p999 | $cmp_max | | | | | | | | $cmp_late | | | $cmp_n | | | $cmp_steal | $cmp_load → $(loadavg) |")
+    fi
+    if [[ $echo_on -eq 1 ]]; then
+        echo "bench-latency: echo pair ${seconds} s with the scheduling of '$run' (load $(loadavg))" >&2
+        ech_load="$(loadavg)"
+        ech="$(echo_window "$run_index" "$rdir/config.toml")"
+        read -r e_w50 e_w99 e_w999 e_wmax e_r50 e_r99 e_r999 e_c50 e_c99 e_miss e_over e_missing e_ticks e_wlate e_steal <<< "$ech"
+        rows+=("| (b) echo pair | \`lfd-echo-probe --config <this run's> pair --seconds $seconds\`: lfdd's wait and polling vs lfd-plant's command wait, no controller, no step ($e_wlate wake-ups later than 1 ms) | $(us "$e_w50") | $(us "$e_w99") | $(us "$e_w999") | $(us "$e_wmax") | $(us "$e_r50") | $(us "$e_r99") | $(us "$e_r999") | $(us "$e_c50") | $(us "$e_c99") | | | $e_miss | $e_over | $e_missing | $e_ticks | | | $e_steal | $ech_load → $(loadavg) |")
     fi
     load_before="$(loadavg)"; others_before="$(busy_others)"
     echo "bench-latency: run '$run' ($sched_desc), ${seconds} s, load $load_before" >&2
@@ -278,48 +379,58 @@ for run in $runs; do
     row="| $run | $sched_desc | $(us "$(h wake_error_ns p50)") | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns p999)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $run_steal | $load_before → $load_after ($others_before → $others_after) |"
     rows+=("$row")
     echo "$row" >&2
-    if [[ -n "$cyc" ]]; then
-        ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "–" }'; }
-        w99=$(us "$(h wake_error_ns p99)"); w999=$(us "$(h wake_error_ns p999)"); wmax=$(us "$(h wake_error_ns max)")
-        ratios+=("| $run | $(ratio "$w99" "$cyc_p99") | $(ratio "$w999" "$cyc_p999") | $(ratio "$wmax" "$cyc_max") | $(c deadline_misses) vs $cyc_late | $run_steal / $cyc_steal |")
-    fi
+    # lfdd ÷ each floor measured just before it: "a / a' / b", – where a floor was skipped.
+    w99=$(us "$(h wake_error_ns p99)"); w999=$(us "$(h wake_error_ns p999)"); wmax=$(us "$(h wake_error_ns max)")
+    three() { # lfdd_value a a' b(µs)
+        local x="–" y="–" z="–"
+        [[ -n "$cyc" ]] && x=$(ratio "$1" "$2") && y=$(ratio "$1" "$3")
+        [[ -n "$ech" ]] && z=$(ratio "$1" "$4")
+        echo "$x / $y / $z"
+    }
+    rtt_ratio="–"; [[ -n "$ech" ]] && rtt_ratio="$(ratio "$(us "$(h plant_rtt_ns p99)")" "$(us "$e_r99")") ($(us "$(h plant_rtt_ns p99)") vs $(us "$e_r99"))"
+    misses="$(c deadline_misses) vs $([[ -n "$cyc" ]] && echo "$cyc_late / $cmp_late" || echo "– / –") / $([[ -n "$ech" ]] && echo "$e_miss" || echo "–")"
+    ratios+=("| $run | $(three "$w99" "${cyc_p99:-0}" "${cmp_p99:-0}" "$(us "${e_w99:-0}")") | $(three "$w999" "${cyc_p999:-0}" "${cmp_p999:-0}" "$(us "${e_w999:-0}")") | $(three "$wmax" "${cyc_max:-0}" "${cmp_max:-0}" "$(us "${e_wmax:-0}")") | $rtt_ratio | $misses | $run_steal vs $([[ -n "$cyc" ]] && echo "$cyc_steal / $cmp_steal" || echo "– / –") / $([[ -n "$ech" ]] && echo "$e_steal" || echo "–") |")
     jq -n --arg run "$run" --arg sched "$sched_desc" --argjson wall "$wall_s" \
         --argjson dcpu "$d_cpu" --argjson pcpu "$p_cpu" --arg lb "$load_before" --arg la "$load_after" \
         --argjson sp50 "$step_p50" --argjson sp99 "$step_p99" --argjson smax "$step_max" \
         --argjson fp50 "$fwd_p50" --argjson fp99 "$fwd_p99" --argjson fmax "$fwd_max" \
+        --arg cyc "$cyc" --arg cmp "$cmp" --arg ech "$ech" \
         --slurpfile s "$stats" \
         '{run: $run, sched: $sched, wall_s: $wall, lfdd_cpu_pct: $dcpu, plant_cpu_pct: $pcpu,
           load_before: $lb, load_after: $la, plant_step_ns: {p50: $sp50, p99: $sp99, max: $smax},
           plant_sent_to_published_ns: {p50: $fp50, p99: $fp99, max: $fmax},
+          floors: {cyclictest_alone: $cyc, cyclictest_companion: $cmp, echo_pair: $ech},
           stats: $s[0]}' > "$rdir/summary.json"
 done
 
 # ---- the table ----
 table="$out_dir/table.md"
 {
-    echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) CPUs, $(uname -r)), ${seconds} s per run:"
-    echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")$([[ $idle_poll -eq 1 ]] && echo " --idle-poll")\`. All times µs."
-    echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client.$([[ $idle_poll -eq 1 ]] && echo " A SCHED_IDLE busy loop on each CPU kept the vCPUs out of HLT (--idle-poll).")"
+    echo "Measured $(date -u '+%Y-%m-%d %H:%M UTC') on $(uname -n) ($(nproc) CPUs, $(uname -r)), ${seconds} s per run and per floor:"
+    echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")$([[ $idle_poll -eq 1 ]] && echo " --idle-poll")$([[ $cyclictest_on -eq 0 ]] && echo " --no-cyclictest")$([[ $echo_on -eq 0 ]] && echo " --no-echo")\`. All times µs."
+    echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client.$([[ $idle_poll -eq 1 ]] && echo " A SCHED_IDLE busy loop on each CPU kept the vCPUs out of HLT (--idle-poll).")${cyc_note:+ $cyc_note}"
     echo
     echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | host steal % (daemon CPU) | load avg before → after (what else ran) |"
     echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     printf '%s\n' "${rows[@]}"
     echo
-    if [[ ${#ratios[@]} -gt 0 ]]; then
-        echo "lfdd against the cyclictest window just before it (floor (a) without the companion load):"
-        echo
-        echo "| run | wake p99 ÷ floor | wake p99.9 ÷ floor | wake max ÷ floor | deadline misses vs floor samples > 1 ms | steal % run / floor |"
-        echo "|---|---|---|---|---|---|"
-        printf '%s\n' "${ratios[@]}"
-        echo
-    fi
+    echo "lfdd against the floors measured just before it, each cell \"÷ (a) / ÷ (a') / ÷ (b)\":"
+    echo
+    echo "| run | wake p99 ÷ floor | wake p99.9 ÷ floor | wake max ÷ floor | RTT p99 ÷ echo pair's | deadline misses: lfdd vs (a) / (a') samples > 1 ms / (b) misses | steal % run vs (a) / (a') / (b) |"
+    echo "|---|---|---|---|---|---|---|"
+    printf '%s\n' "${ratios[@]}"
+    echo
     echo "wake = tick wake-up error (actual − scheduled); RTT = plant round trip (command sent →"
     echo "state of that tick received); compute = the daemon's tick work (state receive → command"
-    echo "published); sent → plant published = the daemon's send stamp → the plant's answer published"
-    echo "(forward path + step, the plant's clock = same CLOCK_MONOTONIC); plant step = the plant's"
-    echo "command received → answer published. Both from lfd-plant's exit line. CPU % = (utime +"
-    echo "stime) over the run / wall time, 100 = one core. cyclictest ran alone before each run (A B A B);"
-    echo "host steal % = /proc/stat steal jiffies of the daemon's CPU over the window."
+    echo "published; the echo pair's: receive → published without a controller); sent → plant"
+    echo "published = the daemon's send stamp → the plant's answer published (forward path + step,"
+    echo "the plant's clock = same CLOCK_MONOTONIC); plant step = the plant's command received →"
+    echo "answer published. Both from lfd-plant's exit line. CPU % = (utime + stime) over the run /"
+    echo "wall time, 100 = one core. Floors, each run's own, measured just before it (A B A B): (a)"
+    echo "cyclictest alone on the daemon's CPU; (a') the same while the run's lfd-plant is driven at"
+    echo "1 kHz on the plant's CPU; (b) the bare iceoryx2 echo pair with the run's scheduling (its"
+    echo "\"plant late\" = commands whose answer did not come within plant_wait_us). Host steal % ="
+    echo "/proc/stat steal jiffies of the daemon's CPU over the window."
 } > "$table"
 cat "$table"
 
