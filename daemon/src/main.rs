@@ -218,6 +218,23 @@ fn print_final(report: &supervisor::FinalReport) {
     );
 }
 
+/// Moves this (the supervisor's) thread off the loop's CPU: on a 2-CPU host it otherwise
+/// wakes next to the loop hundreds of times a second, and with a non-preemptible kernel a
+/// loop wake-up waits for the supervisor's system call to finish.
+fn supervise_off(loop_cpu: usize) {
+    match lfd_rt::setup::avoid_cpu(loop_cpu) {
+        Ok(Some(cpus)) => {
+            eprintln!("lfdd: supervisor on CPU(s) {cpus:?}, off the loop's CPU {loop_cpu}")
+        }
+        Ok(None) => eprintln!(
+            "lfdd: warning: CPU {loop_cpu} is the only one allowed: the supervisor shares it with the loop"
+        ),
+        Err(e) => eprintln!(
+            "lfdd: warning: could not move the supervisor off the loop's CPU {loop_cpu}: {e}"
+        ),
+    }
+}
+
 /// The daemon for an `N`-joint arm: arm the loop thread, then supervise it until stopped.
 fn run_arm<const N: usize>(start: Start) -> anyhow::Result<ExitCode> {
     let setup = match arm_setup::<N>(&start.config) {
@@ -240,9 +257,13 @@ fn run_arm<const N: usize>(start: Start) -> anyhow::Result<ExitCode> {
     let armed = armed_rx
         .recv_timeout(ARM_TIMEOUT)
         .map_err(|_| anyhow::anyhow!("the loop thread did not arm within {ARM_TIMEOUT:?}"))?;
+    let loop_cpu = armed.as_ref().ok().and_then(|a| a.setup.pinned_cpu);
     if let Err(code) = report_armed(&start, setup.arm.joint_count, &sup_cfg.state_dir, armed) {
         let _ = loop_thread.join();
         return Ok(code);
+    }
+    if let Some(cpu) = loop_cpu {
+        supervise_off(cpu);
     }
     let _ = notifier.notify("READY=1\nSTATUS=armed, waiting for plant");
     let report = supervisor::run(sup_cfg, shared, ch.to_supervisor, loop_thread, &notifier)

@@ -1,4 +1,5 @@
-//! Scheduling set-up before a loop is armed: memory locking, SCHED_FIFO, CPU pinning.
+//! Scheduling set-up before a loop is armed: memory locking, SCHED_FIFO, CPU pinning — and
+//! keeping a process's other threads off the loop's CPU ([`avoid_cpu`]).
 //!
 //! Each step is applied when the process is permitted to, and reported as one clear warning
 //! when it is not (an unprivileged developer run still works, with worse latency).
@@ -84,6 +85,39 @@ impl RealtimeSetup {
     }
 }
 
+/// Takes `cpu` (a real-time loop's) out of the CPUs the calling thread may run on, so the
+/// process's other threads — lfdd's supervisor with its disk writes and system calls — never
+/// share the loop's CPU. A thread spawned afterwards inherits it. Returns the CPUs left, or
+/// `None` when `cpu` is the only one allowed (then nothing changes).
+pub fn avoid_cpu(cpu: usize) -> std::io::Result<Option<Vec<usize>>> {
+    let size = std::mem::size_of::<libc::cpu_set_t>();
+    // SAFETY: a zeroed cpu_set_t is a valid empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: `set` is a valid, writable cpu_set_t of `size` bytes; pid 0 is this thread.
+    if unsafe { libc::sched_getaffinity(0, size, &mut set) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    let cpus = |set: &libc::cpu_set_t| -> Vec<usize> {
+        (0..libc::CPU_SETSIZE as usize)
+            // SAFETY: `c` is below CPU_SETSIZE, the set's capacity.
+            .filter(|&c| unsafe { libc::CPU_ISSET(c, set) })
+            .collect()
+    };
+    let others: Vec<usize> = cpus(&set).into_iter().filter(|&c| c != cpu).collect();
+    if others.is_empty() {
+        return Ok(None);
+    }
+    if cpu < libc::CPU_SETSIZE as usize {
+        // SAFETY: `cpu` is below CPU_SETSIZE.
+        unsafe { libc::CPU_CLR(cpu, &mut set) };
+    }
+    // SAFETY: `set` is a valid cpu_set_t of `size` bytes with at least one CPU in it.
+    if unsafe { libc::sched_setaffinity(0, size, &set) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(Some(others))
+}
+
 impl SetupReport {
     /// One line for logs and status.
     pub fn summary(&self) -> String {
@@ -107,6 +141,27 @@ mod tests {
         let r = RealtimeSetup::NONE.apply();
         assert!(r.warnings.is_empty());
         assert_eq!(r.fifo_priority, None);
+    }
+
+    #[test]
+    fn a_thread_that_avoids_a_cpu_never_runs_on_it() {
+        std::thread::spawn(|| {
+            // SAFETY: sched_getcpu has no preconditions.
+            let first = unsafe { libc::sched_getcpu() } as usize;
+            match avoid_cpu(first).unwrap() {
+                None => assert_eq!(core_affinity::get_core_ids().map(|c| c.len()), Some(1)),
+                Some(left) => {
+                    assert!(!left.contains(&first) && !left.is_empty());
+                    for _ in 0..100 {
+                        std::thread::yield_now();
+                        // SAFETY: as above.
+                        assert_ne!(unsafe { libc::sched_getcpu() } as usize, first);
+                    }
+                }
+            }
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]
