@@ -468,7 +468,8 @@ pub struct DaemonConfig {
     /// How long a tick polls for the plant's answer before counting it late.
     pub plant_wait_ns: u64,
     /// Whether the hybrid wait runs a dry run of the controller on the last plant state when
-    /// it wakes into its spin window (warm caches for the tick); only with `wait` hybrid.
+    /// it wakes into its spin window (warm caches for the tick); only with `wait` hybrid, and
+    /// on by default with it.
     pub warm_tick: bool,
     /// No setpoint due for this long while tracking → hold, `setpoint_lost`; counted in ticks
     /// like `plant_timeout_ns`.
@@ -864,8 +865,11 @@ impl Validator<'_> {
             ));
         }
         let wait = self.wait("daemon", d.wait, "hybrid")?;
-        let warm_tick = d.warm_tick.unwrap_or(false);
-        if warm_tick && !matches!(wait, WaitStrategy::Hybrid { .. }) {
+        let hybrid = matches!(wait, WaitStrategy::Hybrid { .. });
+        // On with the hybrid wait unless turned off (BENCHMARKS.md: lower compute time for
+        // the same CPU); asked for with another wait, it would have no window to run in.
+        let warm_tick = d.warm_tick.unwrap_or(hybrid);
+        if warm_tick && !hybrid {
             return Err(self.err(
                 "daemon.warm_tick",
                 true,

@@ -66,10 +66,12 @@ fn out_of_range_names_key_value_and_range() {
 }
 
 #[test]
-fn warm_tick_is_off_by_default_and_only_with_the_hybrid_wait() {
-    assert!(!Config::default().daemon.warm_tick);
-    let c = parse("[daemon]\nwarm_tick = true\n").unwrap();
-    assert!(c.daemon.warm_tick);
+fn warm_tick_is_on_by_default_with_the_hybrid_wait_and_only_with_it() {
+    assert!(Config::default().daemon.warm_tick);
+    let c = parse("[daemon]\nwarm_tick = false\n").unwrap();
+    assert!(!c.daemon.warm_tick);
+    let c = parse("[daemon.wait]\nstrategy = \"sleep\"\n").unwrap();
+    assert!(!c.daemon.warm_tick, "off by default with another wait");
     let e = parse("[daemon]\nwarm_tick = true\n[daemon.wait]\nstrategy = \"sleep\"\n").unwrap_err();
     assert_eq!(e.key(), Some("daemon.warm_tick"), "{e}");
     assert!(e.to_string().contains("hybrid"), "{e}");
