@@ -177,6 +177,15 @@ pub struct Streamer<const N: usize> {
     active: bool,
 }
 
+/// The refusal for a goal the pose DMP rejected after the goal check passed: an obstacle in the
+/// way, or a value it cannot take.
+fn goal_refusal(e: MotionError) -> GoalReplyReason {
+    match e {
+        MotionError::GoalInObstacle(_) => GoalReplyReason::GoalInObstacle,
+        _ => GoalReplyReason::NonFinite,
+    }
+}
+
 impl<const N: usize> Streamer<N> {
     /// A streamer for the learned `pose` generator on `model` (its obstacles are the initial
     /// set); `ik_goal` checks goals (cold start with restarts), `ik` solves every tick (warm,
@@ -316,10 +325,7 @@ impl<const N: usize> Streamer<N> {
                 goal.xyz_m.into(),
                 &orientation,
             )
-            .map_err(|e| match e {
-                MotionError::GoalInObstacle(_) => GoalReplyReason::GoalInObstacle,
-                _ => GoalReplyReason::NonFinite,
-            })?;
+            .map_err(goal_refusal)?;
         self.q = *q_now;
         self.t_s = 0.0;
         self.active = true;
@@ -339,10 +345,7 @@ impl<const N: usize> Streamer<N> {
         self.pose
             .set_goal_position(goal.xyz_m.into())
             .and_then(|()| self.pose.set_goal_orientation(&orientation))
-            .map_err(|e| match e {
-                MotionError::GoalInObstacle(_) => GoalReplyReason::GoalInObstacle,
-                _ => GoalReplyReason::NonFinite,
-            })?;
+            .map_err(goal_refusal)?;
         self.active = true;
         Ok(())
     }

@@ -126,12 +126,9 @@ enum WaitArg {
 }
 
 /// Histogram summary with the keys of lfdd's `stats.json`.
+/// JSON of one histogram with the keys of lfdd's `stats.json`.
 fn summary_json(h: &LatencyHistogram) -> Value {
-    let s = h.summary();
-    json!({
-        "count": s.count, "p50": s.p50, "p90": s.p90, "p99": s.p99,
-        "p999": s.p999, "p9999": s.p9999, "max": s.max, "mean": s.mean,
-    })
+    lfd_daemon::report::summary_json(&h.summary())
 }
 
 fn setup_json(r: &lfd_rt::SetupReport) -> Value {
