@@ -306,7 +306,11 @@ impl<const N: usize> Streamer<N> {
     ) -> Result<(), GoalReplyReason> {
         let orientation = self.goal_orientation_for(goal, false);
         self.check_goal(goal, &orientation, q_now)?;
-        let from = self.model.fk(q_now);
+        // A tracking loop holds the arm up to its tracking error past the joint limits it was
+        // streamed; the motion starts from the nearest configuration within them (a step of that
+        // error), since the per-tick IK only moves inside the limits.
+        let q_start = self.ik.clamp_to_limits(q_now);
+        let from = self.model.fk(&q_start);
         if let Some((_, c)) = self
             .pose
             .obstacles()
@@ -326,7 +330,7 @@ impl<const N: usize> Streamer<N> {
                 &orientation,
             )
             .map_err(goal_refusal)?;
-        self.q = *q_now;
+        self.q = q_start;
         self.t_s = 0.0;
         self.active = true;
         Ok(())

@@ -65,16 +65,16 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "{misses} deadline misses in {ticks} ticks: {s}"
     );
     // The BLF keeps |e1| < k_b = 0.2 rad whatever happens (eq. 29). Tighter than that, this
-    // shortened motion (τ_s = 2.5 s, the wrist turn carried by e0, the CMAC starting from zero
-    // weights) tracks to ≤ 0.015 rad when no tick and no setpoint was late (BENCHMARKS.md,
-    // "Demo tracking"); late ticks and late setpoints (the client is not real-time) let the
-    // error grow, so a run that had either is held to twice that.
+    // shortened motion (τ_s = 2.5 s, the CMAC starting from zero weights) tracks to ≤ 0.01 rad
+    // when no tick and no setpoint was late (BENCHMARKS.md, "Demo tracking"); late ticks and
+    // late setpoints (the client is not real-time) let the error grow, so a run that had
+    // either is held to twice that.
     let underruns = s["setpoint_underruns"].as_u64().unwrap();
     let tracking = s["max_tracking_error_rad"].as_f64().unwrap();
     let bound = if misses == 0 && underruns == 0 {
-        0.015
+        0.01
     } else {
-        0.03
+        0.02
     };
     assert!(
         tracking <= bound,
