@@ -26,7 +26,8 @@ pub struct IkParams<const N: usize = 7> {
     /// Random restarts (uniform within the joint limits) after the seeded attempt fails.
     /// 0 = warm start only.
     pub max_restarts: usize,
-    /// Wall-clock budget of one solve over all attempts, s; `f64::INFINITY` = none.
+    /// Wall-clock budget of one solve, s, checked by the restarts (the seeded attempt always
+    /// finishes); `f64::INFINITY` = none.
     pub time_budget_s: f64,
     /// Floor of the damping λ_min, m: keeps steps bounded next to singularities.
     pub damping_min_m: f64,

@@ -208,7 +208,8 @@ impl<const N: usize> IkSolver<N> {
 
     /// Solves for a configuration whose end-frame pose is `target` (root frame): first
     /// from `q_seed` (clamped into the limits), then from up to `max_restarts` random
-    /// configurations, within `time_budget_s`.
+    /// configurations, within `time_budget_s` (which bounds the restarts; the attempt from the
+    /// seed always finishes).
     pub fn solve(
         &mut self,
         target: &Isometry3<f64>,
@@ -274,7 +275,10 @@ impl<const N: usize> IkSolver<N> {
                 q0 = self.random_configuration(&mut rng);
                 self.rng = rng;
             }
-            match self.attempt(target, &q0, deadline, &mut tally) {
+            // The attempt from the seed (bounded by `max_iterations`) always runs to its end:
+            // a preemption of the calling thread must not refuse a goal the seed reaches.
+            let attempt_deadline = if attempt == 0 { None } else { deadline };
+            match self.attempt(target, &q0, attempt_deadline, &mut tally) {
                 AttemptEnd::Converged(q_rad, e) => {
                     return Ok(IkSolution {
                         q_rad,
