@@ -23,6 +23,26 @@ enum Follower {
     Lagging { omega_rad_s: f64, zeta: f64 },
 }
 
+impl Follower {
+    /// One period `dt_s` of the arm (`q`, `qdot`) following the setpoint `q_d`.
+    fn step<const N: usize>(
+        self,
+        q: &mut JointVector<N>,
+        qdot: &mut JointVector<N>,
+        q_d: &JointVector<N>,
+        dt_s: f64,
+    ) {
+        match self {
+            Follower::Exact => *q = *q_d,
+            Follower::Lagging { omega_rad_s, zeta } => {
+                let qddot = (q_d - *q) * omega_rad_s.powi(2) - *qdot * (2.0 * zeta * omega_rad_s);
+                *qdot += qddot * dt_s;
+                *q += *qdot * dt_s;
+            }
+        }
+    }
+}
+
 /// The outcome of one cycle.
 struct Outcome {
     index: usize,
@@ -78,15 +98,7 @@ fn play<const N: usize>(
                 .find(|(due, _)| *due <= tick)
                 .map(|(_, q_d)| *q_d);
             if let Some(q_d) = q_d {
-                match follower {
-                    Follower::Exact => q = q_d,
-                    Follower::Lagging { omega_rad_s, zeta } => {
-                        let qddot =
-                            (q_d - q) * omega_rad_s.powi(2) - qdot * (2.0 * zeta * omega_rad_s);
-                        qdot += qddot * dt_s;
-                        q += qdot * dt_s;
-                    }
-                }
+                follower.step(&mut q, &mut qdot, &q_d, dt_s);
             }
             let state = if q_d.is_some() {
                 DaemonState::Tracking
