@@ -584,7 +584,12 @@ impl<const N: usize> ArmedLoop<N> {
             state: out.state.code(),
             fault: self.core.safety().reason().code(),
             q_rad: self.core.last_plant().map_or([0.0; N], |p| p.q_rad.into()),
+            qdot_rad_s: self
+                .core
+                .last_plant()
+                .map_or([0.0; N], |p| p.qdot_rad_s.into()),
             q_d_rad: out.reference.q_rad.into(),
+            qdot_d_rad_s: out.reference.qdot_rad_s.into(),
             e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
             tau_nm: self.last_tau,
             compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),

@@ -1,5 +1,6 @@
 //! The non-real-time side of `lfdd`: signals, systemd notification, status at 10 Hz, answers
-//! to `lfdctl`, telemetry and snapshot files. It talks to the loop thread only through
+//! to `lfdctl`, telemetry and snapshot files, and every tick record republished on
+//! `<prefix>/telemetry` for recorders (`lfd-foxglove`) while one subscribes. It talks to the loop thread only through
 //! atomics and bounded channels, polling with `try_recv` (it never blocks the loop).
 //!
 //! `lfdctl`'s control requests arrive on the iceoryx2 request-response service
@@ -17,8 +18,8 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
     ActiveRequest, ArmIdentity, ArmMessage, ArmMismatch, ControlReply, ControlReplyReason,
-    ControlRequest, DaemonState, DaemonStatus, FaultReason, IpcError, IpcService, MESSAGE_VERSION,
-    Server, ServiceNames,
+    ControlRequest, DaemonState, DaemonStatus, FaultReason, IpcError, IpcService, LoopTelemetry,
+    MESSAGE_VERSION, Server, ServiceNames,
 };
 use lfd_rt::notify::Notifier;
 use lfd_rt::{LatencySummary, monotonic_ns};
@@ -125,6 +126,47 @@ pub fn status_message<const N: usize>(
     };
     status.set_arm(arm);
     status
+}
+
+/// `r` as published on `<prefix>/telemetry`: the first `N` joints of each array, stamped with
+/// lfdd's arm and the publication counter `seq`.
+pub fn telemetry_message<const N: usize>(
+    seq: u64,
+    arm: &ArmIdentity,
+    records_dropped: u64,
+    r: &TickRecord<N>,
+) -> LoopTelemetry {
+    let wire = |a: &[f64; N]| {
+        let mut out = [0.0; lfd_ipc::MAX_JOINTS];
+        out[..N].copy_from_slice(a);
+        out
+    };
+    let mut msg = LoopTelemetry {
+        version: MESSAGE_VERSION,
+        state: r.state,
+        fault: r.fault,
+        plant_mismatch: r.plant_mismatch,
+        client_mismatch: r.client_mismatch,
+        seq,
+        tick: r.tick,
+        woke_ns: r.woke_ns,
+        wake_error_ns: r.wake_error_ns,
+        compute_ns: r.compute_ns,
+        plant_rtt_ns: r.plant_rtt_ns,
+        plant_silent_ticks: r.plant_silent_ticks,
+        records_dropped,
+        q_rad: wire(&r.q_rad),
+        qdot_rad_s: wire(&r.qdot_rad_s),
+        q_d_rad: wire(&r.q_d_rad),
+        qdot_d_rad_s: wire(&r.qdot_d_rad_s),
+        e1_rad: wire(&r.e1_rad),
+        tau_nm: wire(&r.tau_nm),
+        compensation_nm: wire(&r.compensation_nm),
+        weight_norms: wire(&r.weight_norms),
+        ..LoopTelemetry::default()
+    };
+    msg.set_arm(arm);
+    msg
 }
 
 fn state_name(code: u32) -> &'static str {
@@ -378,6 +420,8 @@ struct Supervisor<'a, const N: usize> {
     ch: SupervisorChannels<N>,
     notifier: &'a Notifier,
     status_pub: lfd_ipc::Publisher<IpcService, DaemonStatus>,
+    telemetry_pub: lfd_ipc::Publisher<IpcService, LoopTelemetry>,
+    telemetry_seq: u64,
     control: Server<IpcService, ControlRequest>,
     in_loop: InLoop,
     files: Files<N>,
@@ -410,18 +454,37 @@ impl<const N: usize> Supervisor<'_, N> {
         }
     }
 
-    /// Records: keep the latest, write telemetry; replay entries; snapshots.
-    fn drain_loop_channels(&mut self) {
+    /// Every waiting record: kept as the latest, written to telemetry, republished.
+    fn drain_records(&mut self) {
+        // Checked once a round: with no recorder connected the records cost nothing more.
+        let publish = self.telemetry_pub.subscriber_count() > 0;
         while let Ok(r) = self.ch.records.try_recv() {
             self.files.record(&r, self.start_ns);
+            if publish {
+                self.publish_telemetry(&r);
+            }
             self.last = r;
         }
+    }
+
+    /// Records; replay entries; snapshots.
+    fn drain_loop_channels(&mut self) {
+        self.drain_records();
         self.arm_warnings.update(&self.cfg.arm, &self.last);
         self.files.drain_replay(&self.ch.replay);
         while let Ok(s) = self.ch.snapshots.try_recv() {
             self.latest_stats.copy_from(&s);
             self.spare.push(s);
         }
+    }
+
+    /// One record on `<prefix>/telemetry`; a failed send is dropped like a lost sample (the
+    /// `seq` gap tells the recorder).
+    fn publish_telemetry(&mut self, r: &TickRecord<N>) {
+        self.telemetry_seq += 1;
+        let dropped = self.latest_stats.counters.records_dropped;
+        let msg = telemetry_message(self.telemetry_seq, &self.cfg.arm, dropped, r);
+        let _ = self.telemetry_pub.publish(&msg);
     }
 
     fn publish_status(&mut self, stats_final: Option<&LoopStats>) {
@@ -515,10 +578,7 @@ impl<const N: usize> Supervisor<'_, N> {
             self.latest_stats.clone()
         });
         self.files.drain_replay(&self.ch.replay);
-        while let Ok(r) = self.ch.records.try_recv() {
-            self.files.record(&r, self.start_ns);
-            self.last = r;
-        }
+        self.drain_records();
         self.files.sync(&mut stats);
         let (state, fault) = (self.last.state, self.last.fault);
         if let Err(e) = write_snapshot(&self.cfg.state_dir, &stats, state, fault, true) {
@@ -546,6 +606,7 @@ pub fn run<const N: usize>(
 ) -> Result<FinalReport, IpcError> {
     let node = lfd_ipc::create_node::<IpcService>(&cfg.node_name)?;
     let status_pub = lfd_ipc::open_publisher::<IpcService, DaemonStatus>(&node, &cfg.names)?;
+    let telemetry_pub = lfd_ipc::open_publisher::<IpcService, LoopTelemetry>(&node, &cfg.names)?;
     let control = lfd_ipc::open_server::<IpcService, ControlRequest>(&node, &cfg.names)?;
     let mut sup = Supervisor {
         files: Files::open(&cfg),
@@ -555,6 +616,8 @@ pub fn run<const N: usize>(
         ch,
         notifier,
         status_pub,
+        telemetry_pub,
+        telemetry_seq: 0,
         control,
         in_loop: InLoop::new(),
         spare: vec![Box::default(), Box::default()],

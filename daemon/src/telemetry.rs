@@ -19,8 +19,12 @@ pub struct TickRecord<const N: usize> {
     pub fault: u32,
     /// Joint positions measured.
     pub q_rad: [f64; N],
+    /// Joint velocities measured.
+    pub qdot_rad_s: [f64; N],
     /// Reference position.
     pub q_d_rad: [f64; N],
+    /// Reference velocity.
+    pub qdot_d_rad_s: [f64; N],
     /// e1 = q − q_d.
     pub e1_rad: [f64; N],
     /// Torque commanded (the last one sent, when this tick sent none).
@@ -53,7 +57,9 @@ impl<const N: usize> Default for TickRecord<N> {
             state: 0,
             fault: 0,
             q_rad: [0.0; N],
+            qdot_rad_s: [0.0; N],
             q_d_rad: [0.0; N],
+            qdot_d_rad_s: [0.0; N],
             e1_rad: [0.0; N],
             tau_nm: [0.0; N],
             compensation_nm: [0.0; N],

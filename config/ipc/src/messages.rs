@@ -411,6 +411,61 @@ pub struct DaemonStatus {
     pub setpoint_age: LatencySummary,
 }
 
+/// Daemon → recorders and viewers: one loop tick as the loop thread recorded it, republished
+/// by lfdd's supervisor (never the loop thread) for every tick while someone subscribes.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("lfd::LoopTelemetry@v4")]
+pub struct LoopTelemetry {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// A [`DaemonState`] code after the tick.
+    pub state: u32,
+    /// A [`FaultReason`] code: the current SafeStop reason, or none.
+    pub fault: u32,
+    /// The daemon arm's [`ArmIdentity::joint_count`].
+    pub joint_count: u32,
+    /// An [`ArmMismatch`](crate::ArmMismatch) code of the last plant state received.
+    pub plant_mismatch: u32,
+    /// An [`ArmMismatch`](crate::ArmMismatch) code of the last setpoint received.
+    pub client_mismatch: u32,
+    /// The daemon arm's [`ArmIdentity::names_hash`].
+    pub arm_names_hash: u64,
+    /// Publication counter, from 1, +1 per tick published: a gap is a tick a subscriber lost.
+    pub seq: u64,
+    /// The daemon tick.
+    pub tick: u64,
+    /// CLOCK_MONOTONIC at the tick's wake-up.
+    pub woke_ns: u64,
+    /// Wake-up error (actual − scheduled).
+    pub wake_error_ns: u64,
+    /// Compute time (plant read → command published).
+    pub compute_ns: u64,
+    /// Plant round trip, 0 when the answer did not arrive in the window.
+    pub plant_rtt_ns: u64,
+    /// Ticks since the plant's last fresh state.
+    pub plant_silent_ticks: u64,
+    /// Tick records the supervisor never received (the loop's channel was full), so never
+    /// published: as of the last statistics snapshot.
+    pub records_dropped: u64,
+    /// Measured joint positions q.
+    pub q_rad: JointArray,
+    /// Measured joint velocities q̇.
+    pub qdot_rad_s: JointArray,
+    /// Reference positions q_d.
+    pub q_d_rad: JointArray,
+    /// Reference velocities q̇_d.
+    pub qdot_d_rad_s: JointArray,
+    /// Tracking error e1 = q − q_d.
+    pub e1_rad: JointArray,
+    /// Torque commanded.
+    pub tau_nm: JointArray,
+    /// CMAC compensation ŴᵀB.
+    pub compensation_nm: JointArray,
+    /// Column norms of the CMAC weights Ŵ.
+    pub weight_norms: JointArray,
+}
+
 /// lfdctl → daemon: reset, stats reset, stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
@@ -488,7 +543,14 @@ macro_rules! impl_arm_message {
     )*};
 }
 
-impl_arm_message!(PlantState, TorqueCommand, Setpoint, ArmState, DaemonStatus);
+impl_arm_message!(
+    PlantState,
+    TorqueCommand,
+    Setpoint,
+    ArmState,
+    DaemonStatus,
+    LoopTelemetry
+);
 
 impl PlantState {
     /// The flags as a [`PlantFlags`].
@@ -663,6 +725,48 @@ impl Default for DaemonStatus {
     }
 }
 
+impl Default for LoopTelemetry {
+    fn default() -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            state: DaemonState::WaitingForPlant.code(),
+            fault: FaultReason::None.code(),
+            joint_count: 0,
+            plant_mismatch: 0,
+            client_mismatch: 0,
+            arm_names_hash: 0,
+            seq: 0,
+            tick: 0,
+            woke_ns: 0,
+            wake_error_ns: 0,
+            compute_ns: 0,
+            plant_rtt_ns: 0,
+            plant_silent_ticks: 0,
+            records_dropped: 0,
+            q_rad: ZERO_JOINTS,
+            qdot_rad_s: ZERO_JOINTS,
+            q_d_rad: ZERO_JOINTS,
+            qdot_d_rad_s: ZERO_JOINTS,
+            e1_rad: ZERO_JOINTS,
+            tau_nm: ZERO_JOINTS,
+            compensation_nm: ZERO_JOINTS,
+            weight_norms: ZERO_JOINTS,
+        }
+    }
+}
+
+impl LoopTelemetry {
+    /// The decoded daemon state.
+    pub fn state(&self) -> Result<DaemonState, CodeError> {
+        DaemonState::try_from(self.state)
+    }
+
+    /// The decoded fault reason.
+    pub fn fault(&self) -> Result<FaultReason, CodeError> {
+        FaultReason::try_from(self.fault)
+    }
+}
+
 /// The daemon's latency histograms by report name (the `.hgrm` file stems and the JSON keys
 /// of `lfdctl stats`), in report order.
 pub const HISTOGRAM_NAMES: [&str; 5] = [
@@ -820,6 +924,19 @@ impl_message!(
     }
 );
 
+impl_message!(
+    LoopTelemetry,
+    Topic::Telemetry,
+    // Every tick (1 kHz): 256 buffered samples let a recorder that polls every few ms (or
+    // stalls a quarter second writing) lose none; a lost one shows as a gap in `seq`.
+    Qos {
+        history_size: 0,
+        buffer_size: 256,
+        max_publishers: 1,
+        max_subscribers: 4,
+    }
+);
+
 macro_rules! impl_request {
     ($req:ty => $resp:ty, $service:expr, $qos:expr) => {
         impl RequestMessage for $req {
@@ -887,6 +1004,7 @@ mod tests {
             type_name::<DaemonStatus>(),
             type_name::<ControlRequest>(),
             type_name::<ControlReply>(),
+            type_name::<LoopTelemetry>(),
         ];
         let mut seen = std::collections::HashSet::new();
         for name in names {
@@ -910,6 +1028,7 @@ mod tests {
         assert_eq!(size_of::<DaemonStatus>(), 32 + 12 * 8 + 5 * 7 * 8);
         assert_eq!(size_of::<ControlRequest>(), 8 + 8);
         assert_eq!(size_of::<ControlReply>(), 16 + 8);
+        assert_eq!(size_of::<LoopTelemetry>(), 24 + 9 * 8 + 8 * j);
     }
 
     #[test]
@@ -923,6 +1042,7 @@ mod tests {
         );
         assert_eq!(ArmState::default().version(), MESSAGE_VERSION);
         assert_eq!(DaemonStatus::default().version(), MESSAGE_VERSION);
+        assert_eq!(LoopTelemetry::default().version(), MESSAGE_VERSION);
         assert_eq!(
             RequestMessage::version(&ControlRequest::new(ControlCommand::Reset, 0)),
             MESSAGE_VERSION

@@ -138,11 +138,13 @@ pub enum Topic {
     CommandEvent,
     /// Event service: the plant notifies after publishing a state.
     StateEvent,
+    /// [`crate::LoopTelemetry`], daemon's supervisor → recorders and viewers (every tick).
+    Telemetry,
 }
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 9] = [
+    pub const ALL: [Topic; 10] = [
         Topic::State,
         Topic::Command,
         Topic::Setpoint,
@@ -152,6 +154,7 @@ impl Topic {
         Topic::Control,
         Topic::CommandEvent,
         Topic::StateEvent,
+        Topic::Telemetry,
     ];
 
     /// The suffix after `<prefix>/`.
@@ -166,6 +169,7 @@ impl Topic {
             Topic::Control => "control",
             Topic::CommandEvent => "command_event",
             Topic::StateEvent => "state_event",
+            Topic::Telemetry => "telemetry",
         }
     }
 }

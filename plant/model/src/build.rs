@@ -8,7 +8,7 @@ use urdf_rs::{JointType, Robot};
 
 use crate::spatial::{FactoredInertia, RigidInertia, Xform};
 use crate::{
-    ArmModel, ArmSpec, AxisKind, JointFrame, JointInfo, JointKind, ModelError,
+    ArmModel, ArmSpec, AxisKind, JointFrame, JointInfo, JointKind, LinkFrame, ModelError,
     error::ModelError as E,
 };
 
@@ -466,9 +466,11 @@ pub(crate) fn build<const N: usize>(
     }
     let end = isometry_to_xform(&acc);
 
-    // Merge every link whose nearest moving ancestor joint is chain joint i into body i.
+    // Merge every link whose nearest moving ancestor joint is chain joint i into body i; every
+    // link's frame is kept in its body's frame (or the root's) for the link poses.
     let mut bodies = [RigidInertia::ZERO; N];
     let mut body_links: [Vec<String>; N] = std::array::from_fn(|_| Vec::new());
+    let mut links = Vec::with_capacity(robot.links.len());
     for (l, link) in robot.links.iter().enumerate() {
         let mut tf = Isometry3::identity(); // link frame in the current ancestor's frame
         let mut cur = l;
@@ -481,6 +483,13 @@ pub(crate) fn build<const N: usize>(
             tf = locked_tf(j)? * tf;
             cur = tree.joint_parent_link[j];
         }
+        links.push(LinkFrame {
+            name: link.name.clone(),
+            parent: tree.parent_joint[l]
+                .map(|j| robot.links[tree.joint_parent_link[j]].name.clone()),
+            body,
+            in_body: tf,
+        });
         let Some(i) = body else { continue };
         let inertia = link_inertia(link, src)?;
         bodies[i] += inertia.expressed_in_parent(
@@ -501,6 +510,7 @@ pub(crate) fn build<const N: usize>(
         root_frame: root_name.clone(),
         end_frame: spec.end_frame.clone(),
         body_links,
+        links,
     };
     model.check_mass_matrix()?;
     Ok(model)

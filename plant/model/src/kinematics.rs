@@ -33,6 +33,30 @@ impl<const N: usize> ArmModel<N> {
         to_isometry(&r, &p)
     }
 
+    /// Pose of each moving body's frame (the child link of chain joint `i`) in the root frame:
+    /// the products [`ArmModel::fk`] walks, each kept.
+    pub fn body_poses(&self, q: &SVector<f64, N>) -> [Isometry3<f64>; N] {
+        let xs = self.xforms(q);
+        let mut r = Matrix3::identity();
+        let mut p = Vector3::zeros();
+        std::array::from_fn(|i| {
+            p += mat_vec(&r, &xs[i].r);
+            r = mat_mul(&r, &xs[i].e);
+            to_isometry(&r, &p)
+        })
+    }
+
+    /// Pose of every URDF link ([`ArmModel::links`], same order) in the root frame at `q`,
+    /// written into `out` (cleared first); for recordings and views, not for the loop.
+    pub fn link_poses(&self, q: &SVector<f64, N>, out: &mut Vec<Isometry3<f64>>) {
+        let bodies = self.body_poses(q);
+        out.clear();
+        out.extend(self.links.iter().map(|l| match l.body {
+            Some(i) => bodies[i] * l.in_body,
+            None => l.in_body,
+        }));
+    }
+
     /// Geometric Jacobian of the end frame: rows 0..3 linear velocity of the end-frame
     /// origin, rows 3..6 angular velocity, both in root-frame axes.
     pub fn jacobian(&self, q: &SVector<f64, N>) -> SMatrix<f64, 6, N> {

@@ -164,6 +164,22 @@ pub struct ArmModel<const N: usize> {
     end_frame: String,
     /// URDF links merged into each moving body.
     body_links: [Vec<String>; N],
+    /// Every URDF link's frame, in URDF order.
+    links: Vec<LinkFrame>,
+}
+
+/// Where one URDF link sits: in the frame of the moving body it was merged into, or fixed to
+/// the root (links attached to no moving joint, e.g. the other arm of a locked pair).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkFrame {
+    /// URDF link name.
+    pub name: String,
+    /// The parent link of the URDF joint whose child this link is (`None` for the root).
+    pub parent: Option<String>,
+    /// The moving body (chain index) it moves with, `None` when fixed to the root.
+    pub body: Option<usize>,
+    /// The link frame in that body's frame (the root frame when `body` is `None`).
+    pub in_body: nalgebra::Isometry3<f64>,
 }
 
 impl<const N: usize> ArmModel<N> {
@@ -213,6 +229,11 @@ impl<const N: usize> ArmModel<N> {
     /// URDF links merged into moving body `i` (empty for an index out of range).
     pub fn body_links(&self, i: usize) -> &[String] {
         self.body_links.get(i).map_or(&[], Vec::as_slice)
+    }
+
+    /// Every URDF link with its place on the arm, in URDF order ([`ArmModel::link_poses`]).
+    pub fn links(&self) -> &[LinkFrame] {
+        &self.links
     }
 
     /// Sum of the moving bodies' masses, kg.

@@ -258,3 +258,43 @@ fn malformed_trees_and_inertias_are_rejected() {
     assert!(matches!(err, ModelError::InvalidInertia { .. }), "{err:?}");
     assert!(err.to_string().contains("positive definite"), "{err}");
 }
+
+#[test]
+fn link_poses_follow_the_joints_analytically() {
+    let arm = two_link();
+    let (q1, q2) = (0.4, -0.9);
+    let mut poses = Vec::new();
+    arm.link_poses(&Vector2::new(q1, q2), &mut poses);
+    let names: Vec<&str> = arm.links().iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "world",
+            "pedestal",
+            "link1",
+            "link2",
+            "link2_mass",
+            "wrist",
+            "tool"
+        ]
+    );
+    let at = |name: &str| poses[names.iter().position(|n| *n == name).unwrap()];
+    let base = Vector3::new(0.1, 0.2, 0.3);
+    let close = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm() < 1e-12;
+    assert!(close(at("world").translation.vector, Vector3::zeros()));
+    assert!(close(at("pedestal").translation.vector, base));
+    assert!(close(at("link1").translation.vector, base));
+    let elbow = base + Vector3::new(L1 * q1.cos(), L1 * q1.sin(), 0.0);
+    assert!(close(at("link2").translation.vector, elbow));
+    let wrist = elbow + Vector3::new(L2 * (q1 + q2).cos(), L2 * (q1 + q2).sin(), 0.0);
+    assert!(close(at("wrist").translation.vector, wrist));
+    // The end frame's pose is the tool link's, as fk computes it.
+    let fk = arm.fk(&Vector2::new(q1, q2));
+    assert!(close(at("tool").translation.vector, fk.translation.vector));
+    assert!(at("tool").rotation.angle_to(&fk.rotation) < 1e-12);
+    let parents: Vec<Option<&str>> = arm.links().iter().map(|l| l.parent.as_deref()).collect();
+    assert_eq!(parents[0], None);
+    assert_eq!(parents[3], Some("link1"));
+    assert_eq!(arm.links()[1].body, None);
+    assert_eq!(arm.links()[6].body, Some(1));
+}
