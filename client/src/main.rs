@@ -23,8 +23,8 @@ use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_ipc::{
     ActiveRequest, ArmIdentity, ArmMessage, ArmMismatch, ArmState, DaemonState, GoalFlags,
-    GoalReply, GoalReplyReason, GoalRequest, IpcService, MESSAGE_VERSION, MotionRequestKind,
-    ServiceNames, Setpoint, from_wire, monotonic_now_ns, to_wire,
+    GoalReply, GoalReplyReason, GoalRequest, IpcService, MAX_SCENE_OBSTACLES, MESSAGE_VERSION,
+    MotionRequestKind, MotionScene, ServiceNames, Setpoint, from_wire, monotonic_now_ns, to_wire,
 };
 use lfd_motion::learning::{LearnOptions, LearnedModel, learn};
 use lfd_motion::obstacle::{AvoidanceParams, Obstacle, Obstacles};
@@ -187,6 +187,7 @@ struct ClientPorts {
     arm: lfd_ipc::Subscriber<IpcService, ArmState>,
     setpoints: lfd_ipc::Publisher<IpcService, Setpoint>,
     goals: lfd_ipc::Server<IpcService, GoalRequest>,
+    scene: lfd_ipc::Publisher<IpcService, MotionScene>,
 }
 
 impl ClientPorts {
@@ -198,6 +199,7 @@ impl ClientPorts {
             arm: lfd_ipc::open_subscriber(node, names)?,
             setpoints: lfd_ipc::open_publisher(node, names)?,
             goals: lfd_ipc::open_server(node, names)?,
+            scene: lfd_ipc::open_publisher(node, names)?,
         })
     }
 }
@@ -213,6 +215,8 @@ fn serve<const N: usize>(
     // How the daemon's arm differs from ours, once it has published one (None: it matches).
     let mut daemon_mismatch = ArmMismatch::None;
     let mut deadline = monotonic_now_ns();
+    let mut scene_seq = 0;
+    publish_scene(&client, ports, &mut scene_seq);
     while lfd_rt::signals::stop_requested().is_none() {
         deadline += period_ns;
         wait_until(WaitStrategy::Sleep, deadline);
@@ -230,7 +234,9 @@ fn serve<const N: usize>(
             }
             observe(&mut client, &a, mismatch);
         }
-        answer_goals(&mut client, ports, daemon_mismatch);
+        if answer_goals(&mut client, ports, daemon_mismatch) {
+            publish_scene(&client, ports, &mut scene_seq);
+        }
         let event = client.tick(|s| {
             seq += 1;
             let mut sp = Setpoint {
@@ -267,12 +273,44 @@ fn observe<const N: usize>(client: &mut MotionClient<N>, a: &ArmState, mismatch:
     }
 }
 
-/// Answers every pending goal and obstacle request at once.
+/// The goal and obstacles the client plans with, for recorders and viewers (history 1: a
+/// recorder started later gets the current scene).
+fn publish_scene<const N: usize>(client: &MotionClient<N>, ports: &ClientPorts, seq: &mut u64) {
+    *seq += 1;
+    let streamer = client.streamer();
+    let goal = streamer.goal();
+    let q = streamer.goal_orientation();
+    let mut scene = MotionScene {
+        has_goal: u32::from(client.motion_id() > 0),
+        obstacles_total: u32::try_from(streamer.obstacles().len()).unwrap_or(u32::MAX),
+        seq: *seq,
+        stamp_ns: monotonic_now_ns(),
+        motion_id: client.motion_id(),
+        goal_xyz_m: goal.into(),
+        goal_orientation_wxyz: [q.w, q.i, q.j, q.k],
+        ..MotionScene::default()
+    };
+    for (k, o) in streamer
+        .obstacles()
+        .iter()
+        .take(MAX_SCENE_OBSTACLES)
+        .enumerate()
+    {
+        let [x, y, z] = o.centre_m;
+        scene.obstacle_ids[k] = o.id;
+        scene.obstacles_xyzr_m[k] = [x, y, z, o.radius_m];
+        scene.obstacle_count += 1;
+    }
+    let _ = ports.scene.publish(&scene);
+}
+
+/// Answers every pending goal and obstacle request at once; whether one was accepted.
 fn answer_goals<const N: usize>(
     client: &mut MotionClient<N>,
     ports: &ClientPorts,
     daemon_mismatch: ArmMismatch,
-) {
+) -> bool {
+    let mut changed = false;
     while let Ok(Some(request)) = ports.goals.receive() {
         let g = *request.request();
         let result = if daemon_mismatch != ArmMismatch::None {
@@ -289,8 +327,10 @@ fn answer_goals<const N: usize>(
                 reason.as_str()
             ),
         }
+        changed |= result.is_ok();
         reply(request, result.err().unwrap_or(GoalReplyReason::Accepted));
     }
+    changed
 }
 
 /// Carries out one request; the log line on success.

@@ -224,6 +224,11 @@ impl<const N: usize> Streamer<N> {
         self.pose.goal_orientation()
     }
 
+    /// The obstacles the motions avoid.
+    pub fn obstacles(&self) -> &lfd_motion::obstacle::Obstacles {
+        self.pose.obstacles()
+    }
+
     /// The end-frame pose at `q`.
     pub fn pose_at(&self, q: &JointVector<N>) -> Isometry3<f64> {
         self.model.fk(q)

@@ -10,7 +10,7 @@
 //!   `u32` ([`DaemonState`], [`FaultReason`], …) decoded with `TryFrom<u32>`: an unknown code is
 //!   a [`CodeError`], never undefined behaviour.
 //! * [`ServiceNames`]: the topics `<prefix>/state`, `<prefix>/command`, `<prefix>/setpoint`,
-//!   `<prefix>/arm_state`, `<prefix>/status`, `<prefix>/telemetry`, the request-response services `<prefix>/goal` and
+//!   `<prefix>/arm_state`, `<prefix>/status`, `<prefix>/telemetry`, `<prefix>/scene`, the request-response services `<prefix>/goal` and
 //!   `<prefix>/control`, and the event services `<prefix>/command_event`,
 //!   `<prefix>/state_event`; prefix checked by [`validate_prefix`].
 //! * [`open_publisher`] / [`open_subscriber`] / [`open_notifier`] / [`open_listener`]: typed
@@ -41,6 +41,7 @@
 //! | `arm_state` | [`ArmState`] | lfdd → clients | 1 |
 //! | `status` | [`DaemonStatus`] | lfdd → lfdctl (10 Hz) | 1 |
 //! | `telemetry` | [`LoopTelemetry`] | lfdd's supervisor → lfd-foxglove, tests (every tick) | 0 |
+//! | `scene` | [`MotionScene`] | lfd-client → lfd-foxglove (goal and obstacles, on change) | 1 |
 //!
 //! `command` allows a single publisher: a second daemon on the same prefix fails to open it with
 //! [`IpcError::PublisherLimit`].
@@ -117,8 +118,8 @@ pub use lfd_loop::codes::{
 pub use messages::{
     ArmMessage, ArmState, CommandFlags, ControlReply, ControlRequest, DaemonStatus, GoalFlags,
     GoalReply, GoalRequest, HISTOGRAM_NAMES, JointArray, LatencySummary, LoopTelemetry, MAX_JOINTS,
-    MESSAGE_VERSION, Message, NO_COMMAND, PlantFlags, PlantState, RequestMessage, ResponseMessage,
-    Setpoint, SetpointFlags, TorqueCommand,
+    MAX_SCENE_OBSTACLES, MESSAGE_VERSION, Message, MotionScene, NO_COMMAND, PlantFlags, PlantState,
+    RequestMessage, ResponseMessage, Setpoint, SetpointFlags, TorqueCommand,
 };
 pub use names::{
     DEFAULT_PREFIX, MAX_PREFIX_LEN, PrefixError, ServiceNames, Topic, resolve_prefix,

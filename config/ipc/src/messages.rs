@@ -466,6 +466,59 @@ pub struct LoopTelemetry {
     pub weight_norms: JointArray,
 }
 
+/// Obstacles a [`MotionScene`] carries at most (a client with more reports the first ones and
+/// the total).
+pub const MAX_SCENE_OBSTACLES: usize = 16;
+
+/// Client → recorders and viewers: the goal and obstacles the client plans with, published
+/// at start and after every accepted goal or obstacle request.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("lfd::MotionScene@v4")]
+pub struct MotionScene {
+    /// [`MESSAGE_VERSION`].
+    pub version: u32,
+    /// 1 once a goal was accepted ([`goal_xyz_m`](Self::goal_xyz_m) is set), 0 before.
+    pub has_goal: u32,
+    /// Obstacles in [`obstacles_xyzr_m`](Self::obstacles_xyzr_m) (at most
+    /// [`MAX_SCENE_OBSTACLES`]).
+    pub obstacle_count: u32,
+    /// Obstacles the client has, also those past [`MAX_SCENE_OBSTACLES`].
+    pub obstacles_total: u32,
+    /// Publication counter, from 1.
+    pub seq: u64,
+    /// CLOCK_MONOTONIC when published.
+    pub stamp_ns: u64,
+    /// The motion the goal belongs to (0 before the first).
+    pub motion_id: u64,
+    /// The current goal position of the end frame in the URDF root frame.
+    pub goal_xyz_m: [f64; 3],
+    /// The current goal orientation (unit quaternion w, x, y, z).
+    pub goal_orientation_wxyz: [f64; 4],
+    /// The obstacles' ids.
+    pub obstacle_ids: [u32; MAX_SCENE_OBSTACLES],
+    /// The obstacles: centre x, y, z and radius, m.
+    pub obstacles_xyzr_m: [[f64; 4]; MAX_SCENE_OBSTACLES],
+}
+
+impl Default for MotionScene {
+    fn default() -> Self {
+        Self {
+            version: MESSAGE_VERSION,
+            has_goal: 0,
+            obstacle_count: 0,
+            obstacles_total: 0,
+            seq: 0,
+            stamp_ns: 0,
+            motion_id: 0,
+            goal_xyz_m: [0.0; 3],
+            goal_orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
+            obstacle_ids: [0; MAX_SCENE_OBSTACLES],
+            obstacles_xyzr_m: [[0.0; 4]; MAX_SCENE_OBSTACLES],
+        }
+    }
+}
+
 /// lfdctl → daemon: reset, stats reset, stop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
@@ -937,6 +990,17 @@ impl_message!(
     }
 );
 
+impl_message!(
+    MotionScene,
+    Topic::Scene,
+    Qos {
+        history_size: 1,
+        buffer_size: 8,
+        max_publishers: 1,
+        max_subscribers: 8,
+    }
+);
+
 macro_rules! impl_request {
     ($req:ty => $resp:ty, $service:expr, $qos:expr) => {
         impl RequestMessage for $req {
@@ -1005,6 +1069,7 @@ mod tests {
             type_name::<ControlRequest>(),
             type_name::<ControlReply>(),
             type_name::<LoopTelemetry>(),
+            type_name::<MotionScene>(),
         ];
         let mut seen = std::collections::HashSet::new();
         for name in names {
@@ -1029,6 +1094,10 @@ mod tests {
         assert_eq!(size_of::<ControlRequest>(), 8 + 8);
         assert_eq!(size_of::<ControlReply>(), 16 + 8);
         assert_eq!(size_of::<LoopTelemetry>(), 24 + 9 * 8 + 8 * j);
+        assert_eq!(
+            size_of::<MotionScene>(),
+            16 + 3 * 8 + 7 * 8 + MAX_SCENE_OBSTACLES * (4 + 32)
+        );
     }
 
     #[test]
@@ -1043,6 +1112,7 @@ mod tests {
         assert_eq!(ArmState::default().version(), MESSAGE_VERSION);
         assert_eq!(DaemonStatus::default().version(), MESSAGE_VERSION);
         assert_eq!(LoopTelemetry::default().version(), MESSAGE_VERSION);
+        assert_eq!(MotionScene::default().version(), MESSAGE_VERSION);
         assert_eq!(
             RequestMessage::version(&ControlRequest::new(ControlCommand::Reset, 0)),
             MESSAGE_VERSION

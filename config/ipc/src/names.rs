@@ -140,11 +140,13 @@ pub enum Topic {
     StateEvent,
     /// [`crate::LoopTelemetry`], daemon's supervisor → recorders and viewers (every tick).
     Telemetry,
+    /// [`crate::MotionScene`], client → recorders and viewers (on change).
+    Scene,
 }
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 10] = [
+    pub const ALL: [Topic; 11] = [
         Topic::State,
         Topic::Command,
         Topic::Setpoint,
@@ -155,6 +157,7 @@ impl Topic {
         Topic::CommandEvent,
         Topic::StateEvent,
         Topic::Telemetry,
+        Topic::Scene,
     ];
 
     /// The suffix after `<prefix>/`.
@@ -170,6 +173,7 @@ impl Topic {
             Topic::CommandEvent => "command_event",
             Topic::StateEvent => "state_event",
             Topic::Telemetry => "telemetry",
+            Topic::Scene => "scene",
         }
     }
 }
