@@ -1,5 +1,7 @@
 //! `lfdctl demo` end to end, shortened: three real processes, an obstacle on the path, the
-//! learned wrist turn, the goal moved halfway.
+//! learned wrist turn, the goal moved halfway; the run's recording read back by two readers.
+
+mod recording;
 
 use std::process::Command;
 
@@ -123,9 +125,30 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "wake_error_ns.hgrm",
         "telemetry.csv",
         "model.toml",
+        "demo.mcap",
+        "demo.layout.json",
     ] {
         assert!(dir.join(f).exists(), "report lacks {f}");
     }
+    // The recording: finalized, every schema and message decodes, joint states at >= 100 Hz
+    // equal to telemetry.csv's, a transform for every URDF link per sample; the same checked
+    // by an independent (Python) reader where python3 is.
+    let mcap = dir.join("demo.mcap");
+    assert_eq!(s["recording"], mcap.display().to_string(), "{s}");
+    let rec = recording::read_finalized(&mcap);
+    let telemetry = lfd_stack::Telemetry::read(&dir.join("telemetry.csv")).expect("telemetry");
+    recording::check_against_telemetry(&rec, &telemetry);
+    assert!(
+        rec.per_topic.len() >= 10,
+        "every channel has messages: {:?}",
+        rec.per_topic
+    );
+    assert!(
+        rec.log.iter().any(|l| l.contains("holding → tracking")),
+        "the log shows the motion starting: {:?}",
+        rec.log
+    );
+    recording::check_with_python(&mcap, &dir.join("telemetry.csv"));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&config);
 }

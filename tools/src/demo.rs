@@ -7,7 +7,8 @@
 //! same request path `lfdctl obstacle` uses), sends the goal at the start and moves it halfway
 //! through the motion as `lfdctl goal` does (Fig. 10), waits for arrival, stops every process
 //! with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the orientation
-//! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry, and
+//! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry, the
+//! run recorded for Foxglove (`demo.mcap` by `lfd-foxglove record`, its layout beside it), and
 //! `summary.json`. The goals default to the robot's `[demo]` ones.
 
 use std::path::{Path, PathBuf};
@@ -206,6 +207,33 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
             stack.log_path("lfdd").display()
         );
     }
+    // The recorder, once lfdd runs (it records the arm lfdd reports); the motion starts only
+    // when it is receiving, so the recording holds the whole run.
+    let recording = report.join("demo.mcap");
+    let recording_arg = recording.to_str().context("recording path")?.to_owned();
+    spawn(
+        &mut stack,
+        "lfd-foxglove",
+        &["record", "--out", &recording_arg],
+    )?;
+    let recorder_up = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
+        if let Some((name, s)) = stack.first_exited() {
+            bail!(
+                "{name} exited early ({s}); see {}",
+                stack.log_path(&name).display()
+            );
+        }
+        Ok(stack
+            .log("lfd-foxglove")?
+            .contains("lfd-foxglove: recording")
+            .then_some(()))
+    })?;
+    if recorder_up.is_none() {
+        bail!(
+            "lfd-foxglove did not start recording within 20 s; see {}",
+            stack.log_path("lfd-foxglove").display()
+        );
+    }
 
     // 3. The obstacle, then the goal at the start, moved halfway (Fig. 10).
     let start_m = try_wait_for::<_, anyhow::Error>(Duration::from_secs(5), POLL, || {
@@ -326,7 +354,9 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let client_exit = stopped_cleanly(stack.stop("lfd-client", Duration::from_secs(5)));
     let daemon_exit = stopped_cleanly(stack.stop("lfdd", Duration::from_secs(10)));
     let plant_exit = stopped_cleanly(stack.stop("lfd-plant", Duration::from_secs(5)));
-    let healthy = client_exit && daemon_exit && plant_exit;
+    // Last: it finalizes the file with every tick lfdd published.
+    let recorder_exit = stopped_cleanly(stack.stop("lfd-foxglove", Duration::from_secs(10)));
+    let healthy = client_exit && daemon_exit && plant_exit && recorder_exit;
 
     // 5. The report.
     let final_q = arm_log.last().map_or([0.0; lfd_ipc::MAX_JOINTS], |a| a.1);
@@ -452,6 +482,7 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         "goals_resent_after_faults": goals_resent,
         "processes_exited_cleanly": healthy,
         "replay": replay,
+        "recording": recording.display().to_string(),
         "report_dir": report.display().to_string(),
     });
     std::fs::write(

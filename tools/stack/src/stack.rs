@@ -48,7 +48,7 @@ pub struct Stack {
 }
 
 /// The processes that load the arm, and so take `--robot`.
-const ARM_PROCESSES: [&str; 3] = ["lfdd", "lfd-plant", "lfd-client"];
+const ARM_PROCESSES: [&str; 4] = ["lfdd", "lfd-plant", "lfd-client", "lfd-foxglove"];
 
 impl Stack {
     /// A stack with no process running yet; creates the log directory.

@@ -1,0 +1,65 @@
+//! `lfd-foxglove record` cut by SIGKILL: the file is still readable, by a linear reader, up
+//! to its last chunk (ended once a second), and lfdd keeps running.
+
+mod recording;
+
+use std::time::Duration;
+
+use lfd_e2e::{Stack, wait_for};
+
+#[test]
+fn a_recording_killed_with_sigkill_reads_up_to_its_last_chunk() {
+    let mut stack = Stack::new("rec_kill", "");
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    assert!(
+        stack
+            .wait_status(Duration::from_secs(20), |s| s["state"] == "holding")
+            .is_some(),
+        "lfdd did not reach holding:\n{}",
+        stack.log("lfdd")
+    );
+    let out = stack.dir().join("killed.mcap");
+    let out_arg = out.to_str().unwrap().to_owned();
+    stack.spawn("lfd-foxglove", &["record", "--out", &out_arg]);
+    // Several 256 KiB chunks: at 200 Hz a second of Baxter's samples is ~1 MB.
+    let grown = wait_for(Duration::from_secs(30), || {
+        let len = std::fs::metadata(&out).map_or(0, |m| m.len());
+        (len > 1_500_000).then_some(len)
+    });
+    assert!(
+        grown.is_some(),
+        "the recording did not grow:\n{}",
+        stack.log("lfd-foxglove")
+    );
+    let killed = stack.kill("lfd-foxglove").expect("recorder running");
+    assert_eq!(
+        std::os::unix::process::ExitStatusExt::signal(&killed),
+        Some(libc::SIGKILL)
+    );
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).is_err() || mcap::Summary::read(&bytes).unwrap().is_none(),
+        "a killed recording has no summary"
+    );
+    let rec = recording::read_truncated(&out);
+    eprintln!(
+        "killed at {} bytes: {} joint states read before the cut",
+        bytes.len(),
+        rec.joint_states.len()
+    );
+    assert!(
+        rec.joint_states.len() >= 150,
+        "{} joint states before the cut",
+        rec.joint_states.len()
+    );
+    recording::check_transforms(&rec);
+    // The loop never depended on the recorder.
+    assert!(
+        stack
+            .wait_status(Duration::from_secs(5), |s| s["state"] == "holding")
+            .is_some(),
+        "lfdd still holds after the recorder died:\n{}",
+        stack.log("lfdd")
+    );
+}
