@@ -63,3 +63,38 @@ fn a_recording_killed_with_sigkill_reads_up_to_its_last_chunk() {
         stack.log("lfdd")
     );
 }
+
+#[test]
+fn a_full_disk_ends_the_recording_with_the_error_and_the_loop_runs_on() {
+    let mut stack = Stack::new("rec_full", "");
+    stack.spawn("lfd-plant", &[]);
+    stack.spawn("lfdd", &[]);
+    assert!(
+        stack
+            .wait_status(Duration::from_secs(20), |s| s["state"] == "holding")
+            .is_some(),
+        "lfdd did not reach holding:\n{}",
+        stack.log("lfdd")
+    );
+    // A file whose every write fails with ENOSPC, as on a full disk.
+    let out = stack.dir().join("full.mcap");
+    std::os::unix::fs::symlink("/dev/full", &out).unwrap();
+    let out_arg = out.to_str().unwrap().to_owned();
+    stack.spawn("lfd-foxglove", &["record", "--out", &out_arg]);
+    let status = stack
+        .wait_exit("lfd-foxglove", Duration::from_secs(20))
+        .expect("the recorder gives up on a full disk");
+    assert!(!status.success(), "{status}");
+    let log = stack.log("lfd-foxglove");
+    assert!(
+        log.contains("No space left on device") && log.contains("full.mcap"),
+        "the error names the file and the cause:\n{log}"
+    );
+    assert!(
+        stack
+            .wait_status(Duration::from_secs(5), |s| s["state"] == "holding")
+            .is_some(),
+        "lfdd still holds:\n{}",
+        stack.log("lfdd")
+    );
+}

@@ -93,8 +93,13 @@ pub fn layout_path(out: &Path) -> PathBuf {
     out.with_file_name(format!("{stem}.layout.json"))
 }
 
-/// Records `prefix` with the arm of `config`; returns once the file is finalized.
+/// Records `prefix` with the arm of `config`; returns once the file is finalized. Every
+/// error names the file.
 pub fn run(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
+    record(args, config, prefix).with_context(|| format!("recording to {}", args.out.display()))
+}
+
+fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
     let arm = RecordedArm::load(config)?;
     let layout = layout_path(&args.out);
