@@ -138,11 +138,15 @@ pub enum Topic {
     CommandEvent,
     /// Event service: the plant notifies after publishing a state.
     StateEvent,
+    /// [`crate::LoopTelemetry`], daemon's supervisor → recorders and viewers (every tick).
+    Telemetry,
+    /// [`crate::MotionScene`], client → recorders and viewers (on change).
+    Scene,
 }
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 9] = [
+    pub const ALL: [Topic; 11] = [
         Topic::State,
         Topic::Command,
         Topic::Setpoint,
@@ -152,6 +156,8 @@ impl Topic {
         Topic::Control,
         Topic::CommandEvent,
         Topic::StateEvent,
+        Topic::Telemetry,
+        Topic::Scene,
     ];
 
     /// The suffix after `<prefix>/`.
@@ -166,6 +172,8 @@ impl Topic {
             Topic::Control => "control",
             Topic::CommandEvent => "command_event",
             Topic::StateEvent => "state_event",
+            Topic::Telemetry => "telemetry",
+            Topic::Scene => "scene",
         }
     }
 }
