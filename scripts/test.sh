@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The project's test command (README, second line). On a fresh machine it needs the Rust
-# toolchain; Rust dependencies come from crates.io through Cargo, and the one system tool
-# the tests use (stress-ng, for the load test) is installed here from Debian's packages.
+# toolchain; Rust dependencies come from crates.io through Cargo, the system tools the tests
+# use are installed here from Debian's packages, the Python packages from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v stress-ng >/dev/null 2>&1; then
@@ -14,6 +14,12 @@ if ! command -v stress-ng >/dev/null 2>&1; then
         echo "stress-ng is missing: install it (e.g. sudo apt-get install stress-ng)" >&2
         exit 1
     fi
+fi
+# The MCAP import test writes its files with an independent writer: PyPI's mcap and
+# mcap-ros2-support (tests/python/write_pose_mcap.py). Without python3 that test skips itself.
+if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap, mcap_ros2" >/dev/null 2>&1; then
+    echo "installing mcap and mcap-ros2-support from PyPI (MCAP import test)"
+    python3 -m pip install -q mcap mcap-ros2-support >/dev/null
 fi
 # The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
 cargo build --workspace --bins

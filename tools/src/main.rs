@@ -76,7 +76,8 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Learn a motion model from demonstrations (GMM/GMR, FGMM, LSM) and report Table II.
     Learn(learn::LearnArgs),
-    /// Demonstration files: synthesize human-like pick-and-place demonstrations.
+    /// Demonstration files: synthesize human-like pick-and-place demonstrations, or import
+    /// them from a pose stream in an MCAP robot log.
     Demos(demos::DemosArgs),
     /// Send a goal pose to the running motion (or start one) through lfd-client.
     Goal(goal::GoalArgs),
