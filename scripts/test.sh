@@ -4,22 +4,29 @@
 # use are installed here from Debian's packages, the Python packages from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! command -v stress-ng >/dev/null 2>&1; then
+# Installs Debian package $2 when command $1 is missing (as root), else says how and fails.
+need_debian_package() {
+    if command -v "$1" >/dev/null 2>&1; then
+        return
+    fi
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-        echo "installing stress-ng (load test)"
-        apt-get install -y -qq stress-ng >/dev/null 2>&1 || {
-            apt-get update -qq >/dev/null && apt-get install -y -qq stress-ng >/dev/null
+        echo "installing $2 ($3)"
+        apt-get install -y -qq "$2" >/dev/null 2>&1 || {
+            apt-get update -qq >/dev/null && apt-get install -y -qq "$2" >/dev/null
         }
     else
-        echo "stress-ng is missing: install it (e.g. sudo apt-get install stress-ng)" >&2
+        echo "$1 is missing: install it (e.g. sudo apt-get install $2)" >&2
         exit 1
     fi
-fi
+}
+need_debian_package stress-ng stress-ng "load test"
+# The report test opens index.html in headless Chromium (/usr/bin/chromium).
+need_debian_package chromium chromium "report page test"
 # The MCAP import test writes its files with an independent writer: PyPI's mcap and
 # mcap-ros2-support (tests/python/write_pose_mcap.py). Without python3 that test skips itself.
 if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap, mcap_ros2" >/dev/null 2>&1; then
     echo "installing mcap and mcap-ros2-support from PyPI (MCAP import test)"
-    python3 -m pip install -q mcap mcap-ros2-support >/dev/null
+    PIP_ROOT_USER_ACTION=ignore python3 -m pip install -q mcap mcap-ros2-support >/dev/null
 fi
 # The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
 cargo build --workspace --bins

@@ -299,6 +299,60 @@ fn merge_daemon_section(toml: &str) -> String {
     out
 }
 
+/// Debian's Chromium (scripts/test.sh installs the `chromium` package when it is missing).
+pub const CHROMIUM: &str = "/usr/bin/chromium";
+
+/// Runs headless Chromium on `args` after the flags that keep it from reaching the network
+/// or a profile (a new empty user-data directory each run), its standard output into
+/// `stdout_file`; panics if it is missing, fails, or runs past `timeout`.
+pub fn headless_chromium(args: &[&std::ffi::OsStr], stdout_file: &Path, timeout: Duration) {
+    assert!(
+        Path::new(CHROMIUM).exists(),
+        "{CHROMIUM} is missing: install Debian's chromium package (scripts/test.sh does, as root)"
+    );
+    let profile = std::env::temp_dir().join(format!(
+        "lfd-e2e-chromium-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos())
+    ));
+    std::fs::create_dir_all(&profile).expect("chromium profile dir");
+    let stdout = std::fs::File::create(stdout_file).expect("chromium output file");
+    let stderr_file = stdout_file.with_extension("stderr");
+    let stderr = std::fs::File::create(&stderr_file).expect("chromium stderr file");
+    let mut child = std::process::Command::new(CHROMIUM)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(stdout)
+        .stderr(stderr)
+        .spawn()
+        .expect("starting chromium");
+    let status = wait_for(timeout, || child.try_wait().expect("waiting for chromium"));
+    if status.is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let _ = std::fs::remove_dir_all(&profile);
+    let log = std::fs::read_to_string(&stderr_file).unwrap_or_default();
+    match status {
+        Some(s) if s.success() => {}
+        Some(s) => panic!("chromium {args:?} failed ({s}):\n{log}"),
+        None => panic!("chromium {args:?} still ran after {timeout:?}:\n{log}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,9 +1,12 @@
 //! `lfdctl demo` end to end, shortened: three real processes, an obstacle on the path, the
 //! learned wrist turn, the goal moved halfway.
 
+use std::ffi::OsStr;
+use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
-use lfd_e2e::bin;
+use lfd_e2e::{bin, headless_chromium};
 
 #[test]
 fn shortened_demo_reaches_the_moved_goal_within_targets() {
@@ -123,9 +126,70 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "wake_error_ns.hgrm",
         "telemetry.csv",
         "model.toml",
+        "index.html",
     ] {
         assert!(dir.join(f).exists(), "report lacks {f}");
     }
+    index_html_renders_every_plot(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&config);
+}
+
+/// Opens the report's index.html in headless Chromium: the page's script counts the images
+/// decoded with a non-zero width after the load event, and every SVG plot of the folder must
+/// be one of them; then a screenshot goes into the report.
+fn index_html_renders_every_plot(dir: &Path) {
+    let index = dir.join("index.html");
+    assert!(index.exists(), "report lacks index.html");
+    let url = format!("file://{}", index.display());
+    let dom = dir.join("index.dom.html");
+    // Virtual time runs the page to its load event and past it before the DOM is dumped.
+    headless_chromium(
+        &[
+            OsStr::new("--virtual-time-budget=10000"),
+            OsStr::new("--dump-dom"),
+            OsStr::new(&url),
+        ],
+        &dom,
+        Duration::from_secs(120),
+    );
+    let dom = std::fs::read_to_string(&dom).expect("dumped DOM");
+    let attr = |name: &str| -> usize {
+        let key = format!("{name}=\"");
+        let start = dom.find(&key).unwrap_or_else(|| {
+            panic!(
+                "the page's script did not run: no {name} in the DOM:\n{:.2000}",
+                dom
+            )
+        }) + key.len();
+        let len = dom[start..].find('"').expect("attribute end");
+        dom[start..start + len].parse().expect("a count")
+    };
+    let svgs = std::fs::read_dir(dir)
+        .expect("report dir")
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "svg"))
+        })
+        .count();
+    assert!(svgs >= 6, "{svgs} plots in the report");
+    assert_eq!(attr("data-images-total"), svgs, "every plot is in the page");
+    assert_eq!(attr("data-images-loaded"), svgs, "every plot loaded");
+    let screenshot = dir.join("index.png");
+    headless_chromium(
+        &[
+            OsStr::new(&format!("--screenshot={}", screenshot.display())),
+            OsStr::new("--window-size=1280,2400"),
+            OsStr::new("--hide-scrollbars"),
+            OsStr::new(&url),
+        ],
+        &dir.join("screenshot.out"),
+        Duration::from_secs(120),
+    );
+    let png = std::fs::read(&screenshot).expect("screenshot");
+    assert!(
+        png.starts_with(b"\x89PNG") && png.len() > 10_000,
+        "{} bytes",
+        png.len()
+    );
 }

@@ -7,8 +7,8 @@
 //! same request path `lfdctl obstacle` uses), sends the goal at the start and moves it halfway
 //! through the motion as `lfdctl goal` does (Fig. 10), waits for arrival, stops every process
 //! with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the orientation
-//! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry, and
-//! `summary.json`. The goals default to the robot's `[demo]` ones.
+//! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry,
+//! `summary.json`, and `index.html` showing it all (`report_html`). The goals default to the robot's `[demo]` ones.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -458,6 +458,7 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         report.join("summary.json"),
         serde_json::to_vec_pretty(&summary)?,
     )?;
+    let index = crate::report_html::write_index(&report, "lfdctl demo", &summary)?;
     if args.json {
         println!("{summary}");
     } else {
@@ -477,7 +478,7 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
                 replay["ticks"], replay["mismatches"]
             );
         }
-        println!("report: {}", report.display());
+        println!("report: {}", index.display());
     }
     Ok(reached && healthy)
 }

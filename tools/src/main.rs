@@ -15,6 +15,7 @@ mod ipc_client;
 mod learn;
 mod model;
 mod replay;
+mod report_html;
 mod rollout;
 mod sim;
 mod soak;

@@ -63,7 +63,8 @@ pub struct SoakArgs {
     /// After arrival, keep watching the end frame this long, s.
     #[arg(long, default_value_t = 1.0)]
     pub hold_s: f64,
-    /// Report folder: logs, the daemon's state files, cycles.json, summary.json
+    /// Report folder: logs, the daemon's state files, latency .hgrm files and plot,
+    /// telemetry.csv, cycles.json, summary.json, index.html
     /// (default: ./lfd-soak-<unix seconds>).
     #[arg(long, value_name = "DIR")]
     pub report_dir: Option<PathBuf>,
@@ -535,6 +536,17 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         report.join("cycles.json"),
         serde_json::to_vec_pretty(&cycles.iter().map(Cycle::json).collect::<Vec<_>>())?,
     )?;
+    // The page shows the latency percentiles and plot from the report folder itself.
+    crate::daemon_cmds::copy_hgrm(&state_dir, &report)?;
+    crate::daemon_cmds::plot_hgrm_dir(
+        &state_dir,
+        &report.join("latency.svg"),
+        "lfdd latency (soak)",
+    )?;
+    if telemetry_path.exists() {
+        std::fs::copy(&telemetry_path, report.join("telemetry.csv"))?;
+    }
+    let index = crate::report_html::write_index(&report, "lfdctl soak", &summary)?;
     if args.json {
         println!("{summary}");
     } else {
@@ -551,7 +563,7 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
             stats["deadline_misses"],
             stats["histograms"]["wake_error_ns"]["p99"],
         );
-        println!("report: {}", report.display());
+        println!("report: {}", index.display());
     }
     let misses = stats["deadline_misses"].as_u64().unwrap_or(u64::MAX);
     Ok(
