@@ -494,3 +494,106 @@ fn split_demos(
     }
     Ok(demos)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(index: usize, time_s: f64, wxyz: [f64; 4]) -> Sample {
+        Sample {
+            index,
+            log_time_ns: 1_000 + index as u64,
+            time_s,
+            frame_id: "base".into(),
+            position_m: [index as f64, 0.0, 0.0],
+            orientation_wxyz: wxyz,
+        }
+    }
+
+    fn options(split: Split) -> ImportOptions {
+        ImportOptions {
+            topic: "/pose".into(),
+            frame: None,
+            split,
+            time: TimeSource::Header,
+        }
+    }
+
+    const ID: [f64; 4] = [1.0, 0.0, 0.0, 0.0];
+
+    #[test]
+    fn splits_at_gaps_restarts_time_and_unwraps_signs() {
+        let flipped = [-1.0, 0.0, 0.0, 0.0];
+        let samples: Vec<Sample> = [0.0, 0.1, 0.2, 5.0, 5.1, 5.2, 5.3]
+            .iter()
+            .enumerate()
+            .map(|(k, t)| sample(k, 100.0 + t, if k == 5 { flipped } else { ID }))
+            .collect();
+        let demos = split_demos(
+            "f.mcap",
+            "/pose",
+            &samples,
+            &options(Split::Gap { gap_s: 1.0 }),
+        )
+        .unwrap();
+        assert_eq!(demos.len(), 2);
+        assert_eq!(demos[0].source, "f.mcap#/pose/1");
+        assert_eq!(demos[1].t_s.len(), 4);
+        assert!((demos[1].t_s[3] - 0.3).abs() < 1e-9 && demos[1].t_s[0] == 0.0);
+        assert_eq!(demos[1].positions[0], vec![3.0, 4.0, 5.0, 6.0]);
+        assert!(
+            demos[1]
+                .orientations
+                .as_ref()
+                .unwrap()
+                .iter()
+                .all(|q| q.w > 0.0)
+        );
+        let whole = split_demos("f.mcap", "/pose", &samples, &options(Split::PerFile)).unwrap();
+        assert_eq!(whole.len(), 1);
+        assert!((whole[0].duration_s() - 5.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_samples_name_the_message() {
+        let mut samples: Vec<Sample> = (0..4).map(|k| sample(k, k as f64 * 0.1, ID)).collect();
+        samples[2].orientation_wxyz = [1.0, 0.1, 0.0, 0.0];
+        let e = split_demos("f.mcap", "/pose", &samples, &options(Split::PerFile))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("f.mcap: topic `/pose`, message 2 (log time 1002 ns): orientation"),
+            "{e}"
+        );
+        samples[2].orientation_wxyz = [f64::NAN, 0.0, 0.0, 0.0];
+        let e = split_demos("f.mcap", "/pose", &samples, &options(Split::PerFile)).unwrap_err();
+        assert!(matches!(e, ImportError::Message { index: 2, .. }), "{e}");
+        samples[2].orientation_wxyz = ID;
+        samples[3].time_s = samples[2].time_s;
+        let e = split_demos("f.mcap", "/pose", &samples, &options(Split::PerFile))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("message 3") && e.contains("does not increase"),
+            "{e}"
+        );
+        samples[3].time_s = 10.0;
+        let e = split_demos(
+            "f.mcap",
+            "/pose",
+            &samples,
+            &options(Split::Gap { gap_s: 1.0 }),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            ImportError::TooShort {
+                file: "f.mcap".into(),
+                topic: "/pose".into(),
+                demo: 2,
+                first_index: 3,
+                samples: 1
+            }
+        );
+    }
+}
