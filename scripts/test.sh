@@ -22,11 +22,13 @@ need_debian_package() {
 need_debian_package stress-ng stress-ng "load test"
 # The report test opens index.html in headless Chromium (/usr/bin/chromium).
 need_debian_package chromium chromium "report page test"
-# The MCAP import test writes its files with an independent writer: PyPI's mcap and
-# mcap-ros2-support (tests/python/write_pose_mcap.py). Without python3 that test skips itself.
-if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap, mcap_ros2" >/dev/null 2>&1; then
-    echo "installing mcap and mcap-ros2-support from PyPI (MCAP import test)"
-    PIP_ROOT_USER_ACTION=ignore python3 -m pip install -q mcap mcap-ros2-support >/dev/null
+# The MCAP import test writes its files with an independent writer, PyPI's MCAP packages
+# (tests/python/write_pose_mcap.py). Without python3 that test skips itself.
+if command -v python3 >/dev/null 2>&1 &&
+    ! python3 -c "import mcap, mcap_ros2, mcap_protobuf, foxglove_schemas_protobuf" 2>/dev/null; then
+    echo "installing PyPI's MCAP packages (MCAP import test)"
+    PIP_ROOT_USER_ACTION=ignore python3 -m pip install -q mcap mcap-ros2-support \
+        mcap-protobuf-support foxglove-schemas-protobuf >/dev/null
 fi
 # The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
 cargo build --workspace --bins

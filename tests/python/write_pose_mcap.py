@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Writes MCAP files of tracked end-frame poses with PyPI's `mcap` and `mcap-ros2-support`
-(independent of lfd's code), for the import test of `lfdctl demos import`.
+"""Writes MCAP files of tracked end-frame poses with PyPI's `mcap`, `mcap-ros2-support`,
+`mcap-protobuf-support` and `foxglove-schemas-protobuf` (independent of lfd's code), for the
+import test of `lfdctl demos import`.
 
 Three pick-and-place demonstrations (minimum-jerk carry with a lift, gripper down with a wrist
 turn of 60 degrees about the vertical) at 100 Hz, separated by 2 s pauses without messages, on
@@ -13,7 +14,8 @@ usage: write_pose_mcap.py OUT.mcap MODE [DEMOS.json]
   MODE ros2          geometry_msgs/msg/PoseStamped in CDR, uncompressed chunks (ros2 bag's default)
   MODE ros2-zstd     the same in zstd-compressed chunks
   MODE foxglove-json foxglove.PoseInFrame in JSON
-  MODE protobuf      a foxglove.PoseInFrame channel in protobuf (an encoding lfd does not import)
+  MODE foxglove-protobuf foxglove.PoseInFrame in protobuf (the Foxglove SDK's compiled schema)
+  MODE ros1          a ROS 1 geometry_msgs/PoseStamped channel (an encoding lfd does not import)
 DEMOS.json, if given, receives the poses written in frame `base` (t from 0 per demonstration).
 """
 
@@ -146,6 +148,43 @@ def foxglove_json(sec, nanosec, frame, p, q):
     ).encode()
 
 
+def write_foxglove_protobuf(path):
+    from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+    from mcap_protobuf.writer import Writer
+
+    with open(path, "wb") as f:
+        writer = Writer(f, compression=CompressionType.NONE)
+        for _, t, _, p, q in poses():
+            sec, nanosec = stamp(t)
+            for frame in ("base", "camera"):
+                msg = PoseInFrame()
+                msg.timestamp.seconds = sec
+                msg.timestamp.nanos = nanosec
+                msg.frame_id = frame
+                msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = p
+                o = msg.pose.orientation
+                o.w, o.x, o.y, o.z = q
+                log_ns = sec * 1_000_000_000 + nanosec + LOG_DELAY_NS
+                writer.write_message("/tracker/pose", msg, log_time=log_ns, publish_time=log_ns)
+        writer.finish()
+
+
+ROS1_MSGDEF = b"Header header\ngeometry_msgs/Pose pose\n"
+
+
+def ros1(sec, nanosec, frame, p, q):
+    """ROS 1 serialization: seq, stamp, frame_id with a 4-byte length and no NUL, 7 doubles."""
+    import struct
+
+    name = frame.encode()
+    return (
+        struct.pack("<III", 0, sec, nanosec)
+        + struct.pack("<I", len(name))
+        + name
+        + struct.pack("<7d", *p, q[1], q[2], q[3], q[0])
+    )
+
+
 # foxglove.PoseInFrame's JSON schema (the Foxglove SDK's schemas/jsonschema/PoseInFrame.json,
 # trimmed to the fields' types).
 FOXGLOVE_SCHEMA = json.dumps(
@@ -174,10 +213,10 @@ def main():
         write_ros2(path, CompressionType.ZSTD)
     elif mode == "foxglove-json":
         write_raw(path, "foxglove.PoseInFrame", "jsonschema", FOXGLOVE_SCHEMA, "json", foxglove_json)
-    elif mode == "protobuf":
-        # Never decoded by lfd (the channel's encoding is refused first); an empty message is
-        # a valid protobuf encoding of a message with every field at its default.
-        write_raw(path, "foxglove.PoseInFrame", "protobuf", b"", "protobuf", lambda *a: b"")
+    elif mode == "foxglove-protobuf":
+        write_foxglove_protobuf(path)
+    elif mode == "ros1":
+        write_raw(path, "geometry_msgs/PoseStamped", "ros1msg", ROS1_MSGDEF, "ros1", ros1)
     else:
         sys.exit(f"unknown MODE {mode!r}\n{__doc__}")
     if len(sys.argv) == 4:

@@ -1,5 +1,6 @@
-//! `lfdctl demos import` on MCAP files written by an independent writer (PyPI's `mcap` and
-//! `mcap-ros2-support`, tests/python/write_pose_mcap.py): the imported CSVs equal the poses
+//! `lfdctl demos import` on MCAP files written by an independent writer (PyPI's `mcap`,
+//! `mcap-ros2-support`, `mcap-protobuf-support` and `foxglove-schemas-protobuf`,
+//! tests/python/write_pose_mcap.py): the imported CSVs equal the poses
 //! written, `lfdctl learn` learns from them, and bad files get clear errors.
 
 use std::path::{Path, PathBuf};
@@ -18,7 +19,10 @@ fn scratch(tag: &str) -> PathBuf {
 /// installs them), so a missing install never passes as a skip.
 fn python_ready() -> bool {
     let Ok(out) = Command::new("python3")
-        .args(["-c", "import mcap, mcap_ros2"])
+        .args([
+            "-c",
+            "import mcap, mcap_ros2, mcap_protobuf, foxglove_schemas_protobuf",
+        ])
         .output()
     else {
         eprintln!("python3 is not on PATH: the MCAP import test (independent writer) is skipped");
@@ -26,8 +30,8 @@ fn python_ready() -> bool {
     };
     assert!(
         out.status.success(),
-        "python3 lacks PyPI's mcap and mcap-ros2-support (scripts/test.sh installs them: \
-         pip install mcap mcap-ros2-support):\n{}",
+        "python3 lacks the writer's PyPI packages (scripts/test.sh installs them: pip install \
+         mcap mcap-ros2-support mcap-protobuf-support foxglove-schemas-protobuf):\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
     true
@@ -271,22 +275,23 @@ fn ros2_pose_stamped_imports_to_demonstrations_learn_accepts() {
 }
 
 #[test]
-fn foxglove_json_imports_and_unreadable_encodings_are_named() {
+fn foxglove_json_and_protobuf_import_and_unreadable_encodings_are_named() {
     if !python_ready() {
         return;
     }
     let dir = scratch("foxglove");
-    let mcap = dir.join("poses.mcap");
-    let written = write_mcap(&mcap, "foxglove-json");
-    let demos = dir.join("demos");
-    import_base_frame(&mcap, &demos, &written);
+    for mode in ["foxglove-json", "foxglove-protobuf"] {
+        let mcap = dir.join(format!("{mode}.mcap"));
+        let written = write_mcap(&mcap, mode);
+        import_base_frame(&mcap, &dir.join(mode), &written);
+    }
 
-    let proto = dir.join("proto.mcap");
-    write_mcap(&proto, "protobuf");
-    let e = import_error(&import_args(&proto, "/tracker/pose", &dir.join("p"), &[]));
+    let ros1 = dir.join("ros1.mcap");
+    write_mcap(&ros1, "ros1");
+    let e = import_error(&import_args(&ros1, "/tracker/pose", &dir.join("p"), &[]));
     assert!(
-        e.contains("proto.mcap")
-            && e.contains("`foxglove.PoseInFrame` (encoding `protobuf`)")
+        e.contains("ros1.mcap")
+            && e.contains("`geometry_msgs/PoseStamped` (encoding `ros1msg`) with `ros1` messages")
             && e.contains("supported: geometry_msgs/msg/PoseStamped"),
         "{e}"
     );

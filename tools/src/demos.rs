@@ -36,7 +36,8 @@ pub enum DemosCommand {
         orientation: bool,
     },
     /// Import demonstrations from a pose stream in an MCAP file (ROS 2
-    /// geometry_msgs/msg/PoseStamped in CDR, or foxglove.PoseInFrame in JSON) as demo_1.csv …
+    /// geometry_msgs/msg/PoseStamped in CDR, or foxglove.PoseInFrame in JSON or protobuf) as
+    /// demo_1.csv …
     /// (`t,x,y,z,qw,qx,qy,qz`, t from 0) in DIR, one per stretch between pauses.
     Import {
         /// The MCAP file.

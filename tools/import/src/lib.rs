@@ -1,6 +1,6 @@
 //! Demonstrations imported from robot logs: a pose stream recorded in an MCAP file — ROS 2
 //! `geometry_msgs/msg/PoseStamped` in CDR (as `ros2 bag record` writes it) or Foxglove's
-//! `foxglove.PoseInFrame` in JSON — is cut at pauses into [`Demo`]s of `t,x,y,z,qw,qx,qy,qz`,
+//! `foxglove.PoseInFrame` in JSON or protobuf — is cut at pauses into [`Demo`]s of `t,x,y,z,qw,qx,qy,qz`,
 //! each starting at t = 0, which `lfd_motion::demo` writes and reads as CSV.
 //!
 //! Nothing is repaired silently: a quaternion off unit norm, a time that does not increase, a
@@ -18,13 +18,14 @@ use lfd_motion::demo::{Demo, MIN_ROWS};
 use lfd_motion::quaternion::{quaternion_from_wxyz, unwrap_signs};
 
 /// The pose schemas this importer decodes: (schema name, schema encodings, message encoding).
-pub const SUPPORTED: [(&str, &[&str], &str); 2] = [
+pub const SUPPORTED: [(&str, &[&str], &str); 3] = [
     (
         "geometry_msgs/msg/PoseStamped",
         &["ros2msg", "ros2idl"],
         "cdr",
     ),
     ("foxglove.PoseInFrame", &["jsonschema"], "json"),
+    ("foxglove.PoseInFrame", &["protobuf"], "protobuf"),
 ];
 
 /// Everything that can go wrong importing demonstrations; each names the file and, where it
@@ -303,8 +304,9 @@ pub fn list_channels(path: &Path) -> Result<Vec<ChannelInfo>, ImportError> {
 /// The decoders of [`SUPPORTED`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Decoder {
-    PoseStampedCdr,
-    PoseInFrameJson,
+    Ros2PoseStamped,
+    FoxgloveJson,
+    FoxgloveProtobuf,
 }
 
 fn decoder(info: &ChannelInfo) -> Option<Decoder> {
@@ -313,7 +315,13 @@ fn decoder(info: &ChannelInfo) -> Option<Decoder> {
             && schema_enc.contains(&info.schema_encoding.as_str())
             && info.message_encoding == *msg_enc
     })?;
-    Some([Decoder::PoseStampedCdr, Decoder::PoseInFrameJson][pos])
+    Some(
+        [
+            Decoder::Ros2PoseStamped,
+            Decoder::FoxgloveJson,
+            Decoder::FoxgloveProtobuf,
+        ][pos],
+    )
 }
 
 /// One decoded pose message.
@@ -361,7 +369,7 @@ pub fn import_demos(path: &Path, options: &ImportOptions) -> Result<Vec<Demo>, I
             message,
         };
         let (stamp_s, frame_id, position_m, orientation_wxyz) = match kind {
-            Decoder::PoseStampedCdr => {
+            Decoder::Ros2PoseStamped => {
                 let p = cdr::decode_pose_stamped(&m.data).map_err(|e| bad(e.to_string()))?;
                 (
                     p.stamp.seconds(),
@@ -370,8 +378,13 @@ pub fn import_demos(path: &Path, options: &ImportOptions) -> Result<Vec<Demo>, I
                     p.orientation_wxyz,
                 )
             }
-            Decoder::PoseInFrameJson => {
-                let p = foxglove::decode_pose_in_frame(&m.data).map_err(bad)?;
+            Decoder::FoxgloveJson | Decoder::FoxgloveProtobuf => {
+                let p = if kind == Decoder::FoxgloveJson {
+                    foxglove::decode_pose_in_frame(&m.data)
+                } else {
+                    foxglove::decode_pose_in_frame_protobuf(&m.data)
+                }
+                .map_err(bad)?;
                 (p.timestamp_s, p.frame_id, p.position_m, p.orientation_wxyz)
             }
         };
