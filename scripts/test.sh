@@ -1,28 +1,38 @@
 #!/usr/bin/env bash
 # The project's test command (README, second line). On a fresh machine it needs the Rust
-# toolchain; Rust dependencies come from crates.io through Cargo, and the one system tool
-# the tests use (stress-ng, for the load test) is installed here from Debian's packages.
+# toolchain; Rust dependencies come from crates.io through Cargo, the system tools the tests
+# use are installed here from Debian's packages, the Python packages from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! command -v stress-ng >/dev/null 2>&1; then
+# Installs Debian package $2 when command $1 is missing (as root), else says how and fails.
+need_debian_package() {
+    if command -v "$1" >/dev/null 2>&1; then
+        return
+    fi
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-        echo "installing stress-ng (load test)"
-        apt-get install -y -qq stress-ng >/dev/null 2>&1 || {
-            apt-get update -qq >/dev/null && apt-get install -y -qq stress-ng >/dev/null
+        echo "installing $2 ($3)"
+        apt-get install -y -qq "$2" >/dev/null 2>&1 || {
+            apt-get update -qq >/dev/null && apt-get install -y -qq "$2" >/dev/null
         }
     else
-        echo "stress-ng is missing: install it (e.g. sudo apt-get install stress-ng)" >&2
+        echo "$1 is missing: install it (e.g. sudo apt-get install $2)" >&2
         exit 1
     fi
-fi
-# The recording test reads demo.mcap with an independent reader too: PyPI's mcap and
-# mcap-protobuf-support, where Python is (without python3 that half is skipped, said so).
-if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap, mcap_protobuf" >/dev/null 2>&1; then
-    echo "installing the Python MCAP reader (mcap, mcap-protobuf-support) for the recording test"
+}
+need_debian_package stress-ng stress-ng "load test"
+# The report test opens index.html in headless Chromium (/usr/bin/chromium).
+need_debian_package chromium chromium "report page test"
+# The MCAP tests use PyPI's MCAP packages as independent tools: the import test writes its
+# files with them (tests/python/write_pose_mcap.py), the recording test reads demo.mcap with
+# them (tests/python/check_recording.py). Without python3 those halves skip themselves.
+if command -v python3 >/dev/null 2>&1 &&
+    ! python3 -c "import mcap, mcap_ros2, mcap_protobuf, foxglove_schemas_protobuf" 2>/dev/null; then
+    echo "installing PyPI's MCAP packages (MCAP import and recording tests)"
     export PIP_ROOT_USER_ACTION=ignore PIP_DISABLE_PIP_VERSION_CHECK=1
-    python3 -m pip install -q mcap mcap-protobuf-support >/dev/null 2>&1 ||
-        python3 -m pip install -q --break-system-packages mcap mcap-protobuf-support >/dev/null 2>&1 || {
-        echo "pip could not install mcap and mcap-protobuf-support" >&2
+    packages=(mcap mcap-ros2-support mcap-protobuf-support foxglove-schemas-protobuf)
+    python3 -m pip install -q "${packages[@]}" >/dev/null 2>&1 ||
+        python3 -m pip install -q --break-system-packages "${packages[@]}" >/dev/null 2>&1 || {
+        echo "pip could not install ${packages[*]}" >&2
         exit 1
     }
 fi
