@@ -578,16 +578,14 @@ impl<const N: usize> ArmedLoop<N> {
 
     /// The tick as the supervisor sees it.
     fn tick_record(&self, out: &TickOutput<N>, timing: &RecordTiming) -> TickRecord<N> {
+        let plant = self.core.last_plant();
         TickRecord {
             tick: self.tick,
             woke_ns: timing.woke_ns,
             state: out.state.code(),
             fault: self.core.safety().reason().code(),
-            q_rad: self.core.last_plant().map_or([0.0; N], |p| p.q_rad.into()),
-            qdot_rad_s: self
-                .core
-                .last_plant()
-                .map_or([0.0; N], |p| p.qdot_rad_s.into()),
+            q_rad: plant.map_or([0.0; N], |p| p.q_rad.into()),
+            qdot_rad_s: plant.map_or([0.0; N], |p| p.qdot_rad_s.into()),
             q_d_rad: out.reference.q_rad.into(),
             qdot_d_rad_s: out.reference.qdot_rad_s.into(),
             e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
