@@ -18,6 +18,27 @@ pub(crate) struct RawConfig {
     pub plant: Option<RawPlant>,
     pub controller: Option<RawController>,
     pub demo: Option<RawDemo>,
+    pub gateway: Option<RawGateway>,
+}
+
+/// `[gateway]`: lfd-gateway's Zenoh identity, endpoints and security.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawGateway {
+    pub robot_id: Option<String>,
+    pub mode: Option<String>,
+    pub listen: Option<Vec<String>>,
+    pub connect: Option<Vec<String>>,
+    pub arm_state_hz: Option<f64>,
+    pub security: Option<RawGatewaySecurity>,
+}
+
+/// `[gateway.security]`: who may command the arm through the gateway.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawGatewaySecurity {
+    pub read_only: Option<bool>,
+    pub command_secret_file: Option<String>,
 }
 
 /// `[demo]`: what `lfdctl demo` does by default on this robot.

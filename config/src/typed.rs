@@ -28,6 +28,8 @@ pub struct Config {
     pub controller: ControllerOverrides,
     /// `[demo]`: `lfdctl demo`'s goals on this robot.
     pub demo: DemoConfig,
+    /// `[gateway]`: lfd-gateway's Zenoh side.
+    pub gateway: GatewayConfig,
     /// Which layer set each key, for errors found once the arm model is known.
     origins: Layers,
 }
@@ -656,6 +658,66 @@ pub struct DemoConfig {
     pub goal2_m: Option<[f64; 3]>,
 }
 
+/// How lfd-gateway joins the Zenoh network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GatewayMode {
+    /// A Zenoh peer: listens and connects directly to other peers (the default).
+    Peer,
+    /// A Zenoh client: connects to a router (a site's `zenohd`) and routes through it.
+    Client,
+}
+
+impl GatewayMode {
+    /// The name Zenoh's `mode` key takes.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GatewayMode::Peer => "peer",
+            GatewayMode::Client => "client",
+        }
+    }
+}
+
+/// `[gateway]`: the robot's name on the network, its Zenoh endpoints and who may command it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GatewayConfig {
+    /// The robot's key-expression chunk (`lfd/<robot_id>/…`); `None`: the host name plus the
+    /// prefix, decided by lfd-gateway.
+    pub robot_id: Option<String>,
+    /// Peer or client.
+    pub mode: GatewayMode,
+    /// Zenoh endpoints to listen on (`tcp/HOST:PORT`); default loopback only.
+    pub listen: Vec<String>,
+    /// Zenoh endpoints to connect to (a router, other peers).
+    pub connect: Vec<String>,
+    /// Rate of the downsampled `arm_state` publication, Hz.
+    pub arm_state_hz: f64,
+    /// Commands: refused entirely (read-only), or allowed with the shared secret.
+    pub read_only: bool,
+    /// File holding the shared secret a command must carry; `None`: commands are refused
+    /// (nothing moves the arm unauthenticated).
+    pub command_secret_file: Option<PathBuf>,
+}
+
+/// The default `[gateway] listen`: loopback, Zenoh's port.
+pub const GATEWAY_DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
+
+/// Whether `id` can be one chunk of a Zenoh key expression and a file-name-safe label:
+/// 1 to 64 of `A-Z a-z 0-9 _ - .`.
+pub fn valid_robot_id(id: &str) -> bool {
+    (1..=64).contains(&id.len())
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+}
+
+/// Whether `e` is a TCP endpoint `tcp/HOST:PORT` (the one transport the gateway is built
+/// with), with a port number.
+pub fn valid_tcp_endpoint(e: &str) -> bool {
+    e.strip_prefix("tcp/")
+        .and_then(|rest| rest.rsplit_once(':'))
+        .is_some_and(|(host, port)| !host.is_empty() && port.parse::<u16>().is_ok())
+}
+
 /// Turns the merged layers into typed values, filling defaults and checking ranges.
 pub(crate) fn validate(
     raw: RawConfig,
@@ -672,6 +734,7 @@ pub(crate) fn validate(
         plant_process: v.plant_process(raw.plant_process.unwrap_or_default())?,
         client: v.client(raw.client.unwrap_or_default())?,
         demo: v.demo(raw.demo.unwrap_or_default())?,
+        gateway: v.gateway(raw.gateway.unwrap_or_default())?,
         plant: PlantOverrides {
             raw: raw.plant.unwrap_or_default(),
         },
@@ -730,6 +793,69 @@ impl Validator<'_> {
         Ok(DemoConfig {
             goal_m: goal("demo.goal_m", d.goal_m)?,
             goal2_m: goal("demo.goal2_m", d.goal2_m)?,
+        })
+    }
+
+    fn gateway(&self, g: crate::raw::RawGateway) -> Result<GatewayConfig, ConfigError> {
+        if let Some(id) = &g.robot_id
+            && !valid_robot_id(id)
+        {
+            return Err(self.err(
+                "gateway.robot_id",
+                format!("{id:?}"),
+                "1 to 64 characters of A-Z a-z 0-9 _ - .",
+            ));
+        }
+        let mode = match g.mode.as_deref().unwrap_or("peer") {
+            "peer" => GatewayMode::Peer,
+            "client" => GatewayMode::Client,
+            other => {
+                return Err(self.err(
+                    "gateway.mode",
+                    format!("{other:?}"),
+                    "\"peer\" or \"client\"",
+                ));
+            }
+        };
+        let endpoints = |key: &str, v: Option<Vec<String>>, default: &[&str]| {
+            let v = v.unwrap_or_else(|| default.iter().map(|s| (*s).to_owned()).collect());
+            for (i, e) in v.iter().enumerate() {
+                if !valid_tcp_endpoint(e) {
+                    return Err(self.err(
+                        &format!("{key}[{i}]"),
+                        format!("{e:?}"),
+                        "a Zenoh TCP endpoint \"tcp/HOST:PORT\" (the only transport built in)",
+                    ));
+                }
+            }
+            Ok(v)
+        };
+        let listen = endpoints("gateway.listen", g.listen, &[GATEWAY_DEFAULT_LISTEN])?;
+        let connect = endpoints("gateway.connect", g.connect, &[])?;
+        if mode == GatewayMode::Client && connect.is_empty() {
+            return Err(self.err(
+                "gateway.connect",
+                "[]",
+                "at least one router endpoint when gateway.mode = \"client\"",
+            ));
+        }
+        let arm_state_hz = self.finite_in(
+            "gateway.arm_state_hz",
+            g.arm_state_hz.unwrap_or(50.0),
+            0.1,
+            1000.0,
+        )?;
+        let sec = g.security.unwrap_or_default();
+        Ok(GatewayConfig {
+            robot_id: g.robot_id,
+            mode,
+            listen,
+            connect,
+            arm_state_hz,
+            read_only: sec.read_only.unwrap_or(false),
+            command_secret_file: sec
+                .command_secret_file
+                .map(|p| self.path("gateway.security.command_secret_file", &p)),
         })
     }
 

@@ -284,3 +284,38 @@ fn obstacles_and_the_oriented_set_are_read_and_bad_entries_name_their_key() {
         .unwrap_err();
     assert!(e.to_string().contains("centre"), "{e}");
 }
+
+#[test]
+fn gateway_defaults_to_loopback_with_commands_refused_and_errors_name_the_key() {
+    let g = Config::default().gateway;
+    assert_eq!(g.listen, vec!["tcp/127.0.0.1:7447".to_owned()]);
+    assert_eq!(g.mode, lfd_config::GatewayMode::Peer);
+    assert_eq!((g.arm_state_hz, g.read_only), (50.0, false));
+    assert_eq!(g.command_secret_file, None);
+    let g = parse("[gateway.security]\ncommand_secret_file = \"gw.secret\"\n")
+        .unwrap()
+        .gateway;
+    assert_eq!(
+        g.command_secret_file.as_deref(),
+        Some(Path::new("/etc/lfd/gw.secret"))
+    );
+    for (text, key) in [
+        ("[gateway]\nrobot_id = \"a/b\"\n", "gateway.robot_id"),
+        ("[gateway]\nmode = \"router\"\n", "gateway.mode"),
+        (
+            "[gateway]\nlisten = [\"udp/1.2.3.4:7447\"]\n",
+            "gateway.listen[0]",
+        ),
+        (
+            "[gateway]\nconnect = [\"tcp/host\"]\n",
+            "gateway.connect[0]",
+        ),
+        ("[gateway]\nmode = \"client\"\n", "gateway.connect"),
+        ("[gateway]\narm_state_hz = 0.0\n", "gateway.arm_state_hz"),
+    ] {
+        let e = parse(text).unwrap_err();
+        assert_eq!(e.key(), Some(key), "{text}: {e}");
+    }
+    let e = parse("[gateway.security]\nread_onl = true\n").unwrap_err();
+    assert!(e.to_string().contains("read_onl"), "{e}");
+}

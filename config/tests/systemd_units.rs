@@ -8,7 +8,7 @@
 //! `verify` refuses a unit whose `ExecStart=` binary does not exist, and the binaries are only
 //! installed to `/usr/local/bin` on a target machine. So each unit is verified as a temporary
 //! copy whose `/usr/local/bin/` prefix is rewritten to a scratch directory holding symlinks to
-//! `/bin/true` under the same names; nothing else in the unit changes, and the three copies are
+//! `/bin/true` under the same names; nothing else in the unit changes, and the copies are
 //! verified together so `After=`/`Requires=` between them resolve. `--man=no` keeps it from
 //! looking up man pages. `security --offline=yes` needs no binary and runs on the shipped file.
 //!
@@ -17,7 +17,12 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const UNITS: [&str; 3] = ["lfdd.service", "lfd-plant.service", "lfd-client.service"];
+const UNITS: [&str; 4] = [
+    "lfdd.service",
+    "lfd-plant.service",
+    "lfd-client.service",
+    "lfd-gateway.service",
+];
 
 fn units_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("systemd")

@@ -24,8 +24,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::ConfigArgs;
 use crate::arm::{Arm, UsageError, parse_n};
-use crate::ipc_client::Connection;
 use crate::svg::{Figure, Panel};
+use lfd_gateway::local::Connection;
 
 /// `lfdctl demo`.
 #[derive(clap::Args, Debug)]

@@ -8,7 +8,7 @@ use lfd_ipc::{
 use nalgebra::UnitQuaternion;
 
 use crate::arm::{orientation_arg, parse_n};
-use crate::ipc_client::Connection;
+use lfd_gateway::local::Connection;
 
 /// A point in the base frame, as three positional numbers X Y Z (m).
 #[derive(clap::Args, Debug)]
@@ -90,11 +90,11 @@ pub fn send_goal(
 
 /// Sends any request of the goal service and waits for the client's answer.
 pub fn send(conn: &Connection, request: &GoalRequest) -> anyhow::Result<GoalReply> {
-    conn.request("lfd-client", "goal", request)
+    Ok(conn.request("lfd-client", "goal", request)?)
 }
 
 /// Prints the answer to `what` (text or `--json`); returns whether it was accepted.
-fn report(what: &str, r: &GoalReply, json: bool) -> bool {
+pub(crate) fn report(what: &str, r: &GoalReply, json: bool) -> bool {
     let reason = r.reason().unwrap_or(GoalReplyReason::NotReady);
     let accepted = r.accepted == 1;
     if json {
@@ -113,16 +113,19 @@ fn report(what: &str, r: &GoalReply, json: bool) -> bool {
     accepted
 }
 
+/// `lfdctl goal`'s request and its name in the answer (`goal X Y Z`).
+pub(crate) fn goal_of(args: &GoalArgs) -> anyhow::Result<(GoalRequest, String)> {
+    let orientation = orientation_arg("--quat", args.rpy, args.quat)?;
+    let request = goal_request(args.at.array(), orientation, args.tau_s, !args.restart);
+    let [x, y, z] = args.at.array();
+    Ok((request, format!("goal {x} {y} {z}")))
+}
+
 /// Runs `lfdctl goal`; returns whether the goal was accepted.
 pub fn run(args: &GoalArgs, prefix: &str) -> anyhow::Result<bool> {
-    let orientation = orientation_arg("--quat", args.rpy, args.quat)?;
+    let (request, what) = goal_of(args)?;
     let conn = Connection::open(prefix, "goal")?;
-    let r = send(
-        &conn,
-        &goal_request(args.at.array(), orientation, args.tau_s, !args.restart),
-    )?;
-    let [x, y, z] = args.at.array();
-    let what = format!("goal {x} {y} {z}");
+    let r = send(&conn, &request)?;
     Ok(report(&what, &r, args.json))
 }
 
@@ -175,9 +178,9 @@ pub fn obstacle_request(kind: MotionRequestKind, id: u32, xyz: [f64; 3], r: f64)
     }
 }
 
-/// Runs `lfdctl obstacle`; returns whether the change was accepted.
-pub fn run_obstacle(args: &ObstacleArgs, prefix: &str) -> anyhow::Result<bool> {
-    let (request, what) = match &args.action {
+/// `lfdctl obstacle`'s request and its name in the answer.
+pub(crate) fn obstacle_of(args: &ObstacleArgs) -> (GoalRequest, String) {
+    match &args.action {
         ObstacleAction::Add(s) | ObstacleAction::Move(s) => {
             let (kind, verb) = match args.action {
                 ObstacleAction::Add(_) => (MotionRequestKind::ObstacleAdd, "add"),
@@ -193,7 +196,12 @@ pub fn run_obstacle(args: &ObstacleArgs, prefix: &str) -> anyhow::Result<bool> {
             obstacle_request(MotionRequestKind::ObstacleRemove, *id, [0.0; 3], 0.0),
             format!("obstacle remove {id}"),
         ),
-    };
+    }
+}
+
+/// Runs `lfdctl obstacle`; returns whether the change was accepted.
+pub fn run_obstacle(args: &ObstacleArgs, prefix: &str) -> anyhow::Result<bool> {
+    let (request, what) = obstacle_of(args);
     let conn = Connection::open(prefix, "goal")?;
     let r = send(&conn, &request)?;
     Ok(report(&what, &r, args.json))

@@ -11,9 +11,9 @@ mod daemon_cmds;
 mod demo;
 mod demos;
 mod goal;
-mod ipc_client;
 mod learn;
 mod model;
+mod remote;
 mod replay;
 mod rollout;
 mod sim;
@@ -38,7 +38,8 @@ pub struct ConfigArgs {
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Robot preset: baxter-left, baxter-right, panda, ur5 (overrides the file's
-    /// `[robot] preset`; default baxter-left unless the file names its own URDF).
+    /// `[robot] preset`; default baxter-left unless the file names its own URDF). With
+    /// `--remote`: the id of the robot to talk to (default: the only one reachable).
     #[arg(long, global = true, value_name = "NAME")]
     pub robot: Option<String>,
 }
@@ -65,6 +66,15 @@ struct Cli {
     /// iceoryx2 service-name prefix of the stack (default `lfd`, or $LFD_PREFIX).
     #[arg(long, global = true, value_name = "NAME")]
     prefix: Option<String>,
+    /// Talk to robots through their lfd-gateway at this Zenoh endpoint (e.g.
+    /// `tcp/10.0.0.5:7447`; repeatable) instead of the local stack: status, stats, goal,
+    /// obstacle, reset, stop, fleet.
+    #[arg(long, global = true, value_name = "ENDPOINT")]
+    remote: Vec<String>,
+    /// File holding the shared secret that authenticates remote goal, obstacle, reset and stop
+    /// (default $LFD_SECRET_FILE).
+    #[arg(long, global = true, value_name = "FILE")]
+    secret_file: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -103,6 +113,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Every robot reachable through `--remote`: id, state, fault, uptime, deadline misses,
+    /// how long ago its status arrived (`stale` after 1 s).
+    Fleet(remote::FleetArgs),
     /// Ask the daemon for a controlled stop (hold, write reports, exit).
     Stop {
         /// Print JSON.
@@ -118,31 +131,84 @@ fn prefix(flag: Option<&str>) -> Result<String, ExitCode> {
     })
 }
 
+/// Runs a command through `--remote`, or `None` for one that only runs locally.
+fn run_remote(cli: &Cli) -> Option<anyhow::Result<bool>> {
+    if let Some(bad) = cli
+        .remote
+        .iter()
+        .find(|e| !lfd_config::valid_tcp_endpoint(e))
+    {
+        return Some(Err(UsageError(format!(
+            "--remote {bad:?}: a Zenoh TCP endpoint tcp/HOST:PORT is needed"
+        ))
+        .into()));
+    }
+    let t = remote::RemoteTarget {
+        endpoints: cli.remote.clone(),
+        robot: cli.config.robot.clone(),
+        secret_file: cli
+            .secret_file
+            .clone()
+            .or_else(|| std::env::var_os("LFD_SECRET_FILE").map(PathBuf::from)),
+    };
+    Some(match &cli.command {
+        Command::Goal(a) => remote::goal(a, &t),
+        Command::Obstacle(a) => remote::obstacle(a, &t),
+        Command::Status(a) => remote::status(a, &t).map(|()| true),
+        Command::Stats(a) => remote::stats(a, &t).map(|()| true),
+        Command::Reset { json } => remote::control(ControlCommand::Reset, *json, &t),
+        Command::Stop { json } => remote::control(ControlCommand::Stop, *json, &t),
+        Command::Fleet(a) => remote::fleet(a, &t),
+        _ => return None,
+    })
+}
+
 fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
     let flags = &cli.config;
     let prefix_flag = cli.prefix.as_deref();
-    let result = match &cli.command {
-        Command::Demo(a) => demo::run(a, flags, &flags.load()?),
-        Command::Learn(a) => learn::run(a, &flags.load()?).map(|()| true),
-        Command::Demos(a) => demos::run(a).map(|()| true),
-        Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
-        Command::Obstacle(a) => goal::run_obstacle(a, &prefix(prefix_flag)?),
-        Command::Model(a) => model::run(a, &flags.load()?).map(|()| true),
-        Command::Sim(a) => sim::run(a, &flags.load()?).map(|()| true),
-        Command::Soak(a) => soak::run(a, flags, &flags.load()?),
-        Command::Replay(a) => replay::run(a),
-        Command::Rollout(a) => rollout::run(a, &flags.load()?).map(|()| true),
-        Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
-        Command::Stats(a) => {
-            let config = flags.load()?;
-            let p = prefix(prefix_flag)?;
-            daemon_cmds::stats(a, &p, &config.daemon.state_dir_for(&p)).map(|()| true)
+    let remote = if cli.remote.is_empty() {
+        None
+    } else {
+        match run_remote(&cli) {
+            Some(r) => Some(r),
+            None => {
+                eprintln!(
+                    "lfdctl: --remote works with status, stats, goal, obstacle, reset, stop and fleet only"
+                );
+                return Err(ExitCode::from(2));
+            }
         }
-        Command::Reset { json } => {
-            daemon_cmds::control(ControlCommand::Reset, *json, &prefix(prefix_flag)?)
-        }
-        Command::Stop { json } => {
-            daemon_cmds::control(ControlCommand::Stop, *json, &prefix(prefix_flag)?)
+    };
+    let result = if let Some(r) = remote {
+        r
+    } else {
+        match &cli.command {
+            Command::Demo(a) => demo::run(a, flags, &flags.load()?),
+            Command::Learn(a) => learn::run(a, &flags.load()?).map(|()| true),
+            Command::Demos(a) => demos::run(a).map(|()| true),
+            Command::Goal(a) => goal::run(a, &prefix(prefix_flag)?),
+            Command::Obstacle(a) => goal::run_obstacle(a, &prefix(prefix_flag)?),
+            Command::Model(a) => model::run(a, &flags.load()?).map(|()| true),
+            Command::Sim(a) => sim::run(a, &flags.load()?).map(|()| true),
+            Command::Soak(a) => soak::run(a, flags, &flags.load()?),
+            Command::Replay(a) => replay::run(a),
+            Command::Rollout(a) => rollout::run(a, &flags.load()?).map(|()| true),
+            Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
+            Command::Stats(a) => {
+                let config = flags.load()?;
+                let p = prefix(prefix_flag)?;
+                daemon_cmds::stats(a, &p, &config.daemon.state_dir_for(&p)).map(|()| true)
+            }
+            Command::Reset { json } => {
+                daemon_cmds::control(ControlCommand::Reset, *json, &prefix(prefix_flag)?)
+            }
+            Command::Stop { json } => {
+                daemon_cmds::control(ControlCommand::Stop, *json, &prefix(prefix_flag)?)
+            }
+            Command::Fleet(_) => Err(UsageError(
+                "fleet needs --remote ENDPOINT (a gateway's or a router's)".into(),
+            )
+            .into()),
         }
     };
     match result {

@@ -31,7 +31,7 @@ use lfd_stack::{Stack, StackOptions, try_wait_for};
 use crate::ConfigArgs;
 use crate::arm::Arm;
 use crate::demo::{POLL, stopped_cleanly};
-use crate::ipc_client::Connection;
+use lfd_gateway::local::Connection;
 
 /// `lfdctl soak`.
 #[derive(clap::Args, Debug)]
