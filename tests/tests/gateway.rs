@@ -1,0 +1,323 @@
+//! lfd-gateway end to end: two stacks (robots `a` and `b`) with a gateway each on loopback
+//! ports; a remote `lfdctl` moves a's goal with the shared secret while b keeps holding, is
+//! refused without it, lists both in `fleet`, sees b go stale when its gateway is killed and
+//! come back when it restarts; neither daemon is disturbed, counted against the same stacks'
+//! deadline misses over an equally long window before any gateway ran.
+
+use std::io::BufRead;
+use std::net::TcpListener;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use lfd_e2e::{Stack, bin, wait_for};
+
+const GOAL: [f64; 3] = [0.72, 0.20, 0.11];
+const SECRET: &str = "e2e-secret-0123456789abcdef";
+
+fn state(s: &serde_json::Value) -> &str {
+    s["state"].as_str().unwrap_or("")
+}
+
+fn misses(s: &serde_json::Value) -> u64 {
+    s["deadline_misses"]
+        .as_u64()
+        .expect("deadline_misses in status")
+}
+
+/// A loopback port nobody listens on now (the OS picks it; the gateway binds it next).
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free loopback port")
+        .port()
+}
+
+fn full_stack(tag: &str, toml: &str, first: bool) -> Stack {
+    let mut s = if first {
+        Stack::new(tag, toml)
+    } else {
+        Stack::new_unserialized(tag, toml)
+    };
+    s.spawn("lfd-plant", &[]);
+    s.spawn("lfdd", &[]);
+    s.spawn("lfd-client", &[]);
+    s
+}
+
+fn held(s: &Stack) -> serde_json::Value {
+    s.wait_status(Duration::from_secs(40), |v| state(v) == "holding")
+        .unwrap_or_else(|| panic!("never held:\n{}", s.log("lfdd")))
+}
+
+/// `lfdctl --remote A --remote B ARGS…` (no stack prefix: everything goes over Zenoh).
+fn remote(endpoints: &[String], args: &[&str]) -> Command {
+    let mut c = Command::new(bin("lfdctl"));
+    for e in endpoints {
+        c.arg("--remote").arg(e);
+    }
+    c.args(args)
+        .stdin(Stdio::null())
+        .env_remove("LFD_SECRET_FILE");
+    c
+}
+
+fn run(mut c: Command) -> Output {
+    c.output().expect("running lfdctl")
+}
+
+fn json(out: &Output) -> Option<serde_json::Value> {
+    serde_json::from_slice(&out.stdout).ok()
+}
+
+fn fleet_state(fleet: &serde_json::Value, id: &str) -> Option<String> {
+    fleet["robots"]
+        .as_array()?
+        .iter()
+        .find(|r| r["id"] == id)
+        .map(|r| state(r).to_owned())
+}
+
+/// `lfdctl fleet --json --watch`, its lines read on a thread into a channel.
+struct Watch {
+    child: Child,
+    lines: mpsc::Receiver<serde_json::Value>,
+}
+
+impl Watch {
+    fn start(endpoints: &[String]) -> Watch {
+        let mut child = remote(endpoints, &["fleet", "--json", "--watch"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("starting fleet --watch");
+        let out = child.stdout.take().expect("piped");
+        let (tx, lines) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
+                if let Ok(v) = serde_json::from_str(&line)
+                    && tx.send(v).is_err()
+                {
+                    return;
+                }
+            }
+        });
+        Watch { child, lines }
+    }
+
+    /// Waits for a line where `id`'s state satisfies `pred`; returns the time it took.
+    fn until(&self, timeout: Duration, id: &str, pred: impl Fn(&str) -> bool) -> Option<Duration> {
+        let start = Instant::now();
+        while let Some(left) = timeout.checked_sub(start.elapsed()) {
+            match self.lines.recv_timeout(left) {
+                Ok(v) if fleet_state(&v, id).is_some_and(|s| pred(&s)) => {
+                    return Some(start.elapsed());
+                }
+                Ok(_) => {}
+                Err(_) => return None,
+            }
+        }
+        None
+    }
+}
+
+impl Drop for Watch {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[test]
+fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loops() {
+    let secret_dir = std::env::temp_dir().join(format!("lfd-e2e-gw-{}", std::process::id()));
+    std::fs::create_dir_all(&secret_dir).unwrap();
+    let secret_file = secret_dir.join("secret");
+    std::fs::write(&secret_file, format!("{SECRET}\n")).unwrap();
+    let wrong_file = secret_dir.join("wrong");
+    std::fs::write(&wrong_file, "not-the-secret-0123456789\n").unwrap();
+    let toml = format!(
+        "[gateway.security]\ncommand_secret_file = \"{}\"\n",
+        secret_file.display()
+    );
+    let mut a = full_stack("gwa", &toml, true);
+    let mut b = full_stack("gwb", &toml, false);
+    held(&a);
+    held(&b);
+
+    // Baseline: deadline misses over a window with no gateway at all.
+    let window = Duration::from_secs(8);
+    let (a0, b0) = (misses(&held(&a)), misses(&held(&b)));
+    std::thread::sleep(window); // a measurement window, not a wait for a condition
+    let (a1, b1) = (misses(&held(&a)), misses(&held(&b)));
+    let gateway_start = Instant::now();
+
+    let (pa, pb) = (free_port(), free_port());
+    let ea = format!("tcp/127.0.0.1:{pa}");
+    let eb = format!("tcp/127.0.0.1:{pb}");
+    a.spawn("lfd-gateway", &["--robot-id", "a", "--listen", &ea]);
+    b.spawn("lfd-gateway", &["--robot-id", "b", "--listen", &eb]);
+    let both = [ea.clone(), eb.clone()];
+
+    // fleet lists both, holding.
+    let fleet = wait_for(Duration::from_secs(20), || {
+        let v = json(&run(remote(&both, &["fleet", "--json"])))?;
+        (fleet_state(&v, "a").as_deref() == Some("holding")
+            && fleet_state(&v, "b").as_deref() == Some("holding"))
+        .then_some(v)
+    })
+    .unwrap_or_else(|| {
+        panic!(
+            "fleet never listed a and b holding: {}\ngateway a:\n{}\ngateway b:\n{}",
+            String::from_utf8_lossy(&run(remote(&both, &["fleet", "--json"])).stdout),
+            a.log("lfd-gateway"),
+            b.log("lfd-gateway")
+        )
+    });
+    for r in fleet["robots"].as_array().unwrap() {
+        assert!(
+            r["last_seen_ms"].as_f64().is_some_and(|ms| ms < 1000.0),
+            "{fleet}"
+        );
+    }
+
+    // Remote status is the local one's JSON, plus the robot's id.
+    let st = json(&run(remote(&both, &["--robot", "a", "status", "--json"]))).expect("status");
+    assert_eq!(st["robot_id"], "a");
+    assert!(st["ticks"].as_u64() > Some(0), "{st}");
+
+    let (x, y, z) = (
+        GOAL[0].to_string(),
+        GOAL[1].to_string(),
+        GOAL[2].to_string(),
+    );
+    let goal = ["--robot", "a", "goal", &x, &y, &z, "--restart", "--json"];
+
+    // Without the secret, and with a wrong one: refused, nothing moves.
+    for secret in [None, Some(&wrong_file)] {
+        let mut c = remote(&both, &goal);
+        if let Some(f) = secret {
+            c.arg("--secret-file").arg(f);
+        }
+        let out = run(c);
+        let v = json(&out)
+            .unwrap_or_else(|| panic!("no JSON: {}", String::from_utf8_lossy(&out.stderr)));
+        assert_eq!(v["accepted"], false, "{v}");
+        assert_eq!(v["reason"], "unauthenticated", "{v}");
+        assert!(!out.status.success());
+    }
+    let s = a.status().expect("a's status");
+    assert_eq!(state(&s), "holding", "a refused goal moved nothing: {s}");
+
+    // With the secret: a tracks, b keeps holding.
+    let v = wait_for(Duration::from_secs(20), || {
+        let v = json(&run(remote_with(&both, &goal, &secret_file)))?;
+        (v["reason"] != "not-ready").then_some(v)
+    });
+    let v = v.expect("the client answers the remote goal");
+    assert_eq!(
+        v["accepted"],
+        true,
+        "{v}\nclient a:\n{}",
+        a.log("lfd-client")
+    );
+    a.wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .unwrap_or_else(|| panic!("a never tracked: {:?}", a.status()));
+    assert_eq!(state(&b.status().expect("b's status")), "holding");
+
+    // Gateway b killed: b turns stale in the fleet view within 2 s, its loop runs on.
+    let watch = Watch::start(&both);
+    watch
+        .until(Duration::from_secs(10), "b", |s| s != "stale")
+        .expect("the watch sees b");
+    let ticks_before = b.status().expect("b")["ticks"].as_u64().unwrap();
+    b.kill("lfd-gateway").expect("gateway b killed");
+    let stale = watch
+        .until(Duration::from_secs(5), "b", |s| s == "stale")
+        .expect("b never went stale");
+    println!(
+        "b stale {:.0} ms after its gateway was killed",
+        stale.as_secs_f64() * 1e3
+    );
+    assert!(
+        stale <= Duration::from_secs(2),
+        "b stale only after {stale:?}"
+    );
+    let s = b.status().expect("b's lfdd still answers locally");
+    assert_eq!(state(&s), "holding", "{s}");
+    assert!(
+        s["ticks"].as_u64().unwrap() > ticks_before,
+        "b's loop runs on: {s}"
+    );
+
+    // Restarted: b is back (the watching session reconnects by itself).
+    b.spawn("lfd-gateway", &["--robot-id", "b", "--listen", &eb]);
+    let back = watch
+        .until(Duration::from_secs(15), "b", |s| s != "stale")
+        .unwrap_or_else(|| panic!("b never came back:\n{}", b.log("lfd-gateway")));
+    println!(
+        "b back {:.0} ms after its gateway restarted",
+        back.as_secs_f64() * 1e3
+    );
+    drop(watch);
+
+    // The window with gateways as long as the baseline's (padded when the steps were quicker).
+    if let Some(rest) = window.checked_sub(gateway_start.elapsed()) {
+        std::thread::sleep(rest);
+    }
+    let elapsed = gateway_start.elapsed();
+    let (a2, b2) = (misses(&a.status().unwrap()), misses(&b.status().unwrap()));
+    let (base_a, base_b) = (a1 - a0, b1 - b0);
+    let (with_a, with_b) = (a2 - a1, b2 - b1);
+    println!(
+        "deadline misses: without gateways {base_a} (a) {base_b} (b) in {:.1} s; \
+         with gateways {with_a} (a) {with_b} (b) in {:.1} s",
+        window.as_secs_f64(),
+        elapsed.as_secs_f64()
+    );
+    // Generous: this is a shared two-core machine; per second of run, and a fixed allowance.
+    let allowed =
+        |base: u64| (base as f64 / window.as_secs_f64() * elapsed.as_secs_f64() * 3.0) as u64 + 200;
+    assert!(
+        with_a <= allowed(base_a),
+        "a: {with_a} misses with gateways, {base_a} without"
+    );
+    assert!(
+        with_b <= allowed(base_b),
+        "b: {with_b} misses with gateways, {base_b} without"
+    );
+    let _ = std::fs::remove_dir_all(&secret_dir);
+}
+
+fn remote_with(endpoints: &[String], args: &[&str], secret: &std::path::Path) -> Command {
+    let mut c = remote(endpoints, args);
+    c.arg("--secret-file").arg(secret);
+    c
+}
+
+/// lfdd and lfd-plant link no network code: their binaries hold no `zenoh_transport` or
+/// `tokio::runtime` (crate paths in symbols and panic locations; plain "zenoh" would match a
+/// checkout's folder name in the debug info), while the gateway's does, so the scan can fail.
+#[test]
+fn the_real_time_binaries_link_no_zenoh_or_tokio() {
+    let holds = |name: &str, needle: &[u8]| {
+        let bytes = std::fs::read(bin(name)).expect("reading the binary");
+        bytes.windows(needle.len()).any(|w| w == needle)
+    };
+    let needles = [&b"zenoh_transport"[..], b"tokio::runtime"];
+    for needle in needles {
+        assert!(
+            holds("lfd-gateway", needle),
+            "the scan finds what the gateway links"
+        );
+    }
+    for name in ["lfdd", "lfd-plant"] {
+        for needle in needles {
+            assert!(
+                !holds(name, needle),
+                "{name} contains {:?}",
+                String::from_utf8_lossy(needle)
+            );
+        }
+    }
+}
