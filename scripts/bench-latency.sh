@@ -25,8 +25,9 @@
 #   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
 #                            [--out-dir DIR] [--build] [--no-cyclictest] [--no-echo]
 #                            [--spin-fifo] [--spin-window-us US] [--idle-poll]
+#                            [--profile release|debug]
 #
-# Binaries: $CARGO_TARGET_DIR/release (default target/release), built with --build or when
+# Binaries: $CARGO_TARGET_DIR/<profile> (default target/release), built with --build or when
 # missing. cyclictest comes from Debian's rt-tests: installed with apt-get when missing and
 # running as root; otherwise (or with --no-cyclictest) floors (a) and (a') are skipped, with a
 # note. --no-echo skips floor (b).
@@ -44,6 +45,9 @@
 #   <run>-norec  the same as <run> with lfdd's replay log off ([daemon] replay_log_max_mb = 0);
 #           name runs more than once to interleave them, e.g. --runs "hybrid hybrid-norec hybrid
 #           hybrid-norec" measures what recording costs the loop, A B A B in one invocation
+#   <run>-fox  the same as <run> with `lfd-foxglove record` (what `lfdctl record` runs: default
+#           200 Hz, not pinned, niceness 19) subscribed to the telemetry over the whole window;
+#           --runs "hybrid hybrid-fox hybrid hybrid-fox" measures what a Foxglove recording costs
 #   spin-fifo (only with --spin-fifo) daemon `spin` SCHED_FIFO 80 with kernel RT throttling
 #           off (sched_rt_runtime_us = -1, restored on exit) | plant `hybrid` 100 µs FIFO 80.
 # A thread that never sleeps under SCHED_FIFO is suspended by the kernel for 50 ms of every
@@ -74,6 +78,7 @@ plant_cpu=0
 warmup_s=1
 window_us=100
 idle_poll=0
+profile=release
 
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
 while [[ $# -gt 0 ]]; do
@@ -88,22 +93,31 @@ while [[ $# -gt 0 ]]; do
         --spin-fifo) spin_fifo=1; shift ;;
         --spin-window-us) window_us="$2"; shift 2 ;;
         --idle-poll) idle_poll=1; shift ;;
+        --profile) profile="$2"; shift 2 ;;
         -h|--help) usage; exit 0 ;;
         *) echo "bench-latency: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
 [[ "$seconds" =~ ^[0-9]+$ && "$seconds" -ge 2 ]] || { echo "bench-latency: --seconds must be an integer >= 2" >&2; exit 2; }
 [[ "$window_us" =~ ^[0-9]+$ && "$window_us" -ge 1 && "$window_us" -lt 1000 ]] || { echo "bench-latency: --spin-window-us must be an integer in 1..999" >&2; exit 2; }
+# A run's name without its -norec / -fox suffixes.
+base_run() { local r="${1%-fox}"; r="${r%-norec}"; echo "${r%-fox}"; }
+want_fox=0
+case "$profile" in release|debug) ;; *) echo "bench-latency: --profile must be release or debug, not '$profile'" >&2; exit 2 ;; esac
 if [[ $spin_fifo -eq 1 && " $runs " != *" spin-fifo"* ]]; then runs="$runs spin-fifo"; fi
 for r in $runs; do
-    case "${r%-norec}" in sleep|hybrid|hybrid-warm|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid hybrid-warm spin spin-fifo event, each optionally -norec)" >&2; exit 2 ;; esac
+    case "$(base_run "$r")" in sleep|hybrid|hybrid-warm|spin|spin-fifo|event) ;; *) echo "bench-latency: unknown run '$r' (sleep hybrid hybrid-warm spin spin-fifo event, each optionally -norec and/or -fox)" >&2; exit 2 ;; esac
+    [[ "$r" == *-fox* ]] && want_fox=1
 done
 command -v jq >/dev/null || { echo "bench-latency: needs jq" >&2; exit 2; }
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="${CARGO_TARGET_DIR:-$root/target}/release"
-if [[ $build -eq 1 || ! -x "$bin/lfdd" || ! -x "$bin/lfd-plant" || ! -x "$bin/lfdctl" || ! -x "$bin/lfd-echo-probe" ]]; then
-    (cd "$root" && cargo build --release -p lfd-daemon -p lfd-plant -p lfd-tools -p lfd-echo-probe)
+bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
+packages=(-p lfd-daemon -p lfd-plant -p lfd-tools -p lfd-echo-probe)
+[[ $want_fox -eq 1 ]] && packages+=(-p lfd-foxglove)
+if [[ $build -eq 1 || ! -x "$bin/lfdd" || ! -x "$bin/lfd-plant" || ! -x "$bin/lfdctl" || ! -x "$bin/lfd-echo-probe" || ( $want_fox -eq 1 && ! -x "$bin/lfd-foxglove" ) ]]; then
+    profile_flag=(--release); [[ "$profile" == debug ]] && profile_flag=()
+    (cd "$root" && cargo build "${profile_flag[@]}" "${packages[@]}")
 fi
 [[ -z "$out_dir" ]] && out_dir="/tmp/lfd-bench-latency-$(date -u +%Y%m%dT%H%M%SZ)"
 mkdir -p "$out_dir"
@@ -214,9 +228,10 @@ fi
 
 # ---- one run of plant + daemon ----
 write_config() { # run cfg_file state_dir
-    local run="${1%-norec}" cfg="$2" state="$3" replay_mb=256 warm=false
+    local run; run="$(base_run "$1")"
+    local cfg="$2" state="$3" replay_mb=256 warm=false
     local d_wait d_prio p_wait p_prio
-    [[ "$1" == *-norec ]] && replay_mb=0
+    [[ "$1" == *-norec* ]] && replay_mb=0
     case "$run" in
         sleep) d_wait=sleep; d_prio=80; p_wait=hybrid; p_prio=80 ;;
         hybrid) d_wait=hybrid; d_prio=80; p_wait=hybrid; p_prio=80 ;;
@@ -317,7 +332,7 @@ for run in $runs; do
     mkdir -p "$rdir"
     prefix="lfdbench_$$_${run_index}_${run//-/_}"
     write_config "$run" "$rdir/config.toml" "$rdir/state"
-    if [[ "${run%-norec}" == spin-fifo ]]; then
+    if [[ "$(base_run "$run")" == spin-fifo ]]; then
         echo -1 > "$rt_runtime_file"
     fi
     cyc=""; cmp=""; ech=""
@@ -351,17 +366,30 @@ for run in $runs; do
     daemon_pid=$!; started_pids+=("$daemon_pid")
     holding() { "$bin/lfdctl" --prefix "$prefix" status --json | jq -e '.state == "holding"'; }
     wait_for 15 holding || { echo "bench-latency: lfdd did not reach holding:" >&2; cat "$rdir/lfdd.log" >&2; exit 1; }
+    fox_pid=""
+    if [[ "$run" == *-fox* ]]; then
+        "$bin/lfd-foxglove" --config "$rdir/config.toml" --prefix "$prefix" record --out "$rdir/recording.mcap" > "$rdir/foxglove.log" 2>&1 &
+        fox_pid=$!; started_pids+=("$fox_pid")
+    fi
     sleep "$warmup_s"
     "$bin/lfdctl" --prefix "$prefix" stats --reset --json > "$rdir/warmup-stats.json"
     t0=$(now_ns); d0=$(cpu_ticks "$daemon_pid"); p0=$(cpu_ticks "$plant_pid"); j0="$(cpu_jiffies "$daemon_cpu")"
+    [[ -n "$fox_pid" ]] && f0=$(cpu_ticks "$fox_pid")
     sleep "$seconds"
     t1=$(now_ns); d1=$(cpu_ticks "$daemon_pid"); p1=$(cpu_ticks "$plant_pid"); j1="$(cpu_jiffies "$daemon_cpu")"
     run_steal="$(steal_pct "$j0" "$j1")"
     load_after="$(loadavg)"
+    if [[ -n "$fox_pid" ]]; then
+        f1=$(cpu_ticks "$fox_pid")
+        fox_cpu=$(awk -v a="$f0" -v b="$f1" -v hz="$clk_tck" -v t0="$t0" -v t1="$t1" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / ((t1 - t0) / 1e9) }')
+        echo "bench-latency: lfd-foxglove used $fox_cpu % of a core over the window" >&2
+        kill -TERM "$fox_pid"; wait "$fox_pid" || echo "bench-latency: lfd-foxglove exited with $?" >&2
+        echo "bench-latency: recorder $(tail -n 1 "$rdir/foxglove.log")" >&2
+    fi
     kill -TERM "$daemon_pid"; wait "$daemon_pid" || echo "bench-latency: lfdd exited with $?" >&2
     kill -TERM "$plant_pid"; wait "$plant_pid" || echo "bench-latency: lfd-plant exited with $?" >&2
     others_after="$(busy_others)" # after ours have exited, so they are not counted
-    if [[ "${run%-norec}" == spin-fifo ]]; then echo "$rt_runtime_saved" > "$rt_runtime_file"; fi
+    if [[ "$(base_run "$run")" == spin-fifo ]]; then echo "$rt_runtime_saved" > "$rt_runtime_file"; fi
     wall_s=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print (b - a) / 1e9 }')
     d_cpu=$(awk -v a="$d0" -v b="$d1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')
     p_cpu=$(awk -v a="$p0" -v b="$p1" -v hz="$clk_tck" -v w="$wall_s" 'BEGIN { printf "%.1f", 100 * (b - a) / hz / w }')
