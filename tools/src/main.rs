@@ -3,7 +3,7 @@
 //! The main job: `demo`. Offline: `model` (the arm's kinematics and dynamics), `learn`, `demos` and `rollout` (the
 //! motion model), `sim` (the closed loop on a simulated clock), `replay` (a daemon's logged inputs
 //! through the loop core again). Against a running stack on
-//! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`, `record` (to MCAP, for Foxglove). Every command runs any serial arm of
+//! `--prefix`: `goal`, `status`, `stats`, `reset`, `stop`, `record` (to MCAP, for Foxglove), `view` (live, for Foxglove). Every command runs any serial arm of
 //! 1 to 7 joints: `--robot NAME` picks a preset, `--config FILE` anything else.
 
 mod arm;
@@ -108,6 +108,9 @@ enum Command {
     Soak(soak::SoakArgs),
     /// Record a running stack to an MCAP file for Foxglove (runs lfd-foxglove record).
     Record(record::RecordArgs),
+    /// Serve a running stack live to Foxglove over its WebSocket protocol (runs lfd-foxglove
+    /// view); connect Foxglove to ws://HOST:PORT.
+    View(record::ViewArgs),
     /// The daemon's state, counters and latency percentiles.
     Status(daemon_cmds::StatusArgs),
     /// Latency histograms of the running daemon (JSON, .hgrm files, SVG plot).
@@ -199,6 +202,7 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
             Command::Replay(a) => replay::run(a),
             Command::Rollout(a) => rollout::run(a, &flags.load()?).map(|()| true),
             Command::Record(a) => record::run(a, flags, &prefix(prefix_flag)?),
+            Command::View(a) => record::run_view(a, flags, &prefix(prefix_flag)?),
             Command::Status(a) => daemon_cmds::status(a, &prefix(prefix_flag)?).map(|()| true),
             Command::Stats(a) => {
                 let config = flags.load()?;

@@ -16,6 +16,10 @@
 //! | `/lfd/log` | `foxglove.Log`: state changes, faults, lost samples | all of the above |
 //! | `/robot_description` | JSON `{ "data": URDF }`, once | the configuration |
 //!
+//! `/robot_description` and `/scene` change rarely, so a live viewer that subscribes late is
+//! sent their last message again ([`LATCHED_TOPICS`], [`Converter::republish_latched`]), as
+//! ROS latches them.
+//!
 //! Times: each message is stamped with the tick's CLOCK_MONOTONIC wake-up moved onto the
 //! wall clock by one offset taken at start, so the recording's time axis is the loop's.
 
@@ -92,6 +96,10 @@ pub const TOPICS: [&str; 11] = [
     "/lfd/log",
     "/robot_description",
 ];
+
+/// The topics whose last message a late subscriber is sent again: they are logged once or
+/// only when they change.
+pub const LATCHED_TOPICS: [&str; 2] = ["/robot_description", "/scene"];
 
 fn json_channel(ctx: &Arc<Context>, topic: &str, schema: &str) -> anyhow::Result<Arc<RawChannel>> {
     Ok(ctx
@@ -220,6 +228,7 @@ pub struct Converter {
     last_path_ns: u64,
     last_path_publish_ns: u64,
     goals: Vec<[f64; 3]>,
+    last_scene: Option<SceneUpdate>,
 }
 
 impl Converter {
@@ -238,6 +247,7 @@ impl Converter {
             last_path_ns: 0,
             last_path_publish_ns: 0,
             goals: Vec::new(),
+            last_scene: None,
         }
     }
 
@@ -252,6 +262,15 @@ impl Converter {
         self.channels
             .robot_description
             .log_with_meta(msg.to_string().as_bytes(), meta(now_unix_ns()));
+    }
+
+    /// The last message of every [`LATCHED_TOPICS`] topic again, stamped now: for a viewer
+    /// that subscribed after it was logged.
+    pub fn republish_latched(&self) {
+        self.log_robot_description();
+        if let Some(scene) = &self.last_scene {
+            self.channels.scene.log_with_time(scene, now_unix_ns());
+        }
     }
 
     /// One line on `/lfd/log`.
@@ -507,13 +526,12 @@ impl Converter {
             r#type: foxglove::messages::scene_entity_deletion::Type::All as i32,
             id: String::new(),
         }];
-        self.channels.scene.log_with_time(
-            &SceneUpdate {
-                deletions,
-                entities,
-            },
-            t,
-        );
+        let update = SceneUpdate {
+            deletions,
+            entities,
+        };
+        self.channels.scene.log_with_time(&update, t);
+        self.last_scene = Some(update);
     }
 
     fn entity(&self, t: u64, id: String, sphere: SpherePrimitive) -> SceneEntity {

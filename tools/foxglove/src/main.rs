@@ -1,17 +1,20 @@
 //! lfd-foxglove: a running stack seen in Foxglove. `record` writes its topics to an MCAP file
 //! in Foxglove's well-known schemas (joint states, link transforms from lfd-model's forward
 //! kinematics, the end-frame path, goals and obstacles, the loop's time series and log
-//! messages), with the URDF inside and a layout beside it.
+//! messages), with the URDF inside and a layout beside it; `view` serves the same channels
+//! live over the Foxglove WebSocket protocol.
 //!
-//! The only binary linking the Foxglove SDK: lfdd and lfd-plant stay free of it. It reads
-//! what lfdd's supervisor republishes on `<prefix>/telemetry`, so the loop thread never
-//! waits for it. `lfdctl record` runs it.
+//! The only binary linking the Foxglove SDK (and, for `view`, tokio and a WebSocket server):
+//! lfdd and lfd-plant stay free of it. It reads what lfdd's supervisor republishes on
+//! `<prefix>/telemetry`, so the loop thread never waits for it. `lfdctl record` and
+//! `lfdctl view` run it.
 
 mod arm;
 mod channels;
 mod layout;
 mod record;
 mod source;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,7 +25,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "lfd-foxglove",
     version,
-    about = "Record a running lfd stack for Foxglove"
+    about = "Record a running lfd stack for Foxglove, or serve it live"
 )]
 struct Cli {
     /// TOML configuration file (embedded defaults when absent): the stack's, for its arm.
@@ -42,6 +45,22 @@ struct Cli {
 enum Command {
     /// Record the stack to an MCAP file until SIGTERM/SIGINT or --seconds.
     Record(record::RecordArgs),
+    /// Serve the stack live over the Foxglove WebSocket protocol until SIGTERM/SIGINT.
+    View(view::ViewArgs),
+}
+
+/// Lowers this thread's priority to nice 19 so that lfd-foxglove gives way to every other
+/// process of the stack on a busy host: at its default niceness the recorder measurably
+/// raised lfdd's compute p99 (BENCHMARKS.md). Linux's nice value is per thread and inherited,
+/// so this runs before any thread (the WebSocket server's runtime) is started.
+fn give_way() {
+    // SAFETY: setpriority on this process has no memory-safety preconditions.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } != 0 {
+        eprintln!(
+            "lfd-foxglove: warning: cannot lower my priority (nice 19): {}",
+            std::io::Error::last_os_error()
+        );
+    }
 }
 
 fn main() -> ExitCode {
@@ -65,6 +84,7 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Record(args) => record::run(args, &config, &prefix),
+        Command::View(args) => view::run(args, &config, &prefix),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

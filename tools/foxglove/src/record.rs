@@ -101,15 +101,7 @@ pub fn run(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyh
 
 fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
-    // The recorder gives way to every other process of the stack on a busy host: at its
-    // default niceness it measurably raised lfdd's compute p99 (BENCHMARKS.md).
-    // SAFETY: setpriority on this process has no memory-safety preconditions.
-    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } != 0 {
-        eprintln!(
-            "lfd-foxglove: warning: cannot lower my priority (nice 19): {}",
-            std::io::Error::last_os_error()
-        );
-    }
+    crate::give_way();
     let arm = RecordedArm::load(config)?;
     let layout = layout_path(&args.out);
     let layout_json = crate::layout::layout(arm.joint_names.len(), &arm.root_frame);
