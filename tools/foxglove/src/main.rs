@@ -1,17 +1,20 @@
 //! lfd-foxglove: a running stack seen in Foxglove. `record` writes its topics to an MCAP file
 //! in Foxglove's well-known schemas (joint states, link transforms from lfd-model's forward
 //! kinematics, the end-frame path, goals and obstacles, the loop's time series and log
-//! messages), with the URDF inside and a layout beside it.
+//! messages), with the URDF inside and a layout beside it; `view` serves the same channels
+//! live over the Foxglove WebSocket protocol.
 //!
-//! The only binary linking the Foxglove SDK: lfdd and lfd-plant stay free of it. It reads
-//! what lfdd's supervisor republishes on `<prefix>/telemetry`, so the loop thread never
-//! waits for it. `lfdctl record` runs it.
+//! The only binary linking the Foxglove SDK (and, for `view`, tokio and a WebSocket server):
+//! lfdd and lfd-plant stay free of it. It reads what lfdd's supervisor republishes on
+//! `<prefix>/telemetry`, so the loop thread never waits for it. `lfdctl record` and
+//! `lfdctl view` run it.
 
 mod arm;
 mod channels;
 mod layout;
 mod record;
 mod source;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,7 +25,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "lfd-foxglove",
     version,
-    about = "Record a running lfd stack for Foxglove"
+    about = "Record a running lfd stack for Foxglove, or serve it live"
 )]
 struct Cli {
     /// TOML configuration file (embedded defaults when absent): the stack's, for its arm.
@@ -42,6 +45,8 @@ struct Cli {
 enum Command {
     /// Record the stack to an MCAP file until SIGTERM/SIGINT or --seconds.
     Record(record::RecordArgs),
+    /// Serve the stack live over the Foxglove WebSocket protocol until SIGTERM/SIGINT.
+    View(view::ViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +70,7 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Record(args) => record::run(args, &config, &prefix),
+        Command::View(args) => view::run(args, &config, &prefix),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
