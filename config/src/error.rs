@@ -35,6 +35,15 @@ pub enum ConfigError {
         /// What would be accepted.
         allowed: String,
     },
+    /// A credentials file a key names is unusable.
+    Credentials {
+        /// The config file (or `<embedded defaults>`).
+        file: String,
+        /// Dotted key path of the key naming the credentials file.
+        key: String,
+        /// What is wrong with the credentials file.
+        source: crate::CredentialsError,
+    },
     /// The robot description named by `robot.urdf` could not be turned into an arm model.
     Model {
         /// The file (or `<embedded defaults>`) that configured the robot.
@@ -62,7 +71,9 @@ impl ConfigError {
     /// The dotted key path the error is about, if it is about one key.
     pub fn key(&self) -> Option<&str> {
         match self {
-            ConfigError::Parse { key, .. } | ConfigError::Invalid { key, .. } => Some(key),
+            ConfigError::Parse { key, .. }
+            | ConfigError::Invalid { key, .. }
+            | ConfigError::Credentials { key, .. } => Some(key),
             ConfigError::Io { .. } | ConfigError::Model { .. } => None,
         }
     }
@@ -102,6 +113,9 @@ impl fmt::Display for ConfigError {
             ConfigError::Model { file, source } => {
                 write!(f, "{file}: key `robot`: {source}")
             }
+            ConfigError::Credentials { file, key, source } => {
+                write!(f, "{file}: key `{key}`: {source}")
+            }
         }
     }
 }
@@ -111,6 +125,7 @@ impl std::error::Error for ConfigError {
         match self {
             ConfigError::Io { source, .. } => Some(source),
             ConfigError::Model { source, .. } => Some(source),
+            ConfigError::Credentials { source, .. } => Some(source),
             ConfigError::Parse { .. } | ConfigError::Invalid { .. } => None,
         }
     }

@@ -8,12 +8,14 @@
 //! The real-time loops never see this crate's types directly: binaries reduce them to the
 //! plain `Copy` parameter structs of the algorithm libraries before arming.
 
+pub mod credentials;
 mod error;
 mod layers;
 pub mod preset;
 mod raw;
 mod typed;
 
+pub use credentials::CredentialsError;
 pub use error::ConfigError;
 pub use preset::{PRESETS, RobotPreset};
 pub use typed::*;

@@ -38,7 +38,10 @@ pub(crate) struct RawGateway {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawGatewaySecurity {
     pub read_only: Option<bool>,
-    pub command_secret_file: Option<String>,
+    pub users_file: Option<String>,
+    pub command_users: Option<Vec<String>>,
+    pub user: Option<String>,
+    pub password_file: Option<String>,
 }
 
 /// `[demo]`: what `lfdctl demo` does by default on this robot.

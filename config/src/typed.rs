@@ -691,11 +691,47 @@ pub struct GatewayConfig {
     pub connect: Vec<String>,
     /// Rate of the downsampled `arm_state` publication, Hz.
     pub arm_state_hz: f64,
-    /// Commands: refused entirely (read-only), or allowed with the shared secret.
+    /// Commands: refused entirely (read-only), or allowed to [`Self::command_users`].
     pub read_only: bool,
-    /// File holding the shared secret a command must carry; `None`: commands are refused
-    /// (nothing moves the arm unauthenticated).
-    pub command_secret_file: Option<PathBuf>,
+    /// Zenoh's user/password dictionary (`user:password` lines): every session must
+    /// authenticate as one of its users. `None`: no authentication, and every command is
+    /// refused (nothing moves the arm unauthenticated).
+    pub users_file: Option<PathBuf>,
+    /// The users of [`Self::users_file`] that may command; the others may only read.
+    pub command_users: Vec<String>,
+    /// The user this gateway authenticates as when it connects out (to a site's router).
+    pub user: Option<String>,
+    /// The file holding [`Self::user`]'s password.
+    pub password_file: Option<PathBuf>,
+}
+
+impl GatewayConfig {
+    /// Reads [`Self::users_file`] (Zenoh reads it again when the session opens) and checks
+    /// that every command user is in it: the dictionary's user names, or an error naming the
+    /// config file, the key and the dictionary's line. Only lfd-gateway calls this, so no
+    /// other process needs to read the dictionary.
+    pub fn users(&self, config_file: &str) -> Result<Vec<String>, ConfigError> {
+        let Some(path) = &self.users_file else {
+            return Ok(Vec::new());
+        };
+        let users =
+            crate::credentials::read_users(path).map_err(|source| ConfigError::Credentials {
+                file: config_file.to_owned(),
+                key: "gateway.security.users_file".to_owned(),
+                source,
+            })?;
+        for (i, u) in self.command_users.iter().enumerate() {
+            if !users.contains(u) {
+                return Err(ConfigError::invalid(
+                    config_file,
+                    format!("gateway.security.command_users[{i}]"),
+                    format!("{u:?}"),
+                    format!("a user of {} ({})", path.display(), users.join(", ")),
+                ));
+            }
+        }
+        Ok(users)
+    }
 }
 
 /// The default `[gateway] listen`: loopback, Zenoh's port.
@@ -846,6 +882,44 @@ impl Validator<'_> {
             1000.0,
         )?;
         let sec = g.security.unwrap_or_default();
+        let command_users = sec.command_users.unwrap_or_default();
+        for (i, u) in command_users.iter().enumerate() {
+            if !crate::credentials::valid_user_name(u) {
+                return Err(self.err(
+                    &format!("gateway.security.command_users[{i}]"),
+                    format!("{u:?}"),
+                    "1 to 64 characters of A-Z a-z 0-9 _ - .",
+                ));
+            }
+        }
+        if !command_users.is_empty() && sec.users_file.is_none() {
+            return Err(self.err(
+                "gateway.security.command_users",
+                format!("{command_users:?}"),
+                "no command users unless gateway.security.users_file names their dictionary",
+            ));
+        }
+        if let Some(u) = &sec.user
+            && !crate::credentials::valid_user_name(u)
+        {
+            return Err(self.err(
+                "gateway.security.user",
+                format!("{u:?}"),
+                "1 to 64 characters of A-Z a-z 0-9 _ - .",
+            ));
+        }
+        if sec.user.is_some() != sec.password_file.is_some() {
+            let key = if sec.user.is_some() {
+                "gateway.security.password_file"
+            } else {
+                "gateway.security.user"
+            };
+            return Err(self.err(
+                key,
+                "(missing)",
+                "gateway.security.user and password_file set together",
+            ));
+        }
         Ok(GatewayConfig {
             robot_id: g.robot_id,
             mode,
@@ -853,9 +927,14 @@ impl Validator<'_> {
             connect,
             arm_state_hz,
             read_only: sec.read_only.unwrap_or(false),
-            command_secret_file: sec
-                .command_secret_file
-                .map(|p| self.path("gateway.security.command_secret_file", &p)),
+            users_file: sec
+                .users_file
+                .map(|p| self.path("gateway.security.users_file", &p)),
+            command_users,
+            user: sec.user,
+            password_file: sec
+                .password_file
+                .map(|p| self.path("gateway.security.password_file", &p)),
         })
     }
 

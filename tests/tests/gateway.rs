@@ -1,8 +1,12 @@
 //! lfd-gateway end to end: two stacks (robots `a` and `b`) with a gateway each on loopback
-//! ports; a remote `lfdctl` moves a's goal with the shared secret while b keeps holding, is
-//! refused without it, lists both in `fleet`, sees b go stale when its gateway is killed and
-//! come back when it restarts; neither daemon is disturbed, counted against the same stacks'
-//! deadline misses over an equally long window before any gateway ran.
+//! ports, Zenoh user/password authentication against one dictionary (`operator` may command,
+//! `viewer` only read). A remote `lfdctl` without credentials or with a wrong password has its
+//! session refused; `viewer` lists both robots in `fleet` and reads status but its goal is
+//! refused as forbidden; `operator` moves a's goal while b keeps holding. A remote caller
+//! SIGKILLed while its goal is in flight leaves the gateway serving. b goes stale when its
+//! gateway is killed and comes back when it restarts; neither daemon is disturbed, counted
+//! against the same stacks' deadline misses over an equally long window before any gateway
+//! ran.
 
 use std::io::BufRead;
 use std::net::TcpListener;
@@ -13,7 +17,8 @@ use std::time::{Duration, Instant};
 use lfd_e2e::{Stack, bin, wait_for};
 
 const GOAL: [f64; 3] = [0.72, 0.20, 0.11];
-const SECRET: &str = "e2e-secret-0123456789abcdef";
+const OPERATOR_PASSWORD: &str = "e2e-operator-0123456789abcdef";
+const VIEWER_PASSWORD: &str = "e2e-viewer-0123456789abcdef";
 
 fn state(s: &serde_json::Value) -> &str {
     s["state"].as_str().unwrap_or("")
@@ -58,7 +63,23 @@ fn remote(endpoints: &[String], args: &[&str]) -> Command {
     }
     c.args(args)
         .stdin(Stdio::null())
-        .env_remove("LFD_SECRET_FILE");
+        .env_remove("LFD_USER")
+        .env_remove("LFD_PASSWORD_FILE");
+    c
+}
+
+/// [`remote`] as `user`, its password in `password_file`.
+fn remote_as(
+    endpoints: &[String],
+    args: &[&str],
+    user: &str,
+    password_file: &std::path::Path,
+) -> Command {
+    let mut c = remote(endpoints, args);
+    c.arg("--user")
+        .arg(user)
+        .arg("--password-file")
+        .arg(password_file);
     c
 }
 
@@ -85,8 +106,8 @@ struct Watch {
 }
 
 impl Watch {
-    fn start(endpoints: &[String]) -> Watch {
-        let mut child = remote(endpoints, &["fleet", "--json", "--watch"])
+    fn start(mut command: Command) -> Watch {
+        let mut child = command
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -130,15 +151,25 @@ impl Drop for Watch {
 
 #[test]
 fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loops() {
-    let secret_dir = std::env::temp_dir().join(format!("lfd-e2e-gw-{}", std::process::id()));
-    std::fs::create_dir_all(&secret_dir).unwrap();
-    let secret_file = secret_dir.join("secret");
-    std::fs::write(&secret_file, format!("{SECRET}\n")).unwrap();
-    let wrong_file = secret_dir.join("wrong");
-    std::fs::write(&wrong_file, "not-the-secret-0123456789\n").unwrap();
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-gw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let users_file = dir.join("users");
+    std::fs::write(
+        &users_file,
+        format!("operator:{OPERATOR_PASSWORD}\nviewer:{VIEWER_PASSWORD}\n"),
+    )
+    .unwrap();
+    let (operator_pw, viewer_pw, wrong_pw) = (
+        dir.join("operator.pw"),
+        dir.join("viewer.pw"),
+        dir.join("wrong.pw"),
+    );
+    std::fs::write(&operator_pw, format!("{OPERATOR_PASSWORD}\n")).unwrap();
+    std::fs::write(&viewer_pw, format!("{VIEWER_PASSWORD}\n")).unwrap();
+    std::fs::write(&wrong_pw, "not-the-password-0123456789\n").unwrap();
     let toml = format!(
-        "[gateway.security]\ncommand_secret_file = \"{}\"\n",
-        secret_file.display()
+        "[gateway.security]\nusers_file = \"{}\"\ncommand_users = [\"operator\"]\n",
+        users_file.display()
     );
     let mut a = full_stack("gwa", &toml, true);
     let mut b = full_stack("gwb", &toml, false);
@@ -158,18 +189,22 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
     a.spawn("lfd-gateway", &["--robot-id", "a", "--listen", &ea]);
     b.spawn("lfd-gateway", &["--robot-id", "b", "--listen", &eb]);
     let both = [ea.clone(), eb.clone()];
+    let operator = |args: &[&str]| remote_as(&both, args, "operator", &operator_pw);
+    let viewer = |args: &[&str]| remote_as(&both, args, "viewer", &viewer_pw);
 
-    // fleet lists both, holding.
+    // fleet lists both, holding, to a user that may only read.
     let fleet = wait_for(Duration::from_secs(20), || {
-        let v = json(&run(remote(&both, &["fleet", "--json"])))?;
+        let v = json(&run(viewer(&["fleet", "--json"])))?;
         (fleet_state(&v, "a").as_deref() == Some("holding")
             && fleet_state(&v, "b").as_deref() == Some("holding"))
         .then_some(v)
     })
     .unwrap_or_else(|| {
+        let out = run(viewer(&["fleet", "--json"]));
         panic!(
-            "fleet never listed a and b holding: {}\ngateway a:\n{}\ngateway b:\n{}",
-            String::from_utf8_lossy(&run(remote(&both, &["fleet", "--json"])).stdout),
+            "fleet never listed a and b holding: {}{}\ngateway a:\n{}\ngateway b:\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr),
             a.log("lfd-gateway"),
             b.log("lfd-gateway")
         )
@@ -182,7 +217,7 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
     }
 
     // Remote status is the local one's JSON, plus the robot's id.
-    let st = json(&run(remote(&both, &["--robot", "a", "status", "--json"]))).expect("status");
+    let st = json(&run(viewer(&["--robot", "a", "status", "--json"]))).expect("status");
     assert_eq!(st["robot_id"], "a");
     assert!(st["ticks"].as_u64() > Some(0), "{st}");
 
@@ -193,40 +228,108 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
     );
     let goal = ["--robot", "a", "goal", &x, &y, &z, "--restart", "--json"];
 
-    // Without the secret, and with a wrong one: refused, nothing moves.
-    for secret in [None, Some(&wrong_file)] {
-        let mut c = remote(&both, &goal);
-        if let Some(f) = secret {
-            c.arg("--secret-file").arg(f);
-        }
+    // Without credentials, and with a wrong password: Zenoh refuses the session, lfdctl says
+    // so and exits non-zero; nothing moves.
+    for c in [
+        remote(&both, &goal),
+        remote_as(&both, &goal, "operator", &wrong_pw),
+    ] {
         let out = run(c);
-        let v = json(&out)
-            .unwrap_or_else(|| panic!("no JSON: {}", String::from_utf8_lossy(&out.stderr)));
-        assert_eq!(v["accepted"], false, "{v}");
-        assert_eq!(v["reason"], "unauthenticated", "{v}");
-        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{err}");
+        assert!(
+            err.contains("refused the session: Zenoh user/password authentication failed"),
+            "{err}"
+        );
     }
+    // A reader is authenticated but may not command: refused at once, with the reason.
+    let t0 = Instant::now();
+    let out = run(viewer(&goal));
+    let v =
+        json(&out).unwrap_or_else(|| panic!("no JSON: {}", String::from_utf8_lossy(&out.stderr)));
+    assert_eq!(v["accepted"], false, "{v}");
+    assert_eq!(v["reason"], "forbidden", "{v}");
+    assert!(v["detail"].as_str().unwrap().contains("\"viewer\""), "{v}");
+    assert!(!out.status.success());
+    println!(
+        "viewer's goal refused in {:.0} ms",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
     let s = a.status().expect("a's status");
     assert_eq!(state(&s), "holding", "a refused goal moved nothing: {s}");
 
-    // With the secret: a tracks, b keeps holding.
-    let v = wait_for(Duration::from_secs(20), || {
-        let v = json(&run(remote_with(&both, &goal, &secret_file)))?;
-        (v["reason"] != "not-ready").then_some(v)
-    });
-    let v = v.expect("the client answers the remote goal");
-    assert_eq!(
-        v["accepted"],
-        true,
-        "{v}\nclient a:\n{}",
-        a.log("lfd-client")
-    );
+    // With the operator's credentials: a tracks, b keeps holding.
+    let accepted = |a: &Stack| {
+        let v = wait_for(Duration::from_secs(20), || {
+            let v = json(&run(operator(&goal)))?;
+            (v["reason"] != "not-ready").then_some(v)
+        });
+        let v = v.expect("the client answers the remote goal");
+        assert_eq!(
+            v["accepted"],
+            true,
+            "{v}\nclient a:\n{}",
+            a.log("lfd-client")
+        );
+    };
+    accepted(&a);
     a.wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
         .unwrap_or_else(|| panic!("a never tracked: {:?}", a.status()));
     assert_eq!(state(&b.status().expect("b's status")), "holding");
 
+    // A remote caller SIGKILLed while its goal is in flight (it prints `sent N` just before
+    // sending goal N; killed on `sent 5`, three times): the gateway keeps serving.
+    for round in 0..3 {
+        let mut caller = Command::new(bin("lfd-goal-rtt"))
+            .args(["--remote", &ea, "--robot", "a", "--user", "operator"])
+            .arg("--password-file")
+            .arg(&operator_pw)
+            .args([
+                "--restart",
+                "--pause-ms",
+                "0",
+                "--count",
+                "100000",
+                "--progress",
+            ])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("starting lfd-goal-rtt");
+        let err = std::io::BufReader::new(caller.stderr.take().expect("piped"));
+        let mut said = Vec::new();
+        let mut in_flight = false;
+        for line in err.lines().map_while(Result::ok) {
+            if line == "sent 5" {
+                in_flight = true;
+                break;
+            }
+            said.push(line);
+        }
+        caller.kill().expect("SIGKILL the caller");
+        let status = caller.wait().expect("reaping the caller");
+        assert!(
+            in_flight,
+            "round {round}: the caller never sent goal 5: {said:?}"
+        );
+        assert_eq!(
+            std::os::unix::process::ExitStatusExt::signal(&status),
+            Some(libc::SIGKILL)
+        );
+    }
+    let st = json(&run(viewer(&["--robot", "a", "status", "--json"])))
+        .expect("status after the vanished callers");
+    assert_eq!(st["robot_id"], "a", "{st}");
+    accepted(&a);
+    assert!(
+        !a.log("lfd-gateway").contains("panicked"),
+        "{}",
+        a.log("lfd-gateway")
+    );
+
     // Gateway b killed: b turns stale in the fleet view within 2 s, its loop runs on.
-    let watch = Watch::start(&both);
+    let watch = Watch::start(viewer(&["fleet", "--json", "--watch"]));
     watch
         .until(Duration::from_secs(10), "b", |s| s != "stale")
         .expect("the watch sees b");
@@ -286,13 +389,7 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
         with_b <= allowed(base_b),
         "b: {with_b} misses with gateways, {base_b} without"
     );
-    let _ = std::fs::remove_dir_all(&secret_dir);
-}
-
-fn remote_with(endpoints: &[String], args: &[&str], secret: &std::path::Path) -> Command {
-    let mut c = remote(endpoints, args);
-    c.arg("--secret-file").arg(secret);
-    c
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// lfdd and lfd-plant link no network code: their binaries hold no `zenoh_transport` or

@@ -73,10 +73,14 @@ struct Cli {
     /// obstacle, reset, stop, fleet.
     #[arg(long, global = true, value_name = "ENDPOINT")]
     remote: Vec<String>,
-    /// File holding the shared secret that authenticates remote goal, obstacle, reset and stop
-    /// (default $LFD_SECRET_FILE).
+    /// Zenoh user to authenticate as with `--remote` (a user of the gateway's dictionary;
+    /// default $LFD_USER).
+    #[arg(long, global = true, value_name = "NAME")]
+    user: Option<String>,
+    /// File holding that user's password (default $LFD_PASSWORD_FILE); never the password
+    /// itself on the command line, where other users see it in `ps`.
     #[arg(long, global = true, value_name = "FILE")]
-    secret_file: Option<PathBuf>,
+    password_file: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -151,10 +155,11 @@ fn run_remote(cli: &Cli) -> Option<anyhow::Result<bool>> {
     let t = remote::RemoteTarget {
         endpoints: cli.remote.clone(),
         robot: cli.config.robot.clone(),
-        secret_file: cli
-            .secret_file
+        user: cli.user.clone().or_else(|| std::env::var("LFD_USER").ok()),
+        password_file: cli
+            .password_file
             .clone()
-            .or_else(|| std::env::var_os("LFD_SECRET_FILE").map(PathBuf::from)),
+            .or_else(|| std::env::var_os("LFD_PASSWORD_FILE").map(PathBuf::from)),
     };
     Some(match &cli.command {
         Command::Goal(a) => remote::goal(a, &t),

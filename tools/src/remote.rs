@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use lfd_gateway::net::Credentials;
 use lfd_gateway::remote::{FleetEntry, Remote, fleet_json, fleet_text};
 use lfd_gateway::status::{stats_json, status_text};
 use lfd_gateway::wire::{Command, Refusal, WireControlReply, WireGoalReply, WireGoalRequest};
@@ -23,28 +24,43 @@ pub struct RemoteTarget {
     pub endpoints: Vec<String>,
     /// The robot id (`--robot`), or the only one reachable.
     pub robot: Option<String>,
-    /// The shared secret's file (`--secret-file` or $LFD_SECRET_FILE).
-    pub secret_file: Option<PathBuf>,
+    /// The Zenoh user (`--user` or $LFD_USER).
+    pub user: Option<String>,
+    /// Its password's file (`--password-file` or $LFD_PASSWORD_FILE).
+    pub password_file: Option<PathBuf>,
 }
 
 impl RemoteTarget {
+    fn credentials(&self) -> anyhow::Result<Option<Credentials>> {
+        match (&self.user, &self.password_file) {
+            (None, None) => Ok(None),
+            (Some(user), Some(path)) => Ok(Some(Credentials {
+                user: user.clone(),
+                password: lfd_config::credentials::read_password(path)
+                    .context("--password-file")?,
+            })),
+            (Some(_), None) => Err(UsageError(
+                "--user needs --password-file FILE (or $LFD_PASSWORD_FILE)".into(),
+            )
+            .into()),
+            (None, Some(_)) => {
+                Err(UsageError("--password-file needs --user NAME (or $LFD_USER)".into()).into())
+            }
+        }
+    }
+
+    fn open(&self) -> anyhow::Result<Remote> {
+        Ok(Remote::open(&self.endpoints, self.credentials()?)?)
+    }
+
     fn connect(&self) -> anyhow::Result<(Remote, String)> {
-        let remote = Remote::open(&self.endpoints)?;
+        let remote = self.open()?;
         let robot = remote.pick_robot(self.robot.as_deref())?;
         Ok((remote, robot))
     }
 
-    fn secret(&self) -> anyhow::Result<Option<String>> {
-        self.secret_file
-            .as_deref()
-            .map(lfd_gateway::secret::read_secret)
-            .transpose()
-            .context("--secret-file")
-    }
-
     fn command(&self, request: Option<&GoalRequest>) -> anyhow::Result<String> {
         let c = Command {
-            secret: self.secret()?,
             request: request.map(WireGoalRequest::from),
         };
         Ok(serde_json::to_string(&c)?)
@@ -165,7 +181,7 @@ pub struct FleetArgs {
 }
 
 /// How long a one-shot `fleet` waits for the gateways' answers.
-const FLEET_WAIT: Duration = Duration::from_millis(500);
+const FLEET_WAIT: Duration = lfd_gateway::remote::FLEET_WAIT;
 
 fn print_fleet(entries: &[FleetEntry], json: bool) {
     if json {
@@ -182,39 +198,9 @@ fn age_ms(v: &serde_json::Value) -> Option<f64> {
 /// `lfdctl --remote … fleet`: every robot with a liveliness token or a status; returns false
 /// when none is reachable.
 pub fn fleet(args: &FleetArgs, t: &RemoteTarget) -> anyhow::Result<bool> {
-    let remote = Remote::open(&t.endpoints)?;
+    let remote = t.open()?;
     if !args.watch {
-        // Declarations arrive a moment after the connection: wait until some robot shows.
-        let end = Instant::now() + lfd_gateway::remote::CONNECT_WAIT;
-        let mut ids = remote.robots(FLEET_WAIT)?;
-        while ids.is_empty() && Instant::now() < end {
-            std::thread::sleep(Duration::from_millis(20));
-            ids = remote.robots(FLEET_WAIT)?;
-        }
-        let statuses = remote.statuses(FLEET_WAIT)?;
-        let mut all: BTreeMap<String, FleetEntry> = BTreeMap::new();
-        for id in ids {
-            all.insert(
-                id.clone(),
-                FleetEntry {
-                    id,
-                    status: None,
-                    last_seen_ms: None,
-                },
-            );
-        }
-        for (id, v) in statuses {
-            let last_seen_ms = age_ms(&v);
-            all.insert(
-                id.clone(),
-                FleetEntry {
-                    id,
-                    status: Some(v),
-                    last_seen_ms,
-                },
-            );
-        }
-        let entries: Vec<FleetEntry> = all.into_values().collect();
+        let entries = remote.fleet(FLEET_WAIT)?;
         print_fleet(&entries, args.json);
         return Ok(!entries.is_empty());
     }

@@ -13,8 +13,7 @@ use serde_json::Value;
 use zenoh::Wait;
 
 use crate::local::{Connection, LocalError};
-use crate::net::{NetError, zenoh_err};
-use crate::secret::secrets_equal;
+use crate::net::{Auth, Credentials, NetError, zenoh_err};
 use crate::status::{stats_json, status_json};
 use crate::wire::{self, Command, Refusal, WireArmState, WireControlReply, WireGoalReply};
 
@@ -44,8 +43,43 @@ pub struct GatewayOptions {
     pub arm_state_hz: f64,
     /// Refuse every command.
     pub read_only: bool,
-    /// The secret a command must carry; `None`: commands are refused.
-    pub secret: Option<String>,
+    /// Who may connect and who may command.
+    pub security: Security,
+}
+
+/// The gateway's side of Zenoh's user/password authentication.
+#[derive(Debug, Clone, Default)]
+pub struct Security {
+    /// The dictionary every session must authenticate against; `None`: no authentication,
+    /// and every command is refused.
+    pub users_file: Option<std::path::PathBuf>,
+    /// The dictionary's users.
+    pub users: Vec<String>,
+    /// The users that may command; the others only read (Zenoh's access control).
+    pub command_users: Vec<String>,
+    /// This gateway's own user and password towards a router it connects to.
+    pub own: Option<Credentials>,
+}
+
+impl Security {
+    /// The dictionary's users that may only read.
+    pub fn readers(&self) -> Vec<String> {
+        self.users
+            .iter()
+            .filter(|u| !self.command_users.contains(u))
+            .cloned()
+            .collect()
+    }
+
+    fn auth(&self, robot_id: &str) -> Auth {
+        let readers = self.readers();
+        Auth {
+            dictionary_file: self.users_file.clone(),
+            credentials: self.own.clone(),
+            access_control: (self.users_file.is_some() && !readers.is_empty())
+                .then(|| crate::net::readers_acl(robot_id, &readers)),
+        }
+    }
 }
 
 /// Why the gateway stopped with an error.
@@ -167,7 +201,8 @@ fn robot_status(latest: &(Value, Instant), opts: &GatewayOptions) -> Value {
 
 /// Runs the gateway until `stop()` returns true; returns its counters.
 pub fn run(opts: GatewayOptions, stop: fn() -> bool) -> Result<Arc<Counters>, GatewayError> {
-    let config = crate::net::zenoh_config(opts.mode, &opts.listen, &opts.connect)?;
+    let auth = opts.security.auth(&opts.robot_id);
+    let config = crate::net::zenoh_config(opts.mode, &opts.listen, &opts.connect, &auth)?;
     let session = crate::net::open(config)?;
     let shared = Shared {
         session,
@@ -179,13 +214,27 @@ pub fn run(opts: GatewayOptions, stop: fn() -> bool) -> Result<Arc<Counters>, Ga
             failed: Arc::default(),
         },
     };
-    // The queryable before the token (declared by the publisher): a caller that sees the robot
-    // can query it.
-    let queries = shared
-        .session
-        .declare_queryable(wire::key(&shared.opts.robot_id, "*"))
-        .wait()
-        .map_err(zenoh_err("declaring the queryable"))?;
+    // The queryables before the token (declared by the publisher): a caller that sees the
+    // robot can query it. One per key, so access control can hide the command keys from
+    // readers while they still see status and stats; all feed one queue.
+    let (tx, queries) = std::sync::mpsc::channel::<zenoh::query::Query>();
+    let mut queryables = Vec::new();
+    for leaf in ["status", "stats"].iter().chain(wire::COMMANDS.iter()) {
+        let tx = tx.clone();
+        let key = wire::key(&shared.opts.robot_id, leaf);
+        queryables.push(
+            shared
+                .session
+                .declare_queryable(&key)
+                .callback(move |q| {
+                    // The receiver goes only when the server stops; the query is then moot.
+                    let _ = tx.send(q);
+                })
+                .wait()
+                .map_err(zenoh_err(format!("declaring the queryable {key}")))?,
+        );
+    }
+    drop(tx);
     let server = {
         let shared = shared.clone();
         std::thread::Builder::new()
@@ -197,6 +246,7 @@ pub fn run(opts: GatewayOptions, stop: fn() -> bool) -> Result<Arc<Counters>, Ga
     let served = server
         .join()
         .map_err(|_| GatewayError::Thread("the command server panicked".into()))?;
+    drop(queryables);
     let closed = shared
         .session
         .close()
@@ -301,7 +351,7 @@ fn publish(shared: &Shared) -> Result<(), GatewayError> {
 
 fn serve_commands(
     shared: &Shared,
-    queries: &zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+    queries: &std::sync::mpsc::Receiver<zenoh::query::Query>,
 ) -> Result<(), GatewayError> {
     let Shared {
         opts,
@@ -313,14 +363,10 @@ fn serve_commands(
     let conn = Connection::open_as("lfd-gateway", &opts.prefix, "cmd")?;
     while !stop.now() {
         let query = match queries.recv_timeout(Duration::from_millis(100)) {
-            Ok(Some(q)) => q,
-            Ok(None) => continue,
-            Err(e) => {
-                return Err(NetError::Zenoh {
-                    what: "receiving queries".into(),
-                    source: e,
-                }
-                .into());
+            Ok(q) => q,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(GatewayError::Thread("the queryables' queue closed".into()));
             }
         };
         let key = query.key_expr().as_str().to_owned();
@@ -420,23 +466,13 @@ fn answer(
             ),
         ));
     }
-    let Some(secret) = &opts.secret else {
+    // Zenoh authenticated the session against the dictionary, and its access control never
+    // shows a reader the command queryables: a command that gets here is a command user's.
+    if opts.security.users_file.is_none() {
         return Err(refuse(
             "unauthenticated",
             format!(
-                "robot {id} has no command secret configured ([gateway.security] command_secret_file): {leaf} refused, nothing changed"
-            ),
-        ));
-    };
-    if !command
-        .secret
-        .as_deref()
-        .is_some_and(|s| secrets_equal(s, secret))
-    {
-        return Err(refuse(
-            "unauthenticated",
-            format!(
-                "{leaf} refused by robot {id}: missing or wrong secret (lfdctl --secret-file); nothing changed"
+                "robot {id} has no Zenoh user/password authentication configured ([gateway.security] users_file): {leaf} refused, nothing changed"
             ),
         ));
     }

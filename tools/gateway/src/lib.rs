@@ -6,7 +6,8 @@
 //! `[gateway] arm_state_hz`), `stats` (1 Hz), with a liveliness token `lfd/<robot_id>`. It
 //! answers queries on `lfd/<robot_id>/{status,stats,goal,obstacle,reset,stop}`, forwarding the
 //! commands through the same iceoryx2 request-response path local `lfdctl` takes
-//! ([`local::Connection`]) once the caller has proved it holds the shared secret. The hard loop
+//! ([`local::Connection`]); Zenoh's user/password authentication admits the session and its
+//! access control shows the command keys only to the command users. The hard loop
 //! never waits on any of this: lfdd publishes into shared memory whether or not a gateway
 //! reads, and answers commands as it does a local `lfdctl`.
 //!
@@ -16,12 +17,10 @@
 //! * [`net`]: the Zenoh session configuration.
 //! * [`gateway`]: the gateway's loops.
 //! * [`remote`]: the caller's side (`lfdctl --remote`).
-//! * [`secret`]: the shared secret.
 
 pub mod gateway;
 pub mod local;
 pub mod net;
 pub mod remote;
-pub mod secret;
 pub mod status;
 pub mod wire;

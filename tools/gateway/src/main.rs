@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Parser;
 use lfd_config::{Config, valid_robot_id, valid_tcp_endpoint};
-use lfd_gateway::gateway::{GatewayOptions, run};
+use lfd_gateway::gateway::{GatewayOptions, Security, run};
+use lfd_gateway::net::Credentials;
 
 #[derive(Parser)]
 #[command(
@@ -71,7 +72,7 @@ fn options(cli: Cli) -> anyhow::Result<GatewayOptions> {
     let prefix = lfd_ipc::resolve_prefix(cli.prefix.as_deref()).context("--prefix")?;
     let robot_id = cli
         .robot_id
-        .or(g.robot_id)
+        .or(g.robot_id.clone())
         .unwrap_or_else(|| format!("{}-{prefix}", host_name()));
     anyhow::ensure!(
         valid_robot_id(&robot_id),
@@ -84,9 +85,19 @@ fn options(cli: Cli) -> anyhow::Result<GatewayOptions> {
             );
         }
     }
-    let secret = match (&g.command_secret_file, g.read_only) {
-        (Some(path), false) => Some(lfd_gateway::secret::read_secret(path)?),
+    let own = match (&g.user, &g.password_file) {
+        (Some(user), Some(path)) => Some(Credentials {
+            user: user.clone(),
+            password: lfd_config::credentials::read_password(path)
+                .context("[gateway.security] password_file")?,
+        }),
         _ => None,
+    };
+    let security = Security {
+        users: g.users(&config.source)?,
+        users_file: g.users_file.clone(),
+        command_users: g.command_users.clone(),
+        own,
     };
     Ok(GatewayOptions {
         robot_id,
@@ -104,7 +115,7 @@ fn options(cli: Cli) -> anyhow::Result<GatewayOptions> {
         },
         arm_state_hz: g.arm_state_hz,
         read_only: g.read_only,
-        secret,
+        security,
     })
 }
 
@@ -121,12 +132,21 @@ fn main() -> ExitCode {
         eprintln!("lfd-gateway: installing SIGTERM/SIGINT handlers: {e}");
         return ExitCode::FAILURE;
     }
-    let commands = if opts.read_only {
-        "read-only"
-    } else if opts.secret.is_some() {
-        "commands with the shared secret"
+    let sec = &opts.security;
+    let commands = if sec.users_file.is_none() {
+        "no authentication: commands refused (no [gateway.security] users_file)".to_owned()
+    } else if opts.read_only {
+        format!(
+            "Zenoh user/password for [{}]; read-only",
+            sec.users.join(", ")
+        )
     } else {
-        "commands refused (no secret configured)"
+        format!(
+            "Zenoh user/password for [{}]; commands for [{}], read-only for [{}]",
+            sec.users.join(", "),
+            sec.command_users.join(", "),
+            sec.readers().join(", ")
+        )
     };
     eprintln!(
         "lfd-gateway: robot {} on prefix '{}', {} mode, listening on [{}], connecting to [{}]; {commands}",

@@ -1,7 +1,9 @@
 //! The Zenoh session both sides open: explicit endpoints only (multicast scouting off, so a
-//! robot joins exactly the network it is configured for), TCP the only transport built in.
+//! robot joins exactly the network it is configured for), TCP the only transport built in,
+//! Zenoh's user/password authentication and access control when configured.
 
 use std::fmt;
+use std::path::PathBuf;
 
 use lfd_config::GatewayMode;
 
@@ -65,6 +67,63 @@ fn json_list(items: &[String]) -> String {
     serde_json::Value::from(items.to_vec()).to_string()
 }
 
+/// A user and the password it authenticates with (read from a file, never an argument).
+#[derive(Clone)]
+pub struct Credentials {
+    /// The user name (a line of the gateway's dictionary).
+    pub user: String,
+    /// Its password.
+    pub password: String,
+}
+
+impl fmt::Debug for Credentials {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // The password stays out of logs and panics.
+        write!(
+            f,
+            "Credentials {{ user: {:?}, password: <hidden> }}",
+            self.user
+        )
+    }
+}
+
+/// Who a session is and whom it lets in.
+#[derive(Debug, Clone, Default)]
+pub struct Auth {
+    /// Zenoh's user/password dictionary: an incoming session that does not authenticate as one
+    /// of its users is refused by Zenoh before any message passes.
+    pub dictionary_file: Option<PathBuf>,
+    /// The user this session authenticates as when it connects out.
+    pub credentials: Option<Credentials>,
+    /// Zenoh's `access_control` object, when some users are to be limited.
+    pub access_control: Option<serde_json::Value>,
+}
+
+/// The `access_control` object that keeps `readers` (authenticated users that may only read)
+/// away from `robot_id`'s command keys: their sessions are never told of the command
+/// queryables (egress `declare_queryable` denied), so their queries end at once with no
+/// answer, and a query that arrives anyway is dropped (ingress `query` denied). Everything
+/// else (status, stats, publications, liveliness) stays allowed.
+pub fn readers_acl(robot_id: &str, readers: &[String]) -> serde_json::Value {
+    let keys: Vec<String> = crate::wire::COMMANDS
+        .iter()
+        .map(|leaf| crate::wire::key(robot_id, leaf))
+        .collect();
+    serde_json::json!({
+        "enabled": true,
+        "default_permission": "allow",
+        "rules": [{
+            "id": "lfd-commands",
+            "permission": "deny",
+            "flows": ["ingress", "egress"],
+            "messages": ["query", "declare_queryable"],
+            "key_exprs": keys,
+        }],
+        "subjects": [{ "id": "lfd-readers", "usernames": readers }],
+        "policies": [{ "rules": ["lfd-commands"], "subjects": ["lfd-readers"] }],
+    })
+}
+
 /// A Zenoh configuration: `mode`, the endpoints to listen on (none: no listening socket) and to
 /// connect to. Connections to `connect` endpoints are retried in the background, at start and
 /// whenever one closes (Zenoh's peer connector), so a restarted gateway or router is found
@@ -73,12 +132,31 @@ pub fn zenoh_config(
     mode: GatewayMode,
     listen: &[String],
     connect: &[String],
+    auth: &Auth,
 ) -> Result<zenoh::Config, NetError> {
     let mut c = zenoh::Config::default();
     set(&mut c, "mode", format!("{:?}", mode.as_str()))?;
     set(&mut c, "listen/endpoints", json_list(listen))?;
     set(&mut c, "connect/endpoints", json_list(connect))?;
     set(&mut c, "scouting/multicast/enabled", "false".to_owned())?;
+    let json = |s: &str| serde_json::Value::from(s).to_string();
+    if let Some(path) = &auth.dictionary_file {
+        let path = path.to_string_lossy();
+        set(&mut c, "transport/auth/usrpwd/dictionary_file", json(&path))?;
+    }
+    if let Some(cr) = &auth.credentials {
+        set(&mut c, "transport/auth/usrpwd/user", json(&cr.user))?;
+        // Not through `set`: its error would carry the password.
+        c.insert_json5("transport/auth/usrpwd/password", &json(&cr.password))
+            .map_err(|source| NetError::Config {
+                key: "transport/auth/usrpwd/password",
+                value: "<hidden>".to_owned(),
+                source,
+            })?;
+    }
+    if let Some(acl) = &auth.access_control {
+        set(&mut c, "access_control", acl.to_string())?;
+    }
     Ok(c)
 }
 

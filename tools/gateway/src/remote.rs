@@ -10,7 +10,7 @@ use lfd_config::GatewayMode;
 use serde_json::Value;
 use zenoh::Wait;
 
-use crate::net::{NetError, zenoh_err};
+use crate::net::{Auth, Credentials, NetError, zenoh_err};
 use crate::wire::{self, Refusal};
 
 /// How long a command waits for its gateway's answer (the gateway's own local wait, 4.5 s at
@@ -18,6 +18,8 @@ use crate::wire::{self, Refusal};
 pub const COMMAND_TIMEOUT: Duration = Duration::from_secs(6);
 /// How long [`Remote::open`] waits for a connection and a robot to be seen.
 pub const CONNECT_WAIT: Duration = Duration::from_secs(3);
+/// How long a one-shot fleet view waits for the tokens' and the statuses' answers (each).
+pub const FLEET_WAIT: Duration = Duration::from_millis(500);
 /// A robot whose status is older than this is stale (its gateway publishes at 10 Hz).
 pub const STALE_AFTER: Duration = Duration::from_secs(1);
 
@@ -31,6 +33,14 @@ pub enum RemoteError {
     Unreachable {
         /// The endpoints tried.
         endpoints: Vec<String>,
+    },
+    /// Something listens on the endpoints but no Zenoh session came up: the gateway (or router)
+    /// refused it, which is what Zenoh does when user/password authentication fails.
+    Refused {
+        /// The endpoints tried.
+        endpoints: Vec<String>,
+        /// The user presented, if any.
+        user: Option<String>,
     },
     /// The robot is not (or no longer) reachable.
     NoRobot {
@@ -62,6 +72,24 @@ impl fmt::Display for RemoteError {
                 "no Zenoh peer reachable on {} within {} s; is lfd-gateway running there?",
                 endpoints.join(", "),
                 CONNECT_WAIT.as_secs()
+            ),
+            RemoteError::Refused {
+                endpoints,
+                user: Some(u),
+            } => write!(
+                f,
+                "gateway at {} refused the session: Zenoh user/password authentication failed \
+                 for user {u:?} (wrong password, or a user its dictionary does not hold)",
+                endpoints.join(", ")
+            ),
+            RemoteError::Refused {
+                endpoints,
+                user: None,
+            } => write!(
+                f,
+                "gateway at {} refused the session: Zenoh user/password authentication failed \
+                 (no credentials given: --user NAME --password-file FILE)",
+                endpoints.join(", ")
             ),
             RemoteError::NoRobot {
                 robot: Some(r),
@@ -122,21 +150,57 @@ pub type Answer = Result<Value, Refusal>;
 pub struct Remote {
     session: zenoh::Session,
     endpoints: Vec<String>,
+    user: Option<String>,
+}
+
+/// Whether a TCP connection to a `tcp/HOST:PORT` endpoint opens within `timeout` (something
+/// listens there).
+fn listening(endpoint: &str, timeout: Duration) -> bool {
+    use std::net::ToSocketAddrs;
+    let Some(addr) = endpoint.strip_prefix("tcp/") else {
+        return false;
+    };
+    addr.to_socket_addrs().is_ok_and(|mut addrs| {
+        addrs.any(|a| std::net::TcpStream::connect_timeout(&a, timeout).is_ok())
+    })
 }
 
 impl Remote {
-    /// Connects to `endpoints` (at least one must answer within [`CONNECT_WAIT`]). Lost
-    /// connections are retried in the background for as long as the session lives.
-    pub fn open(endpoints: &[String]) -> Result<Remote, RemoteError> {
-        let config = crate::net::zenoh_config(GatewayMode::Peer, &[], endpoints)?;
+    /// Connects to `endpoints` as `credentials`' user, if given (at least one endpoint must
+    /// admit the session within [`CONNECT_WAIT`]). Lost connections are retried in the
+    /// background for as long as the session lives.
+    pub fn open(
+        endpoints: &[String],
+        credentials: Option<Credentials>,
+    ) -> Result<Remote, RemoteError> {
+        let user = credentials.as_ref().map(|c| c.user.clone());
+        let auth = Auth {
+            credentials,
+            ..Auth::default()
+        };
+        let config = crate::net::zenoh_config(GatewayMode::Peer, &[], endpoints, &auth)?;
         let session = crate::net::open(config)?;
         let remote = Remote {
             session,
             endpoints: endpoints.to_vec(),
+            user,
         };
         let end = Instant::now() + CONNECT_WAIT;
         while remote.connected() == 0 {
             if Instant::now() >= end {
+                // Zenoh closes a transport whose authentication fails without telling the
+                // opener why; a listener that accepts TCP but no session is that case.
+                let listened: Vec<String> = endpoints
+                    .iter()
+                    .filter(|e| listening(e, Duration::from_millis(500)))
+                    .cloned()
+                    .collect();
+                if !listened.is_empty() {
+                    return Err(RemoteError::Refused {
+                        endpoints: listened,
+                        user: remote.user.clone(),
+                    });
+                }
                 return Err(RemoteError::Unreachable {
                     endpoints: endpoints.to_vec(),
                 });
@@ -206,8 +270,24 @@ impl Remote {
         if let Some(p) = payload {
             get = get.payload(p);
         }
+        let sent = Instant::now();
         let replies = get.wait().map_err(zenoh_err(format!("querying {key}")))?;
         let Ok(reply) = replies.recv() else {
+            // A query that ends before its timeout without an answer reached no queryable: the
+            // gateway's access control hides the command keys from users that may only read.
+            if wire::COMMANDS.contains(&leaf) && sent.elapsed() < COMMAND_TIMEOUT / 2 {
+                let who = self
+                    .user
+                    .as_deref()
+                    .map_or("this session".to_owned(), |u| format!("user {u:?}"));
+                return Ok(Err(Refusal {
+                    code: "forbidden".into(),
+                    reason: format!(
+                        "robot {robot}'s gateway offers no {leaf} to {who} (not among its \
+                         [gateway.security] command_users; Zenoh access control): nothing changed"
+                    ),
+                }));
+            }
             return Err(RemoteError::NoAnswer { key });
         };
         let bad = |reason: String| RemoteError::BadAnswer {
@@ -253,6 +333,42 @@ impl Remote {
             }
         }
         Ok(out)
+    }
+
+    /// The one-shot fleet view (`lfdctl fleet`): every robot with a liveliness token or a
+    /// status answer, sorted by id. Waits up to [`CONNECT_WAIT`] for the first robot
+    /// (declarations arrive a moment after the connection), then `wait` for the tokens and
+    /// for the statuses.
+    pub fn fleet(&self, wait: Duration) -> Result<Vec<FleetEntry>, RemoteError> {
+        let end = Instant::now() + CONNECT_WAIT;
+        let mut ids = self.robots(wait)?;
+        while ids.is_empty() && Instant::now() < end {
+            std::thread::sleep(Duration::from_millis(20));
+            ids = self.robots(wait)?;
+        }
+        let mut all: BTreeMap<String, FleetEntry> = ids
+            .into_iter()
+            .map(|id| {
+                let e = FleetEntry {
+                    id: id.clone(),
+                    status: None,
+                    last_seen_ms: None,
+                };
+                (id, e)
+            })
+            .collect();
+        for (id, v) in self.statuses(wait)? {
+            let last_seen_ms = v["age_ms"].as_f64();
+            all.insert(
+                id.clone(),
+                FleetEntry {
+                    id,
+                    status: Some(v),
+                    last_seen_ms,
+                },
+            );
+        }
+        Ok(all.into_values().collect())
     }
 
     /// Subscribes to every robot's `status` publication.

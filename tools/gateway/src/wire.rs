@@ -30,13 +30,12 @@ pub fn robot_of(key: &str) -> Option<&str> {
     (!id.is_empty()).then_some(id)
 }
 
-/// A query's payload: the caller's credential and, for `goal`/`obstacle`, the request.
+/// A query's payload: for `goal`/`obstacle`, the request. Who sent it is Zenoh's business:
+/// the session authenticated with user and password, and access control decided which users
+/// see the command queryables at all.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Command {
-    /// The shared secret of `[gateway.security] command_secret_file`; absent: unauthenticated.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub secret: Option<String>,
     /// The goal or obstacle request (required for `goal` and `obstacle`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub request: Option<WireGoalRequest>,
@@ -230,7 +229,6 @@ mod tests {
             ..GoalRequest::default()
         };
         let json = serde_json::to_string(&Command {
-            secret: Some("s".into()),
             request: Some(WireGoalRequest::from(&r)),
         })
         .unwrap();
@@ -239,6 +237,6 @@ mod tests {
         assert_eq!(got.xyz_m, r.xyz_m);
         assert_eq!((got.flags, got.kind, got.obstacle_id), (5, 2, 7));
         assert_eq!(got.version, MESSAGE_VERSION);
-        assert!(serde_json::from_str::<Command>(r#"{"secret":"s","extra":1}"#).is_err());
+        assert!(serde_json::from_str::<Command>(r#"{"secret":"s"}"#).is_err());
     }
 }

@@ -1,7 +1,7 @@
 //! lfd-goal-rtt: the remote goal round trip (query → gateway → lfd-client → answer), measured
 //! N times on one Zenoh session; prints p50/p99/max in µs and the answers' reasons as JSON.
 //!
-//! `lfd-goal-rtt --remote tcp/127.0.0.1:7447 --secret-file FILE [--robot ID] [--count N]
+//! `lfd-goal-rtt --remote tcp/127.0.0.1:7447 --user NAME --password-file FILE [--robot ID] [--count N]
 //! [--restart]`: each goal alternates between two points 2 cm apart (a retarget of the running
 //! motion, or with `--restart` a new motion each time).
 
@@ -27,9 +27,12 @@ struct Cli {
     /// The robot id (default: the only one reachable).
     #[arg(long)]
     robot: Option<String>,
-    /// The shared secret's file.
+    /// The Zenoh user (a command user of the gateway's dictionary).
+    #[arg(long, value_name = "NAME")]
+    user: String,
+    /// The file holding its password.
     #[arg(long, value_name = "FILE")]
-    secret_file: PathBuf,
+    password_file: PathBuf,
     /// Goals to send.
     #[arg(long, default_value_t = 200)]
     count: usize,
@@ -39,13 +42,21 @@ struct Cli {
     /// Pause between goals, ms.
     #[arg(long, default_value_t = 20)]
     pause_ms: u64,
+    /// Print `sent N` on stderr just before each goal is sent (the gateway e2e test kills the
+    /// caller while goal N is in flight).
+    #[arg(long)]
+    progress: bool,
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     anyhow::ensure!(cli.count > 0, "--count must be at least 1");
-    let secret = lfd_gateway::secret::read_secret(&cli.secret_file)?;
-    let remote = Remote::open(std::slice::from_ref(&cli.remote))?;
+    let credentials = lfd_gateway::net::Credentials {
+        user: cli.user.clone(),
+        password: lfd_config::credentials::read_password(&cli.password_file)
+            .context("--password-file")?,
+    };
+    let remote = Remote::open(std::slice::from_ref(&cli.remote), Some(credentials))?;
     let robot = remote.pick_robot(cli.robot.as_deref())?;
     let mut rtt_us = Vec::with_capacity(cli.count);
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
@@ -59,9 +70,11 @@ fn main() -> anyhow::Result<()> {
             ..GoalRequest::default()
         };
         let payload = serde_json::to_string(&Command {
-            secret: Some(secret.clone()),
             request: Some(WireGoalRequest::from(&request)),
         })?;
+        if cli.progress {
+            eprintln!("sent {}", i + 1);
+        }
         let t0 = Instant::now();
         let answer = remote.query(&robot, "goal", Some(payload))?;
         rtt_us.push(t0.elapsed().as_secs_f64() * 1e6);
