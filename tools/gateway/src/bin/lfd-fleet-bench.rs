@@ -75,7 +75,8 @@ fn serve(n: usize) -> anyhow::Result<()> {
             session
                 .declare_queryable(&key)
                 .callback(move |q| {
-                    let k = q.key_expr().clone();
+                    // The robot's own key, as the gateway answers (the query's may be `lfd/*/…`).
+                    let k = wire::key(&answer_id, "status");
                     if let Err(e) = q.reply(k, status(&answer_id, started)).wait() {
                         eprintln!("lfd-fleet-bench: answering: {e}");
                     }
