@@ -166,7 +166,7 @@ mod tests {
             ("a:0123456789ab\nnocolon\n", 2, "no `:`"),
             (":0123456789ab\n", 1, "user \"\""),
             ("#x:0123456789ab\n", 1, "user \"#x\""),
-            ("a:short\n", 1, "7 bytes"),
+            ("a:short\n", 1, "5 bytes"),
             ("a:0123456789ab\n\na:0123456789ab\n", 3, "twice"),
         ] {
             let (l, reason) = parse_users(text).unwrap_err();
