@@ -199,6 +199,33 @@ impl Stack {
         wait_for(timeout, || self.status().filter(|s| pred(s)))
     }
 
+    /// A polite stack of lfd-plant and lfdd only (no client), waited on until lfdd holds: the
+    /// base of the tests of the non-real-time consumers (recorder, live view).
+    pub fn holding(tag: &str) -> Stack {
+        let mut stack = Stack::new(tag, "");
+        stack.spawn("lfd-plant", &[]);
+        stack.spawn("lfdd", &[]);
+        assert!(
+            stack
+                .wait_status(Duration::from_secs(20), |s| s["state"] == "holding")
+                .is_some(),
+            "lfdd did not reach holding:\n{}",
+            stack.log("lfdd")
+        );
+        stack
+    }
+
+    /// Panics unless lfdd still holds: what a consumer did (crashed, was killed, ran out of
+    /// disk) did not reach the loop.
+    pub fn assert_still_holding(&self) {
+        assert!(
+            self.wait_status(Duration::from_secs(5), |s| s["state"] == "holding")
+                .is_some(),
+            "lfdd no longer holds:\n{}",
+            self.log("lfdd")
+        );
+    }
+
     /// Sends `sig` to the earliest-started process named `name` the stack still owns; panics
     /// if there is none or it has exited.
     pub fn signal(&mut self, name: &str, sig: i32) {

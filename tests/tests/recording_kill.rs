@@ -7,35 +7,9 @@ use std::time::Duration;
 
 use lfd_e2e::{Stack, wait_for};
 
-/// A plant and lfdd on a fresh prefix, holding.
-fn holding_stack(tag: &str) -> Stack {
-    let mut stack = Stack::new(tag, "");
-    stack.spawn("lfd-plant", &[]);
-    stack.spawn("lfdd", &[]);
-    assert!(
-        stack
-            .wait_status(Duration::from_secs(20), |s| s["state"] == "holding")
-            .is_some(),
-        "lfdd did not reach holding:\n{}",
-        stack.log("lfdd")
-    );
-    stack
-}
-
-/// lfdd never depended on the recorder: it still holds.
-fn assert_still_holding(stack: &Stack) {
-    assert!(
-        stack
-            .wait_status(Duration::from_secs(5), |s| s["state"] == "holding")
-            .is_some(),
-        "lfdd no longer holds:\n{}",
-        stack.log("lfdd")
-    );
-}
-
 #[test]
 fn a_recording_killed_with_sigkill_reads_up_to_its_last_chunk() {
-    let mut stack = holding_stack("rec_kill");
+    let mut stack = Stack::holding("rec_kill");
     let out = stack.dir().join("killed.mcap");
     let out_arg = out.to_str().unwrap().to_owned();
     stack.spawn("lfd-foxglove", &["record", "--out", &out_arg]);
@@ -71,12 +45,12 @@ fn a_recording_killed_with_sigkill_reads_up_to_its_last_chunk() {
         rec.joint_states.len()
     );
     recording::check_transforms(&rec);
-    assert_still_holding(&stack);
+    stack.assert_still_holding();
 }
 
 #[test]
 fn a_full_disk_ends_the_recording_with_the_error_and_the_loop_runs_on() {
-    let mut stack = holding_stack("rec_full");
+    let mut stack = Stack::holding("rec_full");
     // A file whose every write fails with ENOSPC, as on a full disk.
     let out = stack.dir().join("full.mcap");
     std::os::unix::fs::symlink("/dev/full", &out).unwrap();
@@ -91,5 +65,5 @@ fn a_full_disk_ends_the_recording_with_the_error_and_the_loop_runs_on() {
         log.contains("No space left on device") && log.contains("full.mcap"),
         "the error names the file and the cause:\n{log}"
     );
-    assert_still_holding(&stack);
+    stack.assert_still_holding();
 }

@@ -44,21 +44,6 @@ const URDF_SUB: u32 = 8;
 /// Binary server opcode of `messageData`.
 const MESSAGE_DATA: u8 = 0x01;
 
-/// A plant and lfdd on a fresh prefix, holding.
-fn holding_stack(tag: &str) -> Stack {
-    let mut stack = Stack::new(tag, "");
-    stack.spawn("lfd-plant", &[]);
-    stack.spawn("lfdd", &[]);
-    assert!(
-        stack
-            .wait_status(Duration::from_secs(20), |s| s["state"] == "holding")
-            .is_some(),
-        "lfdd did not reach holding:\n{}",
-        stack.log("lfdd")
-    );
-    stack
-}
-
 /// The port the server announced in lfdctl's log (lfdctl runs lfd-foxglove in its place).
 fn announced_port(stack: &Stack) -> Option<u16> {
     let log = stack.log("lfdctl");
@@ -151,7 +136,7 @@ fn closed_by(ws: &mut WebSocket<TcpStream>, deadline: Instant) -> bool {
 
 #[test]
 fn lfdctl_view_advertises_the_channels_and_streams_joint_states() {
-    let mut stack = holding_stack("view");
+    let mut stack = Stack::holding("view");
     let joints = stack.status().expect("status")["joint_count"]
         .as_u64()
         .expect("joint_count") as usize;
@@ -300,13 +285,7 @@ fn lfdctl_view_advertises_the_channels_and_streams_joint_states() {
     let log = stack.log("lfdctl");
     assert!(status.success(), "{status}:\n{log}");
     assert!(log.contains("stopped"), "{log}");
-    assert!(
-        stack
-            .wait_status(Duration::from_secs(5), |s| s["state"] == "holding")
-            .is_some(),
-        "lfdd no longer holds:\n{}",
-        stack.log("lfdd")
-    );
+    stack.assert_still_holding();
 }
 
 #[test]
