@@ -52,6 +52,11 @@ def main():
         summary = reader.get_summary()
         if summary is None:
             fail(f"{path} has no summary section (not finalized)")
+        # lfd records uncompressed chunks (README); a build that flipped mcap's default to zstd
+        # would show here.
+        compressions = {c.compression for c in summary.chunk_indexes}
+        if compressions != {""}:
+            fail(f"{path}: chunk compressions {sorted(compressions)}, expected uncompressed")
         attachments = list(reader.iter_attachments())
         urdf = [a for a in attachments if a.name == "robot.urdf"]
         if not urdf:

@@ -11,8 +11,9 @@ The second demonstration prints its quaternions with the other sign from its mid
 trackers do. Log times are the stamps plus 2 ms (the recorder receives later).
 
 usage: write_pose_mcap.py OUT.mcap MODE [DEMOS.json]
-  MODE ros2          geometry_msgs/msg/PoseStamped in CDR, uncompressed chunks (ros2 bag's default)
-  MODE ros2-zstd     the same in zstd-compressed chunks
+  MODE ros2          geometry_msgs/msg/PoseStamped in CDR, uncompressed chunks
+  MODE ros2-zstd     the same in zstd-compressed chunks (the MCAP writers' default, ros2 bag's too)
+  MODE ros2-lz4      the same in lz4-compressed chunks
   MODE foxglove-json foxglove.PoseInFrame in JSON
   MODE foxglove-protobuf foxglove.PoseInFrame in protobuf (the Foxglove SDK's compiled schema)
   MODE ros1          a ROS 1 geometry_msgs/PoseStamped channel (an encoding lfd does not import)
@@ -100,7 +101,8 @@ def write_ros2(path, compression):
     from mcap_ros2.writer import Writer
 
     with open(path, "wb") as f:
-        writer = Writer(f, compression=compression)
+        # 16 KiB chunks: a demonstration spans several, so each decoder meets chunk boundaries.
+        writer = Writer(f, chunk_size=16 << 10, compression=compression)
         schema = writer.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED_MSGDEF)
         for i, (_, t, _, p, q) in enumerate(poses()):
             sec, nanosec = stamp(t)
@@ -211,6 +213,8 @@ def main():
         write_ros2(path, CompressionType.NONE)
     elif mode == "ros2-zstd":
         write_ros2(path, CompressionType.ZSTD)
+    elif mode == "ros2-lz4":
+        write_ros2(path, CompressionType.LZ4)
     elif mode == "foxglove-json":
         write_raw(path, "foxglove.PoseInFrame", "jsonschema", FOXGLOVE_SCHEMA, "json", foxglove_json)
     elif mode == "foxglove-protobuf":

@@ -295,11 +295,60 @@ fn foxglove_json_and_protobuf_import_and_unreadable_encodings_are_named() {
             && e.contains("supported: geometry_msgs/msg/PoseStamped"),
         "{e}"
     );
-    let zstd = dir.join("zstd.mcap");
-    write_mcap(&zstd, "ros2-zstd");
-    let e = import_error(&import_args(&zstd, "/tracker/pose", &dir.join("q"), &[]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// zstd is what `ros2 bag record` and the MCAP writers produce unless told otherwise, lz4 the
+/// other compression MCAP defines; both import exactly like uncompressed chunks, across chunk
+/// boundaries (the writer's chunks are 16 KiB), and a compression outside MCAP's is named.
+#[test]
+fn zstd_and_lz4_chunks_import_and_an_unknown_compression_is_named() {
+    if !python_ready() {
+        return;
+    }
+    let dir = scratch("compressed");
+    for (mode, compression) in [("ros2-zstd", "zstd"), ("ros2-lz4", "lz4")] {
+        let mcap = dir.join(format!("{mode}.mcap"));
+        let written = write_mcap(&mcap, mode);
+        let out = lfdctl(&["demos", "import", s(&mcap), "--list"]);
+        assert!(out.status.success(), "{}", text(&out));
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("/tracker/pose\t"),
+            "{mode}: {}",
+            text(&out)
+        );
+        let bytes = std::fs::read(&mcap).expect("mcap");
+        let tag = [
+            &(compression.len() as u32).to_le_bytes()[..],
+            compression.as_bytes(),
+        ]
+        .concat();
+        let chunks = bytes.windows(tag.len()).filter(|w| *w == &tag[..]).count();
+        assert!(
+            chunks >= 2,
+            "{mode}: {chunks} chunk records name `{compression}`"
+        );
+        import_base_frame(&mcap, &dir.join(mode), &written);
+    }
+
+    // The same file with its chunks claiming `lzma` (same length, so every record still parses).
+    let zstd = std::fs::read(dir.join("ros2-zstd.mcap")).expect("mcap");
+    let (from, to) = (b"\x04\x00\x00\x00zstd", b"\x04\x00\x00\x00lzma");
+    let mut patched = zstd.clone();
+    let mut at = 0;
+    while let Some(i) = patched[at..].windows(from.len()).position(|w| w == from) {
+        patched[at + i..at + i + to.len()].copy_from_slice(to);
+        at += i + to.len();
+    }
+    assert_ne!(
+        patched, zstd,
+        "the chunk records carry the compression's name"
+    );
+    let lzma = dir.join("lzma.mcap");
+    std::fs::write(&lzma, &patched).expect("patched file");
+    let e = import_error(&import_args(&lzma, "/tracker/pose", &dir.join("q"), &[]));
     assert!(
-        e.contains("zstd.mcap") && e.contains("compressed with `zstd`"),
+        e.contains("lzma.mcap") && e.contains("compressed with `lzma`") && e.contains("`zstd`"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -118,7 +118,11 @@ fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyho
     };
     let ctx = Context::new();
     let channels = Channels::new(&ctx)?;
+    // Uncompressed on purpose, and said explicitly: mcap's default compression is zstd once any
+    // crate of the build enables its `zstd` feature (lfd-import does, to read ros2 bags), and a
+    // recorder's chunks cost no compression CPU beside the loop.
     let options = McapWriteOptions::new()
+        .compression(None)
         .chunk_size(Some(256 << 10))
         .profile("lfd");
     let mcap = ctx

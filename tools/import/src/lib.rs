@@ -1,7 +1,8 @@
 //! Demonstrations imported from robot logs: a pose stream recorded in an MCAP file — ROS 2
 //! `geometry_msgs/msg/PoseStamped` in CDR (as `ros2 bag record` writes it) or Foxglove's
-//! `foxglove.PoseInFrame` in JSON or protobuf — is cut at pauses into [`Demo`]s of `t,x,y,z,qw,qx,qy,qz`,
-//! each starting at t = 0, which `lfd_motion::demo` writes and reads as CSV.
+//! `foxglove.PoseInFrame` in JSON or protobuf, in uncompressed, zstd or lz4 chunks — is cut at
+//! pauses into [`Demo`]s of `t,x,y,z,qw,qx,qy,qz`, each starting at t = 0, which
+//! `lfd_motion::demo` writes and reads as CSV.
 //!
 //! Nothing is repaired silently: a quaternion off unit norm, a time that does not increase, a
 //! too short demonstration or an unknown schema is an error naming the file, topic, message
@@ -39,11 +40,12 @@ pub enum ImportError {
         /// The operating system's message.
         message: String,
     },
-    /// The file's chunks are compressed with a compression this build does not read.
+    /// The file's chunks are compressed with a compression MCAP does not define (only zstd and
+    /// lz4 are read).
     Compression {
         /// The file.
         file: String,
-        /// The compression's name, e.g. `zstd`.
+        /// The compression's name as the chunk gives it, e.g. `lzma`.
         compression: String,
     },
     /// The file is not a complete MCAP file (truncated or corrupt).
@@ -120,9 +122,10 @@ impl fmt::Display for ImportError {
             ImportError::Io { file, message } => write!(f, "{file}: {message}"),
             ImportError::Compression { file, compression } => write!(
                 f,
-                "{file}: its chunks are compressed with `{compression}`; lfdctl reads \
-                 uncompressed MCAP (ros2 bag's default): rewrite it uncompressed first (the mcap \
-                 command-line tool does)"
+                "{file}: its chunks are compressed with `{compression}`, which lfdctl does not \
+                 read (it reads uncompressed, `zstd` and `lz4` chunks, the compressions MCAP \
+                 defines): rewrite the file with one of those first (`mcap compress` or \
+                 `mcap decompress` of the mcap command-line tool)"
             ),
             ImportError::Mcap { file, message } => write!(
                 f,
