@@ -90,7 +90,7 @@ pub fn send_goal(
 
 /// Sends any request of the goal service and waits for the client's answer.
 pub fn send(conn: &Connection, request: &GoalRequest) -> anyhow::Result<GoalReply> {
-    Ok(conn.request("lfd-client", "goal", request)?)
+    Ok(conn.goal("goal", request)?)
 }
 
 /// Prints the answer to `what` (text or `--json`); returns whether it was accepted.

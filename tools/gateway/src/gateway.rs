@@ -486,9 +486,7 @@ fn answer(
                 ));
             };
             counters.commands_forwarded.fetch_add(1, Ordering::Relaxed);
-            let reply = conn
-                .request("lfd-client", &leaf, &r.to_request())
-                .map_err(local)?;
+            let reply = conn.goal(&leaf, &r.to_request()).map_err(local)?;
             serde_json::to_value(WireGoalReply::from(&reply))
         }
         _ => {

@@ -3,12 +3,13 @@
 //! the robot's host and lfd-gateway uses on behalf of a remote caller. One implementation, so a
 //! remote command takes exactly the path of a local one.
 
+use std::cell::OnceCell;
 use std::fmt;
 use std::time::{Duration, Instant};
 
 use lfd_ipc::{
-    ControlCommand, ControlReply, ControlRequest, DaemonStatus, IpcError, IpcService, Message,
-    PrefixError, RequestMessage, ServiceNames, monotonic_now_ns,
+    ControlCommand, ControlReply, ControlRequest, DaemonStatus, GoalReply, GoalRequest, IpcError,
+    IpcService, Message, PrefixError, RequestMessage, ServiceNames, monotonic_now_ns,
 };
 
 /// How long [`Connection::status`] waits for the daemon's first status (it publishes at 10 Hz).
@@ -95,7 +96,9 @@ fn ipc(what: &'static str) -> impl FnOnce(IpcError) -> LocalError {
     move |source| LocalError::Ipc { what, source }
 }
 
-/// A node and the service names of one stack.
+/// A node and the service names of one stack, with its request clients opened on first use
+/// and kept: a gateway or a soak sends many requests, and opening a client port per request
+/// costs both sides the port's shared-memory set-up each time.
 pub struct Connection {
     /// The node (one per command or gateway thread).
     pub node: iceoryx2::node::Node<IpcService>,
@@ -103,6 +106,21 @@ pub struct Connection {
     pub names: ServiceNames,
     /// The prefix, for messages.
     pub prefix: String,
+    goal: OnceCell<lfd_ipc::Client<IpcService, GoalRequest>>,
+    control: OnceCell<lfd_ipc::Client<IpcService, ControlRequest>>,
+}
+
+/// `cell`'s client, opened on `conn`'s node the first time.
+fn client<'c, Req: RequestMessage>(
+    conn: &Connection,
+    cell: &'c OnceCell<lfd_ipc::Client<IpcService, Req>>,
+) -> Result<&'c lfd_ipc::Client<IpcService, Req>, LocalError> {
+    if let Some(open) = cell.get() {
+        return Ok(open);
+    }
+    let opened = lfd_ipc::open_client::<IpcService, Req>(&conn.node, &conn.names)
+        .map_err(ipc("opening a request client"))?;
+    Ok(cell.get_or_init(|| opened))
 }
 
 impl Connection {
@@ -124,6 +142,8 @@ impl Connection {
             node,
             names,
             prefix: prefix.to_owned(),
+            goal: OnceCell::new(),
+            control: OnceCell::new(),
         })
     }
 
@@ -156,25 +176,31 @@ impl Connection {
 
     /// Sends a control request and waits for the daemon's answer.
     pub fn control(&self, command: ControlCommand) -> Result<ControlReply, LocalError> {
-        self.request(
+        let request = ControlRequest::new(command, monotonic_now_ns());
+        self.exchange(
+            client(self, &self.control)?,
             "lfdd",
             command.as_str(),
-            &ControlRequest::new(command, monotonic_now_ns()),
+            &request,
         )
     }
 
-    /// One request-response exchange with `peer`: waits up to [`SERVER_WAIT`] for the peer's
-    /// server on the request's service, sends once (the peer answers each request once) and
-    /// waits [`ANSWER_WAIT`] for the answer. iceoryx2 routes the answer to this request, so
-    /// nothing is opened beforehand and no id is matched here.
-    pub fn request<Req: RequestMessage>(
+    /// Sends a goal (or obstacle, `what`) request and waits for lfd-client's answer.
+    pub fn goal(&self, what: &str, request: &GoalRequest) -> Result<GoalReply, LocalError> {
+        self.exchange(client(self, &self.goal)?, "lfd-client", what, request)
+    }
+
+    /// One request-response exchange with `peer` through `client`: waits up to
+    /// [`SERVER_WAIT`] for the peer's server on the request's service, sends once (the peer
+    /// answers each request once) and waits [`ANSWER_WAIT`] for the answer. iceoryx2 routes
+    /// the answer to this request, so no id is matched here.
+    fn exchange<Req: RequestMessage>(
         &self,
+        client: &lfd_ipc::Client<IpcService, Req>,
         peer: &str,
         what: &str,
         request: &Req,
     ) -> Result<Req::Response, LocalError> {
-        let client = lfd_ipc::open_client::<IpcService, Req>(&self.node, &self.names)
-            .map_err(ipc("opening a request client"))?;
         let end = Instant::now() + SERVER_WAIT;
         while client.server_count() == 0 {
             if Instant::now() >= end {
