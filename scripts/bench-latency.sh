@@ -46,7 +46,7 @@
 #           name runs more than once to interleave them, e.g. --runs "hybrid hybrid-norec hybrid
 #           hybrid-norec" measures what recording costs the loop, A B A B in one invocation
 #   <run>-fox  the same as <run> with `lfd-foxglove record` (what `lfdctl record` runs: default
-#           200 Hz, not pinned, niceness 19) subscribed to the telemetry over the whole window;
+#           200 Hz, not pinned, default niceness) subscribed to the telemetry over the whole window;
 #           --runs "hybrid hybrid-fox hybrid hybrid-fox" measures what a Foxglove recording costs
 #   spin-fifo (only with --spin-fifo) daemon `spin` SCHED_FIFO 80 with kernel RT throttling
 #           off (sched_rt_runtime_us = -1, restored on exit) | plant `hybrid` 100 µs FIFO 80.
