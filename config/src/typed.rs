@@ -685,7 +685,8 @@ pub struct GatewayConfig {
     pub robot_id: Option<String>,
     /// Peer or client.
     pub mode: GatewayMode,
-    /// Zenoh endpoints to listen on (`tcp/HOST:PORT`); default loopback only.
+    /// Zenoh endpoints to listen on (`tcp/HOST:PORT`); default loopback only in peer mode,
+    /// none in client mode.
     pub listen: Vec<String>,
     /// Zenoh endpoints to connect to (a router, other peers).
     pub connect: Vec<String>,
@@ -734,7 +735,7 @@ impl GatewayConfig {
     }
 }
 
-/// The default `[gateway] listen`: loopback, Zenoh's port.
+/// The default `[gateway] listen` in peer mode: loopback, Zenoh's port.
 pub const GATEWAY_DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 
 /// Whether `id` can be one chunk of a Zenoh key expression and a file-name-safe label:
@@ -866,7 +867,13 @@ impl Validator<'_> {
             }
             Ok(v)
         };
-        let listen = endpoints("gateway.listen", g.listen, &[GATEWAY_DEFAULT_LISTEN])?;
+        // A client reaches everyone through its router and has nothing to listen for; a
+        // listener of its own would only take the port a router on the same host wants.
+        let default_listen: &[&str] = match mode {
+            GatewayMode::Peer => &[GATEWAY_DEFAULT_LISTEN],
+            GatewayMode::Client => &[],
+        };
+        let listen = endpoints("gateway.listen", g.listen, default_listen)?;
         let connect = endpoints("gateway.connect", g.connect, &[])?;
         if mode == GatewayMode::Client && connect.is_empty() {
             return Err(self.err(

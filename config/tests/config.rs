@@ -292,6 +292,20 @@ fn gateway_defaults_to_loopback_with_commands_refused_and_errors_name_the_key() 
     assert_eq!(g.mode, lfd_config::GatewayMode::Peer);
     assert_eq!((g.arm_state_hz, g.read_only), (50.0, false));
     assert_eq!((g.users_file, g.command_users.len()), (None, 0));
+    // A client listens on nothing unless told: its router may want the port on this host.
+    let g = parse("[gateway]\nmode = \"client\"\nconnect = [\"tcp/router:7447\"]\n")
+        .unwrap()
+        .gateway;
+    assert_eq!(
+        (g.mode, g.listen.len()),
+        (lfd_config::GatewayMode::Client, 0)
+    );
+    let g = parse(
+        "[gateway]\nmode = \"client\"\nconnect = [\"tcp/router:7447\"]\nlisten = [\"tcp/0.0.0.0:7448\"]\n",
+    )
+    .unwrap()
+    .gateway;
+    assert_eq!(g.listen, vec!["tcp/0.0.0.0:7448".to_owned()]);
     let g = parse(
         "[gateway.security]\nusers_file = \"users\"\ncommand_users = [\"op\"]\n\
          user = \"arm\"\npassword_file = \"arm.pw\"\n",

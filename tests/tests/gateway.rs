@@ -149,24 +149,32 @@ impl Drop for Watch {
     }
 }
 
+/// Creates `dir` with the Zenoh dictionary `users` of `logins`, one `<user>.pw` password file
+/// per login and `wrong.pw` (a password nobody has); returns the dictionary's path.
+fn logins(dir: &std::path::Path, logins: &[(&str, &str)]) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let users_file = dir.join("users");
+    let lines: String = logins.iter().map(|(u, p)| format!("{u}:{p}\n")).collect();
+    std::fs::write(&users_file, lines).unwrap();
+    for (user, password) in logins {
+        std::fs::write(dir.join(format!("{user}.pw")), format!("{password}\n")).unwrap();
+    }
+    std::fs::write(dir.join("wrong.pw"), "not-the-password-0123456789\n").unwrap();
+    users_file
+}
+
 #[test]
 fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loops() {
     let dir = std::env::temp_dir().join(format!("lfd-e2e-gw-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let users_file = dir.join("users");
-    std::fs::write(
-        &users_file,
-        format!("operator:{OPERATOR_PASSWORD}\nviewer:{VIEWER_PASSWORD}\n"),
-    )
-    .unwrap();
+    let users_file = logins(
+        &dir,
+        &[("operator", OPERATOR_PASSWORD), ("viewer", VIEWER_PASSWORD)],
+    );
     let (operator_pw, viewer_pw, wrong_pw) = (
         dir.join("operator.pw"),
         dir.join("viewer.pw"),
         dir.join("wrong.pw"),
     );
-    std::fs::write(&operator_pw, format!("{OPERATOR_PASSWORD}\n")).unwrap();
-    std::fs::write(&viewer_pw, format!("{VIEWER_PASSWORD}\n")).unwrap();
-    std::fs::write(&wrong_pw, "not-the-password-0123456789\n").unwrap();
     let toml = format!(
         "[gateway.security]\nusers_file = \"{}\"\ncommand_users = [\"operator\"]\n",
         users_file.display()
@@ -389,6 +397,136 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
         with_b <= allowed(base_b),
         "b: {with_b} misses with gateways, {base_b} without"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The site router of README's "A site router", run from the README's own configuration
+/// (its dictionary path and port swapped for the test's) by lfd-zenoh-router: a gateway in
+/// client mode logs in to it as the robot, the router authenticates everyone and its access
+/// control keeps the reader from the command keys; the operator's goal goes through.
+#[test]
+fn the_readme_site_router_authenticates_and_keeps_readers_from_commands() {
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-router-{}", std::process::id()));
+    let users_file = logins(
+        &dir,
+        &[
+            ("operator", OPERATOR_PASSWORD),
+            ("viewer", VIEWER_PASSWORD),
+            ("arm-r", "e2e-arm-r-0123456789abcdef"),
+        ],
+    );
+    let (operator_pw, viewer_pw, robot_pw, wrong_pw) = (
+        dir.join("operator.pw"),
+        dir.join("viewer.pw"),
+        dir.join("arm-r.pw"),
+        dir.join("wrong.pw"),
+    );
+
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
+        .expect("README.md");
+    let block = readme
+        .split_once("cat > /etc/zenoh/router.json5 <<'JSON'\n")
+        .and_then(|(_, rest)| rest.split_once("\nJSON\n"))
+        .map(|(json5, _)| json5)
+        .expect("README's router.json5 block");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let config = block
+        .replace(
+            "\"/etc/zenoh/users\"",
+            &format!("{:?}", users_file.display().to_string()),
+        )
+        .replace("\"tcp/0.0.0.0:7447\"", &format!("{endpoint:?}"));
+    assert!(
+        !config.contains("/etc/zenoh") && config.contains(&endpoint),
+        "README's router block changed shape:\n{block}"
+    );
+    let router_json5 = dir.join("router.json5");
+    std::fs::write(&router_json5, &config).unwrap();
+    let router_log = dir.join("router.log");
+    let mut router = Command::new(bin("lfd-zenoh-router"))
+        .arg("-c")
+        .arg(&router_json5)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&router_log).unwrap())
+        .spawn()
+        .expect("starting lfd-zenoh-router");
+    let router_said = || std::fs::read_to_string(&router_log).unwrap_or_default();
+    wait_for(Duration::from_secs(20), || {
+        router_said().contains("routing as").then_some(())
+    })
+    .unwrap_or_else(|| panic!("the router never listened:\n{}", router_said()));
+
+    let toml = format!(
+        "[gateway]\nmode = \"client\"\nconnect = [\"{endpoint}\"]\n\
+         [gateway.security]\nusers_file = {users:?}\ncommand_users = [\"operator\"]\n\
+         user = \"arm-r\"\npassword_file = {robot_pw:?}\n",
+        users = users_file.display().to_string(),
+        robot_pw = robot_pw.display().to_string(),
+    );
+    let mut r = full_stack("gwr", &toml, true);
+    held(&r);
+    r.spawn("lfd-gateway", &["--robot-id", "r"]);
+    let via = [endpoint.clone()];
+    let viewer = |args: &[&str]| remote_as(&via, args, "viewer", &viewer_pw);
+    let operator = |args: &[&str]| remote_as(&via, args, "operator", &operator_pw);
+
+    wait_for(Duration::from_secs(20), || {
+        let v = json(&run(viewer(&["fleet", "--json"])))?;
+        (fleet_state(&v, "r").as_deref() == Some("holding")).then_some(())
+    })
+    .unwrap_or_else(|| {
+        panic!(
+            "the router's fleet never listed r holding\ngateway:\n{}\nrouter:\n{}",
+            r.log("lfd-gateway"),
+            router_said()
+        )
+    });
+    assert!(
+        r.log("lfd-gateway")
+            .contains("client mode, listening on [], connecting to"),
+        "a client gateway listens on nothing by default:\n{}",
+        r.log("lfd-gateway")
+    );
+    let (x, y, z) = (
+        GOAL[0].to_string(),
+        GOAL[1].to_string(),
+        GOAL[2].to_string(),
+    );
+    let goal = ["--robot", "r", "goal", &x, &y, &z, "--restart", "--json"];
+    let out = run(remote_as(&via, &goal, "operator", &wrong_pw));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("refused the session"),
+        "a wrong password at the router: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run(viewer(&goal));
+    let v =
+        json(&out).unwrap_or_else(|| panic!("no JSON: {}", String::from_utf8_lossy(&out.stderr)));
+    assert_eq!(
+        v["reason"], "forbidden",
+        "the router hides commands from readers: {v}"
+    );
+    assert_eq!(state(&r.status().expect("r's status")), "holding");
+    let v = wait_for(Duration::from_secs(20), || {
+        let v = json(&run(operator(&goal)))?;
+        (v["reason"] != "not-ready").then_some(v)
+    })
+    .expect("the client answers the goal routed through the router");
+    assert_eq!(
+        v["accepted"],
+        true,
+        "{v}\ngateway:\n{}",
+        r.log("lfd-gateway")
+    );
+    r.wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .unwrap_or_else(|| panic!("r never tracked: {:?}", r.status()));
+
+    // SIGTERM: the router closes its session and exits 0.
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(router.id() as i32, libc::SIGTERM) };
+    let status = router.wait().expect("waiting for the router");
+    assert!(status.success(), "router: {status}\n{}", router_said());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
