@@ -3,7 +3,8 @@
 //! `viewer` only read). A remote `lfdctl` without credentials or with a wrong password has its
 //! session refused; `viewer` lists both robots in `fleet` and reads status but its goal is
 //! refused as forbidden; `operator` moves a's goal while b keeps holding. A remote caller
-//! SIGKILLed while its goal is in flight leaves the gateway serving. b goes stale when its
+//! SIGKILLed while its goal is in flight leaves the gateway serving, and a's lfd-client
+//! SIGKILLed and restarted is reached through the same gateway. b goes stale when its
 //! gateway is killed and comes back when it restarts; neither daemon is disturbed, counted
 //! against the same stacks' deadline misses over an equally long window before any gateway
 //! ran.
@@ -335,6 +336,33 @@ fn two_robots_over_zenoh_authenticated_goal_fleet_staleness_and_undisturbed_loop
         "{}",
         a.log("lfd-gateway")
     );
+
+    // a's lfd-client SIGKILLed and started again under the same gateway: the gateway's
+    // kept-open goal client reaches the new process (refusals while it starts are retried).
+    a.kill("lfd-client").expect("a's client killed");
+    a.spawn("lfd-client", &[]);
+    let (t0, mut last, mut refused) = (Instant::now(), None, 0);
+    let restarted = wait_for(Duration::from_secs(30), || {
+        let v = json(&run(operator(&goal)))?;
+        if v["accepted"] == true {
+            return Some(());
+        }
+        refused += 1;
+        last = Some(v);
+        None
+    });
+    assert!(
+        restarted.is_some(),
+        "no remote goal accepted after lfd-client restarted: {last:?}\ngateway a:\n{}\nclient a:\n{}",
+        a.log("lfd-gateway"),
+        a.log("lfd-client")
+    );
+    println!(
+        "remote goal accepted {:.0} ms after lfd-client's restart ({refused} refused, the last: {last:?})",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
+    a.wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .unwrap_or_else(|| panic!("a never tracked the new client: {:?}", a.status()));
 
     // Gateway b killed: b turns stale in the fleet view within 2 s, its loop runs on.
     let watch = Watch::start(viewer(&["fleet", "--json", "--watch"]));
