@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The project's test command (README, second line). On a fresh machine it needs the Rust
 # toolchain; Rust dependencies come from crates.io through Cargo, the system tools the tests
-# use are installed here from Debian's packages, the Python packages from PyPI.
+# use are installed here from Debian's packages, the Python packages from PyPI, the Node.js
+# packages from npm.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Installs Debian package $2 when command $1 is missing (as root), else says how and fails.
@@ -35,6 +36,14 @@ if command -v python3 >/dev/null 2>&1 &&
         echo "pip could not install ${packages[*]}" >&2
         exit 1
     }
+fi
+# The live-view test also connects through Foxglove's own client library, which speaks the
+# protocol's old subprotocol name (npm, pinned in tests/node/package-lock.json). Without node
+# that half skips itself.
+if command -v npm >/dev/null 2>&1 &&
+    [ tests/node/package-lock.json -nt tests/node/node_modules/.package-lock.json ]; then
+    echo "installing Foxglove's ws-protocol client from npm (live view test)"
+    npm ci --prefix tests/node --no-audit --no-fund --silent >/dev/null
 fi
 # The end-to-end tests start the real binaries (lfd-plant, lfdd, lfd-client, lfdctl).
 cargo build --workspace --bins

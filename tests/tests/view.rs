@@ -2,10 +2,13 @@
 //! lfd's nor Foxglove's code (tungstenite): the Foxglove WebSocket protocol's server info and
 //! channel advertisements, joint states streamed while the stack runs (binary `messageData`
 //! frames whose protobuf payload decodes), the URDF sent to a subscriber that came late, a
-//! close at SIGTERM; and clear errors for an address the server cannot use.
+//! close at SIGTERM, a client offering only the protocol's older subprotocol name admitted; and
+//! clear errors for an address the server cannot use.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::net::TcpStream;
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use foxglove::messages::JointStates;
@@ -17,8 +20,8 @@ use tungstenite::handshake::HandshakeError;
 use tungstenite::handshake::client::Response;
 use tungstenite::{Message, WebSocket};
 
-/// The subprotocol the Foxglove SDK 0.30 server speaks with inline schemas. It no longer
-/// accepts the older name `foxglove.websocket.v1` (checked below), so the client offers both.
+/// The subprotocol the Foxglove SDK 0.30 server speaks with inline schemas, and the same
+/// protocol's older name, which only lfd's front in lfd-foxglove admits.
 const SUBPROTOCOL: &str = "foxglove.sdk.v1";
 const OLD_SUBPROTOCOL: &str = "foxglove.websocket.v1";
 
@@ -134,6 +137,66 @@ fn closed_by(ws: &mut WebSocket<TcpStream>, deadline: Instant) -> bool {
     false
 }
 
+/// Whether Foxglove's client library is installed for `node` (scripts/test.sh does it where
+/// npm is); without node this half of the test is skipped.
+fn node_client_ready(dir: &Path) -> bool {
+    if Command::new("node").arg("--version").output().is_err() {
+        eprintln!("node is not on PATH: the old-protocol client library check is skipped");
+        return false;
+    }
+    let lib = dir.join("node_modules/@foxglove/ws-protocol");
+    assert!(
+        lib.is_dir(),
+        "{} is missing (scripts/test.sh installs it: npm ci --prefix tests/node)",
+        lib.display()
+    );
+    true
+}
+
+/// A viewer on Foxglove's own ws-protocol client library, which offers only the protocol's
+/// old subprotocol name: it is answered under that name, gets the server's name and every
+/// channel, and receives joint states (payloads of at least a position per joint) with
+/// increasing log times.
+fn old_protocol_client_library(stack: &Stack, port: u16, joints: usize) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("node");
+    if !node_client_ready(&dir) {
+        return;
+    }
+    let out = Command::new("node")
+        .arg(dir.join("old_client.js"))
+        .arg(format!("ws://127.0.0.1:{port}"))
+        .arg("100")
+        .output()
+        .expect("running node");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "the ws-protocol client: {}\n{stderr}\n{}",
+        out.status,
+        stack.log("lfdctl")
+    );
+    let seen: Value = serde_json::from_slice(&out.stdout).expect("the client's JSON line");
+    eprintln!("ws-protocol client: {seen}");
+    assert_eq!(seen["subprotocol"], OLD_SUBPROTOCOL, "{seen}");
+    assert_eq!(
+        seen["serverName"],
+        format!("lfd {}", stack.prefix()),
+        "{seen}"
+    );
+    let topics: BTreeSet<&str> = seen["topics"]
+        .as_array()
+        .expect("topics")
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(TOPICS.iter().all(|t| topics.contains(t)), "{seen}");
+    assert_eq!(seen["messages"], 100, "{seen}");
+    assert_eq!(seen["increasing"], true, "{seen}");
+    // A joint's position alone is a tagged double, 9 bytes.
+    let bytes = seen["bytes"].as_u64().unwrap_or(0) as usize;
+    assert!(bytes >= 100 * joints * 9, "{seen}");
+}
+
 #[test]
 fn lfdctl_view_advertises_the_channels_and_streams_joint_states() {
     let mut stack = Stack::holding("view");
@@ -144,13 +207,30 @@ fn lfdctl_view_advertises_the_channels_and_streams_joint_states() {
     let port = wait_for(Duration::from_secs(20), || announced_port(&stack))
         .unwrap_or_else(|| panic!("lfdctl view announced no port:\n{}", stack.log("lfdctl")));
 
-    // The SDK refuses a client that offers only the protocol's older subprotocol name.
-    match connect(port, OLD_SUBPROTOCOL) {
+    // A client offering only the protocol's older name (Foxglove Studio, older Lichtblick)
+    // is admitted by lfd's front and told the name it asked for; one offering no Foxglove
+    // name is refused by the SDK.
+    let (mut old, response) = connect(port, OLD_SUBPROTOCOL).unwrap_or_else(|e| {
+        panic!(
+            "offering only {OLD_SUBPROTOCOL}: {e}\n{}",
+            stack.log("lfdctl")
+        )
+    });
+    assert_eq!(
+        response.headers()["sec-websocket-protocol"],
+        OLD_SUBPROTOCOL,
+        "subprotocol answered to an old client"
+    );
+    let info = next(&mut old, Instant::now() + Duration::from_secs(10))
+        .as_ref()
+        .and_then(json_of)
+        .expect("a first text message on the old subprotocol");
+    assert_eq!(info["op"], "serverInfo", "{info}");
+    drop(old);
+    match connect(port, "x.unknown.v1") {
         Err(tungstenite::Error::Http(r)) => assert_eq!(r.status(), 400),
-        Err(e) => panic!("offering only {OLD_SUBPROTOCOL}: {e}"),
-        Ok(_) => panic!(
-            "the server now accepts {OLD_SUBPROTOCOL}: README's Foxglove section says it does not"
-        ),
+        Err(e) => panic!("offering no Foxglove subprotocol: {e}"),
+        Ok(_) => panic!("a client offering no Foxglove subprotocol was accepted"),
     }
 
     let (mut ws, response) = connect(port, &format!("{OLD_SUBPROTOCOL}, {SUBPROTOCOL}"))
@@ -273,6 +353,8 @@ fn lfdctl_view_advertises_the_channels_and_streams_joint_states() {
         arrival_hz >= 50.0,
         "joint states arrived at {arrival_hz:.1} Hz"
     );
+
+    old_protocol_client_library(&stack, port, joints);
 
     stack.signal("lfdctl", libc::SIGTERM);
     assert!(

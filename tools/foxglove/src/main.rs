@@ -11,6 +11,7 @@
 
 mod arm;
 mod channels;
+mod front;
 mod layout;
 mod record;
 mod source;

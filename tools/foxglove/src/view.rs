@@ -7,7 +7,7 @@
 //! as the recorder does. A slow viewer loses its oldest queued messages (the SDK's backlog),
 //! never the stack's samples: lfdd's publish overwrites what this process has not read.
 
-use std::net::{IpAddr, SocketAddr};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -18,6 +18,7 @@ use foxglove::{Context, FoxgloveError, WebSocketServer};
 
 use crate::arm::RecordedArm;
 use crate::channels::{Channels, Converter, LATCHED_TOPICS};
+use crate::front;
 use crate::source::Source;
 
 /// `lfd-foxglove view`.
@@ -53,27 +54,44 @@ impl ServerListener for LatchOnSubscribe {
     }
 }
 
-/// Why the server did not start, naming the flags and values that chose the address.
-fn start_error(e: FoxgloveError, args: &ViewArgs) -> anyhow::Error {
-    let flags = format!("--bind {} --port {}", args.bind, args.port);
-    match e {
-        FoxgloveError::Bind(io) => {
-            let hint = match io.kind() {
-                std::io::ErrorKind::AddrInUse => {
-                    "; another process listens there: choose another --port (0: any free one)"
-                }
-                std::io::ErrorKind::AddrNotAvailable => {
-                    "; no interface of this host has that address: choose another --bind"
-                }
-                std::io::ErrorKind::PermissionDenied => {
-                    "; ports below 1024 need privileges: choose another --port"
-                }
-                _ => "",
-            };
-            anyhow::anyhow!("cannot listen on {flags}: {io}{hint}")
+/// Why the viewers' address could not be taken, naming the flags and values that chose it.
+fn bind_error(io: std::io::Error, args: &ViewArgs) -> anyhow::Error {
+    let hint = match io.kind() {
+        std::io::ErrorKind::AddrInUse => {
+            "; another process listens there: choose another --port (0: any free one)"
         }
-        e => anyhow::anyhow!("starting the WebSocket server on {flags}: {e}"),
-    }
+        std::io::ErrorKind::AddrNotAvailable => {
+            "; no interface of this host has that address: choose another --bind"
+        }
+        std::io::ErrorKind::PermissionDenied => {
+            "; ports below 1024 need privileges: choose another --port"
+        }
+        _ => "",
+    };
+    anyhow::anyhow!(
+        "cannot listen on --bind {} --port {}: {io}{hint}",
+        args.bind,
+        args.port
+    )
+}
+
+/// The SDK's server, on a loopback port of its own behind the front.
+fn start_server(
+    ctx: &Arc<Context>,
+    prefix: &str,
+    latched: &Arc<AtomicBool>,
+) -> anyhow::Result<foxglove::WebSocketServerHandle> {
+    WebSocketServer::new()
+        .name(format!("lfd {prefix}"))
+        .bind(Ipv4Addr::LOCALHOST.to_string(), 0)
+        .context(ctx)
+        .listener(Arc::new(LatchOnSubscribe {
+            pending: latched.clone(),
+        }))
+        .start_blocking()
+        .map_err(|e: FoxgloveError| {
+            anyhow::anyhow!("starting the WebSocket server on loopback: {e}")
+        })
 }
 
 /// Serves `prefix` with the arm of `config` until SIGTERM/SIGINT; returns once the server
@@ -85,21 +103,15 @@ pub fn run(args: &ViewArgs, config: &lfd_config::Config, prefix: &str) -> anyhow
     let ctx = Context::new();
     let channels = Channels::new(&ctx)?;
     let latched = Arc::new(AtomicBool::new(false));
-    // The SDK joins host and port as `host:port`: an IPv6 address goes in brackets.
-    let host = match args.bind {
-        IpAddr::V4(a) => a.to_string(),
-        IpAddr::V6(a) => format!("[{a}]"),
-    };
-    let server = WebSocketServer::new()
-        .name(format!("lfd {prefix}"))
-        .bind(host, args.port)
-        .context(&ctx)
-        .listener(Arc::new(LatchOnSubscribe {
-            pending: latched.clone(),
-        }))
-        .start_blocking()
-        .map_err(|e| start_error(e, args))?;
-    let addr = SocketAddr::new(args.bind, server.port());
+    // Viewers connect to the front, which also admits the protocol's older name (front.rs).
+    let listener = TcpListener::bind((args.bind, args.port)).map_err(|e| bind_error(e, args))?;
+    let addr = listener.local_addr().context("the viewers' address")?;
+    let server = start_server(&ctx, prefix, &latched)?;
+    front::spawn(
+        listener,
+        SocketAddr::from((Ipv4Addr::LOCALHOST, server.port())),
+    )
+    .context("starting the viewers' front thread")?;
     let mut conv = Converter::new(arm, channels, args.every_ticks);
     let served = serve(&mut conv, prefix, addr, &latched);
     // Close every connection (viewers see the close frame) before reporting.
