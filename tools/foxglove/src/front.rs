@@ -32,6 +32,8 @@ const MAX_HEAD_BYTES: usize = 16 * 1024;
 const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
 /// Connections served at once; more are closed at once (each holds two threads).
 const MAX_CONNECTIONS: usize = 64;
+/// The pause after a failed accept.
+const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 
 /// What the front did with a request's subprotocols.
 #[derive(Debug, PartialEq, Eq)]
@@ -178,33 +180,51 @@ fn serve(mut client: TcpStream, sdk: SocketAddr) -> io::Result<()> {
 /// Accepts viewers on `listener` and serves each on its own thread against the SDK server at
 /// `sdk`, for the life of the process.
 pub fn spawn(listener: TcpListener, sdk: SocketAddr) -> io::Result<()> {
-    let open = Arc::new(AtomicUsize::new(0));
     std::thread::Builder::new()
         .name("view-front".into())
-        .spawn(move || {
-            for stream in listener.incoming() {
-                // A failed accept (a client gone before it was taken) concerns that client only.
-                let Ok(stream) = stream else { continue };
-                if open.fetch_add(1, Ordering::AcqRel) >= MAX_CONNECTIONS {
-                    open.fetch_sub(1, Ordering::AcqRel);
-                    drop(stream);
-                    continue;
-                }
-                let held = open.clone();
-                let spawned =
-                    std::thread::Builder::new()
-                        .name("view-conn".into())
-                        .spawn(move || {
-                            // A viewer that breaks its own handshake ends its own connection.
-                            let _ = serve(stream, sdk);
-                            held.fetch_sub(1, Ordering::AcqRel);
-                        });
-                if spawned.is_err() {
-                    open.fetch_sub(1, Ordering::AcqRel);
-                }
-            }
-        })?;
+        .spawn(move || accept(&listener, sdk))?;
     Ok(())
+}
+
+fn accept(listener: &TcpListener, sdk: SocketAddr) {
+    let open = Arc::new(AtomicUsize::new(0));
+    for stream in listener.incoming() {
+        let stream = match stream {
+            Ok(s) => s,
+            Err(e) => {
+                // Out of descriptors repeats at once: back off rather than spin.
+                eprintln!("lfd-foxglove: accepting a viewer: {e}");
+                std::thread::sleep(ACCEPT_BACKOFF);
+                continue;
+            }
+        };
+        if open.fetch_add(1, Ordering::AcqRel) >= MAX_CONNECTIONS {
+            open.fetch_sub(1, Ordering::AcqRel);
+            eprintln!("lfd-foxglove: {MAX_CONNECTIONS} viewers connected: one more refused");
+            continue;
+        }
+        let held = open.clone();
+        let spawned = std::thread::Builder::new()
+            .name("view-conn".into())
+            .spawn(move || {
+                serve_viewer(stream, sdk);
+                held.fetch_sub(1, Ordering::AcqRel);
+            });
+        if let Err(e) = spawned {
+            open.fetch_sub(1, Ordering::AcqRel);
+            eprintln!("lfd-foxglove: no thread for a viewer: {e}");
+        }
+    }
+}
+
+/// Serves one viewer; a viewer that breaks its own connection ends only that connection.
+fn serve_viewer(stream: TcpStream, sdk: SocketAddr) {
+    let peer = stream
+        .peer_addr()
+        .map_or_else(|_| "a viewer".to_owned(), |p| format!("viewer {p}"));
+    if let Err(e) = serve(stream, sdk) {
+        eprintln!("lfd-foxglove: {peer}: {e}");
+    }
 }
 
 #[cfg(test)]
@@ -353,6 +373,23 @@ mod tests {
         let (_, head, _) = handshake("x.unknown.v1");
         assert!(head.starts_with("HTTP/1.1 400"), "{head}");
         server.stop().wait_blocking();
+    }
+
+    /// Connections past the limit are closed at once, not queued behind silent ones.
+    #[test]
+    fn a_connection_past_the_limit_is_closed() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let front = listener.local_addr().unwrap();
+        // Nothing listens upstream: no connection here gets past its handshake anyway.
+        spawn(listener, SocketAddr::from(([127, 0, 0, 1], 9))).unwrap();
+        let silent: Vec<TcpStream> = (0..MAX_CONNECTIONS)
+            .map(|_| TcpStream::connect(front).unwrap())
+            .collect();
+        let mut extra = TcpStream::connect(front).unwrap();
+        extra.set_read_timeout(Some(HEAD_TIMEOUT / 2)).unwrap();
+        let mut byte = [0u8; 1];
+        assert_eq!(extra.read(&mut byte).expect("closed, not timed out"), 0);
+        drop(silent);
     }
 
     #[test]
