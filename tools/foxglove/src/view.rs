@@ -107,11 +107,9 @@ pub fn run(args: &ViewArgs, config: &lfd_config::Config, prefix: &str) -> anyhow
     let listener = TcpListener::bind((args.bind, args.port)).map_err(|e| bind_error(e, args))?;
     let addr = listener.local_addr().context("the viewers' address")?;
     let server = start_server(&ctx, prefix, &latched)?;
-    front::spawn(
-        listener,
-        SocketAddr::from((Ipv4Addr::LOCALHOST, server.port())),
-    )
-    .context("starting the viewers' front thread")?;
+    let sdk = SocketAddr::from((Ipv4Addr::LOCALHOST, server.port()));
+    front::spawn(listener, sdk).context("starting the viewers' front thread")?;
+    eprintln!("lfd-foxglove: the SDK's server on ws://{sdk}, behind the front");
     let mut conv = Converter::new(arm, channels, args.every_ticks);
     let served = serve(&mut conv, prefix, addr, &latched);
     // Close every connection (viewers see the close frame) before reporting.
