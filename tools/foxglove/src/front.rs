@@ -19,9 +19,9 @@ use std::time::Duration;
 /// The subprotocol header, compared without regard to case as HTTP header names are.
 const PROTOCOL_HEADER: &str = "sec-websocket-protocol";
 /// The protocol's name before the Foxglove SDK renamed it.
-pub const OLD_SUBPROTOCOL: &str = "foxglove.websocket.v1";
+const OLD_SUBPROTOCOL: &str = "foxglove.websocket.v1";
 /// The name the SDK gives the same protocol (channel advertisements with inline schemas).
-pub const SDK_SUBPROTOCOL: &str = "foxglove.sdk.v1";
+const SDK_SUBPROTOCOL: &str = "foxglove.sdk.v1";
 /// Both the SDK's names: a client offering either is the SDK's to negotiate.
 const SDK_SUBPROTOCOLS: [&str; 2] = [SDK_SUBPROTOCOL, "foxglove.sdk.v1.1"];
 
@@ -63,52 +63,54 @@ fn header_value<'a>(line: &'a str, name: &str) -> Option<&'a str> {
     n.trim().eq_ignore_ascii_case(name).then(|| v.trim())
 }
 
-/// The upgrade request as the SDK accepts it: where every subprotocol the client offered is
-/// unknown to the SDK but the old name is among them, the offer becomes the SDK's name.
-fn rewrite_request(head: &str) -> (String, Offer) {
-    let (first, headers) = lines(head);
-    let offered: Vec<&str> = headers
-        .iter()
+/// Every subprotocol a head names, over all its protocol header lines.
+fn protocols(head: &str) -> Vec<&str> {
+    lines(head)
+        .1
+        .into_iter()
         .filter_map(|l| header_value(l, PROTOCOL_HEADER))
         .flat_map(|v| v.split(','))
         .map(str::trim)
-        .collect();
-    let sdk_known = offered.iter().any(|p| SDK_SUBPROTOCOLS.contains(p));
-    if sdk_known || !offered.contains(&OLD_SUBPROTOCOL) {
-        return (head.to_owned(), Offer::AsSent);
-    }
-    let mut out = format!("{first}\r\n");
-    for line in headers
-        .iter()
-        .filter(|l| header_value(l, PROTOCOL_HEADER).is_none())
-    {
-        out.push_str(line);
-        out.push_str("\r\n");
-    }
-    out.push_str(&format!(
-        "Sec-WebSocket-Protocol: {SDK_SUBPROTOCOL}\r\n\r\n"
-    ));
-    (out, Offer::Renamed)
+        .collect()
 }
 
-/// The SDK's answer as a client that offered only the old name expects it: the subprotocol
-/// it accepted named as that client asked.
-fn rewrite_response(head: &str) -> String {
+/// `head` with its protocol header lines replaced by one naming `protocol`, where the first
+/// of them stood; every other line kept as it was.
+fn with_protocol(head: &str, protocol: &str) -> String {
     let (first, headers) = lines(head);
     let mut out = format!("{first}\r\n");
+    let mut named = false;
     for line in headers {
-        match header_value(line, PROTOCOL_HEADER) {
-            Some(v) if v == SDK_SUBPROTOCOL => {
-                out.push_str(&format!("Sec-WebSocket-Protocol: {OLD_SUBPROTOCOL}\r\n"));
-            }
-            _ => {
-                out.push_str(line);
-                out.push_str("\r\n");
-            }
+        if header_value(line, PROTOCOL_HEADER).is_none() {
+            out.push_str(line);
+            out.push_str("\r\n");
+        } else if !std::mem::replace(&mut named, true) {
+            out.push_str(&format!("Sec-WebSocket-Protocol: {protocol}\r\n"));
         }
     }
     out.push_str("\r\n");
     out
+}
+
+/// The upgrade request as the SDK accepts it: where every subprotocol the client offered is
+/// unknown to the SDK but the old name is among them, the offer becomes the SDK's name.
+fn rewrite_request(head: &str) -> (String, Offer) {
+    let offered = protocols(head);
+    let sdk_known = offered.iter().any(|p| SDK_SUBPROTOCOLS.contains(p));
+    if sdk_known || !offered.contains(&OLD_SUBPROTOCOL) {
+        return (head.to_owned(), Offer::AsSent);
+    }
+    (with_protocol(head, SDK_SUBPROTOCOL), Offer::Renamed)
+}
+
+/// The SDK's answer as a client that offered only the old name expects it: the subprotocol
+/// it accepted named as that client asked (a refusal names none and passes as it is).
+fn rewrite_response(head: &str) -> String {
+    if protocols(head) == [SDK_SUBPROTOCOL] {
+        with_protocol(head, OLD_SUBPROTOCOL)
+    } else {
+        head.to_owned()
+    }
 }
 
 /// Reads an HTTP head from `s`: the head as text and the bytes read past it (the first
@@ -245,21 +247,12 @@ mod tests {
         r
     }
 
-    fn offered(head: &str) -> Vec<String> {
-        lines(head)
-            .1
-            .iter()
-            .filter_map(|l| header_value(l, PROTOCOL_HEADER))
-            .map(str::to_owned)
-            .collect()
-    }
-
     #[test]
     fn only_the_old_name_is_renamed_to_the_sdks() {
         let (r, offer) =
             rewrite_request(&request(&["Sec-WebSocket-Protocol: foxglove.websocket.v1"]));
         assert_eq!(offer, Offer::Renamed);
-        assert_eq!(offered(&r), [SDK_SUBPROTOCOL]);
+        assert_eq!(protocols(&r), [SDK_SUBPROTOCOL]);
         assert!(
             r.starts_with("GET / HTTP/1.1\r\n") && r.ends_with("\r\n\r\n"),
             "{r}"
@@ -282,7 +275,7 @@ mod tests {
             "SEC-WEBSOCKET-PROTOCOL:foxglove.websocket.v1 , y.other",
         ]));
         assert_eq!(offer, Offer::Renamed);
-        assert_eq!(offered(&r), [SDK_SUBPROTOCOL]);
+        assert_eq!(protocols(&r), [SDK_SUBPROTOCOL]);
     }
 
     /// Each request goes to the SDK exactly as the client sent it.
@@ -355,12 +348,7 @@ mod tests {
 
         let (mut s, head, mut rest) = handshake(OLD_SUBPROTOCOL);
         assert!(head.starts_with("HTTP/1.1 101"), "{head}");
-        let (_, headers) = lines(&head);
-        let named: Vec<_> = headers
-            .iter()
-            .filter_map(|l| header_value(l, PROTOCOL_HEADER))
-            .collect();
-        assert_eq!(named, [OLD_SUBPROTOCOL], "{head}");
+        assert_eq!(protocols(&head), [OLD_SUBPROTOCOL], "{head}");
         // The server's first frame is serverInfo, a text frame, unmasked from a server.
         let mut chunk = [0u8; 4096];
         while !String::from_utf8_lossy(&rest).contains("\"serverInfo\"") {

@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use foxglove::websocket::{ChannelView, Client, ServerListener};
-use foxglove::{Context, FoxgloveError, WebSocketServer};
+use foxglove::{Context, WebSocketServer};
 
 use crate::arm::RecordedArm;
 use crate::channels::{Channels, Converter, LATCHED_TOPICS};
@@ -89,9 +89,7 @@ fn start_server(
             pending: latched.clone(),
         }))
         .start_blocking()
-        .map_err(|e: FoxgloveError| {
-            anyhow::anyhow!("starting the WebSocket server on loopback: {e}")
-        })
+        .context("starting the WebSocket server on loopback")
 }
 
 /// Serves `prefix` with the arm of `config` until SIGTERM/SIGINT; returns once the server
