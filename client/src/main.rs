@@ -1,7 +1,7 @@
 //! lfd-client: streams DMP-generated joint setpoints to lfdd and applies goal updates.
 //!
 //! Thin: load the configuration, the arm model and the learned motion model (a model file,
-//! or FGMM(2) learned from the shipped demonstrations), then run a 1 kHz loop on an absolute
+//! or the default learning from the shipped demonstrations), then run a 1 kHz loop on an absolute
 //! clock that moves messages between iceoryx2 and [`MotionClient`]: the daemon's arm state
 //! in, goal and obstacle requests (`lfdctl goal`, `lfdctl obstacle`: the request-response
 //! service `<prefix>/goal`) in and each answered at once with its [`GoalReply`], the setpoints
@@ -59,7 +59,7 @@ fn learned_model(config: &Config, path: Option<&std::path::Path>) -> anyhow::Res
     let demos =
         lfd_client::shipped_demonstrations(&config.client).context("shipped demonstrations")?;
     Ok(learn(&demos, &LearnOptions::default())
-        .context("learning FGMM(2) from the shipped demonstrations")?
+        .context("learning (the default: LSM) from the shipped demonstrations")?
         .model)
 }
 
@@ -84,7 +84,9 @@ fn pose_dmp(m: &LearnedModel, config: &Config, params: &StreamerParams) -> anyho
     let target = PoseTarget {
         goal_m: None,
         goal_orientation: None,
-        tau_s: Some(c.tau_s),
+        start_m: None,
+        start_orientation: None,
+        tau_s: Some(params.tau_s),
         task_orientation: params.task_orientation(),
     };
     PoseDmp::new(m, &target, obstacles, AvoidanceParams::default())
@@ -132,7 +134,7 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
         config,
         cli.model.as_deref().or(config.client.model.as_deref()),
     )?;
-    let params = StreamerParams::from_config(config);
+    let params = StreamerParams::from_config(config, learned.default_tau_s());
     let pose = pose_dmp(&learned, config, &params)?;
     // The null-space posture bias pulls toward the arm's neutral pose: the middle of the
     // limits can be a singular alignment (the Panda's joints 1 and 3 at joint 2 = 0).
@@ -161,11 +163,16 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
     };
     let c = &config.client;
     eprintln!(
-        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s, \
-         {}, {} obstacles)",
+        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s \
+         ({}), {}, {} obstacles)",
         learned.method,
         learned.components,
-        c.tau_s,
+        params.tau_s,
+        match (c.tau_s, learned.timing) {
+            (Some(_), _) => "client.tau_s",
+            (None, Some(_)) => "the demonstrations' mean duration",
+            (None, None) => "the model file has no [timing]: the DMP's own",
+        },
         if learned.orientation.is_some() {
             "learned orientation"
         } else {

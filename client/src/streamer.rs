@@ -45,7 +45,8 @@ pub struct StreamerParams {
     /// Task orientation of the end frame (roll, pitch, yaw in the base frame): the goal
     /// orientation of a model learned from positions only.
     pub orientation_rpy_rad: [f64; 3],
-    /// Default motion duration τ_s.
+    /// Default motion duration τ_s: `client.tau_s` if set, else the learned model's (the
+    /// demonstrations' mean duration).
     pub tau_s: f64,
     /// Arrival: end-frame distance to the goal.
     pub arrival_tolerance_m: f64,
@@ -58,13 +59,15 @@ pub struct StreamerParams {
 }
 
 impl StreamerParams {
-    /// The streamer's parameters from `[client]` and the loop period of `config`.
-    pub fn from_config(config: &lfd_config::Config) -> Self {
+    /// The streamer's parameters from `[client]` and the loop period of `config`, the default
+    /// τ_s `client.tau_s` or else `model_tau_s` (the learned model's
+    /// [`default_tau_s`](lfd_motion::learning::LearnedModel::default_tau_s)).
+    pub fn from_config(config: &lfd_config::Config, model_tau_s: f64) -> Self {
         let c = &config.client;
         StreamerParams {
             dt_s: config.timing.period_ns as f64 * 1e-9,
             orientation_rpy_rad: c.orientation_rpy_rad,
-            tau_s: c.tau_s,
+            tau_s: c.tau_s.unwrap_or(model_tau_s),
             arrival_tolerance_m: c.arrival_tolerance_m,
             arrival_tolerance_rad: c.arrival_tolerance_rad,
             workspace_min_m: c.workspace_min_m,

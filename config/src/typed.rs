@@ -535,9 +535,9 @@ pub struct ClientConfig {
     pub model: Option<PathBuf>,
     /// How many ticks ahead setpoints are streamed.
     pub lead_ticks: u32,
-    /// Motion duration scale τ_s (eq. 1–2). Default 4 s: the shipped demonstrations' mean
-    /// duration (learning normalizes them to 1 s, the paper's τ_s = 1).
-    pub tau_s: f64,
+    /// Motion duration scale τ_s (eq. 1–2) overriding the learned model's own (the
+    /// demonstrations' mean duration); `None`: the model's.
+    pub tau_s: Option<f64>,
     /// Fixed gripper orientation (the paper keeps [−π, 0, 0]).
     pub orientation_rpy_rad: [f64; 3],
     /// End-frame distance to the goal counted as arrival.
@@ -1318,7 +1318,10 @@ impl Validator<'_> {
             demonstrations,
             model: c.model.as_deref().map(|p| self.path("client.model", p)),
             lead_ticks,
-            tau_s: self.finite_in("client.tau_s", c.tau_s.unwrap_or(4.0), 0.05, 100.0)?,
+            tau_s: c
+                .tau_s
+                .map(|t| self.finite_in("client.tau_s", t, 0.05, 100.0))
+                .transpose()?,
             orientation_rpy_rad,
             arrival_tolerance_m: self.finite_in(
                 "client.arrival_tolerance_m",

@@ -1,6 +1,6 @@
 //! `lfdctl demo`: the paper's pick-and-place (section IV-B) end to end across three processes.
 //!
-//! Learns FGMM(2) — position and orientation — from the shipped demonstrations with the
+//! Learns the default model — position and orientation — from the shipped demonstrations with the
 //! gripper's orientation (a wrist turn during the carry; placed for the robot), starts
 //! `lfd-plant`, `lfdd` and `lfd-client` on a unique prefix — all three on the same
 //! configuration and `--robot` — places a spherical obstacle on the straight path (over the
@@ -48,7 +48,8 @@ pub struct DemoArgs {
     /// Run without an obstacle.
     #[arg(long)]
     pub no_obstacle: bool,
-    /// Motion duration τ_s (default: the client's configured one).
+    /// Motion duration τ_s (default: `client.tau_s` if set, else the demonstrations' mean
+    /// duration, as the client runs the learned model).
     #[arg(long, value_name = "S")]
     pub tau_s: Option<f64>,
     /// Report folder (default: ./lfd-demo-<unix seconds>).
@@ -145,18 +146,19 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let prefix = lfd_ipc::unique_prefix("demo");
     let state_base = report.join("state");
 
-    // 1. Learn FGMM(2) from the shipped demonstrations with orientation (Fig. 9).
+    // 1. Learn the default model from the shipped demonstrations with orientation (Fig. 9).
     let mut client = config.client.clone();
     client.demonstrations.oriented = true;
     let demos = crate::learn::load_demos(None, &client)?;
-    let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
+    let learning = learn(&demos, &LearnOptions::default()).context("learning the default model")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;
     crate::learn::plot(&[&learning], &report.join("fig9_reproduction.svg"))?;
     let mse = learning.mse()?;
     if !args.json {
         println!(
-            "learned FGMM(2) from {} demonstrations: MSE x {:.3e}, y {:.3e}, z {:.3e}",
+            "learned {} from {} demonstrations: MSE x {:.3e}, y {:.3e}, z {:.3e}",
+            learning.model.method,
             demos.len(),
             mse[0],
             mse[1],
@@ -267,7 +269,11 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
             );
         }
     }
-    let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
+    // The client runs the model it is given at its demonstrated duration unless told otherwise.
+    let tau_s = args
+        .tau_s
+        .or(config.client.tau_s)
+        .unwrap_or_else(|| learning.model.default_tau_s());
     let accepted = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
         match crate::goal::send_goal(&conn, goal, args.tau_s, false) {
             Ok(r) if r.accepted == 1 => Ok(Some(())),

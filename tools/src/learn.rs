@@ -1,5 +1,7 @@
-//! `lfdctl learn`: learn the DMP motion model from demonstrations (GMM/GMR, FGMM or LSM), print
-//! the Table II reproduction errors, save the model, plot Fig. 9 and Fig. 3/5. The shipped
+//! `lfdctl learn`: learn the DMP motion model from demonstrations (GMM/GMR, FGMM or LSM, or the
+//! one of them that generalizes best), print the held-out generalization error
+//! (`lfd_motion::heldout`) and Table II's reproduction error, save the model, plot Fig. 9 and
+//! Fig. 3/5. The shipped
 //! demonstrations (recorded in Baxter's base frame) are placed for the configured robot
 //! (`[client.demonstrations]`).
 
@@ -9,10 +11,8 @@ use anyhow::Context as _;
 use lfd_config::{ClientConfig, Config};
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
 use lfd_motion::fgmm::FgmmSelection;
-use lfd_motion::learning::{
-    FgmmRegression, LearnOptions, Learning, Method, Mixture, learn, leave_one_out_mse,
-    select_components,
-};
+use lfd_motion::heldout::{Candidate, HeldOut, heldout, select};
+use lfd_motion::learning::{FgmmRegression, LearnOptions, Learning, Method, Mixture, learn};
 use lfd_motion::{CentreSpacing, DmpParams};
 
 use crate::svg::{Figure, Panel};
@@ -38,11 +38,12 @@ pub struct LearnArgs {
     /// as they are); default: the shipped pick-and-place set, placed for the robot.
     #[arg(long)]
     pub demos: Option<PathBuf>,
-    /// Fusion method.
-    #[arg(long, default_value = "fgmm", value_parser = ["fgmm", "gmm", "lsm"])]
+    /// Fusion method, or `auto`: LSM, GMM and FGMM (with `--components`, or 1..=--max-components
+    /// with `--components auto`), whichever has the lowest held-out error.
+    #[arg(long, default_value = "lsm", value_parser = ["auto", "fgmm", "gmm", "lsm"])]
     pub method: String,
-    /// Mixture components (1–64), or `auto`: the fewest in 1..=--max-components whose
-    /// leave-one-demonstration-out error is within one standard error of the lowest.
+    /// Mixture components (1–64), or `auto`: the count in 1..=--max-components with the
+    /// lowest held-out error (position and, with orientation, angle).
     #[arg(long, default_value = "2", value_parser = parse_components)]
     pub components: Components,
     /// Largest number of components `--components auto` tries.
@@ -64,7 +65,8 @@ pub struct LearnArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Table II comparison: GMM(2), FGMM(2), GMM(3).
+    /// Compare GMM(2), FGMM(2), GMM(3) (and FGMM(2) by eq. 18–21) by held-out error and by
+    /// Table II's error.
     #[arg(long)]
     pub compare: bool,
     /// FGMM regression: `conditional` is the exact E[f|s] under the FGMM density (equal to GMR for
@@ -83,7 +85,7 @@ pub struct LearnArgs {
 pub enum Components {
     /// This many.
     Fixed(usize),
-    /// Chosen by leave-one-out error.
+    /// Chosen by held-out error.
     Auto,
 }
 
@@ -108,199 +110,287 @@ pub fn load_demos(dir: Option<&PathBuf>, client: &ClientConfig) -> anyhow::Resul
     Ok(demos)
 }
 
-/// Runs `lfdctl learn` for the robot of `config`.
-pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
-    let demos = load_demos(args.demos.as_ref(), &config.client)?;
-    let base = LearnOptions {
+/// The learning options every row shares, from the flags.
+fn base_options(args: &LearnArgs) -> anyhow::Result<LearnOptions> {
+    Ok(LearnOptions {
         seed: args.seed,
         fgmm_regression: args.regression.parse()?,
+        fgmm_selection: if args.selection == "joint" {
+            FgmmSelection::Joint
+        } else {
+            FgmmSelection::Conditional
+        },
         dmp: DmpParams {
             centres: if args.centres == "phase" {
                 CentreSpacing::Phase
             } else {
                 CentreSpacing::Time
             },
-            ..DmpParams::default()
+            ..LearnOptions::default().dmp
         },
         ..Default::default()
+    })
+}
+
+/// The candidates `--method`/`--components` ask to choose among (`None`: nothing to choose),
+/// the simpler first so that a tie goes to it.
+fn candidates(args: &LearnArgs, method: Option<Method>) -> Option<Vec<(Method, usize)>> {
+    let max = args.max_components as usize;
+    let ks: Vec<usize> = match args.components {
+        Components::Fixed(k) => vec![k],
+        Components::Auto => (1..=max).collect(),
     };
-    let base = LearnOptions {
-        fgmm_selection: if args.selection == "joint" {
-            FgmmSelection::Joint
-        } else {
-            FgmmSelection::Conditional
-        },
-        ..base
-    };
-    let method = args.method.parse::<Method>()?;
-    let (components, auto) = match args.components {
-        Components::Fixed(k) => (k, None),
-        Components::Auto => {
-            let (k, scores) = select_components(
-                &demos,
-                &LearnOptions { method, ..base },
-                args.max_components as usize,
-            )
-            .context("choosing the number of components by leave-one-out error")?;
-            (k, Some(scores))
-        }
-    };
-    let runs = if args.compare {
-        let mut rows = compare_rows(base.fgmm_regression);
-        if auto.is_some() && !rows.contains(&(method, components, base.fgmm_regression)) {
-            rows.push((method, components, base.fgmm_regression));
-        }
-        rows
-    } else {
-        vec![(method, components, base.fgmm_regression)]
-    };
-    let mut learned = Vec::with_capacity(runs.len());
-    for &(method, components, fgmm_regression) in &runs {
-        let opts = LearnOptions {
-            method,
-            components,
-            fgmm_regression,
-            ..base
-        };
-        let l = learn(&demos, &opts)
-            .with_context(|| format!("learning with {method}({components})"))?;
-        let mse = l.mse()?;
-        let orientation_rms = l.orientation_rms_rad()?;
-        // One demonstration leaves nothing to hold out.
-        let loo = if demos.len() >= 2 {
-            Some(
-                leave_one_out_mse(&demos, &opts)
-                    .with_context(|| format!("leave-one-out with {method}({components})"))?,
-            )
-        } else {
-            None
-        };
-        let label = match method {
-            Method::Fgmm if fgmm_regression == FgmmRegression::Axis => {
-                format!("{method}({components}) eq. 18–21")
+    match method {
+        Some(_) if args.components != Components::Auto => None,
+        Some(m) => Some(ks.into_iter().map(|k| (m, k)).collect()),
+        None => {
+            let mut c = vec![(Method::Lsm, 0)];
+            for k in ks {
+                c.extend([(Method::Gmm, k), (Method::Fgmm, k)]);
             }
-            _ => format!("{method}({components})"),
-        };
-        let regression = (method == Method::Fgmm).then_some(fgmm_regression.name());
-        learned.push((l, mse, loo, label, regression, orientation_rms));
+            Some(c)
+        }
     }
-    let axes = &demos[0].axes;
-    let mse_json = |mse: &[f64]| {
-        serde_json::Value::Object(
-            axes.iter()
-                .cloned()
-                .zip(mse.iter().map(|v| serde_json::json!(v)))
-                .collect(),
+}
+
+/// One learned row: the learning and its errors.
+struct Row {
+    learning: Learning,
+    label: String,
+    regression: Option<&'static str>,
+    /// Table II's error per axis (m²), the paper's figure.
+    mse: Vec<f64>,
+    orientation_rms: Option<f64>,
+    /// The headline: held-out generalization (`None` for one demonstration).
+    heldout: Option<HeldOut>,
+}
+
+fn learn_row(demos: &[Demo], opts: &LearnOptions) -> anyhow::Result<Row> {
+    let (method, components) = (opts.method, opts.components);
+    let learning =
+        learn(demos, opts).with_context(|| format!("learning with {method}({components})"))?;
+    // One demonstration leaves nothing to hold out.
+    let heldout = if demos.len() >= 2 {
+        Some(
+            heldout(demos, opts)
+                .with_context(|| format!("holding out with {method}({components})"))?,
         )
-    };
-    if args.json {
-        let rows: Vec<serde_json::Value> = learned
-            .iter()
-            .map(|(l, mse, loo, _, regression, orientation_rms)| {
-                let mut row = serde_json::json!({
-                    "method": l.model.method.name(),
-                    "components": l.model.components,
-                    "mse": mse_json(mse),
-                    "loo_mse": loo.as_deref().map_or(serde_json::Value::Null, mse_json),
-                });
-                if let Some(r) = regression {
-                    row["regression"] = serde_json::json!(r);
-                }
-                if let Some(o) = orientation_rms {
-                    row["orientation_rms_rad"] = serde_json::json!(o);
-                }
-                row
-            })
-            .collect();
-        let mut out = if args.compare {
-            serde_json::json!({ "rows": rows })
-        } else {
-            rows[0].clone()
-        };
-        if let Some(scores) = &auto {
-            out["components_selected"] = serde_json::json!({
-                "components": components,
-                "by": "leave-one-out, one-standard-error rule",
-                "candidates": scores
-                    .iter()
-                    .map(|c| serde_json::json!({
-                        "components": c.components,
-                        "loo_mse_sum": c.loo_mse,
-                        "standard_error": c.standard_error,
-                    }))
-                    .collect::<Vec<_>>(),
-            });
-        }
-        println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!(
-            "{} demonstrations from {}",
-            demos.len(),
-            args.demos.as_ref().map_or_else(
-                || format!("the shipped set, placed for {}", robot_name(config)),
-                |d| d.display().to_string()
+        None
+    };
+    let shown = learning.model.components;
+    let label = match method {
+        Method::Fgmm if opts.fgmm_regression == FgmmRegression::Axis => {
+            format!("{method}({shown}) eq. 18–21")
+        }
+        _ => format!("{method}({shown})"),
+    };
+    Ok(Row {
+        mse: learning.mse()?,
+        orientation_rms: learning.orientation_rms_rad()?,
+        regression: (method == Method::Fgmm).then_some(opts.fgmm_regression.name()),
+        label,
+        heldout,
+        learning,
+    })
+}
+
+/// Runs `lfdctl learn` for the robot of `config`.
+pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
+    let demos = load_demos(args.demos.as_ref(), &config.client)?;
+    let base = base_options(args)?;
+    let method = (args.method != "auto")
+        .then(|| args.method.parse::<Method>())
+        .transpose()?;
+    let selection = match candidates(args, method) {
+        Some(c) => Some(select(&demos, &base, &c).context("choosing by held-out error")?),
+        None => None,
+    };
+    let (method, components) = match &selection {
+        Some((i, scored)) => (scored[*i].method, scored[*i].components.max(1)),
+        None => (method.unwrap_or(Method::Lsm), fixed(args.components)),
+    };
+    let chosen = (method, components, base.fgmm_regression);
+    let mut runs = if args.compare {
+        compare_rows(base.fgmm_regression)
+    } else {
+        vec![]
+    };
+    let primary = runs.iter().position(|r| *r == chosen).unwrap_or_else(|| {
+        runs.push(chosen);
+        runs.len() - 1
+    });
+    let rows = runs
+        .iter()
+        .map(|&(method, components, fgmm_regression)| {
+            learn_row(
+                &demos,
+                &LearnOptions {
+                    method,
+                    components,
+                    fgmm_regression,
+                    ..base
+                },
             )
+        })
+        .collect::<anyhow::Result<Vec<Row>>>()?;
+    if args.json {
+        print_json(args, &demos[0].axes, &rows, primary, selection.as_ref())?;
+    } else {
+        let from = args.demos.as_ref().map_or_else(
+            || format!("the shipped set, placed for {}", robot_name(config)),
+            |d| d.display().to_string(),
         );
-        if let Some(scores) = &auto {
-            let list: Vec<String> = scores
-                .iter()
-                .map(|c| {
-                    format!(
-                        "{}: {:.4e} ± {:.1e}",
-                        c.components, c.loo_mse, c.standard_error
-                    )
-                })
-                .collect();
-            println!(
-                "components: {components}, the fewest within one standard error of the lowest \
-                 leave-one-out error (summed over axes, m²: {})",
-                list.join(", ")
-            );
-        }
-        print!("{:<20}", "method");
-        for a in axes {
-            print!(" {:>14}", format!("MSE {a} (m²)"));
-        }
-        for a in axes {
-            print!(" {:>14}", format!("LOO {a} (m²)"));
-        }
-        let oriented = learned.iter().any(|r| r.5.is_some());
-        if oriented {
-            print!(" {:>16}", "orient. RMS (rad)");
-        }
-        println!();
-        for (_, mse, loo, label, _, orientation_rms) in &learned {
-            print!("{label:<20}");
-            for v in mse {
-                print!(" {v:>14.4e}");
-            }
-            match loo {
-                Some(loo) => loo.iter().for_each(|v| print!(" {v:>14.4e}")),
-                None => axes.iter().for_each(|_| print!(" {:>14}", "n/a")),
-            }
-            if let Some(o) = orientation_rms {
-                print!(" {o:>16.4e}");
-            }
-            println!();
-        }
+        println!("{} demonstrations from {from}", demos.len());
+        print_table(&demos[0].axes, &rows, selection.as_ref());
     }
     if let Some(out) = &args.out {
-        let (l, ..) = learned
-            .iter()
-            .find(|(l, ..)| l.model.method == Method::Fgmm)
-            .unwrap_or(&learned[0]);
-        l.model.save(out)?;
+        let model = &rows[primary].learning.model;
+        model.save(out)?;
         if !args.json {
-            println!("model ({}) written to {}", l.model.method, out.display());
+            println!(
+                "model ({}) written to {}",
+                rows[primary].label,
+                out.display()
+            );
         }
     }
     if let Some(path) = &args.plot {
-        plot(&learned.iter().map(|(l, ..)| l).collect::<Vec<_>>(), path)?;
+        plot(&rows.iter().map(|r| &r.learning).collect::<Vec<_>>(), path)?;
         if !args.json {
             println!("plot written to {}", path.display());
         }
     }
     Ok(())
+}
+
+/// The component count of a fixed `--components` (auto always goes through [`select`]).
+fn fixed(c: Components) -> usize {
+    match c {
+        Components::Fixed(k) => k,
+        Components::Auto => 2,
+    }
+}
+
+/// What [`select`] returned: the chosen index and every candidate.
+type Selection = (usize, Vec<Candidate>);
+
+fn heldout_json(h: Option<&HeldOut>) -> serde_json::Value {
+    match h {
+        None => serde_json::json!({ "heldout_rms_m": null, "heldout_rot_rms_rad": null }),
+        Some(h) => serde_json::json!({
+            "heldout_rms_m": h.rms_m,
+            "heldout_rot_rms_rad": h.rot_rms_rad,
+            "heldout_per_demo": h.per_demo.iter().map(|e| serde_json::json!({
+                "rms_m": e.rms_m, "rot_rms_rad": e.rot_rms_rad,
+            })).collect::<Vec<_>>(),
+        }),
+    }
+}
+
+/// `--json`: one row (or `rows` with `--compare`, `primary` the one saved), the selection.
+fn print_json(
+    args: &LearnArgs,
+    axes: &[String],
+    rows: &[Row],
+    primary: usize,
+    selection: Option<&Selection>,
+) -> anyhow::Result<()> {
+    let rows_json: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|r| {
+            let mut row = heldout_json(r.heldout.as_ref());
+            row["method"] = serde_json::json!(r.learning.model.method.name());
+            row["components"] = serde_json::json!(r.learning.model.components);
+            row["mse"] = axes.iter().cloned().zip(r.mse.iter().map(|v| serde_json::json!(v))).collect();
+            row["mse_is"] = serde_json::json!("Table II (the paper's): the mean reproduction against every demonstration, m² per axis");
+            if let Some(t) = r.learning.model.timing {
+                row["duration_s"] = serde_json::json!(t.duration_s);
+                row["duration_spread_s"] = serde_json::json!(t.duration_spread_s);
+            }
+            if let Some(reg) = r.regression {
+                row["regression"] = serde_json::json!(reg);
+            }
+            if let Some(o) = r.orientation_rms {
+                row["orientation_rms_rad"] = serde_json::json!(o);
+            }
+            row
+        })
+        .collect();
+    let mut out = if args.compare {
+        serde_json::json!({ "rows": rows_json, "primary": primary })
+    } else {
+        rows_json[0].clone()
+    };
+    if let Some((i, scored)) = selection {
+        out["selected"] = serde_json::json!({
+            "method": scored[*i].method.name(),
+            "components": scored[*i].components,
+            "by": "lowest held-out score: heldout_rms_m / reach_m + heldout_rot_rms_rad / reach_rad",
+            "candidates": scored.iter().map(|c| {
+                let mut v = match &c.heldout {
+                    Ok(h) => heldout_json(Some(h)),
+                    Err(e) => serde_json::json!({ "error": e.to_string() }),
+                };
+                v["method"] = serde_json::json!(c.method.name());
+                v["components"] = serde_json::json!(c.components);
+                v["score"] = if c.score.is_finite() {
+                    serde_json::json!(c.score)
+                } else {
+                    serde_json::Value::Null
+                };
+                v
+            }).collect::<Vec<_>>(),
+        });
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// The text table: held-out figures first (the headline), then Table II's error.
+fn print_table(axes: &[String], rows: &[Row], selection: Option<&Selection>) {
+    if let Some((i, scored)) = selection {
+        let list: Vec<String> = scored
+            .iter()
+            .map(|c| format!("{}({}) {:.4}", c.method, c.components, c.score))
+            .collect();
+        println!(
+            "chosen: {}({}), the lowest held-out score (position / reach + angle / reach: {})",
+            scored[*i].method,
+            scored[*i].components,
+            list.join(", ")
+        );
+    }
+    let oriented = rows.iter().any(|r| r.orientation_rms.is_some());
+    print!("{:<20} {:>16}", "method", "held-out RMS (m)");
+    if oriented {
+        print!(" {:>18}", "held-out rot (rad)");
+    }
+    for a in axes {
+        print!(" {:>18}", format!("Table II MSE {a} (m²)"));
+    }
+    if oriented {
+        print!(" {:>18}", "Table II rot (rad)");
+    }
+    println!();
+    for r in rows {
+        print!("{:<20}", r.label);
+        match &r.heldout {
+            Some(h) => print!(" {:>16.4e}", h.rms_m),
+            None => print!(" {:>16}", "n/a"),
+        }
+        if oriented {
+            match r.heldout.as_ref().and_then(|h| h.rot_rms_rad) {
+                Some(v) => print!(" {v:>18.4e}"),
+                None => print!(" {:>18}", "n/a"),
+            }
+        }
+        r.mse.iter().for_each(|v| print!(" {v:>18.4e}"));
+        if let Some(o) = r.orientation_rms {
+            print!(" {o:>18.4e}");
+        }
+        println!();
+    }
 }
 
 /// The robot as messages name it: its preset, else its URDF.
@@ -321,98 +411,118 @@ pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()>
         "Demonstrations, reproductions and forcing-term fits",
         n_axes,
     );
-    let dt = first.normalized[0].dt_s;
-    let grey = 7;
     for a in 0..n_axes {
-        let name = &first.model.axes[a].name;
-        let mut p = Panel::new(
-            &format!("{name}: demonstrations and reproductions"),
-            "normalized time (s)",
-            &format!("{name} (m)"),
-        );
-        for (i, d) in first.normalized.iter().enumerate() {
-            let pts = d.positions[a]
-                .iter()
-                .enumerate()
-                .map(|(k, x)| (k as f64 * dt, *x))
-                .collect();
-            let s = p.line(if i == 0 { "demonstrations" } else { "" }, pts, grey);
-            s.opacity = 0.35;
-            s.width = 1.0;
-        }
-        for (j, l) in learned.iter().enumerate() {
-            let n = l.normalized[0].positions[a].len();
-            let rep = l.model.reproduce(dt, dt * (n - 1) as f64)?;
-            let pts = rep[a]
-                .iter()
-                .enumerate()
-                .map(|(k, x)| (k as f64 * dt, *x))
-                .collect();
-            p.line(
-                &format!("{}({})", l.model.method, l.model.components),
-                pts,
-                j,
-            )
-            .width = 2.0;
-        }
-        fig.panels.push(p);
+        fig.panels.push(reproduction_panel(learned, a)?);
     }
     for a in 0..n_axes {
-        let name = &first.model.axes[a].name;
-        let fit = &first.fits[a];
-        let mut p = Panel::new(
-            &format!("{name}: (s, f*) and regression"),
-            "phase s",
-            "f*(s) (m)",
-        );
-        let (lo, hi) = fit
-            .points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| {
-                (l.min(q[1]), h.max(q[1]))
-            });
-        let m = 0.1 * (hi - lo).max(1e-6);
-        p.y_range = Some((lo - m, hi + m));
-        p.x_range = Some((0.0, 1.0));
-        let s = p.scatter(
-            "data",
-            fit.points.iter().map(|q| (q[0], q[1])).collect(),
-            grey,
-        );
-        s.opacity = 0.4;
-        s.width = 1.2;
-        for (j, l) in learned.iter().enumerate() {
-            let f = &l.fits[a];
-            let label = format!("{}({})", l.model.method, l.model.components);
-            let axes_label = format!("{label} axes");
-            match &f.mixture {
-                Mixture::Gmm(g) => {
-                    for (i, (c, (ar, br))) in g.components.iter().zip(g.axes()).enumerate() {
-                        let sd = 2.0 * c.cov[(0, 0)].sqrt();
-                        let pts = (0..=20)
-                            .map(|k| c.mean[0] - sd + 2.0 * sd * k as f64 / 20.0)
-                            .map(|s| (s, ar * s + br))
-                            .collect();
-                        p.dashed(if i == 0 { &axes_label } else { "" }, pts, j);
-                    }
-                }
-                Mixture::Fgmm(g) => {
-                    for i in 0..g.components.len() {
-                        let pts = g.axis_curve(i, 60).iter().map(|q| (q[0], q[1])).collect();
-                        p.dashed(if i == 0 { &axes_label } else { "" }, pts, j);
-                    }
-                }
-                Mixture::None => {}
-            }
-            let curve = f
-                .curve_s
-                .iter()
-                .zip(&f.curve_f)
-                .map(|(s, v)| (*s, *v))
-                .collect();
-            p.line(&format!("{label} regression"), curve, j).width = 2.0;
-        }
-        fig.panels.push(p);
+        fig.panels.push(forcing_panel(learned, a));
     }
     fig.save(path)
+}
+
+/// The colour of the demonstrations and the data.
+const GREY: usize = 7;
+
+fn label(l: &Learning) -> String {
+    format!("{}({})", l.model.method, l.model.components)
+}
+
+/// Fig. 9 for axis `a`: the normalized demonstrations and each model's reproduction.
+fn reproduction_panel(learned: &[&Learning], a: usize) -> anyhow::Result<Panel> {
+    let first = learned[0];
+    let dt = first.normalized[0].dt_s;
+    let name = &first.model.axes[a].name;
+    let mut p = Panel::new(
+        &format!("{name}: demonstrations and reproductions"),
+        "normalized time (s)",
+        &format!("{name} (m)"),
+    );
+    let timed = |xs: &[f64]| -> Vec<(f64, f64)> {
+        xs.iter()
+            .enumerate()
+            .map(|(k, x)| (k as f64 * dt, *x))
+            .collect()
+    };
+    for (i, d) in first.normalized.iter().enumerate() {
+        let s = p.line(
+            if i == 0 { "demonstrations" } else { "" },
+            timed(&d.positions[a]),
+            GREY,
+        );
+        s.opacity = 0.35;
+        s.width = 1.0;
+    }
+    for (j, l) in learned.iter().enumerate() {
+        let n = l.normalized[0].positions[a].len();
+        let rep = l.model.reproduce(dt, dt * (n - 1) as f64)?;
+        p.line(&label(l), timed(&rep[a]), j).width = 2.0;
+    }
+    Ok(p)
+}
+
+/// Fig. 3/5 for axis `a`: the pooled (s, f*) data, each mixture component's axis and each
+/// model's regressed curve.
+fn forcing_panel(learned: &[&Learning], a: usize) -> Panel {
+    let first = learned[0];
+    let name = &first.model.axes[a].name;
+    let fit = &first.fits[a];
+    let mut p = Panel::new(
+        &format!("{name}: (s, f*) and regression"),
+        "phase s",
+        "f*(s) (m)",
+    );
+    let (lo, hi) = fit
+        .points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| {
+            (l.min(q[1]), h.max(q[1]))
+        });
+    let m = 0.1 * (hi - lo).max(1e-6);
+    p.y_range = Some((lo - m, hi + m));
+    p.x_range = Some((0.0, 1.0));
+    let s = p.scatter(
+        "data",
+        fit.points.iter().map(|q| (q[0], q[1])).collect(),
+        GREY,
+    );
+    s.opacity = 0.4;
+    s.width = 1.2;
+    for (j, l) in learned.iter().enumerate() {
+        let f = &l.fits[a];
+        let axes_label = format!("{} axes", label(l));
+        for (i, pts) in component_axes(&f.mixture).into_iter().enumerate() {
+            p.dashed(if i == 0 { &axes_label } else { "" }, pts, j);
+        }
+        let curve = f
+            .curve_s
+            .iter()
+            .zip(&f.curve_f)
+            .map(|(s, v)| (*s, *v))
+            .collect();
+        p.line(&format!("{} regression", label(l)), curve, j).width = 2.0;
+    }
+    p
+}
+
+/// Each mixture component's axis in the (s, f*) plane: a GMM component's regression line over
+/// ±2 standard deviations in s, an FGMM component's curved principal axis.
+fn component_axes(mixture: &Mixture) -> Vec<Vec<(f64, f64)>> {
+    match mixture {
+        Mixture::Gmm(g) => g
+            .components
+            .iter()
+            .zip(g.axes())
+            .map(|(c, (ar, br))| {
+                let sd = 2.0 * c.cov[(0, 0)].sqrt();
+                (0..=20)
+                    .map(|k| c.mean[0] - sd + 2.0 * sd * k as f64 / 20.0)
+                    .map(|s| (s, ar * s + br))
+                    .collect()
+            })
+            .collect(),
+        Mixture::Fgmm(g) => (0..g.components.len())
+            .map(|i| g.axis_curve(i, 60).iter().map(|q| (q[0], q[1])).collect())
+            .collect(),
+        Mixture::None => Vec::new(),
+    }
 }

@@ -1,6 +1,7 @@
 //! `lfdctl rollout`: integrate a learned model offline exactly as the client does
-//! (`lfd_motion::rollout`, the same `PoseDmp` stepping in 1 ms sub-steps), to a new goal
-//! position and orientation, at another τ_s, around spherical obstacles; write the poses as CSV
+//! (`lfd_motion::rollout`, the same `PoseDmp` stepping in 1 ms sub-steps), from a new start and
+//! to a new goal (position and orientation), at another τ_s (default the demonstrated duration),
+//! around spherical obstacles; write the poses as CSV
 //! (`t,x,y,z,qw,qx,qy,qz`), the summary as JSON, and a plot.
 
 use std::fmt::Write as _;
@@ -23,6 +24,17 @@ pub struct RolloutArgs {
     /// Learned model (TOML, from `lfdctl learn --out`).
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
+    /// Start position x,y,z (m); default the model's.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_n::<3>, allow_hyphen_values = true)]
+    pub start: Option<[f64; 3]>,
+    /// Start orientation as roll,pitch,yaw (rad, extrinsic X-Y-Z about the base frame's axes);
+    /// default the model's.
+    #[arg(long, value_name = "R,P,Y", value_parser = parse_n::<3>, allow_hyphen_values = true,
+          conflicts_with = "start_quat")]
+    pub start_rpy: Option<[f64; 3]>,
+    /// Start orientation as a unit quaternion w,x,y,z.
+    #[arg(long, value_name = "W,X,Y,Z", value_parser = parse_n::<4>, allow_hyphen_values = true)]
+    pub start_quat: Option<[f64; 4]>,
     /// Goal position x,y,z (m); default the model's.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_n::<3>, allow_hyphen_values = true)]
     pub goal: Option<[f64; 3]>,
@@ -33,7 +45,8 @@ pub struct RolloutArgs {
     /// Goal orientation as a unit quaternion w,x,y,z.
     #[arg(long, value_name = "W,X,Y,Z", value_parser = parse_n::<4>, allow_hyphen_values = true)]
     pub goal_quat: Option<[f64; 4]>,
-    /// Duration factor τ_s (s); default the learned one.
+    /// Duration factor τ_s (s); default the demonstrations' mean duration kept in the model (1 s
+    /// for a model file without `[timing]`).
     #[arg(long, value_name = "S", value_parser = parse_positive, allow_hyphen_values = true)]
     pub tau: Option<f64>,
     /// A spherical obstacle x,y,z,radius (m); repeatable.
@@ -54,9 +67,29 @@ pub struct RolloutArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// The goal orientation of `--goal-rpy` or `--goal-quat` (clap refuses both).
-fn goal_orientation(args: &RolloutArgs) -> anyhow::Result<Option<UnitQuaternion<f64>>> {
-    crate::arm::orientation_arg("--goal-quat", args.goal_rpy, args.goal_quat)
+/// A position flag's value inside the configured workspace box (`[client] workspace_min_m`,
+/// `workspace_max_m`, where the client takes goals), else a usage error naming both.
+fn in_workspace(flag: &str, p: Option<[f64; 3]>, config: &Config) -> anyhow::Result<()> {
+    let (lo, hi) = (config.client.workspace_min_m, config.client.workspace_max_m);
+    if let Some(p) = p
+        && (0..3).any(|i| !(lo[i]..=hi[i]).contains(&p[i]))
+    {
+        let [x, y, z] = p;
+        bail!(UsageError(format!(
+            "{flag} {x},{y},{z}: outside the workspace {lo:?}..{hi:?} m \
+             ([client] workspace_min_m, workspace_max_m)"
+        )));
+    }
+    Ok(())
+}
+
+/// Where τ_s comes from, said in the summary (and aloud for an old file).
+fn tau_source(args: &RolloutArgs, model: &LearnedModel) -> &'static str {
+    match (args.tau, model.timing) {
+        (Some(_), _) => "--tau",
+        (None, Some(_)) => "the demonstrations' mean duration",
+        (None, None) => "1 s default: the model file has no [timing] (format_version < 4)",
+    }
 }
 
 fn obstacles(list: &[[f64; 4]]) -> anyhow::Result<Obstacles> {
@@ -83,11 +116,25 @@ fn obstacles(list: &[[f64; 4]]) -> anyhow::Result<Obstacles> {
 pub fn run(args: &RolloutArgs, config: &Config) -> anyhow::Result<()> {
     let model = LearnedModel::load(&args.model)
         .with_context(|| format!("--model {}", args.model.display()))?;
+    in_workspace("--start", args.start, config)?;
+    in_workspace("--goal", args.goal, config)?;
+    let tau_from = tau_source(args, &model);
+    if args.tau.is_none() && model.timing.is_none() {
+        eprintln!(
+            "lfdctl rollout: {}: no demonstrated duration in the file, τ_s defaults to {} s \
+             (give --tau)",
+            args.model.display(),
+            model.default_tau_s()
+        );
+    }
     let [r, p, y] = config.client.orientation_rpy_rad;
+    let orientation = crate::arm::orientation_arg;
     let opts = RolloutOptions {
         target: PoseTarget {
+            start_m: args.start,
+            start_orientation: orientation("--start-quat", args.start_rpy, args.start_quat)?,
             goal_m: args.goal,
-            goal_orientation: goal_orientation(args)?,
+            goal_orientation: orientation("--goal-quat", args.goal_rpy, args.goal_quat)?,
             tau_s: args.tau,
             task_orientation: UnitQuaternion::from_euler_angles(r, p, y),
         },
@@ -113,7 +160,7 @@ pub fn run(args: &RolloutArgs, config: &Config) -> anyhow::Result<()> {
     }
     let s = &result.summary;
     if args.json {
-        let g = s.goal_orientation;
+        let (g, q0) = (s.goal_orientation, s.start_orientation);
         let out = serde_json::json!({
             "final_position_error_m": s.final_position_error_m,
             "final_orientation_error_rad": s.final_orientation_error_rad,
@@ -122,6 +169,9 @@ pub fn run(args: &RolloutArgs, config: &Config) -> anyhow::Result<()> {
             "duration_s": s.duration_s,
             "settled": s.settled,
             "tau_s": s.tau_s,
+            "tau_s_from": tau_from,
+            "start_m": s.start_m,
+            "start_wxyz": [q0.w, q0.i, q0.j, q0.k],
             "dt_s": args.dt,
             "goal_m": s.goal_m,
             "goal_wxyz": [g.w, g.i, g.j, g.k],
@@ -132,8 +182,8 @@ pub fn run(args: &RolloutArgs, config: &Config) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!(
-            "{} samples over {:.3} s (tau {:.3} s, {}): final position error {:.3e} m, \
-             orientation error {:.3e} rad{}",
+            "{} samples over {:.3} s (tau {:.3} s from {tau_from}, {}): final position error \
+             {:.3e} m, orientation error {:.3e} rad{}",
             result.samples.len(),
             s.duration_s,
             s.tau_s,

@@ -153,7 +153,7 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
 
     // The client streams a model learned here, so the soak does not depend on a file.
     let demos = crate::learn::load_demos(None, &config.client)?;
-    let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
+    let learning = learn(&demos, &LearnOptions::default()).context("learning the default model")?;
     let model_path = report.join("model.toml");
     learning.model.save(&model_path)?;
 
@@ -191,7 +191,10 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         );
     };
     let mut status: Option<DaemonStatus> = Some(holding);
-    let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
+    let tau_s = args
+        .tau_s
+        .or(config.client.tau_s)
+        .unwrap_or_else(|| learning.model.default_tau_s());
     let tolerance_m = config.client.arrival_tolerance_m;
     let hold = Duration::from_secs_f64(args.hold_s);
     let cycle_timeout = Duration::from_secs_f64(tau_s + args.timeout_s);

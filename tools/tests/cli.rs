@@ -1,6 +1,7 @@
 //! `lfdctl` as users run it: `model dynamics` on the UR5 preset (6 joints), the errors for a
 //! wrong number of values and an unknown robot, `sim track` on every preset, and `learn` on the
-//! shipped real demonstrations (training and leave-one-out errors, `--components auto`), and
+//! shipped real demonstrations (held-out and Table II errors, `--components auto`, `--method
+//! auto`), and
 //! `rollout` of a model learned from the shipped oriented pick-and-place demonstrations.
 
 use std::process::{Command, Output};
@@ -181,7 +182,7 @@ fn lasa(shape: &str) -> String {
 }
 
 #[test]
-fn learn_compare_reports_training_and_leave_one_out_errors_on_real_demonstrations() {
+fn learn_compare_reports_heldout_and_table_ii_errors_on_real_demonstrations() {
     let dir = lasa("Angle");
     let out = json(&lfdctl(&["learn", "--demos", &dir, "--compare", "--json"]));
     let rows = out["rows"].as_array().expect("rows");
@@ -189,76 +190,104 @@ fn learn_compare_reports_training_and_leave_one_out_errors_on_real_demonstration
         .iter()
         .map(|r| format!("{}({})", r["method"].as_str().unwrap(), r["components"]))
         .collect();
-    assert_eq!(names, ["gmm(2)", "fgmm(2)", "gmm(3)", "fgmm(2)"]);
+    // Table II's rows, then the default learning (LSM), the one --out saves.
+    assert_eq!(names, ["gmm(2)", "fgmm(2)", "gmm(3)", "fgmm(2)", "lsm(0)"]);
+    assert_eq!(out["primary"], 4);
     for r in rows {
-        for key in ["mse", "loo_mse"] {
-            let axes = r[key].as_object().unwrap_or_else(|| panic!("{key} in {r}"));
-            assert_eq!(axes.keys().collect::<Vec<_>>(), ["x", "y"], "{key} in {r}");
-            for v in axes.values() {
-                let v = v.as_f64().unwrap();
-                assert!(v.is_finite() && v > 0.0, "{key} in {r}");
-            }
-        }
-        // Held-out demonstrations are reproduced worse than the ones the model was fitted to.
-        let sum = |key: &str| -> f64 {
-            r[key]
-                .as_object()
-                .unwrap()
-                .values()
-                .map(|v| v.as_f64().unwrap())
-                .sum()
-        };
-        assert!(sum("loo_mse") > sum("mse"), "{r}");
+        let axes = r["mse"].as_object().unwrap_or_else(|| panic!("mse in {r}"));
+        assert_eq!(axes.keys().collect::<Vec<_>>(), ["x", "y"], "{r}");
+        assert!(axes.values().all(|v| v.as_f64().unwrap() > 0.0), "{r}");
+        assert!(r["mse_is"].as_str().unwrap().contains("Table II"));
+        // The headline: each of the 7 demonstrations held out; 2-D, so no angle.
+        let h = num(r, "heldout_rms_m");
+        assert!(h.is_finite() && h > 0.0, "{r}");
+        assert!(r["heldout_rot_rms_rad"].is_null(), "{r}");
+        let per_demo = r["heldout_per_demo"].as_array().unwrap();
+        assert_eq!(per_demo.len(), 7);
+        let pooled = (per_demo
+            .iter()
+            .map(|e| num(e, "rms_m").powi(2))
+            .sum::<f64>()
+            / 7.0)
+            .sqrt();
+        assert!((pooled - h).abs() < 1e-12 * h, "{r}");
     }
     assert_eq!(rows[1]["regression"], "conditional");
     assert_eq!(rows[3]["regression"], "axis");
+    // On this real set the default generalizes better than GMM(2).
+    assert!(num(&rows[4], "heldout_rms_m") < num(&rows[0], "heldout_rms_m"));
+}
+
+/// The candidate with the lowest score, and the `selected` block's choice.
+fn lowest_score(out: &Value) -> (Value, Value) {
+    let sel = &out["selected"];
+    let lowest = sel["candidates"]
+        .as_array()
+        .expect("candidates")
+        .iter()
+        .filter(|c| c["score"].is_f64())
+        .min_by(|a, b| num(a, "score").total_cmp(&num(b, "score")))
+        .unwrap()
+        .clone();
+    (lowest, sel.clone())
 }
 
 #[test]
-fn learn_components_auto_says_what_it_chose_and_why() {
+fn learn_components_auto_and_method_auto_say_what_they_chose_and_why() {
     let dir = lasa("NShape");
     let out = json(&lfdctl(&[
         "learn",
         "--demos",
         &dir,
+        "--method",
+        "gmm",
         "--components",
         "auto",
         "--max-components",
         "4",
         "--json",
     ]));
-    let sel = &out["components_selected"];
-    let candidates = sel["candidates"].as_array().expect("candidates");
-    assert_eq!(candidates.len(), 4);
-    let k = sel["components"].as_u64().unwrap();
-    assert_eq!(out["components"].as_u64(), Some(k));
-    // The rule: the fewest components within one standard error of the lowest error.
-    let lowest = candidates
-        .iter()
-        .min_by(|a, b| {
-            a["loo_mse_sum"]
-                .as_f64()
-                .unwrap()
-                .total_cmp(&b["loo_mse_sum"].as_f64().unwrap())
-        })
-        .unwrap();
-    let bar = lowest["loo_mse_sum"].as_f64().unwrap() + lowest["standard_error"].as_f64().unwrap();
-    let first = candidates
-        .iter()
-        .find(|c| c["loo_mse_sum"].as_f64().unwrap() <= bar)
-        .unwrap();
-    assert_eq!(first["components"].as_u64(), Some(k), "{sel}");
-    let text = lfdctl(&["learn", "--demos", &dir, "--components", "auto"]);
-    assert!(text.status.success(), "{}", stderr(&text));
-    assert!(
-        String::from_utf8_lossy(&text.stdout).contains(&format!("components: {k}, the fewest")),
-        "{}",
-        String::from_utf8_lossy(&text.stdout)
+    let (lowest, sel) = lowest_score(&out);
+    assert_eq!(sel["candidates"].as_array().unwrap().len(), 4);
+    assert_eq!(sel["components"], lowest["components"], "{sel}");
+    assert_eq!(out["components"], lowest["components"]);
+    assert_eq!(out["heldout_rms_m"], lowest["heldout_rms_m"]);
+    // --method auto: LSM, then GMM and FGMM of 1..=3 components.
+    let out = json(&lfdctl(&[
+        "learn",
+        "--demos",
+        &dir,
+        "--method",
+        "auto",
+        "--components",
+        "auto",
+        "--max-components",
+        "3",
+        "--json",
+    ]));
+    let (lowest, sel) = lowest_score(&out);
+    assert_eq!(sel["candidates"].as_array().unwrap().len(), 7);
+    assert_eq!(
+        (&sel["method"], &sel["components"]),
+        (&lowest["method"], &lowest["components"])
     );
+    assert_eq!(out["method"], lowest["method"]);
+    let text = lfdctl(&[
+        "learn",
+        "--demos",
+        &dir,
+        "--method",
+        "gmm",
+        "--components",
+        "auto",
+    ]);
+    assert!(text.status.success(), "{}", stderr(&text));
+    let stdout = String::from_utf8_lossy(&text.stdout);
+    assert!(stdout.contains("the lowest held-out score"), "{stdout}");
 }
 
 #[test]
-fn learn_refuses_bad_component_counts_and_a_single_demonstration_has_no_leave_one_out() {
+fn learn_refuses_bad_component_counts_and_a_single_demonstration_has_no_heldout_error() {
     for bad in ["0", "65", "two"] {
         let o = lfdctl(&["learn", "--components", bad]);
         assert!(!o.status.success());
@@ -281,7 +310,7 @@ fn learn_refuses_bad_component_counts_and_a_single_demonstration_has_no_leave_on
         one.to_str().unwrap(),
         "--json",
     ]));
-    assert!(out["loo_mse"].is_null(), "{out}");
+    assert!(out["heldout_rms_m"].is_null(), "{out}");
     assert!(out["mse"]["x"].as_f64().unwrap() > 0.0);
     let o = lfdctl(&[
         "learn",
@@ -356,7 +385,7 @@ fn rollout_reaches_a_new_pose_at_twice_tau_and_writes_csv_and_plot() {
     assert!(out["min_obstacle_clearance_m"].is_null());
     assert_eq!(out["settled"], true);
     assert_eq!(num(&out, "tau_s"), 2.0);
-    // Twice the learned τ_s (1 s): it cannot settle before 1.5 τ_s.
+    // τ_s = 2 s, not the demonstrated 4.3 s: it cannot settle before 1.5 τ_s.
     assert!(num(&out, "duration_s") >= 3.0);
     let n = out["samples"].as_u64().unwrap() as usize;
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -372,6 +401,56 @@ fn rollout_reaches_a_new_pose_at_twice_tau_and_writes_csv_and_plot() {
     let qn: f64 = last[4..].iter().map(|v| v * v).sum::<f64>().sqrt();
     assert!((qn - 1.0).abs() < 1e-5);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rollout_runs_at_the_demonstrated_duration_from_a_new_start() {
+    let dir = std::env::temp_dir().join(format!("lfd-rollout-start-{}", std::process::id()));
+    let model = oriented_model(&dir);
+    let text = std::fs::read_to_string(&model).unwrap();
+    let out = json(&lfdctl(&[
+        "rollout",
+        "--model",
+        &model,
+        "--start",
+        "0.62,0.3,0.2",
+        "--start-rpy",
+        "3.0,0.1,0.4",
+        "--json",
+    ]));
+    println!("rollout from a new start: {out}");
+    // The oriented set's five demonstrations last 4.1–4.6 s: so does the motion.
+    let tau = num(&out, "tau_s");
+    assert!((4.1..4.6).contains(&tau), "{tau}");
+    assert!(text.contains(&format!("duration_s = {tau}")), "{text}");
+    assert_eq!(out["tau_s_from"], "the demonstrations' mean duration");
+    assert_eq!(out["start_m"], serde_json::json!([0.62, 0.3, 0.2]));
+    let q = nalgebra::UnitQuaternion::from_euler_angles(3.0, 0.1, 0.4);
+    let w = out["start_wxyz"].as_array().unwrap();
+    let got = nalgebra::Quaternion::new(
+        w[0].as_f64().unwrap(),
+        w[1].as_f64().unwrap(),
+        w[2].as_f64().unwrap(),
+        w[3].as_f64().unwrap(),
+    );
+    assert!(got.dot(q.quaternion()).abs() > 1.0 - 1e-12, "{got} vs {q}");
+    assert_eq!(out["settled"], true);
+    assert!(num(&out, "final_position_error_m") <= 1e-3);
+    // A file without [timing] (format 3) is read and runs at 1 s, saying so.
+    let start = text.find("[timing]").unwrap();
+    let end = text[start..]
+        .find("\n\n")
+        .map_or(text.len(), |e| start + e + 2);
+    let old = format!("{}{}", &text[..start], &text[end..])
+        .replace("format_version = 4", "format_version = 3");
+    let old_path = dir.join("old.toml");
+    std::fs::write(&old_path, old).unwrap();
+    let o = lfdctl(&["rollout", "--model", old_path.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("τ_s defaults to 1 s"), "{}", stderr(&o));
+    let out: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(num(&out, "tau_s"), 1.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -475,6 +554,21 @@ fn rollout_refuses_bad_values_naming_the_flag() {
         ),
         (vec!["--obstacle", "1,1,1,-0.1"], "--obstacle"),
         (vec!["--dt", "5"], "--dt"),
+        (vec!["--start", "nan,0.2,0.1"], "--start"),
+        (vec!["--start", "0.7,inf,0.1"], "`inf`"),
+        (
+            vec!["--start", "5,0.2,0.1"],
+            "--start 5,0.2,0.1: outside the workspace",
+        ),
+        (
+            vec!["--goal", "0.7,0.2,-4"],
+            "--goal 0.7,0.2,-4: outside the workspace",
+        ),
+        (vec!["--start-quat", "1,0,0.3,0"], "--start-quat"),
+        (
+            vec!["--start-quat", "1,0,0,0", "--start-rpy", "0,0,0"],
+            "cannot be used with",
+        ),
     ] {
         let mut all = vec!["rollout", "--model", &model];
         all.extend(&args);

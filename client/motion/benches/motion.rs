@@ -96,6 +96,8 @@ fn pose_step(c: &mut Criterion) {
         .expect("learns")
         .model;
     let target = PoseTarget {
+        start_m: None,
+        start_orientation: None,
         goal_m: None,
         goal_orientation: None,
         tau_s: None,

@@ -1,67 +1,106 @@
-//! Table II and leave-one-demonstration-out errors on every demonstration set under a directory
+//! Held-out generalization (`lfd_motion::heldout`) on every demonstration set under a directory
 //! (each subdirectory one set of CSVs): `cargo run --release -p lfd-motion --example
-//! compare_sets -- config/demos/lasa [--selection joint]`. Prints per set the summed (over axes)
-//! training and leave-one-out MSE of GMM(2), FGMM(2) and GMM(3), then the counts.
+//! compare_sets -- config/demos/lasa [--selection joint] [--max-components K] [--n-basis N]`. Prints per set
+//! the held-out RMS position error (mm; and angle, mrad, with orientation) of LSM, GMM(2),
+//! FGMM(2), GMM(3) and of the default learning (`--method auto`: the lowest held-out score over
+//! LSM, GMM(1..=K), FGMM(1..=K), K = 5 unless given), then how often each is below GMM(2).
 
 use std::path::PathBuf;
 
 use lfd_motion::demo::read_dir;
 use lfd_motion::fgmm::FgmmSelection;
-use lfd_motion::learning::{LearnOptions, Method, learn, leave_one_out_mse};
+use lfd_motion::heldout::{HeldOut, heldout, select};
+use lfd_motion::learning::{LearnOptions, Method};
+
+fn cell(h: &HeldOut) -> String {
+    match h.rot_rms_rad {
+        Some(r) => format!("{:.3} / {:.2}", h.rms_m * 1e3, r * 1e3),
+        None => format!("{:.3}", h.rms_m * 1e3),
+    }
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = args
         .first()
-        .ok_or("usage: compare_sets DIR [--selection joint]")?;
-    let selection = if args.iter().any(|a| a == "joint") {
-        FgmmSelection::Joint
-    } else {
-        FgmmSelection::Conditional
+        .ok_or("usage: compare_sets DIR [--selection joint] [--max-components K]")?;
+    let base = LearnOptions {
+        fgmm_selection: if args.iter().any(|a| a == "joint") {
+            FgmmSelection::Joint
+        } else {
+            FgmmSelection::Conditional
+        },
+        ..Default::default()
+    };
+    let flag = |name: &str, default: usize| -> Result<usize, Box<dyn std::error::Error>> {
+        match args.iter().position(|a| a == name) {
+            Some(i) => Ok(args.get(i + 1).ok_or(format!("{name} N"))?.parse()?),
+            None => Ok(default),
+        }
+    };
+    let max_k = flag("--max-components", 5)?;
+    let base = LearnOptions {
+        dmp: lfd_motion::DmpParams {
+            n_basis: flag("--n-basis", base.dmp.n_basis)?,
+            ..base.dmp
+        },
+        ..base
     };
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_dir())
         .collect();
     dirs.sort();
-    let rows = [(Method::Gmm, 2), (Method::Fgmm, 2), (Method::Gmm, 3)];
+    let rows = [
+        (Method::Lsm, 0),
+        (Method::Gmm, 2),
+        (Method::Fgmm, 2),
+        (Method::Gmm, 3),
+    ];
+    let mut candidates = vec![(Method::Lsm, 0)];
+    for k in 1..=max_k {
+        candidates.extend([(Method::Gmm, k), (Method::Fgmm, k)]);
+    }
     println!(
-        "| set | GMM(2) train | FGMM(2) train | GMM(3) train | FGMM(2)/GMM(2) | GMM(2) LOO | FGMM(2) LOO | GMM(3) LOO | FGMM(2)/GMM(2) LOO |"
+        "| set | LSM | GMM(2) | FGMM(2) | GMM(3) | auto (chosen) | auto / GMM(2) | FGMM(2) / GMM(2) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
-    let (mut wins, mut loo_wins, mut worst, mut below_gmm3) = (0, 0, 0.0f64, 0);
+    println!("|---|---|---|---|---|---|---|---|");
+    let (mut auto_wins, mut fgmm_wins, mut worst_auto, mut worst_fgmm) = (0, 0, 0.0f64, 0.0f64);
     for dir in &dirs {
         let demos = read_dir(dir)?;
-        let mut train = [0.0; 3];
-        let mut loo = [0.0; 3];
-        for (i, &(method, components)) in rows.iter().enumerate() {
+        let mut h = Vec::with_capacity(rows.len());
+        for &(method, components) in &rows {
             let opts = LearnOptions {
                 method,
-                components,
-                fgmm_selection: selection,
-                ..Default::default()
+                components: components.max(1),
+                ..base
             };
-            train[i] = learn(&demos, &opts)?.mse()?.iter().sum();
-            loo[i] = leave_one_out_mse(&demos, &opts)?.iter().sum();
+            h.push(heldout(&demos, &opts)?);
         }
-        let (r, rl) = (train[1] / train[0], loo[1] / loo[0]);
-        wins += (train[1] < train[0]) as usize;
-        loo_wins += (loo[1] < loo[0]) as usize;
-        below_gmm3 += (train[1] <= train[2]) as usize;
-        worst = worst.max(r);
+        let (i, scored) = select(&demos, &base, &candidates)?;
+        let auto = &scored[i];
+        let auto_h = auto.heldout.as_ref().map_err(|e| e.to_string())?;
+        let (ra, rf) = (auto_h.rms_m / h[1].rms_m, h[2].rms_m / h[1].rms_m);
+        auto_wins += usize::from(ra < 1.0);
+        fgmm_wins += usize::from(rf < 1.0);
+        worst_auto = worst_auto.max(ra);
+        worst_fgmm = worst_fgmm.max(rf);
         println!(
-            "| {} | {:.3e} | {:.3e} | {:.3e} | {r:.3} | {:.3e} | {:.3e} | {:.3e} | {rl:.3} |",
+            "| {} | {} | {} | {} | {} | {} ({}({})) | {ra:.3} | {rf:.3} |",
             dir.file_name().unwrap_or_default().to_string_lossy(),
-            train[0],
-            train[1],
-            train[2],
-            loo[0],
-            loo[1],
-            loo[2]
+            cell(&h[0]),
+            cell(&h[1]),
+            cell(&h[2]),
+            cell(&h[3]),
+            cell(auto_h),
+            auto.method,
+            auto.components
         );
     }
     println!(
-        "\n{} sets: FGMM(2) below GMM(2) in training on {wins}, in leave-one-out on {loo_wins}; worst training ratio {worst:.3}; FGMM(2) <= GMM(3) in training on {below_gmm3}",
+        "\n{} sets (held-out RMS position, mm; / angle, mrad): auto below GMM(2) on {auto_wins}, \
+         worst auto/GMM(2) {worst_auto:.3}; FGMM(2) below GMM(2) on {fgmm_wins}, worst \
+         {worst_fgmm:.3}",
         dirs.len()
     );
     Ok(())

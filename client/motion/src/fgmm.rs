@@ -1720,9 +1720,8 @@ mod tests {
 
     #[test]
     fn conditional_mean_beyond_the_turning_point_follows_the_curve() {
-        // A broad, strongly curved component: vertical lines beyond the curve's largest s cross
-        // no axis, and the mass sits near the turning point, not at the straight Gaussian's
-        // conditional mean (which was 0.3–0.6 off before the turning-point window).
+        // Beyond a strongly curved component's turning point no vertical line crosses its axis,
+        // so the mass there sits near the turning point, which the quadrature must still find.
         let c = Sgm {
             weight: 1.0,
             t: Vector2::new(0.175, -0.687),
@@ -1866,57 +1865,78 @@ mod tests {
             .collect()
     }
 
+    /// RMS over s ∈ [0.05, 0.95] of `regress(s)` against the generating `curve(s)`.
+    fn curve_error(regress: impl Fn(f64) -> f64, curve: impl Fn(f64) -> f64) -> f64 {
+        let n = 91;
+        let sum: f64 = (0..n)
+            .map(|i| 0.05 + 0.9 * i as f64 / (n - 1) as f64)
+            .map(|s| (regress(s) - curve(s)).powi(2))
+            .sum();
+        (sum / n as f64).sqrt()
+    }
+
+    /// The claim FGMM is for: on one noisy curved bundle its regression is at most half as far
+    /// from the generating curve as the GMM's of as many components, both fitted independently.
+    fn closer_than_the_gmm(fgmm_error: f64, gmm_error: f64) -> Result<(), String> {
+        if fgmm_error <= 0.5 * gmm_error {
+            Ok(())
+        } else {
+            Err(format!("FGMM {fgmm_error:.4} vs GMM {gmm_error:.4}"))
+        }
+    }
+
     #[test]
-    fn fgmm_never_ends_below_the_gmm_it_starts_from() {
-        // FGMM(k) contains GMM(k) (straight components): its fit must end at least as high in
-        // the selection objective as the GMM fitted with the same options, the GMM's figure
-        // computed independently in closed form (the FGMM's by quadrature), and with the joint
-        // selection at least as high in the joint likelihood.
+    fn fgmm_regresses_a_curved_bundle_closer_than_the_gmm() {
+        // Measured against the curve the points were drawn from, not against the GMM the fit
+        // starts from: a fit that kept the straight GMM, or bent the wrong way, fails.
         let mut r = SplitMix64::new(77);
-        let mut curved_kept = 0;
-        for case in 0..24 {
-            let k = 1 + case % 3;
-            let pts = random_mixture(&mut r, k + case % 2, 240);
-            let gmm = Gmm::fit(
+        let (cases, mut closer, mut broken_caught) = (16u64, 0, 0);
+        for case in 0..cases {
+            let (c0, c1) = (r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
+            let c2 = r.uniform(2.0, 4.0) * if case % 2 == 0 { 1.0 } else { -1.0 };
+            let curve = move |s: f64| c0 + c1 * s + c2 * (s - 0.5).powi(2);
+            let pts: Vec<Point> = (0..240)
+                .map(|_| {
+                    let s = r.next_f64();
+                    [s, curve(s) + 0.03 * r.normal()]
+                })
+                .collect();
+            let em = EmOptions {
+                components: 1,
+                seed: case,
+                ..Default::default()
+            };
+            let gmm = Gmm::fit(&pts, &em).unwrap();
+            let f = Fgmm::fit(
                 &pts,
-                &EmOptions {
-                    components: k,
-                    seed: case as u64,
+                &FgmmOptions {
+                    em: EmOptions {
+                        seed: case,
+                        components: 1,
+                        ..FgmmOptions::default().em
+                    },
                     ..Default::default()
                 },
             )
             .unwrap();
-            for selection in [FgmmSelection::Conditional, FgmmSelection::Joint] {
-                let opts = FgmmOptions {
-                    em: EmOptions {
-                        components: k,
-                        seed: case as u64,
-                        ..FgmmOptions::default().em
-                    },
-                    selection,
-                    ..Default::default()
-                };
-                let f = Fgmm::fit(&pts, &opts).unwrap();
-                let g_cll = gmm.conditional_log_likelihood(&pts);
-                match selection {
-                    FgmmSelection::Conditional => assert!(
-                        f.conditional_log_likelihood >= g_cll - 1e-6 * g_cll.abs(),
-                        "case {case} k {k}: FGMM {} < GMM {g_cll}",
-                        f.conditional_log_likelihood
-                    ),
-                    FgmmSelection::Joint => assert!(
-                        f.log_likelihood >= gmm.log_likelihood - 1e-9 * gmm.log_likelihood.abs(),
-                        "case {case} k {k}: FGMM {} < GMM {}",
-                        f.log_likelihood,
-                        gmm.log_likelihood
-                    ),
-                }
-                curved_kept += (f.start != FgmmStart::StraightGmm) as usize;
-            }
+            let eg = curve_error(|s| gmm.regress(s), curve);
+            let ef = curve_error(|s| f.regress_conditional_mean(s), curve);
+            // A deliberately broken fit, its components bent the other way: the check catches it.
+            let flipped: Vec<Sgm> = f.components.iter().map(|c| Sgm { a: -c.a, ..*c }).collect();
+            let broken = unfitted(flipped, f.standardizer);
+            let eb = curve_error(|s| broken.regress_conditional_mean(s), curve);
+            println!(
+                "case {case}: c2 {c2:+.2}, GMM {eg:.4}, FGMM {ef:.4}, bent the other way {eb:.4}"
+            );
+            closer += usize::from(closer_than_the_gmm(ef, eg).is_ok());
+            broken_caught += usize::from(closer_than_the_gmm(eb, eg).is_err());
         }
-        // Reported: how often a curved fit beat the GMM.
-        println!("curved fit kept in {curved_kept} of 48 fits");
-        assert!(curved_kept > 0);
+        println!("FGMM at most half the GMM's distance in {closer} of {cases} cases");
+        assert!(3 * closer >= 2 * cases as usize, "only {closer} of {cases}");
+        assert_eq!(
+            broken_caught, cases as usize,
+            "a wrongly bent fit passed the check"
+        );
     }
 
     #[test]

@@ -140,14 +140,25 @@ impl FromStr for FgmmRegression {
     }
 }
 
+/// Basis functions of the default learning ([`LearnOptions::default`]).
+pub const DEFAULT_N_BASIS: usize = 20;
+
 impl Default for LearnOptions {
+    /// The learning that generalizes best on the shipped real sets: `Lsm` (the mean f*) with
+    /// [`DEFAULT_N_BASIS`] basis functions, lower in held-out error than GMM(2) and FGMM(2)
+    /// on almost every set and as close to a demonstrated rotation as movement_primitives'
+    /// CartesianDMP (BENCHMARKS.md, "Generalization"). The mixture settings are those the
+    /// `Gmm` and `Fgmm` methods use when asked for.
     fn default() -> Self {
         Self {
-            method: Method::Fgmm,
+            method: Method::Lsm,
             components: 2,
             seed: 1,
             dt_s: 0.01,
-            dmp: DmpParams::default(),
+            dmp: DmpParams {
+                n_basis: DEFAULT_N_BASIS,
+                ..DmpParams::default()
+            },
             gmm_restarts: EmOptions::default().restarts,
             fgmm_restarts: FgmmOptions::default().em.restarts,
             fuzziness: 2.0,
@@ -225,6 +236,41 @@ impl OrientationModel {
     }
 }
 
+/// How long the demonstrations took (model file format 4): the learned DMP runs over the
+/// normalized duration, so this is what makes the model replay at the demonstrated pace.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Mean duration of the demonstrations (s).
+    pub duration_s: f64,
+    /// Standard deviation of their durations (s; 0 for one demonstration).
+    pub duration_spread_s: f64,
+}
+
+impl Timing {
+    /// The mean and standard deviation of the demonstrations' durations.
+    pub fn of(demos: &[Demo]) -> Result<Timing, MotionError> {
+        if demos.is_empty() {
+            return Err(MotionError::Demos("no demonstrations".into()));
+        }
+        let n = demos.len() as f64;
+        let mean = demos.iter().map(Demo::duration_s).sum::<f64>() / n;
+        let var = if demos.len() > 1 {
+            demos
+                .iter()
+                .map(|d| (d.duration_s() - mean).powi(2))
+                .sum::<f64>()
+                / (n - 1.0)
+        } else {
+            0.0
+        };
+        Ok(Timing {
+            duration_s: mean,
+            duration_spread_s: var.sqrt(),
+        })
+    }
+}
+
 /// A learned motion model: what the streamer needs to generate the motion.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -247,9 +293,20 @@ pub struct LearnedModel {
     /// otherwise, and in every format-version-2 file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orientation: Option<OrientationModel>,
+    /// The demonstrations' timing (absent in files before format version 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
 }
 
 impl LearnedModel {
+    /// The duration factor τ_s (s) the model runs at unless told otherwise: the demonstrations'
+    /// mean duration (the DMP was learned over one normalized τ_s), or `dmp.tau_s` (1 s as
+    /// learned) for a file without timing.
+    pub fn default_tau_s(&self) -> f64 {
+        self.timing
+            .map_or(self.dmp.tau_s, |t| t.duration_s * self.dmp.tau_s)
+    }
+
     /// A fresh DMP for axis `i` positioned at the model's start with the model's goal.
     pub fn axis_dmp(&self, i: usize) -> Result<Dmp, MotionError> {
         let a = self.axes.get(i).ok_or(MotionError::InvalidParam {
@@ -312,7 +369,7 @@ impl LearnedModel {
 
 /// `read(dmp)` at the start and then every `dt_s` over `duration_s`, `dmp` advanced by `step`
 /// in 1 ms sub-steps (so the samples do not depend on `dt_s`).
-fn sampled<D, T>(
+pub(crate) fn sampled<D, T>(
     dmp: &mut D,
     dt_s: f64,
     duration_s: f64,
@@ -412,104 +469,6 @@ pub fn mse(model: &LearnedModel, demos: &[NormalizedDemo]) -> Result<Vec<f64>, M
                 / demos.len() as f64
         })
         .collect())
-}
-
-/// Leave-one-demonstration-out error per axis: for each demonstration, the model learned from
-/// all the others (same options) is reproduced and compared with it as [`mse`] does; the mean
-/// over demonstrations. Unlike the training error it does not reward flexibility for its own
-/// sake: a model that fits the demonstrations' noise reproduces a new one worse.
-pub fn leave_one_out_mse(demos: &[Demo], opts: &LearnOptions) -> Result<Vec<f64>, MotionError> {
-    let per_demo = leave_one_out_errors(demos, opts)?;
-    let axes = per_demo.first().map_or(0, Vec::len);
-    Ok((0..axes)
-        .map(|a| per_demo.iter().map(|e| e[a]).sum::<f64>() / per_demo.len() as f64)
-        .collect())
-}
-
-/// The held-out error per axis of each demonstration in turn (see [`leave_one_out_mse`]).
-pub fn leave_one_out_errors(
-    demos: &[Demo],
-    opts: &LearnOptions,
-) -> Result<Vec<Vec<f64>>, MotionError> {
-    if demos.len() < 2 {
-        return Err(MotionError::Demos(format!(
-            "leave-one-out needs at least 2 demonstrations, got {}",
-            demos.len()
-        )));
-    }
-    (0..demos.len())
-        .map(|i| {
-            let rest: Vec<Demo> = demos
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, d)| d.clone())
-                .collect();
-            let model = learn(&rest, opts)?.model;
-            let held_out = demos[i].normalize(opts.dt_s)?;
-            mse(&model, std::slice::from_ref(&held_out))
-        })
-        .collect()
-}
-
-/// One candidate of [`select_components`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ComponentScore {
-    /// Mixture components.
-    pub components: usize,
-    /// Leave-one-out MSE summed over axes, mean over the held-out demonstrations (m²).
-    pub loo_mse: f64,
-    /// Its standard error over the held-out demonstrations (m²).
-    pub standard_error: f64,
-}
-
-/// The number of mixture components among `1..=max_components` chosen by leave-one-out error
-/// with the one-standard-error rule (the fewest whose error is within one standard error of
-/// the lowest: more components than that only fit what the held-out demonstrations cannot
-/// confirm), and every candidate's score.
-pub fn select_components(
-    demos: &[Demo],
-    opts: &LearnOptions,
-    max_components: usize,
-) -> Result<(usize, Vec<ComponentScore>), MotionError> {
-    if max_components == 0 {
-        return Err(MotionError::InvalidParam {
-            field: "max_components",
-            value: 0.0,
-            allowed: ">= 1",
-        });
-    }
-    let mut scores = Vec::with_capacity(max_components);
-    for k in 1..=max_components {
-        let per_demo: Vec<f64> = leave_one_out_errors(
-            demos,
-            &LearnOptions {
-                components: k,
-                ..*opts
-            },
-        )?
-        .iter()
-        .map(|e| e.iter().sum())
-        .collect();
-        let n = per_demo.len() as f64;
-        let mean = per_demo.iter().sum::<f64>() / n;
-        let var = per_demo.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        scores.push(ComponentScore {
-            components: k,
-            loo_mse: mean,
-            standard_error: (var / n).sqrt(),
-        });
-    }
-    let best = scores
-        .iter()
-        .min_by(|a, b| a.loo_mse.total_cmp(&b.loo_mse))
-        .copied()
-        .ok_or(MotionError::Degenerate("no candidate".into()))?;
-    let chosen = scores
-        .iter()
-        .find(|c| c.loo_mse <= best.loo_mse + best.standard_error)
-        .map_or(best.components, |c| c.components);
-    Ok((chosen, scores))
 }
 
 /// The regressed forcing curve f̄*(s) at the phases `curve_s` from the pooled (s, f*) `points`
@@ -721,6 +680,7 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
         dmp: opts.dmp,
         axes,
         orientation,
+        timing: Some(Timing::of(demos)?),
     };
     Ok(Learning {
         model,

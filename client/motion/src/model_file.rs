@@ -1,12 +1,14 @@
-//! The learned-model file: versioned TOML (`format_version = 3`) holding the DMP constants, the
-//! weights, start and goal per axis, the method, the number of components, the sources and,
-//! when the demonstrations carried orientation, an `[orientation]` table (mean start and goal
-//! as `[w, x, y, z]`, three weight vectors).
+//! The learned-model file: versioned TOML (`format_version = 4`) holding the DMP constants, the
+//! weights, start and goal per axis, the method, the number of components, the sources, the
+//! demonstrations' `[timing]` (mean duration and its spread) and, when the demonstrations
+//! carried orientation, an `[orientation]` table (mean start and goal as `[w, x, y, z]`, three
+//! weight vectors).
 //!
-//! **Versions.** 3 added the optional `[orientation]` table and changed nothing else, so a
-//! version-2 file *is* a version-3 file without orientation: it loads, and the loaded model says
-//! `format_version = 3` (saving it writes version 3). Any other version is refused naming the
-//! versions this build reads.
+//! **Versions.** 3 added the optional `[orientation]` table, 4 the `[timing]` table; neither
+//! changed anything else, so an older file is a newer one without those tables: it loads, and
+//! the loaded model says `format_version = 4` (saving it writes version 4). A model without
+//! `[timing]` runs at `dmp.tau_s` (1 s) unless given a τ_s ([`LearnedModel::default_tau_s`]).
+//! Any other version is refused naming the versions this build reads.
 
 use std::path::Path;
 
@@ -15,9 +17,9 @@ use crate::learning::LearnedModel;
 use crate::quaternion::quaternion_from_wxyz;
 
 /// The format version this crate writes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
-/// The older version it still reads (no `[orientation]` table; see the module doc).
+/// The oldest version it still reads (no `[orientation]`, no `[timing]`; see the module doc).
 pub const OLDEST_READ_VERSION: u32 = 2;
 
 impl LearnedModel {
@@ -51,13 +53,32 @@ impl LearnedModel {
             None => return Err(err("missing key `format_version`".into())),
         }
         let mut m: LearnedModel = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        if m.format_version == OLDEST_READ_VERSION && m.orientation.is_some() {
-            return Err(err(format!(
-                "[orientation] needs format_version = {FORMAT_VERSION}, the file says \
-                 {OLDEST_READ_VERSION}"
-            )));
+        for (table, present, needs) in [
+            ("orientation", m.orientation.is_some(), 3),
+            ("timing", m.timing.is_some(), 4),
+        ] {
+            if present && m.format_version < needs {
+                return Err(err(format!(
+                    "[{table}] needs format_version >= {needs}, the file says {}",
+                    m.format_version
+                )));
+            }
         }
         m.format_version = FORMAT_VERSION;
+        if let Some(t) = &m.timing {
+            if !(t.duration_s.is_finite() && t.duration_s > 0.0) {
+                return Err(err(format!(
+                    "[timing] duration_s = {}: must be finite and > 0",
+                    t.duration_s
+                )));
+            }
+            if !(t.duration_spread_s.is_finite() && t.duration_spread_s >= 0.0) {
+                return Err(err(format!(
+                    "[timing] duration_spread_s = {}: must be finite and >= 0",
+                    t.duration_spread_s
+                )));
+            }
+        }
         m.dmp.validate().map_err(|e| err(format!("[dmp]: {e}")))?;
         for a in &m.axes {
             if a.weights.len() != m.dmp.n_basis {
@@ -139,8 +160,8 @@ mod tests {
         let mut m = l.model;
         // Awkward floats too: tiny, huge, negative zero-adjacent, many digits.
         let mut r = SplitMix64::new(8);
-        m.axes[0].weights = (0..10)
-            .map(|i| r.normal() * 10f64.powi(i * 7 - 30))
+        m.axes[0].weights = (0..m.dmp.n_basis as i32)
+            .map(|i| r.normal() * 10f64.powi(i * 3 - 30))
             .collect();
         m.axes[1].start = 0.1 + 0.2;
         let text = m.to_toml().unwrap();
@@ -156,8 +177,19 @@ mod tests {
         std::fs::remove_file(&dir).unwrap();
     }
 
+    /// The model's text without its `[timing]` table, as versions 2 and 3 wrote it.
+    fn without_timing(m: &LearnedModel, version: u32) -> String {
+        let text = m.to_toml().unwrap();
+        let start = text.find("[timing]").unwrap();
+        let end = text[start..]
+            .find("\n\n")
+            .map_or(text.len(), |e| start + e + 2);
+        format!("{}{}", &text[..start], &text[end..])
+            .replace("format_version = 4", &format!("format_version = {version}"))
+    }
+
     #[test]
-    fn version_3_with_and_without_orientation_and_version_2_loads() {
+    fn version_4_with_and_without_orientation_and_versions_2_and_3_load() {
         let plain = learn(
             &synth_demos(4, 3),
             &LearnOptions {
@@ -179,25 +211,58 @@ mod tests {
         assert!(plain.orientation.is_none() && oriented.orientation.is_some());
         for m in [&plain, &oriented] {
             let text = m.to_toml().unwrap();
-            assert!(text.contains("format_version = 3"));
+            assert!(text.contains("format_version = 4") && text.contains("[timing]"));
             assert_eq!(text.contains("[orientation]"), m.orientation.is_some());
             assert_eq!(&LearnedModel::from_toml("m.toml", &text).unwrap(), m);
+            // The demonstrations' mean duration is the default τ_s.
+            let t = m.timing.unwrap();
+            assert!(t.duration_s > 1.5 && t.duration_spread_s >= 0.0, "{t:?}");
+            assert_eq!(m.default_tau_s(), t.duration_s);
         }
-        // A version-2 file (what this project wrote before orientation) loads as version 3.
-        let v2 = plain
+        // Versions 2 and 3 (what this project wrote before timing) load as version 4, without
+        // timing, and run at the DMP's τ_s of 1 s.
+        for version in [2, 3] {
+            let old =
+                LearnedModel::from_toml("old.toml", &without_timing(&plain, version)).unwrap();
+            assert_eq!(old.timing, None);
+            assert_eq!(old.default_tau_s(), 1.0);
+            assert_eq!(
+                old,
+                LearnedModel {
+                    timing: None,
+                    ..plain.clone()
+                }
+            );
+        }
+        let v3 = LearnedModel::from_toml("old.toml", &without_timing(&oriented, 3)).unwrap();
+        assert_eq!(v3.orientation, oriented.orientation);
+        // ... but version 2 cannot carry orientation, nor version 3 timing.
+        let e = LearnedModel::from_toml("m.toml", &without_timing(&oriented, 2))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[orientation] needs format_version >= 3"), "{e}");
+        let bad = plain
             .to_toml()
             .unwrap()
-            .replace("format_version = 3", "format_version = 2");
-        assert_eq!(LearnedModel::from_toml("old.toml", &v2).unwrap(), plain);
-        // ... but cannot carry orientation.
-        let bad = oriented
-            .to_toml()
-            .unwrap()
-            .replace("format_version = 3", "format_version = 2");
+            .replace("format_version = 4", "format_version = 3");
         let e = LearnedModel::from_toml("m.toml", &bad)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("[orientation] needs format_version = 3"), "{e}");
+        assert!(e.contains("[timing] needs format_version >= 4"), "{e}");
+        // Timing values are validated.
+        for (from, to) in [
+            ("duration_s = ", "duration_s = -"),
+            ("duration_spread_s = ", "duration_spread_s = -"),
+        ] {
+            let text = plain.to_toml().unwrap().replacen(from, to, 1);
+            let e = LearnedModel::from_toml("m.toml", &text)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("[timing]") && e.contains(from.trim_end_matches(" = ")),
+                "{e}"
+            );
+        }
         // Orientation values are validated.
         let text = oriented.to_toml().unwrap();
         let o = oriented.orientation.as_ref().unwrap();
@@ -236,29 +301,29 @@ mod tests {
         let text = l.model.to_toml().unwrap();
         let e = LearnedModel::from_toml(
             "m.toml",
-            &text.replace("format_version = 3", "format_version = 1"),
+            &text.replace("format_version = 4", "format_version = 1"),
         )
         .unwrap_err();
         assert!(
             e.to_string().contains("format_version = 1")
                 && e.to_string().contains("m.toml")
-                && e.to_string().contains("2 to 3"),
+                && e.to_string().contains("2 to 4"),
             "{e}"
         );
         let e = LearnedModel::from_toml(
             "m.toml",
-            &text.replace("format_version = 3", "format_version = 4"),
+            &text.replace("format_version = 4", "format_version = 5"),
         )
         .unwrap_err();
-        assert!(e.to_string().contains("format_version = 4"), "{e}");
+        assert!(e.to_string().contains("format_version = 5"), "{e}");
         let e =
             LearnedModel::from_toml("m.toml", &format!("colour = \"red\"\n{text}")).unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");
         let e = LearnedModel::from_toml("m.toml", &text.replace("d1 = 156.25", "d1 = -1.0"))
             .unwrap_err();
         assert!(e.to_string().contains("d1"), "{e}");
-        let e = LearnedModel::from_toml("m.toml", &text.replace("n_basis = 10", "n_basis = 9"))
-            .unwrap_err();
+        let n = format!("n_basis = {}", l.model.dmp.n_basis);
+        let e = LearnedModel::from_toml("m.toml", &text.replace(&n, "n_basis = 9")).unwrap_err();
         assert!(e.to_string().contains("n_basis = 9"), "{e}");
         let e = LearnedModel::from_toml(
             "m.toml",

@@ -277,7 +277,8 @@ pub struct AvoidanceParams {
 
 impl Default for AvoidanceParams {
     /// margin 5 mm, influence 10 cm, γ = 200 /s, β = 20/π (Hoffmann et al. 2009), k_b = 2,
-    /// cap 100 m/s² (tuned on the tests' random obstacles: the projection never acts).
+    /// cap 100 m/s²: strong enough that the coupling alone keeps a path off the margin, so the
+    /// last-resort projection stays a last resort.
     fn default() -> Self {
         Self {
             margin_m: 0.005,

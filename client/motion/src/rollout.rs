@@ -47,14 +47,18 @@ pub const MAX_DURATION_TAU: f64 = 6.0;
 /// Most samples a rollout may return (guards against a tiny dt over a long τ_s).
 pub const MAX_SAMPLES: usize = 10_000_000;
 
-/// Where and how fast the motion goes; `None` keeps the model's own value.
+/// Where from, where to and how fast the motion goes; `None` keeps the model's own value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseTarget {
+    /// Start position (m); default the model's mean start.
+    pub start_m: Option<[f64; 3]>,
+    /// Start orientation; default the model's mean start orientation, or `task_orientation`.
+    pub start_orientation: Option<UnitQuaternion<f64>>,
     /// Goal position (m); default the model's mean goal.
     pub goal_m: Option<[f64; 3]>,
     /// Goal orientation; default the model's mean goal orientation, or `task_orientation`.
     pub goal_orientation: Option<UnitQuaternion<f64>>,
-    /// Duration factor τ_s (s); default the learned one.
+    /// Duration factor τ_s (s); default the demonstrated one ([`LearnedModel::default_tau_s`]).
     pub tau_s: Option<f64>,
     /// The constant orientation of a model without orientation (e.g. gripper down).
     pub task_orientation: UnitQuaternion<f64>,
@@ -119,7 +123,8 @@ fn at_rest(
 }
 
 impl PoseDmp {
-    /// The model's motion at rest at its mean start, towards `target`'s goal (or the model's),
+    /// The model's motion at rest at `target`'s start (or the model's mean start), towards
+    /// `target`'s goal (or the model's), at `target`'s τ_s (or the demonstrated one),
     /// with `obstacles` avoided by `avoidance`. Errors for a model without exactly 3 axes and a
     /// goal inside an obstacle.
     pub fn new(
@@ -137,13 +142,11 @@ impl PoseDmp {
             });
         };
         let mut params = model.dmp;
-        if let Some(tau) = target.tau_s {
-            positive("tau_s", tau)?;
-            params.tau_s = tau;
-        }
+        params.tau_s = target.tau_s.unwrap_or_else(|| model.default_tau_s());
+        positive("tau_s", params.tau_s)?;
         let weights = [x.weights.clone(), y.weights.clone(), z.weights.clone()];
         let mut position = CartesianDmp::new(params, &weights)?;
-        let start = Vector3::new(x.start, y.start, z.start);
+        let start = Vector3::from(target.start_m.unwrap_or([x.start, y.start, z.start]));
         let goal = target.goal_m.unwrap_or([x.goal, y.goal, z.goal]);
         if let Some(c) = obstacles.goal_conflict(&goal, avoidance.margin_m) {
             return Err(MotionError::GoalInObstacle(c));
@@ -161,6 +164,7 @@ impl PoseDmp {
                 (OrientationDmp::new(params, &zeros)?, q, q)
             }
         };
+        let q0 = target.start_orientation.unwrap_or(q0);
         orientation.reset(&q0, &target.goal_orientation.unwrap_or(g))?;
         Ok(Self {
             position,
@@ -337,6 +341,10 @@ pub struct RolloutSummary {
     pub duration_s: f64,
     /// τ_s used (s).
     pub tau_s: f64,
+    /// Start position used (m).
+    pub start_m: [f64; 3],
+    /// Start orientation used.
+    pub start_orientation: UnitQuaternion<f64>,
     /// Goal position used (m).
     pub goal_m: [f64; 3],
     /// Goal orientation used.
@@ -380,6 +388,7 @@ pub fn rollout(
     }
     let mut samples = Vec::with_capacity(max_steps as usize + 1);
     samples.push(pose.sample());
+    let first = pose.sample();
     let (mut min_clearance, mut projected_steps) = (pose.sample().clearance_m, 0);
     let (mut at_rest_s, mut settled) = (0.0, false);
     for k in 1..=max_steps as usize {
@@ -409,6 +418,8 @@ pub fn rollout(
             settled,
             duration_s: samples.last().map_or(0.0, |s| s.t_s),
             tau_s: tau,
+            start_m: first.position_m,
+            start_orientation: first.orientation,
             goal_m: pose.goal_position_m(),
             goal_orientation: pose.goal_orientation(),
         },
@@ -446,6 +457,8 @@ mod tests {
 
     fn learned_target() -> PoseTarget {
         PoseTarget {
+            start_m: None,
+            start_orientation: None,
             goal_m: None,
             goal_orientation: None,
             tau_s: None,
@@ -480,7 +493,7 @@ mod tests {
         let target = PoseTarget {
             goal_m: Some(new_goal_m),
             goal_orientation: Some(new_q),
-            tau_s: Some(2.0 * m.dmp.tau_s),
+            tau_s: Some(2.0 * m.default_tau_s()),
             ..learned_target()
         };
         let r = rollout(m, obstacles(&[]), &options(target)).unwrap();
@@ -640,6 +653,43 @@ mod tests {
             "position-only model turned by 1 rad: {:.2e} rad at {:.2} s",
             r.summary.final_orientation_error_rad, r.summary.duration_s
         );
+        assert!(r.summary.final_orientation_error_rad <= 1e-3);
+    }
+
+    #[test]
+    fn the_demonstrated_pace_and_a_new_start() {
+        let m = oriented_model();
+        let demos = synth_oriented_demos(1, 5);
+        let mean_s = demos.iter().map(|d| d.duration_s()).sum::<f64>() / 5.0;
+        let r = rollout(m, obstacles(&[]), &options(learned_target())).unwrap();
+        assert_eq!(r.summary.tau_s, mean_s);
+        // A file without timing runs at the DMP's 1 s.
+        let untimed = LearnedModel {
+            timing: None,
+            ..m.clone()
+        };
+        let r1 = rollout(&untimed, obstacles(&[]), &options(learned_target())).unwrap();
+        assert_eq!(r1.summary.tau_s, 1.0);
+        // From another start pose the motion starts there, at rest, and still arrives.
+        let start_m = [
+            m.axes[0].start - 0.04,
+            m.axes[1].start + 0.03,
+            m.axes[2].start + 0.02,
+        ];
+        let start_q = from_rotation_vector(&Vector3::new(0.0, 0.3, -0.2))
+            * m.orientation.as_ref().unwrap().start().unwrap();
+        let target = PoseTarget {
+            start_m: Some(start_m),
+            start_orientation: Some(start_q),
+            ..learned_target()
+        };
+        let r = rollout(m, obstacles(&[]), &options(target)).unwrap();
+        let first = &r.samples[0];
+        assert_eq!(first.position_m, start_m);
+        assert_eq!(r.summary.start_m, start_m);
+        assert!(angular_distance_rad(&first.orientation, &start_q) < 1e-12);
+        assert!(angular_distance_rad(&r.summary.start_orientation, &start_q) < 1e-12);
+        assert!(r.summary.settled && r.summary.final_position_error_m <= 1e-3);
         assert!(r.summary.final_orientation_error_rad <= 1e-3);
     }
 

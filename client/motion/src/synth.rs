@@ -194,6 +194,52 @@ fn timed_demo(rng: &mut SplitMix64, source: String) -> (Demo, Timing) {
     (demo, timing)
 }
 
+/// Nominal duration of a [`wrist_turn_demos`] demonstration (s).
+pub const WRIST_TURN_DURATION_S: f64 = 3.0;
+
+/// `n` demonstrations of a 90° wrist turn about the vertical with the gripper down while the
+/// gripper moves 0.25 m along a line, both on one minimum-jerk profile over a nominal
+/// [`WRIST_TURN_DURATION_S`]; each demonstration scales the turn, the displacement and the
+/// duration by 1 + U(−5 %, 5 %), independently, and is sampled at 100 Hz without noise. This is
+/// the oriented set on which the orientation DMP is held against `CartesianDMP` of
+/// movement_primitives (BENCHMARKS.md).
+pub fn wrist_turn_demos(seed: u64, n: usize) -> Vec<Demo> {
+    let mut rng = SplitMix64::new(seed);
+    let mut within_5_percent = || rng.uniform(0.95, 1.05);
+    (0..n)
+        .map(|i| {
+            let (turn, reach, dur) = (within_5_percent(), within_5_percent(), within_5_percent());
+            let duration_s = WRIST_TURN_DURATION_S * dur;
+            let samples = (duration_s * SAMPLE_RATE_HZ).round() as usize + 1;
+            let t_s: Vec<f64> = (0..samples).map(|k| k as f64 / SAMPLE_RATE_HZ).collect();
+            let end = t_s[samples - 1];
+            let u: Vec<f64> = t_s.iter().map(|t| min_jerk(t / end)).collect();
+            let (start, delta) = ([0.62, 0.40, 0.20], [0.10, -0.20, -0.10]);
+            // |delta| = √0.06 m, scaled to 0.25 m times the demonstration's factor.
+            let scale = 0.25 * reach / 0.06f64.sqrt();
+            let positions = (0..3)
+                .map(|a| u.iter().map(|u| start[a] + delta[a] * scale * u).collect())
+                .collect();
+            let orientations = u
+                .iter()
+                .map(|u| {
+                    UnitQuaternion::from_axis_angle(
+                        &Vector3::z_axis(),
+                        std::f64::consts::FRAC_PI_2 * turn * u,
+                    ) * gripper_down()
+                })
+                .collect();
+            Demo {
+                source: format!("demo_{}", i + 1),
+                axes: vec!["x".into(), "y".into(), "z".into()],
+                t_s,
+                positions,
+                orientations: Some(orientations),
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -45,7 +45,7 @@ pub fn baxter() -> Arm<7> {
             .robot
             .load_model(&config.source)
             .expect("the Baxter model"),
-        params: StreamerParams::from_config(&config),
+        params: StreamerParams::from_config(&config, learned_model().default_tau_s()),
         start_q_rad: JointVector::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]),
         goal_a_m: [0.70, 0.25, 0.12],
         goal_b_m: [0.78, 0.10, 0.10],
@@ -135,6 +135,8 @@ pub const MAX_OBSTACLES: usize = 8;
 /// without obstacles.
 pub fn pose_dmp<const N: usize>(arm: &Arm<N>, model: &LearnedModel) -> PoseDmp {
     let target = PoseTarget {
+        start_m: None,
+        start_orientation: None,
         goal_m: None,
         goal_orientation: None,
         tau_s: Some(arm.params.tau_s),
