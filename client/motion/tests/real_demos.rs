@@ -3,20 +3,15 @@
 //! On every set FGMM(2)'s summed training error (Table II's measure) is at most 1.25× GMM(2)'s,
 //! and it is lower on at least two thirds of the sets; every set learns.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use lfd_motion::demo::read_dir;
 use lfd_motion::learning::{LearnOptions, Method, learn};
 
+mod common;
+
 fn sets() -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/demos/lasa");
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.sort();
-    dirs
+    common::set_dirs("lasa")
 }
 
 #[test]
