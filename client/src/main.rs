@@ -26,6 +26,7 @@ use lfd_ipc::{
     GoalReply, GoalReplyReason, GoalRequest, IpcService, MAX_SCENE_OBSTACLES, MESSAGE_VERSION,
     MotionRequestKind, MotionScene, ServiceNames, Setpoint, from_wire, monotonic_now_ns, to_wire,
 };
+use lfd_model::RobotSection;
 use lfd_motion::learning::{LearnOptions, LearnedModel, learn};
 use lfd_motion::obstacle::{AvoidanceParams, Obstacle, Obstacles};
 use lfd_motion::quaternion::quaternion_from_wxyz;

@@ -48,13 +48,15 @@ pub enum ConfigError {
     Model {
         /// The file (or `<embedded defaults>`) that configured the robot.
         file: String,
-        /// The model library's error.
-        source: lfd_model::ModelError,
+        /// The model library's error (lfd-model's `ModelError`, which builds the model).
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
 impl ConfigError {
-    pub(crate) fn invalid(
+    /// A value outside what is accepted: `key` in `file` (the layer that set it) is `value`,
+    /// and `allowed` says what would be.
+    pub fn invalid(
         file: &str,
         key: impl Into<String>,
         value: impl fmt::Display,
@@ -124,7 +126,7 @@ impl std::error::Error for ConfigError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             ConfigError::Io { source, .. } => Some(source),
-            ConfigError::Model { source, .. } => Some(source),
+            ConfigError::Model { source, .. } => Some(source.as_ref()),
             ConfigError::Credentials { source, .. } => Some(source),
             ConfigError::Parse { .. } | ConfigError::Invalid { .. } => None,
         }

@@ -12,8 +12,8 @@ use crate::preset::{self, RobotPreset};
 /// The merged configuration and where each of its keys came from.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Layers {
-    /// The three layers, lowest first, with the names used in messages.
-    layers: Vec<(String, Table)>,
+    /// The three layers, lowest first: the name used in messages, the text, the table.
+    layers: Vec<(String, String, Table)>,
     /// All layers merged.
     pub merged: Table,
     /// The preset applied, if any.
@@ -68,13 +68,14 @@ impl Layers {
                 ));
             }
         };
-        let mut layers = vec![(defaults_name.to_owned(), base)];
+        let mut layers = vec![(defaults_name.to_owned(), defaults.to_owned(), base)];
         if let Some(p) = preset {
-            layers.push((p.origin(), parse_table(p.toml, &p.origin())?));
+            let table = parse_table(p.toml, &p.origin())?;
+            layers.push((p.origin(), p.toml.to_owned(), table));
         }
-        layers.push((file.to_owned(), user));
+        layers.push((file.to_owned(), text.to_owned(), user));
         let mut merged = Table::new();
-        for (_, t) in &layers {
+        for (_, _, t) in &layers {
             merge(&mut merged, t);
         }
         Ok(Layers {
@@ -94,9 +95,14 @@ impl Layers {
         self.layers
             .iter()
             .rev()
-            .find(|(_, t)| lookup(t, &path))
+            .find(|(_, _, t)| lookup(t, &path))
             .or(self.layers.last())
-            .map_or("", |(n, _)| n.as_str())
+            .map_or("", |(n, _, _)| n.as_str())
+    }
+
+    /// Each layer's name and text, lowest first.
+    pub fn texts(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.layers.iter().map(|(n, t, _)| (n.as_str(), t.as_str()))
     }
 }
 

@@ -5,6 +5,11 @@
 //! wrong type or an out-of-range value fails with the file and the dotted key path. The
 //! embedded defaults (no file at all) are what `config/presets/default.toml` spells out.
 //!
+//! The sections one process reads alone belong to the crate that reads them: the owner
+//! deserializes its own raw struct from [`Config::section`] and validates it (lfd-sim
+//! `[plant]`, lfd-control `[controller]`); this crate keeps the layers, the key paths and
+//! layer names in errors, the presets, and the sections every process reads.
+//!
 //! The real-time loops never see this crate's types directly: binaries reduce them to the
 //! plain `Copy` parameter structs of the algorithm libraries before arming.
 
@@ -13,11 +18,13 @@ mod error;
 mod layers;
 pub mod preset;
 mod raw;
+mod section;
 mod typed;
 
 pub use credentials::CredentialsError;
 pub use error::ConfigError;
 pub use preset::{PRESETS, RobotPreset};
+pub use section::Section;
 pub use typed::*;
 
 use std::path::{Path, PathBuf};

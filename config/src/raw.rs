@@ -15,8 +15,12 @@ pub(crate) struct RawConfig {
     pub daemon: Option<RawDaemon>,
     pub plant_process: Option<RawPlantProcess>,
     pub client: Option<RawClient>,
-    pub plant: Option<RawPlant>,
-    pub controller: Option<RawController>,
+    // Only named here, so a misspelt section is refused; their owners (lfd-sim,
+    // lfd-control) read them through `Config::section`.
+    #[allow(dead_code)]
+    pub plant: Option<serde::de::IgnoredAny>,
+    #[allow(dead_code)]
+    pub controller: Option<serde::de::IgnoredAny>,
     pub demo: Option<RawDemo>,
     pub gateway: Option<RawGateway>,
 }
@@ -69,73 +73,6 @@ pub(crate) struct RawObstacle {
     pub id: u32,
     pub centre_m: [f64; 3],
     pub radius_m: f64,
-}
-
-/// `[plant]`: what the simulated arm has that the controller is not told.
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawPlant {
-    pub use_urdf_damping: Option<bool>,
-    pub viscous_friction_nms_per_rad: Option<Vec<f64>>,
-    pub coulomb_friction_nm: Option<Vec<f64>>,
-    pub coulomb_velocity_scale_rad_s: Option<f64>,
-    pub payload_mass_kg: Option<f64>,
-    pub payload_com_m: Option<[f64; 3]>,
-    pub payload_inertia_kgm2: Option<[f64; 3]>,
-    pub mass_scale: Option<Vec<f64>>,
-    pub com_offset_m: Option<Vec<[f64; 3]>>,
-    pub stop_stiffness_nm_per_rad: Option<f64>,
-    pub stop_damping_ratio: Option<f64>,
-    pub substeps: Option<u32>,
-    pub initial_q_rad: Option<Vec<f64>>,
-    pub disturbance: Option<RawDisturbance>,
-}
-
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawDisturbance {
-    pub amplitude_nm: Option<Vec<f64>>,
-    pub min_frequency_hz: Option<f64>,
-    pub max_frequency_hz: Option<f64>,
-    pub seed: Option<u64>,
-}
-
-/// `[controller]`: overrides of the gains derived from the arm model.
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawController {
-    pub k_e: Option<Vec<f64>>,
-    pub k_p1: Option<Vec<f64>>,
-    pub k_p2: Option<Vec<f64>>,
-    pub k_s: Option<Vec<f64>>,
-    pub k_b_rad: Option<Vec<f64>>,
-    pub gamma: Option<Vec<f64>>,
-    pub kappa: Option<Vec<f64>>,
-    pub dead_zone_rad_s: Option<Vec<f64>>,
-    pub switching: Option<String>,
-    pub boundary_layer_rad_s: Option<f64>,
-    pub learning: Option<bool>,
-    pub faults: Option<RawControllerFaults>,
-    pub cmac: Option<RawCmac>,
-}
-
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawControllerFaults {
-    pub error_fraction_of_bound: Option<f64>,
-    pub max_saturation_s: Option<f64>,
-}
-
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawCmac {
-    pub layers: Option<usize>,
-    pub table_size: Option<usize>,
-    pub position_cells: Option<u32>,
-    pub velocity_cells: Option<u32>,
-    pub acceleration_cells: Option<u32>,
-    pub acceleration_range_rad_s2: Option<f64>,
-    pub receptive_width: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -229,7 +166,7 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<RawConfig, ConfigError> {
     })
 }
 
-fn parse_error(file: &str, key: &str, text: &str, e: &toml::de::Error) -> ConfigError {
+pub(crate) fn parse_error(file: &str, key: &str, text: &str, e: &toml::de::Error) -> ConfigError {
     let line_col = e.span().map(|span| line_col(text, span.start));
     ConfigError::Parse {
         file: file.to_owned(),

@@ -2,9 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::ConfigError;
 use crate::layers::Layers;
 use crate::raw::{RawConfig, RawRealtime, RawWait};
-use crate::{ConfigError, EMBEDDED};
 pub use lfd_rt::{RealtimeSetup, WaitStrategy};
 
 /// Everything any lfd process is configured with.
@@ -22,76 +22,15 @@ pub struct Config {
     pub plant_process: PlantProcessConfig,
     /// `[client]`: lfd-client's streaming.
     pub client: ClientConfig,
-    /// `[plant]`: the simulated arm's unmodelled dynamics; see [`Config::plant_params`].
-    pub plant: PlantOverrides,
-    /// `[controller]`: gain overrides; see [`Config::controller_params`].
-    pub controller: ControllerOverrides,
     /// `[demo]`: `lfdctl demo`'s goals on this robot.
     pub demo: DemoConfig,
     /// `[gateway]`: lfd-gateway's Zenoh side.
     pub gateway: GatewayConfig,
-    /// Which layer set each key, for errors found once the arm model is known.
-    origins: Layers,
-}
-
-/// `[plant]` as written: overrides of the defaults [`lfd_sim::PlantParams::for_arm`] derives
-/// from the arm model.
-#[derive(Debug, Clone, Default)]
-pub struct PlantOverrides {
-    raw: crate::raw::RawPlant,
-}
-
-impl PartialEq for PlantOverrides {
-    fn eq(&self, other: &Self) -> bool {
-        format!("{:?}", self.raw) == format!("{:?}", other.raw)
-    }
-}
-
-/// `[controller]` as written: overrides applied to the gains derived from the arm model.
-#[derive(Debug, Clone, Default)]
-pub struct ControllerOverrides {
-    raw: crate::raw::RawController,
-    file: String,
-}
-
-impl PartialEq for ControllerOverrides {
-    fn eq(&self, other: &Self) -> bool {
-        format!("{:?}", self.raw) == format!("{:?}", other.raw)
-    }
-}
-
-impl Config {
-    /// The loop core's parameters for `model`: the controller ([`Config::controller_params`]),
-    /// the safety thresholds and setpoint rules of `[daemon]`, and the joint limits of the
-    /// model. The daemon, `lfdctl sim` and `lfdctl replay` all build their core from this.
-    pub fn core_params<const N: usize>(
-        &self,
-        model: &lfd_model::ArmModel<N>,
-    ) -> Result<lfd_loop::CoreParams<N>, ConfigError> {
-        use nalgebra::SVector;
-        let controller = self.controller_params(model)?;
-        let joints = model.joints();
-        let d = &self.daemon;
-        Ok(lfd_loop::CoreParams {
-            period_ns: self.timing.period_ns,
-            controller,
-            safety: lfd_loop::safety::SafetyLimits {
-                // The thresholds are counted in the loop's own ticks (a host stall that freezes
-                // the loop too is not a lost peer): the configured time at the configured rate.
-                plant_timeout_ticks: d.plant_timeout_ns.div_ceil(self.timing.period_ns),
-                setpoint_timeout_ticks: d.setpoint_timeout_ns.div_ceil(self.timing.period_ns),
-                overrun_fault_streak: d.overrun_fault_streak,
-                auto_reset: d.auto_reset,
-            },
-            setpoint_limits: lfd_loop::setpoints::SetpointLimits {
-                lower_rad: SVector::from_fn(|i, _| joints[i].lower_rad),
-                upper_rad: SVector::from_fn(|i, _| joints[i].upper_rad),
-                max_jump_rad: SVector::from_fn(|i, _| controller.k_b_rad[i]),
-            },
-            setpoint_buffer: d.setpoint_buffer,
-            hold_decel_rad_s2: d.hold_decel_rad_s2,
-        })
-    }
+    /// Which layer set each key, for errors found once the arm model is known and for the
+    /// sections their owners read ([`Config::section`]).
+    pub(crate) origins: Layers,
+    /// The user's file's folder, against which its relative paths resolve.
+    pub(crate) base_dir: PathBuf,
 }
 
 impl Config {
@@ -99,184 +38,10 @@ impl Config {
     pub fn origin_of(&self, key: &str) -> &str {
         self.origins.origin(key)
     }
-
-    /// The simulated arm's parameters for `model`: [`lfd_sim::PlantParams::for_arm`] (every
-    /// per-joint value derived from the model, the start at the neutral pose), then `[plant]`
-    /// overrides, then validation (errors name `plant.<key>`).
-    pub fn plant_params<const N: usize>(
-        &self,
-        model: &lfd_model::ArmModel<N>,
-    ) -> Result<lfd_sim::PlantParams<N>, ConfigError> {
-        let r = &self.plant.raw;
-        let mut p = lfd_sim::PlantParams::for_arm(model);
-        p.initial_q_rad = self
-            .robot
-            .neutral_for(model, self.origin_of("robot.neutral_rad"))?;
-        let joints = |key: &str, v: &Option<Vec<f64>>| -> Result<Option<[f64; N]>, ConfigError> {
-            v.as_deref()
-                .map(|v| per_joint(self.origin_of(key), key, v))
-                .transpose()
-        };
-        macro_rules! set {
-            ($($f:ident),*) => { $( if let Some(v) = r.$f { p.$f = v; } )* };
-        }
-        macro_rules! set_joints {
-            ($($f:ident),*) => { $(
-                if let Some(v) = joints(concat!("plant.", stringify!($f)), &r.$f)? {
-                    p.$f = v;
-                }
-            )* };
-        }
-        set!(
-            use_urdf_damping,
-            coulomb_velocity_scale_rad_s,
-            payload_mass_kg,
-            payload_com_m,
-            payload_inertia_kgm2,
-            stop_stiffness_nm_per_rad,
-            stop_damping_ratio,
-            substeps
-        );
-        set_joints!(
-            viscous_friction_nms_per_rad,
-            coulomb_friction_nm,
-            mass_scale,
-            initial_q_rad
-        );
-        if let Some(v) = &r.com_offset_m {
-            let key = "plant.com_offset_m";
-            p.com_offset_m = v.as_slice().try_into().map_err(|_| {
-                ConfigError::invalid(
-                    self.origin_of(key),
-                    key,
-                    format!("{} offsets", v.len()),
-                    format!("{N} [x, y, z] offsets, one per joint of robot.joints"),
-                )
-            })?;
-        }
-        if let Some(d) = &r.disturbance {
-            if let Some(v) = joints("plant.disturbance.amplitude_nm", &d.amplitude_nm)? {
-                p.disturbance.amplitude_nm = v;
-            }
-            if let Some(v) = d.min_frequency_hz {
-                p.disturbance.min_frequency_hz = v;
-            }
-            if let Some(v) = d.max_frequency_hz {
-                p.disturbance.max_frequency_hz = v;
-            }
-            if let Some(v) = d.seed {
-                p.disturbance.seed = v;
-            }
-        }
-        p.validate().map_err(|e| {
-            let key = if e.field.starts_with("plant.") {
-                e.field.clone()
-            } else {
-                format!("plant.{}", e.field)
-            };
-            ConfigError::invalid(self.origin_of(&key), &key, &e.value, e.allowed)
-        })?;
-        Ok(p)
-    }
-
-    /// The controller's parameters for `model`: the design from the arm model at the neutral
-    /// pose ([`lfd_control::ControllerParams::design`]), then `[controller]` overrides, then
-    /// validation (errors name `controller.<key>[joint]`).
-    pub fn controller_params<const N: usize>(
-        &self,
-        model: &lfd_model::ArmModel<N>,
-    ) -> Result<lfd_control::ControllerParams<N>, ConfigError> {
-        use lfd_control::{ControllerParams, SwitchingTerm};
-        let neutral = self.robot.neutral_for(model, &self.source)?;
-        let mut p = ControllerParams::design(model, &neutral).map_err(|e| {
-            ConfigError::invalid(
-                &self.source,
-                "robot",
-                format!("{} ({e})", self.robot.urdf),
-                "an arm the controller can be designed for",
-            )
-        })?;
-        let o = &self.controller.raw;
-        let file = &self.controller.file;
-        macro_rules! set {
-            ($($f:ident),*) => { $(
-                if let Some(v) = &o.$f {
-                    p.$f = per_joint(file, concat!("controller.", stringify!($f)), v)?;
-                }
-            )* };
-        }
-        set!(k_e, k_p1, k_p2, k_s, k_b_rad, gamma, kappa, dead_zone_rad_s);
-        if let Some(l) = o.learning {
-            p.learning = l;
-        }
-        let width = o.boundary_layer_rad_s;
-        p.switching = match o.switching.as_deref() {
-            None => match (p.switching, width) {
-                (SwitchingTerm::BoundaryLayer { .. }, Some(w)) => {
-                    SwitchingTerm::BoundaryLayer { width_rad_s: w }
-                }
-                (s, _) => s,
-            },
-            Some("sign") => SwitchingTerm::Sign,
-            Some("boundary_layer") => SwitchingTerm::BoundaryLayer {
-                width_rad_s: width.unwrap_or(lfd_control::design::BOUNDARY_LAYER_RAD_S),
-            },
-            Some(other) => {
-                return Err(ConfigError::invalid(
-                    file,
-                    "controller.switching",
-                    format!("{other:?}"),
-                    "\"sign\" or \"boundary_layer\"",
-                ));
-            }
-        };
-        if let Some(f) = &o.faults {
-            if let Some(v) = f.error_fraction_of_bound {
-                p.faults.error_fraction_of_bound = v;
-            }
-            if let Some(v) = f.max_saturation_s {
-                p.faults.max_saturation_s = v;
-            }
-        }
-        if let Some(c) = &o.cmac {
-            if let Some(v) = c.layers {
-                p.cmac.layers = v;
-            }
-            if let Some(v) = c.table_size {
-                p.cmac.table_size = v;
-            }
-            if let Some(v) = c.receptive_width {
-                p.cmac.receptive_width = v;
-            }
-            for i in 0..N {
-                if let Some(n) = c.position_cells {
-                    p.cmac.position_rad[i].cells = n;
-                }
-                if let Some(n) = c.velocity_cells {
-                    p.cmac.velocity_rad_s[i].cells = n;
-                }
-                if let Some(n) = c.acceleration_cells {
-                    p.cmac.acceleration_rad_s2[i].cells = n;
-                }
-                if let Some(a) = c.acceleration_range_rad_s2 {
-                    p.cmac.acceleration_rad_s2[i].low = -a;
-                    p.cmac.acceleration_rad_s2[i].high = a;
-                }
-            }
-        }
-        p.validate().map_err(|e| {
-            let key = match e.joint {
-                Some(j) => format!("controller.{}[{j}]", e.field),
-                None => format!("controller.{}", e.field),
-            };
-            ConfigError::invalid(file, key, e.value, e.allowed)
-        })?;
-        Ok(p)
-    }
 }
 
 /// A per-joint array key as `N` values; an error naming the key if its length differs.
-pub(crate) fn per_joint<const N: usize>(
+pub fn per_joint<const N: usize>(
     file: &str,
     key: &str,
     v: &[f64],
@@ -322,7 +87,8 @@ pub struct RobotConfig {
     /// The frame whose pose is the end-effector pose.
     pub end_frame: String,
     /// The pose the controller's gains are designed at and the plant starts in, one value per
-    /// joint; `None`: the middle of each joint's limits ([`RobotConfig::neutral_for`]).
+    /// joint; `None`: the middle of each joint's limits (lfd-model's
+    /// `RobotSection::neutral_for`).
     pub neutral_rad: Option<Vec<f64>>,
     /// Values at which other joints are locked (others not listed: 0).
     pub locked_joints_rad: Vec<(String, f64)>,
@@ -332,106 +98,12 @@ pub struct RobotConfig {
     pub effort_limit_overrides_nm: Vec<(String, f64)>,
 }
 
-pub use lfd_model::MAX_JOINTS;
+pub use lfd_vocab::MAX_JOINTS;
 
 impl RobotConfig {
     /// The number of moving joints.
     pub fn joint_count(&self) -> usize {
         self.joints.len()
-    }
-
-    /// The arm description for the model library.
-    pub fn arm_spec(&self) -> lfd_model::ArmSpec {
-        lfd_model::ArmSpec {
-            joints: self.joints.clone(),
-            end_frame: self.end_frame.clone(),
-            locked_joints: self.locked_joints_rad.clone(),
-            gravity_mps2: self.gravity_mps2.into(),
-        }
-    }
-
-    /// Loads the URDF and builds the `N`-joint arm model, effort overrides applied. `N` must
-    /// be [`RobotConfig::joint_count`] (binaries dispatch on it).
-    pub fn load_model<const N: usize>(
-        &self,
-        file: &str,
-    ) -> Result<lfd_model::ArmModel<N>, ConfigError> {
-        if self.joints.len() != N {
-            return Err(ConfigError::invalid(
-                file,
-                "robot.joints",
-                format!("{} names", self.joints.len()),
-                format!("{N} joint names for this {N}-joint build"),
-            ));
-        }
-        let spec = self.arm_spec();
-        let model_err = |source| ConfigError::Model {
-            file: file.to_owned(),
-            source,
-        };
-        let mut model = match &self.urdf {
-            UrdfSource::Builtin(name) => {
-                let text = crate::preset::builtin_urdf(name).ok_or_else(|| {
-                    ConfigError::invalid(
-                        file,
-                        "robot.urdf",
-                        format!("\"builtin:{name}\""),
-                        "a built-in URDF (builtin:baxter, builtin:panda, builtin:ur5) or a path",
-                    )
-                })?;
-                lfd_model::ArmModel::<N>::from_urdf_str(text, &spec, &format!("builtin:{name}"))
-            }
-            UrdfSource::File(p) => lfd_model::ArmModel::<N>::from_urdf_file(p, &spec),
-        }
-        .map_err(model_err)?;
-        for (name, effort) in &self.effort_limit_overrides_nm {
-            model.set_effort_limit(name, *effort).map_err(model_err)?;
-        }
-        Ok(model)
-    }
-
-    /// The neutral pose for `model`: `robot.neutral_rad` checked against the joint limits, or
-    /// the middle of each joint's limits (0 for a joint without limits).
-    pub fn neutral_for<const N: usize>(
-        &self,
-        model: &lfd_model::ArmModel<N>,
-        file: &str,
-    ) -> Result<[f64; N], ConfigError> {
-        let joints = model.joints();
-        match &self.neutral_rad {
-            None => Ok(std::array::from_fn(|j| {
-                let (lo, hi) = (joints[j].lower_rad, joints[j].upper_rad);
-                if lo.is_finite() && hi.is_finite() {
-                    0.5 * (lo + hi)
-                } else {
-                    0.0
-                }
-            })),
-            Some(v) => {
-                let q: [f64; N] = v.as_slice().try_into().map_err(|_| {
-                    ConfigError::invalid(
-                        file,
-                        "robot.neutral_rad",
-                        format!("{} values", v.len()),
-                        format!("{N} values, one per joint of robot.joints"),
-                    )
-                })?;
-                for (j, (q, info)) in q.iter().zip(joints).enumerate() {
-                    if !(info.lower_rad..=info.upper_rad).contains(q) {
-                        return Err(ConfigError::invalid(
-                            file,
-                            format!("robot.neutral_rad[{j}]"),
-                            q,
-                            format!(
-                                "inside {}'s limits [{}, {}] rad (URDF {})",
-                                info.name, info.lower_rad, info.upper_rad, self.urdf
-                            ),
-                        ));
-                    }
-                }
-                Ok(q)
-            }
-        }
     }
 }
 
@@ -465,7 +137,7 @@ pub struct DaemonConfig {
     /// Base of the state directory (see [`DaemonConfig::state_dir_for`]).
     pub state_dir: Option<PathBuf>,
     /// No fresh plant state for this long → fault `plant_lost`; the loop counts it in its own
-    /// ticks at the configured rate ([`Config::core_params`]).
+    /// ticks at the configured rate (lfd-loop's `CoreSection::core_params`).
     pub plant_timeout_ns: u64,
     /// How long a tick polls for the plant's answer before counting it late.
     pub plant_wait_ns: u64,
@@ -772,20 +444,14 @@ pub(crate) fn validate(
         client: v.client(raw.client.unwrap_or_default())?,
         demo: v.demo(raw.demo.unwrap_or_default())?,
         gateway: v.gateway(raw.gateway.unwrap_or_default())?,
-        plant: PlantOverrides {
-            raw: raw.plant.unwrap_or_default(),
-        },
-        controller: ControllerOverrides {
-            raw: raw.controller.unwrap_or_default(),
-            file: file.to_owned(),
-        },
         origins: layers.clone(),
+        base_dir: base.to_owned(),
     })
 }
 
 struct Validator<'a> {
     layers: &'a Layers,
-    /// The user's file (or [`EMBEDDED`]).
+    /// The user's file (or [`crate::EMBEDDED`]).
     file: &'a str,
     /// Its folder, against which its relative paths resolve.
     base: &'a Path,
@@ -800,12 +466,7 @@ impl Validator<'_> {
     /// `p` (the value of `key`) resolved against the folder of the user's file when that file
     /// set it; absolute otherwise.
     fn path(&self, key: &str, p: &str) -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() || self.file == EMBEDDED || self.layers.origin(key) != self.file {
-            p.to_owned()
-        } else {
-            self.base.join(p)
-        }
+        crate::section::resolve(self.layers, self.file, self.base, key, p)
     }
 
     /// A 3-vector key, each component finite within ±`bound`.

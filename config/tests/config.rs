@@ -104,45 +104,6 @@ fn right_arm_preset_and_relative_paths() {
 }
 
 #[test]
-fn every_preset_loads_its_model_and_designs_its_controller() {
-    fn check<const N: usize>(c: &Config) -> Result<(), ConfigError> {
-        let model = c.robot.load_model::<N>(&c.source)?;
-        let neutral = c.robot.neutral_for(&model, &c.source)?;
-        let plant = c.plant_params(&model)?;
-        assert_eq!(plant.initial_q_rad, neutral, "{:?}", c.robot.preset);
-        c.core_params(&model)?;
-        let goal = c.demo.goal_m.expect("every preset has demo goals");
-        for i in 0..3 {
-            assert!(
-                (c.client.workspace_min_m[i]..=c.client.workspace_max_m[i]).contains(&goal[i]),
-                "{:?}: demo goal outside the workspace",
-                c.robot.preset
-            );
-        }
-        Ok(())
-    }
-    for p in lfd_config::PRESETS.iter() {
-        let c = Config::load_for(None, Some(p.name)).unwrap();
-        assert_eq!(c.robot.preset.as_deref(), Some(p.name));
-        let n = c.robot.joint_count();
-        let r = lfd_config::for_joint_count!(
-            n,
-            check(&c),
-            ConfigError::Parse {
-                file: String::new(),
-                key: String::new(),
-                line_col: None,
-                message: format!("{n} joints"),
-            }
-        );
-        r.unwrap_or_else(|e| panic!("{}: {e}", p.name));
-    }
-    let ur5 = Config::load_for(None, Some("ur5")).unwrap();
-    assert_eq!(ur5.robot.joint_count(), 6);
-    assert_eq!(ur5.robot.end_frame, "tool0");
-}
-
-#[test]
 fn file_keys_override_the_preset_and_errors_name_the_layer() {
     let c = parse("[robot]\npreset = \"panda\"\n[client]\nworkspace_max_m = [0.8, 0.5, 0.7]\n")
         .unwrap();
@@ -150,12 +111,6 @@ fn file_keys_override_the_preset_and_errors_name_the_layer() {
     assert_eq!(c.client.workspace_min_m, [0.2, -0.5, 0.05], "the preset's");
     assert_eq!(c.origin_of("client.workspace_min_m"), "preset panda");
     assert_eq!(c.origin_of("client.workspace_max_m"), "test.toml");
-
-    let e = parse("[robot]\npreset = \"panda\"\n[plant]\nmass_scale = [1.0, 1.0]\n").unwrap();
-    let model = e.robot.load_model::<7>("test.toml").unwrap();
-    let err = e.plant_params(&model).unwrap_err();
-    assert_eq!(err.key(), Some("plant.mass_scale"), "{err}");
-    assert!(err.to_string().contains("7 values"), "{err}");
 }
 
 #[test]
@@ -175,75 +130,82 @@ fn a_user_urdf_without_a_preset_needs_joints_and_an_end_frame() {
 }
 
 #[test]
-fn a_neutral_pose_outside_the_limits_names_the_joint() {
-    let c =
-        parse("[robot]\npreset = \"ur5\"\nneutral_rad = [0.0, 0.0, 9.0, 0.0, 0.0, 0.0]\n").unwrap();
-    let model = c.robot.load_model::<6>("test.toml").unwrap();
-    let e = c.robot.neutral_for(&model, "test.toml").unwrap_err();
-    assert_eq!(e.key(), Some("robot.neutral_rad[2]"), "{e}");
-    assert!(e.to_string().contains("elbow_joint"), "{e}");
-    let e = c.robot.load_model::<7>("test.toml").unwrap_err();
-    assert_eq!(e.key(), Some("robot.joints"), "{e}");
+fn every_preset_loads_with_its_demo_goals_inside_its_workspace() {
+    for p in lfd_config::PRESETS.iter() {
+        let c = Config::load_for(None, Some(p.name)).unwrap();
+        assert_eq!(c.robot.preset.as_deref(), Some(p.name));
+        let goal = c.demo.goal_m.expect("every preset has demo goals");
+        for i in 0..3 {
+            assert!(
+                (c.client.workspace_min_m[i]..=c.client.workspace_max_m[i]).contains(&goal[i]),
+                "{}: demo goal outside the workspace",
+                p.name
+            );
+        }
+    }
+    let ur5 = Config::load_for(None, Some("ur5")).unwrap();
+    assert_eq!(ur5.robot.joint_count(), 6);
+    assert_eq!(ur5.robot.end_frame, "tool0");
+}
+
+/// A section's owner reads it layer by layer: a key its struct does not know is reported
+/// against the layer that has it, with the key path (and the line, in a file).
+#[test]
+fn a_section_read_by_its_owner_names_the_layer_key_and_line() {
+    #[derive(Debug, Default, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Timing {
+        rate_hz: Option<u32>,
+        coupling: Option<String>,
+    }
+    let c = parse("[timing]\nrate_hz = 500\n").unwrap();
+    let t: Timing = c.section("timing").read().unwrap();
+    assert_eq!(
+        (t.rate_hz, t.coupling.as_deref()),
+        (Some(500), Some("lockstep")),
+        "the file's key over the defaults', the defaults' where the file has none"
+    );
+    #[derive(Debug, Default, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RateOnly {
+        #[allow(dead_code)]
+        rate_hz: Option<u32>,
+    }
+    let e = c.section("timing").read::<RateOnly>().unwrap_err();
+    assert_eq!(e.key(), Some("timing.coupling"), "{e}");
+    assert!(e.to_string().starts_with(EMBEDDED), "{e}");
+
+    // `[controller]` is lfd-control's: the load takes any table there, its owner refuses.
+    #[derive(Debug, Default, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Gains {
+        k_e: Option<Vec<f64>>,
+    }
+    let c = parse("[controller]\nk_e = [1.0]\n").unwrap();
+    let g: Gains = c.section("controller").read().unwrap();
+    assert_eq!(g.k_e, Some(vec![1.0]));
+    let c = parse("[robot]\npreset = \"panda\"\n[controller]\nk_x = 1.0\n").unwrap();
+    let e = c.section("controller").read::<Gains>().unwrap_err();
+    assert_eq!(e.key(), Some("controller.k_x"), "{e}");
+    assert!(e.to_string().starts_with("test.toml:4:"), "{e}");
+    let e = c.section("robot").invalid("robot.preset", "\"panda\"", "x");
+    assert!(e.to_string().starts_with("test.toml"), "{e}");
+    let e = c
+        .section("client")
+        .invalid("client.tau_s", -1.0, "positive");
+    assert!(e.to_string().starts_with(EMBEDDED), "{e}");
+    let e = c
+        .section("client")
+        .invalid("client.workspace_min_m", -1.0, "x");
+    assert!(e.to_string().starts_with("preset panda"), "{e}");
+    let absent: Gains = c.section("no_such_section").read().unwrap();
+    assert_eq!(absent.k_e, None);
 }
 
 #[test]
 fn missing_config_file_names_it() {
     let e = Config::from_file(Path::new("/nonexistent/lfd.toml")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/lfd.toml"), "{e}");
-}
-
-#[test]
-fn builtin_model_loads_with_s1_override() {
-    let c = Config::default();
-    let model = c.robot.load_model::<7>(EMBEDDED).unwrap();
-    assert_eq!(model.joints()[1].effort_nm, 100.0);
-}
-
-#[test]
-fn missing_urdf_file_is_a_model_error() {
-    let c = parse("[robot]\npreset = \"baxter-left\"\nurdf = \"/nonexistent/x.urdf\"\n").unwrap();
-    let e = c.robot.load_model::<7>("test.toml").unwrap_err();
-    assert!(matches!(e, ConfigError::Model { .. }), "{e:?}");
-    assert!(e.to_string().contains("/nonexistent/x.urdf"), "{e}");
-}
-
-#[test]
-fn plant_section_overrides_and_names_bad_keys() {
-    let c = parse("[plant]\npayload_mass_kg = 1.5\n[plant.disturbance]\nseed = 7\n").unwrap();
-    let model = c.robot.load_model::<7>("test.toml").unwrap();
-    let p = c.plant_params(&model).unwrap();
-    assert_eq!(p.payload_mass_kg, 1.5);
-    assert_eq!(p.disturbance.seed, 7);
-    assert_eq!(p.mass_scale[2], 1.08, "baxter-left's own mass errors");
-    let c = parse("[plant]\nmass_scale = [1.0, 1.0, 1.0, 9.0, 1.0, 1.0, 1.0]\n").unwrap();
-    let e = c.plant_params(&model).unwrap_err();
-    assert_eq!(e.key(), Some("plant.mass_scale[3]"), "{e}");
-    assert!(e.to_string().starts_with("test.toml"), "{e}");
-    let e = parse("[plant]\nfriction = 1.0\n").unwrap_err();
-    assert!(e.to_string().contains("friction"), "{e}");
-    let c = parse("[plant]\ncoulomb_friction_nm = [1.0, 1.0]\n").unwrap();
-    let e = c.plant_params(&model).unwrap_err();
-    assert_eq!(e.key(), Some("plant.coulomb_friction_nm"), "{e}");
-}
-
-#[test]
-fn controller_overrides_apply_and_are_validated_with_joint_index() {
-    let c = parse("[controller]\nk_b_rad = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]\nswitching = \"sign\"\nlearning = false\n").unwrap();
-    let model = c.robot.load_model::<7>("test.toml").unwrap();
-    let p = c.controller_params(&model).unwrap();
-    assert_eq!(p.k_b_rad, [0.3; 7]);
-    assert!(!p.learning);
-    assert_eq!(p.switching, lfd_control::SwitchingTerm::Sign);
-
-    let c = parse("[controller]\nk_e = [1.0, 1.0, -1.0, 1.0, 1.0, 1.0, 1.0]\n").unwrap();
-    let e = c.controller_params(&model).unwrap_err();
-    assert_eq!(e.key(), Some("controller.k_e[2]"), "{e}");
-    let c = parse("[controller.cmac]\nlayers = 0\n").unwrap();
-    let e = c.controller_params(&model).unwrap_err();
-    assert_eq!(e.key(), Some("controller.cmac.layers"), "{e}");
-    let c = parse("[controller]\nswitching = \"bang\"\n").unwrap();
-    let e = c.controller_params(&model).unwrap_err();
-    assert_eq!(e.key(), Some("controller.switching"), "{e}");
 }
 
 #[test]

@@ -17,8 +17,10 @@ use lfd_daemon::rt_loop::{self, Armed, LoopChannels, LoopConfig, LoopError, Loop
 use lfd_daemon::supervisor::{self, SupervisorChannels, SupervisorConfig};
 use lfd_daemon::telemetry::LoopStats;
 use lfd_ipc::{ArmIdentity, ServiceNames};
+use lfd_loop::CoreSection;
 use lfd_loop::replay::LogHeader;
 use lfd_loop::{CoreParams, LoopCore};
+use lfd_model::RobotSection;
 use lfd_rt::notify::Notifier;
 
 /// Command-line flags.

@@ -21,8 +21,10 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, ArmMismatch, ArmState, DaemonState, DaemonStatus, IpcService,
     JointArray, PlantState, ServiceNames, Setpoint, TorqueCommand, to_wire,
 };
+use lfd_loop::CoreSection;
 use lfd_loop::LoopInput;
 use lfd_loop::replay::LogEntry;
+use lfd_model::RobotSection;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns};
 
 const LFDD: &str = env!("CARGO_BIN_EXE_lfdd");

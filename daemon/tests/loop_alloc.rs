@@ -18,6 +18,8 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint,
     TorqueCommand, to_wire,
 };
+use lfd_loop::CoreSection;
+use lfd_model::RobotSection;
 use lfd_rt::alloc_count::CountingAllocator;
 use lfd_rt::{RealtimeSetup, WaitStrategy};
 

@@ -8,6 +8,8 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use lfd_control::ControllerSection;
+use lfd_model::RobotSection;
 use libfuzzer_sys::fuzz_target;
 
 fn baxter() -> &'static lfd_model::BaxterArm {
@@ -16,7 +18,7 @@ fn baxter() -> &'static lfd_model::BaxterArm {
         let config = lfd_config::Config::from_toml_str("", "defaults", Path::new("/"))
             .expect("the embedded defaults parse");
         lfd_model::BaxterArm::from_urdf_str(
-            lfd_config::BAXTER_URDF,
+            lfd_config::preset::builtin_urdf("baxter").expect("shipped"),
             &config.robot.arm_spec(),
             "builtin:baxter",
         )

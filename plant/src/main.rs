@@ -13,9 +13,11 @@ use anyhow::Context;
 use clap::{Parser, ValueEnum};
 use lfd_config::Config;
 use lfd_ipc::{ArmIdentity, IpcService, ServiceNames};
+use lfd_model::RobotSection;
 use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
 use lfd_sim::Plant;
+use lfd_sim::PlantSection;
 
 /// Command-line flags (everything else comes from the config file).
 #[derive(Parser, Debug)]

@@ -10,9 +10,11 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, IpcService, PlantFlags, PlantState, Publisher, ServiceNames,
     Subscriber, TorqueCommand, from_wire, monotonic_now_ns as monotonic_ns, to_wire, unique_prefix,
 };
+use lfd_model::RobotSection;
 use lfd_model::{ArmModel, ArmSpec};
 use lfd_plant::{Coupling, PlantCore};
 use lfd_sim::Plant;
+use lfd_sim::PlantSection;
 
 /// The embedded defaults' arm: Baxter's left, 7 joints.
 type BaxterArm = ArmModel<7>;

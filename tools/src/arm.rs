@@ -5,6 +5,7 @@
 use anyhow::Context as _;
 use lfd_config::{Config, for_joint_count};
 use lfd_ipc::{ArmIdentity, ArmMismatch};
+use lfd_model::RobotSection;
 use nalgebra::{Isometry3, SVector, Vector3};
 
 /// A command-line mistake (wrong number of values, a missing goal, …): lfdctl exits with

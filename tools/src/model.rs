@@ -6,6 +6,7 @@ use std::io::Write as _;
 
 use anyhow::Context;
 use lfd_config::{Config, for_joint_count};
+use lfd_model::RobotSection;
 use lfd_model::nalgebra::{DMatrix, SVector};
 use lfd_model::{ArmModel, JointKind};
 use serde_json::{Value, json};

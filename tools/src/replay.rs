@@ -203,8 +203,10 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<bool> {
 mod tests {
     use super::*;
     use lfd_config::{Config, for_joint_count};
+    use lfd_loop::CoreSection;
     use lfd_loop::replay::{BlockEncoder, EntryCounter, LogHeader, encode_header};
     use lfd_loop::{JointVector, LoopCore, LoopInput, PlantSample};
+    use lfd_model::RobotSection;
 
     /// A log of `ticks` ticks of the core of `config`'s `N`-joint arm holding at the neutral
     /// pose, as lfdd writes it.

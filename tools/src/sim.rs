@@ -9,7 +9,10 @@ use std::time::Instant;
 use anyhow::Context;
 use lfd_config::{Config, for_joint_count};
 use lfd_experiment::{Experiment, ExperimentError, TrackingConfig, TrackingReport, run_tracking};
+use lfd_loop::CoreSection;
 use lfd_model::ArmModel;
+use lfd_model::RobotSection;
+use lfd_sim::PlantSection;
 use serde_json::{Map, Value, json};
 
 use crate::arm::{UsageError, unsupported_joint_count};

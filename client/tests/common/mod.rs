@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use lfd_client::{JointVector, MotionClient, MotionClientParams, Streamer, StreamerParams};
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
+use lfd_model::RobotSection;
 use lfd_model::{ArmModel, ArmSpec};
 use lfd_motion::demo::Demo;
 use lfd_motion::learning::{LearnOptions, LearnedModel, learn};

@@ -20,6 +20,8 @@
 //! * [`open_server`] / [`open_client`]: typed iceoryx2 request-response ports for
 //!   [`RequestMessage`]s ([`GoalRequest`] → [`GoalReply`], [`ControlRequest`] →
 //!   [`ControlReply`]), settings from [`RequestMessage::QOS`]. Not used by lfdd's loop thread.
+//! * [`local`]: the request client of a local `lfdctl` and of lfd-gateway on a remote
+//!   caller's behalf (status, control and goal exchanges with timeouts).
 //!
 //! # Version and layout safety
 //!
@@ -104,14 +106,16 @@
 //! which command was applied. The timeout and brake rules are the same, except that ticks keep
 //! advancing while braked.
 
-mod arm;
+pub mod local;
 mod messages;
 mod names;
 mod ports;
 mod request_response;
 
+// The arm identity and the codes are lfd-vocab's, re-exported as part of the contract.
 pub use arm::{ArmIdentity, ArmMismatch, JointCountError, from_wire, to_wire};
-pub use lfd_loop::codes::{
+use lfd_vocab::arm;
+pub use lfd_vocab::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     MotionRequestKind, SetpointRejectReason,
 };

@@ -12,7 +12,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::names::Topic;
 use crate::ports::{Qos, RequestResponseQos};
-use lfd_loop::codes::{
+use lfd_vocab::codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     MotionRequestKind, SetpointRejectReason,
 };

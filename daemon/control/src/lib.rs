@@ -10,6 +10,7 @@
 
 mod blf;
 mod cmac;
+pub mod config;
 pub mod design;
 mod error;
 
@@ -18,5 +19,6 @@ pub use blf::{
     blf_barrier_torque, blf_gamma_term, lyapunov_v1, sinc,
 };
 pub use cmac::{ActiveCell, Cmac, CmacAxis, CmacParams, MAX_LAYERS, MAX_TABLE_SIZE};
+pub use config::ControllerSection;
 pub use design::{GravityEnvelope, JointLimits, effective_inertia, gravity_envelope};
 pub use error::{DesignError, ParamError};

@@ -3,6 +3,9 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_experiment::{Experiment, TrackingConfig, run_tracking};
+use lfd_loop::CoreSection;
+use lfd_model::RobotSection;
+use lfd_sim::PlantSection;
 
 fn closed_loop(c: &mut Criterion) {
     let config = lfd_config::Config::load_for(None, Some("baxter-left")).unwrap();

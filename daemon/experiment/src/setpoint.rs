@@ -367,6 +367,7 @@ impl<const N: usize> SetpointGenerator<N> {
 mod tests {
     use super::*;
     use lfd_config::{Config, PRESETS, for_joint_count};
+    use lfd_model::RobotSection;
 
     /// Baxter's neutral pose (the baxter-left preset's).
     const BAXTER_NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];

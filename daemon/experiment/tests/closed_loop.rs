@@ -6,8 +6,11 @@ use std::sync::OnceLock;
 
 use lfd_config::{Config, PRESETS, for_joint_count};
 use lfd_experiment::{Experiment, JointReport, TrackingConfig, TrackingReport, run_tracking};
+use lfd_loop::CoreSection;
 use lfd_model::ArmModel;
+use lfd_model::RobotSection;
 use lfd_sim::PlantParams;
+use lfd_sim::PlantSection;
 use nalgebra::SVector;
 
 /// The configuration lfdd runs with no file and no `--robot`: the baxter-left preset.

@@ -12,6 +12,7 @@
 //! * [`core`]: one tick — reference, controller, safety, command.
 //! * [`input`]: every input of the core as one value, applied through
 //!   [`LoopCore::apply`] — the one door lfdd and replay both use.
+//! * [`config`]: the core's parameters from the configuration.
 //! * [`replay`]: the binary log of those inputs and their answers, and its replay.
 //! * [`codes`]: the state, fault and reason codes the loop reports (carried in messages as
 //!   `u32`).
@@ -19,7 +20,9 @@
 //! Everything is generic over the arm's joint count `N` (fixed-size vectors, no limit here:
 //! the wire contract's maximum lives in lfd-ipc). Nothing allocates after construction.
 
-pub mod codes;
+/// The codes are lfd-vocab's (every process reads them); `lfd_loop::codes` stays their path here.
+pub use lfd_vocab::codes;
+pub mod config;
 pub mod core;
 pub mod hold;
 pub mod input;
@@ -31,6 +34,7 @@ pub use codes::{
     CodeError, ControlCommand, ControlReplyReason, DaemonState, FaultReason, GoalReplyReason,
     MotionRequestKind, SetpointRejectReason,
 };
+pub use config::CoreSection;
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
 pub use input::{LoopEffect, LoopInput, Recorded};
 

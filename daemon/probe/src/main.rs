@@ -32,6 +32,7 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, CommandFlags, IpcService, MESSAGE_VERSION, NO_COMMAND, PlantState,
     ServiceNames, Topic, TorqueCommand,
 };
+use lfd_model::RobotSection;
 use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, RunStats, ServeOptions};
 use lfd_rt::latency::LatencyHistogram;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};

@@ -13,6 +13,7 @@
 //! (eq. 23), which the barrier-Lyapunov controller's stability proof relies on.
 
 mod build;
+pub mod config;
 mod dynamics;
 mod error;
 mod kinematics;
@@ -21,14 +22,15 @@ mod spatial;
 mod spec;
 mod trig;
 
+pub use config::RobotSection;
 pub use error::ModelError;
 /// The nalgebra this crate's API is written in (so users need not pin the same version).
 pub use nalgebra;
 pub use spec::ArmSpec;
 
-/// The most moving joints an arm lfd runs may have: the fixed size of every joint array
-/// that crosses a process boundary, and the largest joint count the binaries are built for.
-pub const MAX_JOINTS: usize = 7;
+/// The most moving joints an arm lfd runs may have (lfd-vocab's, where the wire contract and
+/// the configuration read it too).
+pub use lfd_vocab::MAX_JOINTS;
 
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;

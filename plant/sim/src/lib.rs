@@ -53,9 +53,11 @@
 //! commands stop): an ideal lock — position held where it was engaged, velocity zero,
 //! motor torque off. Simulated time still advances. Releasing resumes from rest.
 
+pub mod config;
 mod disturbance;
 mod params;
 
+pub use config::PlantSection;
 pub use disturbance::Disturbance;
 pub use params::{DISTURBANCE_COMPONENTS, DisturbanceParams, ParamError, PlantParams};
 

@@ -13,6 +13,7 @@ use std::time::Duration;
 use anyhow::{Context, bail};
 use clap::Parser;
 use lfd_ipc::{IpcService, PlantState, ServiceNames, Topic, TorqueCommand};
+use lfd_model::RobotSection;
 use lfd_rt::clock::{WaitStrategy, monotonic_ns, wait_until};
 use lfd_rt::latency::LatencyHistogram;
 use nalgebra::SVector;

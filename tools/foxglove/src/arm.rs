@@ -6,6 +6,7 @@ use std::borrow::Cow;
 use anyhow::Context as _;
 use lfd_config::{Config, UrdfSource, for_joint_count};
 use lfd_ipc::{ArmIdentity, ArmMismatch};
+use lfd_model::RobotSection;
 use nalgebra::{Isometry3, SVector};
 
 /// Link poses of an `N`-joint model behind a joint-count-free interface.

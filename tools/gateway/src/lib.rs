@@ -11,7 +11,8 @@
 //! never waits on any of this: lfdd publishes into shared memory whether or not a gateway
 //! reads, and answers commands as it does a local `lfdctl`.
 //!
-//! * [`local`]: the iceoryx2 side (moved here from lfdctl, which uses it too).
+//! * [`local`]: the iceoryx2 side, lfd-ipc's (re-exported here for one release; use
+//!   `lfd_ipc::local`).
 //! * [`status`]: the status as JSON and text (`lfdctl status`'s rendering, local and remote).
 //! * [`wire`]: keys and JSON payloads.
 //! * [`net`]: the Zenoh session configuration.
@@ -19,7 +20,7 @@
 //! * [`remote`]: the caller's side (`lfdctl --remote`).
 
 pub mod gateway;
-pub mod local;
+pub use lfd_ipc::local;
 pub mod net;
 pub mod remote;
 pub mod status;

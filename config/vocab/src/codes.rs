@@ -93,7 +93,7 @@ macro_rules! code_enum {
 }
 
 code_enum! {
-    /// The daemon's safety state machine ([`crate::safety`]).
+    /// The daemon's safety state machine (lfd-loop's `safety`).
     DaemonState {
         /// Started, no plant state received yet.
         WaitingForPlant = 0 => "waiting_for_plant",

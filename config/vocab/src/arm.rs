@@ -5,10 +5,8 @@
 
 use core::fmt;
 
-use lfd_loop::codes::CodeError;
-
-/// The most joints a message carries (the longest serial arm lfd runs).
-pub use lfd_model::MAX_JOINTS;
+pub use crate::MAX_JOINTS;
+use crate::codes::CodeError;
 
 /// One value per joint, the first `joint_count` used.
 pub type JointArray = [f64; MAX_JOINTS];

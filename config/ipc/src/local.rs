@@ -7,7 +7,7 @@ use std::cell::OnceCell;
 use std::fmt;
 use std::time::{Duration, Instant};
 
-use lfd_ipc::{
+use crate::{
     ControlCommand, ControlReply, ControlRequest, DaemonStatus, GoalReply, GoalRequest, IpcError,
     IpcService, Message, PrefixError, RequestMessage, ServiceNames, monotonic_now_ns,
 };
@@ -106,19 +106,19 @@ pub struct Connection {
     pub names: ServiceNames,
     /// The prefix, for messages.
     pub prefix: String,
-    goal: OnceCell<lfd_ipc::Client<IpcService, GoalRequest>>,
-    control: OnceCell<lfd_ipc::Client<IpcService, ControlRequest>>,
+    goal: OnceCell<crate::Client<IpcService, GoalRequest>>,
+    control: OnceCell<crate::Client<IpcService, ControlRequest>>,
 }
 
 /// `cell`'s client, opened on `conn`'s node the first time.
 fn client<'c, Req: RequestMessage>(
     conn: &Connection,
-    cell: &'c OnceCell<lfd_ipc::Client<IpcService, Req>>,
-) -> Result<&'c lfd_ipc::Client<IpcService, Req>, LocalError> {
+    cell: &'c OnceCell<crate::Client<IpcService, Req>>,
+) -> Result<&'c crate::Client<IpcService, Req>, LocalError> {
     if let Some(open) = cell.get() {
         return Ok(open);
     }
-    let opened = lfd_ipc::open_client::<IpcService, Req>(&conn.node, &conn.names)
+    let opened = crate::open_client::<IpcService, Req>(&conn.node, &conn.names)
         .map_err(ipc("opening a request client"))?;
     Ok(cell.get_or_init(|| opened))
 }
@@ -136,7 +136,7 @@ impl Connection {
             source,
         })?;
         let node =
-            lfd_ipc::create_node::<IpcService>(&format!("{process}-{role}-{}", std::process::id()))
+            crate::create_node::<IpcService>(&format!("{process}-{role}-{}", std::process::id()))
                 .map_err(ipc("creating the iceoryx2 node"))?;
         Ok(Connection {
             node,
@@ -148,8 +148,8 @@ impl Connection {
     }
 
     /// Opens a subscriber on `T`'s topic of this stack.
-    pub fn subscriber<T: Message>(&self) -> Result<lfd_ipc::Subscriber<IpcService, T>, LocalError> {
-        lfd_ipc::open_subscriber::<IpcService, T>(&self.node, &self.names)
+    pub fn subscriber<T: Message>(&self) -> Result<crate::Subscriber<IpcService, T>, LocalError> {
+        crate::open_subscriber::<IpcService, T>(&self.node, &self.names)
             .map_err(ipc("opening a subscriber"))
     }
 
@@ -196,7 +196,7 @@ impl Connection {
     /// the answer to this request, so no id is matched here.
     fn exchange<Req: RequestMessage>(
         &self,
-        client: &lfd_ipc::Client<IpcService, Req>,
+        client: &crate::Client<IpcService, Req>,
         peer: &str,
         what: &str,
         request: &Req,
