@@ -9,7 +9,7 @@
 //! with SIGTERM, and writes a report folder: Fig. 9, 10 and 11-style plots, the orientation
 //! and the path around the obstacle, the daemon's `.hgrm` latency files and telemetry, the
 //! run recorded for Foxglove (`demo.mcap` by `lfd-foxglove record`, its layout beside it),
-//! `summary.json`, and `index.html` showing it all (`report_html`). The goals default to the
+//! `summary.json`, and `index.html` showing it all (lfd-report). The goals default to the
 //! robot's `[demo]` ones.
 
 use std::path::{Path, PathBuf};
@@ -17,17 +17,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_config::Config;
-use lfd_ipc::{
-    ArmState, DaemonState, DaemonStatus, GoalReplyReason, IpcService, JointArray, MotionRequestKind,
-};
-use lfd_motion::learning::{LearnOptions, learn};
-use lfd_stack::{JointTrace, Stack, StackOptions, Stopped, try_wait_for};
+use lfd_ipc::{DaemonState, JointArray, MotionRequestKind};
+use lfd_motion::learning::Learning;
+use lfd_stack::scenario::{Answer, POLL, STOP_ORDER, create_report_dir};
+use lfd_stack::{JointTrace, StackOptions, try_wait_for};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::ConfigArgs;
 use crate::arm::{Arm, UsageError, parse_n};
+use crate::pick_and_place::{Running, learn_model};
 use crate::svg::{Figure, Panel};
-use lfd_gateway::local::Connection;
 
 /// `lfdctl demo`.
 #[derive(clap::Args, Debug)]
@@ -62,36 +61,6 @@ pub struct DemoArgs {
     pub json: bool,
 }
 
-/// How often the demo and the soak poll while they wait for a state.
-pub(crate) const POLL: Duration = Duration::from_millis(10);
-
-/// Starts `name` in `stack` (`--config`, `--prefix` and `args`); a binary missing next to
-/// lfdctl is reported with how to build it. Shared with `lfdctl soak`.
-pub(crate) fn spawn(stack: &mut Stack, name: &str, args: &[&str]) -> anyhow::Result<()> {
-    match stack.spawn(name, args) {
-        Ok(_) => Ok(()),
-        Err(lfd_stack::Error::MissingBinary { path, .. }) => bail!(
-            "{} not found next to lfdctl; build everything with `cargo build --release --workspace --bins`",
-            path.display()
-        ),
-        Err(e) => Err(e.into()),
-    }
-}
-
-/// Starts the pick-and-place stack in dependency order: plant, daemon, client on `model`,
-/// each given `--robot robot` if set (they all load the stack's configuration, so the same
-/// robot flag makes them run the same arm).
-pub(crate) fn spawn_pick_and_place(
-    stack: &mut Stack,
-    model: &str,
-    robot: Option<&str>,
-) -> anyhow::Result<()> {
-    stack.set_robot(robot);
-    spawn(stack, "lfd-plant", &[])?;
-    spawn(stack, "lfdd", &[])?;
-    spawn(stack, "lfd-client", &["--model", model])
-}
-
 /// The demo's two goals: the flags, else the robot's `[demo]` goals.
 fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3])> {
     let robot = config
@@ -114,60 +83,83 @@ fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3]
     ))
 }
 
-/// Whether a stop left the process exited by itself with status 0.
-pub(crate) fn stopped_cleanly(r: lfd_stack::Result<Stopped>) -> bool {
-    r.is_ok_and(|s| s.clean())
+/// What the demo is asked to do, resolved from the flags and the configuration.
+struct Plan<'a> {
+    args: &'a DemoArgs,
+    config: &'a Config,
+    arm: Arm,
+    goal: [f64; 3],
+    goal2_m: [f64; 3],
+    tau_s: f64,
+    report: PathBuf,
 }
 
-/// `dir`, or `./<stem>-<unix seconds>` without it: created, returned absolute.
-pub(crate) fn create_report_dir(dir: Option<&PathBuf>, stem: &str) -> anyhow::Result<PathBuf> {
-    let report = match dir {
-        Some(d) => d.clone(),
-        None => PathBuf::from(format!(
-            "{stem}-{}",
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs())
-        )),
-    };
-    std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
-    Ok(report.canonicalize()?)
+/// The arm's states the demo saw (seconds since the first goal, joints, daemon tick) and
+/// what happened during the motion.
+#[derive(Default)]
+struct Motion {
+    arm_log: Vec<(f64, JointArray, u64)>,
+    /// The last tick before the goal was moved halfway.
+    retarget_tick: Option<u64>,
+    reached: bool,
+    goals_resent: u32,
 }
 
 /// Runs `lfdctl demo` on the robot of `config` (loaded from `flags`); returns whether the goal
 /// was reached with every process healthy.
 pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Result<bool> {
     let (goal, goal2_m) = goals(args, config)?;
-    let config_path = flags.config.as_deref();
-    let arm = Arm::load(config)?;
-    let bin_dir = lfd_stack::current_exe_dir()?;
-    let report = create_report_dir(args.report_dir.as_ref(), "lfd-demo")?;
-    let prefix = lfd_ipc::unique_prefix("demo");
-    let state_base = report.join("state");
-
+    let plan = Plan {
+        args,
+        config,
+        arm: Arm::load(config)?,
+        goal,
+        goal2_m,
+        tau_s: args.tau_s.unwrap_or(config.client.tau_s),
+        report: create_report_dir(args.report_dir.as_deref(), "lfd-demo")?,
+    };
     // 1. Learn FGMM(2) from the shipped demonstrations with orientation (Fig. 9).
-    let mut client = config.client.clone();
+    let learning = learn_oriented(&plan)?;
+    // 2. The stack, and the recorder once lfdd holds.
+    let mut run = start_stack(&plan, flags)?;
+    // 3. The obstacle, then the goal at the start, moved halfway (Fig. 10).
+    let obstacle = place_obstacle(&plan, &run)?;
+    send_first_goal(&plan, &run)?;
+    let motion = drive(&plan, &mut run)?;
+    // 4. Stop everything gracefully; lfdd writes its final statistics on SIGTERM.
+    let healthy = run.stack.shutdown(&STOP_ORDER);
+    // 5. The report.
+    let summary = write_report(&plan, &run, &learning, &motion, obstacle, healthy)?;
+    let index = lfd_report::write_index(&plan.report, "lfdctl demo", &summary)?;
+    print_summary(&plan, &summary, &index);
+    Ok(motion.reached && healthy)
+}
+
+/// FGMM(2) learned from the demonstrations with their orientation, saved and plotted in the
+/// report (Fig. 9).
+fn learn_oriented(plan: &Plan) -> anyhow::Result<Learning> {
+    let mut client = plan.config.client.clone();
     client.demonstrations.oriented = true;
-    let demos = crate::learn::load_demos(None, &client)?;
-    let learning = learn(&demos, &LearnOptions::default()).context("learning FGMM(2)")?;
-    let model_path = report.join("model.toml");
-    learning.model.save(&model_path)?;
-    crate::learn::plot(&[&learning], &report.join("fig9_reproduction.svg"))?;
+    let (learning, demos) = learn_model(&client, &plan.report)?;
+    crate::learn::plot(&[&learning], &plan.report.join("fig9_reproduction.svg"))?;
     let mse = learning.mse()?;
-    if !args.json {
+    if !plan.args.json {
         println!(
             "learned FGMM(2) from {} demonstrations: MSE x {:.3e}, y {:.3e}, z {:.3e}",
-            demos.len(),
-            mse[0],
-            mse[1],
-            mse[2]
+            demos, mse[0], mse[1], mse[2]
         );
     }
+    Ok(learning)
+}
 
-    // 2. The stack: a config of the user's (or the embedded defaults) with telemetry every
-    // tick, so the report sees each setpoint.
+/// Plant, daemon and client on a unique prefix with a config of the user's (or the embedded
+/// defaults) logging telemetry every tick, so the report sees each setpoint; then the
+/// recorder, once lfdd runs (it records the arm lfdd reports). The motion starts only when
+/// the recorder is receiving, so the recording holds the whole run.
+fn start_stack(plan: &Plan, flags: &ConfigArgs) -> anyhow::Result<Running> {
+    let report = &plan.report;
     let stack_config = report.join("lfd.toml");
-    let base = match config_path {
+    let base = match flags.config.as_deref() {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
@@ -176,161 +168,115 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         None => with_telemetry_every_tick("")?,
     };
     std::fs::write(&stack_config, base)?;
-    let model_arg = model_path.to_str().context("model path")?.to_owned();
-    let mut stack = Stack::new(StackOptions {
-        prefix: prefix.clone(),
-        bin_dir,
+    let state_base = report.join("state");
+    let options = StackOptions {
+        prefix: lfd_ipc::unique_prefix("demo"),
+        bin_dir: lfd_stack::current_exe_dir()?,
         log_dir: report.clone(),
         config: Some(stack_config),
         state_base: state_base.clone(),
         state_directory_env: Some(state_base),
-    })?;
-    let state_dir = stack.state_dir();
-    spawn_pick_and_place(&mut stack, &model_arg, flags.robot.as_deref())?;
-
-    let conn = Connection::open(&prefix, "demo")?;
-    let status_sub = lfd_ipc::open_subscriber::<IpcService, DaemonStatus>(&conn.node, &conn.names)?;
-    let arm_sub = lfd_ipc::open_subscriber::<IpcService, ArmState>(&conn.node, &conn.names)?;
-    let holding = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
-        if let Some((name, s)) = stack.first_exited() {
-            bail!(
-                "{name} exited early ({s}); see {}",
-                stack.log_path(&name).display()
-            );
-        }
-        Ok(status_sub
-            .receive_latest()?
-            .filter(|s| s.state() == Ok(DaemonState::Holding)))
-    })?;
-    if holding.is_none() {
-        bail!(
-            "lfdd did not reach holding within 20 s; see {}",
-            stack.log_path("lfdd").display()
-        );
-    }
-    // The recorder, once lfdd runs (it records the arm lfdd reports); the motion starts only
-    // when it is receiving, so the recording holds the whole run.
+    };
+    let model = report.join("model.toml");
+    let (mut run, _) = Running::start(options, &model, flags.robot.as_deref(), "demo")?;
     let recording = report.join("demo.mcap");
     let recording_arg = recording.to_str().context("recording path")?.to_owned();
-    spawn(
-        &mut stack,
+    run.spawn("lfd-foxglove", &["record", "--out", &recording_arg])?;
+    run.stack.await_up(
+        Duration::from_secs(20),
+        "lfd-foxglove did not start recording within 20 s",
         "lfd-foxglove",
-        &["record", "--out", &recording_arg],
+        |stack| {
+            let log = stack.log("lfd-foxglove")?;
+            Ok::<_, anyhow::Error>(log.contains("lfd-foxglove: recording").then_some(()))
+        },
     )?;
-    let recorder_up = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
-        if let Some((name, s)) = stack.first_exited() {
-            bail!(
-                "{name} exited early ({s}); see {}",
-                stack.log_path(&name).display()
-            );
-        }
-        Ok(stack
-            .log("lfd-foxglove")?
-            .contains("lfd-foxglove: recording")
-            .then_some(()))
-    })?;
-    if recorder_up.is_none() {
-        bail!(
-            "lfd-foxglove did not start recording within 20 s; see {}",
-            stack.log_path("lfd-foxglove").display()
-        );
-    }
+    Ok(run)
+}
 
-    // 3. The obstacle, then the goal at the start, moved halfway (Fig. 10).
+/// The obstacle of the flags (or the default one) placed over the request path `lfdctl
+/// obstacle` uses; `None` without one.
+fn place_obstacle(plan: &Plan, run: &Running) -> anyhow::Result<Option<[f64; 4]>> {
     let start_m = try_wait_for::<_, anyhow::Error>(Duration::from_secs(5), POLL, || {
-        Ok(arm_sub.receive_latest()?.map(|a| arm.position_m(&a.q_rad)))
+        Ok(run
+            .arm
+            .receive_latest()?
+            .map(|a| plan.arm.position_m(&a.q_rad)))
     })?
     .context("no arm state from lfdd")?;
-    let obstacle = match (args.no_obstacle, args.obstacle) {
+    let obstacle = match (plan.args.no_obstacle, plan.args.obstacle) {
         (true, _) => None,
         (false, Some(o)) => Some(o),
-        (false, None) => default_obstacle(start_m, goal.into(), goal2_m.into()),
+        (false, None) => default_obstacle(start_m, plan.goal.into(), plan.goal2_m.into()),
     };
-    if let Some([x, y, z, r]) = obstacle {
-        let request =
-            crate::goal::obstacle_request(MotionRequestKind::ObstacleAdd, 1, [x, y, z], r);
-        let placed = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
-            match crate::goal::send(&conn, &request) {
-                Ok(r) if r.accepted == 1 => Ok(Some(())),
-                Ok(r) if r.reason() == Ok(GoalReplyReason::NotReady) => Ok(None),
-                Ok(r) => bail!(
-                    "the obstacle {x},{y},{z},{r:?} was refused: {:?}",
-                    r.reason()
-                ),
-                Err(_) => Ok(None), // the client is still starting
-            }
-        })?;
-        if placed.is_none() {
-            bail!(
-                "lfd-client did not take the obstacle; see {}",
-                stack.log_path("lfd-client").display()
-            );
-        }
+    let Some([x, y, z, r]) = obstacle else {
+        return Ok(None);
+    };
+    let request = crate::goal::obstacle_request(MotionRequestKind::ObstacleAdd, 1, [x, y, z], r);
+    match run.request(Duration::from_secs(20), &request) {
+        Answer::Accepted => Ok(obstacle),
+        Answer::Refused(reply) => bail!(
+            "the obstacle {x},{y},{z},{r:?} was refused: {:?}",
+            reply.reason()
+        ),
+        Answer::Unanswered(_) => bail!(
+            "lfd-client did not take the obstacle; see {}",
+            run.stack.log_path("lfd-client").display()
+        ),
     }
-    let tau_s = args.tau_s.unwrap_or(config.client.tau_s);
-    let accepted = try_wait_for::<_, anyhow::Error>(Duration::from_secs(20), POLL, || {
-        match crate::goal::send_goal(&conn, goal, args.tau_s, false) {
-            Ok(r) if r.accepted == 1 => Ok(Some(())),
-            Ok(r) => bail!("the first goal was refused: {:?}", r.reason()),
-            Err(_) => Ok(None), // the client is still starting
-        }
-    })?;
-    if accepted.is_none() {
-        bail!(
+}
+
+/// The goal at the start, as `lfdctl goal` sends it.
+fn send_first_goal(plan: &Plan, run: &Running) -> anyhow::Result<()> {
+    let request = crate::goal::goal_request(plan.goal, None, plan.args.tau_s, false);
+    match run.request(Duration::from_secs(20), &request) {
+        Answer::Accepted => Ok(()),
+        Answer::Refused(reply) => bail!("the first goal was refused: {:?}", reply.reason()),
+        Answer::Unanswered(_) => bail!(
             "lfd-client did not take the goal; see {}",
-            stack.log_path("lfd-client").display()
-        );
+            run.stack.log_path("lfd-client").display()
+        ),
     }
+}
+
+/// Watches the motion until the end frame has stayed within the arrival tolerance of the
+/// second goal for 300 ms, or the deadline: moves the goal halfway through, and sends it again
+/// after a fault the daemon recovers from by itself (plant-lost aborts the client's motion; an
+/// operator would send the goal again, and so does the demo, each counted in the summary).
+fn drive(plan: &Plan, run: &mut Running) -> anyhow::Result<Motion> {
+    let (args, arm) = (plan.args, &plan.arm);
     let t0 = Instant::now();
-    let mut arm_log: Vec<(f64, JointArray, u64)> = Vec::new();
-    let mut retarget_tick = None;
-    let goal2 = Vector3::from(goal2_m);
-    let mut last_progress = Instant::now();
-    let mut reached = false;
-    let deadline = Duration::from_secs_f64(tau_s + args.timeout_s);
+    let goal2 = Vector3::from(plan.goal2_m);
+    let motion_time = Duration::from_secs_f64(plan.tau_s + args.timeout_s);
+    let mut m = Motion::default();
+    let (mut deadline, mut last_progress) = (motion_time, Instant::now());
     let mut settled_since: Option<Instant> = None;
-    // A fault the daemon recovers from by itself (plant-lost) aborts the client's motion; an
-    // operator would send the goal again, and so does the demo (each counted in the summary).
     let mut saw_safe_stop = false;
-    let mut goals_resent = 0u32;
-    let mut deadline = deadline;
     while t0.elapsed() < deadline {
-        while let Some(a) = arm_sub.receive()? {
+        while let Some(a) = run.arm.receive()? {
             arm.check_peer("lfdd's arm state", a.joint_count, a.arm_names_hash)?;
-            arm_log.push((t0.elapsed().as_secs_f64(), a.q_rad, a.tick));
+            m.arm_log
+                .push((t0.elapsed().as_secs_f64(), a.q_rad, a.tick));
         }
-        if let Some(st) = status_sub.receive_latest()? {
-            match st.state() {
-                Ok(DaemonState::SafeStop) => saw_safe_stop = true,
-                Ok(DaemonState::Holding) if saw_safe_stop && retarget_tick.is_some() => {
-                    saw_safe_stop = false;
-                    if goals_resent < 3
-                        && crate::goal::send_goal(&conn, goal2_m, args.tau_s, false)
-                            .is_ok_and(|r| r.accepted == 1)
-                    {
-                        goals_resent += 1;
-                        deadline = t0.elapsed() + Duration::from_secs_f64(tau_s + args.timeout_s);
-                    }
-                }
-                _ => {}
-            }
+        if resend_after_recovery(plan, run, &mut m, &mut saw_safe_stop)? {
+            deadline = t0.elapsed() + motion_time;
         }
-        if retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * tau_s {
-            let r = crate::goal::send_goal(&conn, goal2_m, None, true)?;
+        if m.retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * plan.tau_s {
+            let r = crate::goal::send_goal(&run.conn, plan.goal2_m, None, true)?;
             if r.accepted != 1 {
                 bail!("the halfway goal was refused: {:?}", r.reason());
             }
-            retarget_tick = Some(arm_log.last().map_or(0, |a| a.2));
+            m.retarget_tick = Some(m.arm_log.last().map_or(0, |a| a.2));
         }
-        if let Some((name, s)) = stack.first_exited() {
+        if let Some((name, s)) = run.stack.first_exited() {
             bail!("{name} exited during the motion ({s})");
         }
-        if let Some((_, q, _)) = arm_log.last() {
+        if let Some((_, q, _)) = m.arm_log.last() {
             let err = (arm.position_m(q) - goal2).norm();
-            if retarget_tick.is_some() && err <= config.client.arrival_tolerance_m {
+            if m.retarget_tick.is_some() && err <= plan.config.client.arrival_tolerance_m {
                 let since = *settled_since.get_or_insert_with(Instant::now);
                 if since.elapsed() >= Duration::from_millis(300) {
-                    reached = true;
+                    m.reached = true;
                     break;
                 }
             } else {
@@ -350,52 +296,53 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     if !args.json {
         eprintln!();
     }
+    Ok(m)
+}
 
-    // 4. Stop everything gracefully; lfdd writes its final statistics on SIGTERM.
-    let client_exit = stopped_cleanly(stack.stop("lfd-client", Duration::from_secs(5)));
-    let daemon_exit = stopped_cleanly(stack.stop("lfdd", Duration::from_secs(10)));
-    let plant_exit = stopped_cleanly(stack.stop("lfd-plant", Duration::from_secs(5)));
-    // Last: it finalizes the file with every tick lfdd published.
-    let recorder_exit = stopped_cleanly(stack.stop("lfd-foxglove", Duration::from_secs(10)));
-    let healthy = client_exit && daemon_exit && plant_exit && recorder_exit;
-
-    // 5. The report.
-    let final_q = arm_log.last().map_or([0.0; lfd_ipc::MAX_JOINTS], |a| a.1);
-    let final_error_m = (arm.position_m(&final_q) - goal2).norm();
-    // No orientation was commanded: the motion ends at the learned goal orientation.
-    let goal_orientation = match &learning.model.orientation {
-        Some(o) => o.goal()?,
-        None => {
-            let [r, p, y] = config.client.orientation_rpy_rad;
-            UnitQuaternion::from_euler_angles(r, p, y)
-        }
+/// Sends the second goal again (at most three times) when the daemon is back to holding after
+/// a SafeStop during the motion; whether it was sent and accepted.
+fn resend_after_recovery(
+    plan: &Plan,
+    run: &Running,
+    m: &mut Motion,
+    saw_safe_stop: &mut bool,
+) -> anyhow::Result<bool> {
+    let Some(st) = run.status.receive_latest()? else {
+        return Ok(false);
     };
-    let final_orientation_error_rad = arm.pose(&final_q).rotation.angle_to(&goal_orientation);
-    let min_obstacle_clearance_m = obstacle.map(|[x, y, z, r]| {
-        let c = Vector3::new(x, y, z);
-        arm_log
-            .iter()
-            .map(|(_, q, _)| (arm.position_m(q) - c).norm() - r)
-            .fold(f64::INFINITY, f64::min)
-    });
-    let telemetry = crate::telemetry::joint_trace(&stack.read_telemetry()?, arm.joint_count())?;
-    let mut max_err: f64 = 0.0;
-    let mut max_step: f64 = 0.0;
-    let mut step_at_change: f64 = 0.0;
-    for k in 1..telemetry.t_s.len() {
-        if telemetry.tracking[k] {
-            max_err = max_err.max(telemetry.e1[k].iter().fold(0.0, |m, v| m.max(v.abs())));
+    match st.state() {
+        Ok(DaemonState::SafeStop) => *saw_safe_stop = true,
+        Ok(DaemonState::Holding) if *saw_safe_stop && m.retarget_tick.is_some() => {
+            *saw_safe_stop = false;
+            if m.goals_resent < 3
+                && crate::goal::send_goal(&run.conn, plan.goal2_m, plan.args.tau_s, false)
+                    .is_ok_and(|r| r.accepted == 1)
+            {
+                m.goals_resent += 1;
+                return Ok(true);
+            }
         }
-        if telemetry.tracking[k]
-            && telemetry.tracking[k - 1]
-            && telemetry.tick[k] == telemetry.tick[k - 1] + 1
-        {
-            let step = (0..arm.joint_count())
-                .map(|j| (telemetry.q_d[k][j] - telemetry.q_d[k - 1][j]).abs())
+        _ => {}
+    }
+    Ok(false)
+}
+
+/// The largest |e1| while tracking, the largest setpoint step between consecutive tracking
+/// ticks away from the goal change, and the largest in the window around it (5 ticks before
+/// to 50 after `retarget_tick`), all in rad.
+fn setpoint_steps(t: &JointTrace, joints: usize, retarget_tick: Option<u64>) -> [f64; 3] {
+    let (mut max_err, mut max_step, mut step_at_change) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 1..t.t_s.len() {
+        if !t.tracking[k] {
+            continue;
+        }
+        max_err = max_err.max(t.e1[k].iter().fold(0.0, |m, v| m.max(v.abs())));
+        if t.tracking[k - 1] && t.tick[k] == t.tick[k - 1] + 1 {
+            let step = (0..joints)
+                .map(|j| (t.q_d[k][j] - t.q_d[k - 1][j]).abs())
                 .fold(0.0, f64::max);
-            // The window around the goal change vs. every other tick of the motion.
-            let near_change = retarget_tick
-                .is_some_and(|rt| telemetry.tick[k] + 5 >= rt && telemetry.tick[k] <= rt + 50);
+            let near_change =
+                retarget_tick.is_some_and(|rt| t.tick[k] + 5 >= rt && t.tick[k] <= rt + 50);
             if near_change {
                 step_at_change = step_at_change.max(step);
             } else {
@@ -403,66 +350,75 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
             }
         }
     }
-    let stats: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(state_dir.join("stats.json")).context("the daemon's stats.json")?,
-    )?;
-    plot_generalization(
-        &report.join("fig10_generalization.svg"),
-        &arm_log,
-        &arm,
-        [goal, goal2_m],
-        tau_s,
-    )?;
-    plot_orientation(
-        &report.join("orientation.svg"),
-        &arm_log,
-        &arm,
-        &goal_orientation,
-    )?;
-    plot_path(
-        &report.join("path_obstacle.svg"),
-        &arm_log,
-        &arm,
-        [goal, goal2_m],
-        obstacle,
-    )?;
-    plot_tracking(
-        &report.join("fig11_joint_tracking.svg"),
-        &telemetry,
-        &arm.joint_names,
-    )?;
-    crate::daemon_cmds::plot_hgrm_dir(
-        &state_dir,
-        &report.join("latency.svg"),
-        "lfdd latency (demo)",
-    )?;
-    crate::daemon_cmds::copy_hgrm(&state_dir, &report)?;
-    std::fs::copy(
-        state_dir.join("telemetry.csv"),
-        report.join("telemetry.csv"),
-    )?;
-    // The run's inputs, replayed through the loop core at once: the report says whether
-    // this very run is reproducible (`lfdctl replay <report_dir>` repeats it any time).
-    let replay_log = state_dir.join(lfd_loop::replay::LOG_FILE_NAME);
-    let replay = if replay_log.is_file() {
-        std::fs::copy(&replay_log, report.join(lfd_loop::replay::LOG_FILE_NAME))?;
-        let r = crate::replay::replay_file(&replay_log)?;
-        serde_json::json!({
-            "ticks": r.ticks,
-            "mismatches": r.mismatches,
-            "first_mismatch_tick": r.first_mismatch.map(|m| m.tick),
-        })
-    } else {
-        serde_json::Value::Null
+    [max_err, max_step, step_at_change]
+}
+
+/// The run's inputs, replayed through the loop core at once: the report says whether this
+/// very run is reproducible (`lfdctl replay <report_dir>` repeats it any time).
+fn replay_summary(replay_log: Option<&Path>) -> anyhow::Result<serde_json::Value> {
+    let Some(log) = replay_log else {
+        return Ok(serde_json::Value::Null);
     };
+    let r = crate::replay::replay_file(log)?;
+    Ok(serde_json::json!({
+        "ticks": r.ticks,
+        "mismatches": r.mismatches,
+        "first_mismatch_tick": r.first_mismatch.map(|m| m.tick),
+    }))
+}
+
+/// The goal orientation the motion ends at: no orientation was commanded, so the learned
+/// goal orientation (else the configured one).
+fn goal_orientation(plan: &Plan, learning: &Learning) -> anyhow::Result<UnitQuaternion<f64>> {
+    Ok(match &learning.model.orientation {
+        Some(o) => o.goal()?,
+        None => {
+            let [r, p, y] = plan.config.client.orientation_rpy_rad;
+            UnitQuaternion::from_euler_angles(r, p, y)
+        }
+    })
+}
+
+/// The plots, the daemon's files and `summary.json` in the report folder; the summary.
+fn write_report(
+    plan: &Plan,
+    run: &Running,
+    learning: &Learning,
+    motion: &Motion,
+    obstacle: Option<[f64; 4]>,
+    healthy: bool,
+) -> anyhow::Result<serde_json::Value> {
+    let (arm, report) = (&plan.arm, &plan.report);
+    let telemetry = crate::telemetry::joint_trace(&run.stack.read_telemetry()?, arm.joint_count())?;
+    let [max_err, max_step, step_at_change] =
+        setpoint_steps(&telemetry, arm.joint_count(), motion.retarget_tick);
+    let stats = run.stack.read_stats()?;
+    let goal_orientation = goal_orientation(plan, learning)?;
+    plot_all(plan, motion, &telemetry, &goal_orientation, obstacle)?;
+    let [_, replay_log] = run
+        .stack
+        .collect_run(report, ["telemetry.csv", lfd_loop::replay::LOG_FILE_NAME])?;
+    lfd_report::plot_hgrm_dir(report, &report.join("latency.svg"), "lfdd latency (demo)")?;
+    let final_q = motion
+        .arm_log
+        .last()
+        .map_or([0.0; lfd_ipc::MAX_JOINTS], |a| a.1);
+    let min_obstacle_clearance_m = obstacle.map(|[x, y, z, r]| {
+        let c = Vector3::new(x, y, z);
+        motion
+            .arm_log
+            .iter()
+            .map(|(_, q, _)| (arm.position_m(q) - c).norm() - r)
+            .fold(f64::INFINITY, f64::min)
+    });
     let summary = serde_json::json!({
-        "robot": config.robot.preset,
+        "robot": plan.config.robot.preset,
         "joint_count": arm.joint_count(),
-        "goal_m": goal,
-        "goal2_m": goal2_m,
-        "goal_reached": reached,
-        "final_error_m": final_error_m,
-        "final_orientation_error_rad": final_orientation_error_rad,
+        "goal_m": plan.goal,
+        "goal2_m": plan.goal2_m,
+        "goal_reached": motion.reached,
+        "final_error_m": (arm.position_m(&final_q) - Vector3::from(plan.goal2_m)).norm(),
+        "final_orientation_error_rad": arm.pose(&final_q).rotation.angle_to(&goal_orientation),
         "orientation_learned": learning.model.orientation.is_some(),
         "obstacle": obstacle.map(|[x, y, z, r]| serde_json::json!({
             "centre_m": [x, y, z],
@@ -480,39 +436,68 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         "compute_p99_ns": stats["histograms"]["compute_ns"]["p99"],
         // The daemon's final count (a status sample read here could be older than the stop).
         "faults": stats["faults"],
-        "goals_resent_after_faults": goals_resent,
+        "goals_resent_after_faults": motion.goals_resent,
         "processes_exited_cleanly": healthy,
-        "replay": replay,
-        "recording": recording.display().to_string(),
+        "replay": replay_summary(replay_log.as_deref())?,
+        "recording": report.join("demo.mcap").display().to_string(),
         "report_dir": report.display().to_string(),
     });
     std::fs::write(
         report.join("summary.json"),
         serde_json::to_vec_pretty(&summary)?,
     )?;
-    let index = crate::report_html::write_index(&report, "lfdctl demo", &summary)?;
-    if args.json {
+    Ok(summary)
+}
+
+/// Fig. 10 and 11-style plots, the orientation and the path around the obstacle.
+fn plot_all(
+    plan: &Plan,
+    motion: &Motion,
+    telemetry: &JointTrace,
+    goal_orientation: &UnitQuaternion<f64>,
+    obstacle: Option<[f64; 4]>,
+) -> anyhow::Result<()> {
+    let (arm, report, log) = (&plan.arm, &plan.report, &motion.arm_log);
+    let goals = [plan.goal, plan.goal2_m];
+    let fig10 = report.join("fig10_generalization.svg");
+    plot_generalization(&fig10, log, arm, goals, plan.tau_s)?;
+    plot_orientation(&report.join("orientation.svg"), log, arm, goal_orientation)?;
+    plot_path(&report.join("path_obstacle.svg"), log, arm, goals, obstacle)?;
+    let fig11 = report.join("fig11_joint_tracking.svg");
+    plot_tracking(&fig11, telemetry, &arm.joint_names)
+}
+
+/// The one-paragraph result (or the summary as JSON with `--json`).
+fn print_summary(plan: &Plan, summary: &serde_json::Value, index: &Path) {
+    if plan.args.json {
         println!("{summary}");
-    } else {
-        println!(
-            "goal {} (final error {:.3} mm, {:.2} mrad); obstacle clearance {}; max tracking error {:.4} rad; deadline misses {}; wake-up p99 {} ns",
-            if reached { "reached" } else { "NOT reached" },
-            final_error_m * 1000.0,
-            final_orientation_error_rad * 1000.0,
-            min_obstacle_clearance_m.map_or("none".into(), |c| format!("{:.1} mm", c * 1000.0)),
-            max_err,
-            stats["deadline_misses"],
-            stats["histograms"]["wake_error_ns"]["p99"],
-        );
-        if !replay.is_null() {
-            println!(
-                "replay of the run's {} ticks through the loop core: {} mismatches",
-                replay["ticks"], replay["mismatches"]
-            );
-        }
-        println!("report: {}", index.display());
+        return;
     }
-    Ok(reached && healthy)
+    let f = |key: &str| summary[key].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "goal {} (final error {:.3} mm, {:.2} mrad); obstacle clearance {}; max tracking error {:.4} rad; deadline misses {}; wake-up p99 {} ns",
+        if summary["goal_reached"] == true {
+            "reached"
+        } else {
+            "NOT reached"
+        },
+        f("final_error_m") * 1000.0,
+        f("final_orientation_error_rad") * 1000.0,
+        summary["min_obstacle_clearance_m"]
+            .as_f64()
+            .map_or("none".into(), |c| format!("{:.1} mm", c * 1000.0)),
+        f("max_tracking_error_rad"),
+        summary["deadline_misses"],
+        summary["wake_error_p99_ns"],
+    );
+    let replay = &summary["replay"];
+    if !replay.is_null() {
+        println!(
+            "replay of the run's {} ticks through the loop core: {} mismatches",
+            replay["ticks"], replay["mismatches"]
+        );
+    }
+    println!("report: {}", index.display());
 }
 
 /// The default obstacle: halfway along the straight line from the end frame at the start to
@@ -553,7 +538,7 @@ fn plot_orientation(
         p.line(axis, rv.iter().map(|(t, v)| (*t, v[i])).collect(), i);
     }
     fig.panels.push(p);
-    fig.save(path)
+    Ok(fig.save(path)?)
 }
 
 /// The end frame's path seen from above and from the side, with the goals and the obstacle.
@@ -586,7 +571,7 @@ fn plot_path(
         }
         fig.panels.push(p);
     }
-    fig.save(path)
+    Ok(fig.save(path)?)
 }
 
 /// Fig. 10: the end frame's path against the two goals.
@@ -627,7 +612,7 @@ fn plot_generalization(
     p.scatter("goal 1", vec![(goal[0], goal[1])], 1);
     p.scatter("goal 2", vec![(goal2[0], goal2[1])], 2);
     fig.panels.push(p);
-    fig.save(path)
+    Ok(fig.save(path)?)
 }
 
 /// Fig. 11 style: each joint's q and q_d while tracking, then every joint's e1; `names` are
@@ -658,7 +643,7 @@ fn plot_tracking(path: &Path, t: &JointTrace, names: &[String]) -> anyhow::Resul
         );
     }
     fig.panels.push(p);
-    fig.save(path)
+    Ok(fig.save(path)?)
 }
 
 /// The user's configuration with `[daemon] telemetry_every_ticks = 1` set (the report plots

@@ -414,5 +414,5 @@ pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()>
         }
         fig.panels.push(p);
     }
-    fig.save(path)
+    Ok(fig.save(path)?)
 }

@@ -190,5 +190,5 @@ fn plot(r: &Rollout, path: &std::path::Path) -> anyhow::Result<()> {
         .collect();
     p.line("angle to goal", pts, 3).width = 2.0;
     fig.panels.push(p);
-    fig.save(path)
+    Ok(fig.save(path)?)
 }

@@ -61,7 +61,7 @@ fn model_dynamics_on_ur5_gives_6x6_terms() {
             assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "M[{i}][{j}]");
         }
     }
-    // The flag works before the subcommand too (it is global).
+    // The flag works before the subcommand too, as it always did.
     let before = json(&lfdctl(&[
         "--robot", "ur5", "model", "dynamics", "--q", UR5_Q, "--json",
     ]));

@@ -80,6 +80,34 @@ pub enum Error {
         /// The error of `wait`.
         source: io::Error,
     },
+    /// A process of the stack exited while the stack was waiting for it to come up.
+    Exited {
+        /// The process name.
+        name: String,
+        /// How it exited.
+        status: ExitStatus,
+        /// Its log file.
+        log: PathBuf,
+    },
+    /// A state the stack was waiting for did not come by the deadline.
+    NotUp {
+        /// What did not happen, e.g. "lfdd did not reach holding within 20 s".
+        what: String,
+        /// The log file of the process that should have got there.
+        log: PathBuf,
+    },
+    /// The daemon's state directory holds no `.hgrm` file.
+    NoHgrm {
+        /// The state directory.
+        dir: PathBuf,
+    },
+    /// The daemon's `stats.json` could not be read or is not JSON.
+    Stats {
+        /// The file.
+        path: PathBuf,
+        /// The I/O or JSON error.
+        reason: String,
+    },
     /// Reading a telemetry file failed.
     TelemetryRead {
         /// The telemetry file.
@@ -150,6 +178,18 @@ impl fmt::Display for Error {
             } => write!(f, "sending signal {signal} to {name} (pid {pid}): {source}"),
             Error::Wait { name, pid, source } => {
                 write!(f, "waiting for {name} (pid {pid}): {source}")
+            }
+            Error::Exited { name, status, log } => {
+                write!(f, "{name} exited early ({status}); see {}", log.display())
+            }
+            Error::NotUp { what, log } => write!(f, "{what}; see {}", log.display()),
+            Error::NoHgrm { dir } => write!(
+                f,
+                "no .hgrm files in the daemon's state directory {} (the daemon writes them every second)",
+                dir.display()
+            ),
+            Error::Stats { path, reason } => {
+                write!(f, "the daemon's stats.json {}: {reason}", path.display())
             }
             Error::TelemetryRead { path, source } => {
                 write!(f, "reading telemetry {}: {source}", path.display())

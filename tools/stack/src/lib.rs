@@ -12,8 +12,15 @@
 //! sleeping and hoping. The daemon's `telemetry.csv` is read by one parser, [`Telemetry`],
 //! whose errors name the file, the line and the field.
 //!
+//! The scenarios run against a stack (`lfdctl demo`, `lfdctl soak`) are made of the blocks of
+//! [`scenario`]: the report folder, the pick-and-place processes in start order, waits that fail
+//! as soon as a process exits ([`Stack::await_up`]), goal requests retried while the client
+//! starts, the stop in dependency order ([`Stack::shutdown`]) and the daemon's run files
+//! collected into the report ([`Stack::collect_run`]).
+//!
 //! The crate takes the iceoryx2 prefix as a string (callers make a unique one with
-//! `lfd_ipc::unique_prefix`), so it depends on nothing but `libc`.
+//! `lfd_ipc::unique_prefix`); of lfd-ipc it uses only the goal reply's codes and the names of
+//! the daemon's histograms.
 //!
 //! ```no_run
 //! use std::time::Duration;
@@ -43,6 +50,7 @@
 
 mod error;
 mod process;
+pub mod scenario;
 mod stack;
 mod telemetry;
 mod wait;

@@ -1,17 +1,23 @@
-//! A small dependency-free SVG plot writer: figures of one or more panels, each with axes,
-//! "nice" ticks, axis labels, a title, a legend, and any number of line, dashed-line or scatter
-//! series. Shared by `lfdctl` commands that plot (learn, sim, stats, ...).
+//! A small SVG plot writer: figures of one or more panels, each with axes, "nice" ticks, axis
+//! labels, a title, a legend, and any number of line, dashed-line or scatter series. Shared by
+//! `lfdctl` commands that plot (learn, sim, stats, ...).
 //!
-//! ```ignore
+//! ```no_run
+//! use lfd_report::svg::{Figure, Panel};
+//!
 //! let mut fig = Figure::new("Demonstrations", 2);
 //! let mut p = Panel::new("x axis", "t (s)", "x (m)");
 //! p.line("demo 1", vec![(0.0, 0.1), (1.0, 0.2)], 0);
 //! fig.panels.push(p);
 //! fig.save(std::path::Path::new("out.svg"))?;
+//! # Ok::<(), lfd_report::Error>(())
 //! ```
 
 use std::fmt::Write as _;
 use std::path::Path;
+
+use crate::error::Error;
+use crate::escape;
 
 /// Colour cycle (colour-blind friendly, Okabe–Ito) indexed by a series' `color` number.
 pub const PALETTE: [&str; 8] = [
@@ -181,13 +187,6 @@ pub fn tick_label(v: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// A grid of panels with an overall title.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
@@ -235,7 +234,7 @@ impl Figure {
                 s,
                 r#"<text x="{}" y="20" text-anchor="middle" font-size="15">{}</text>"#,
                 w / 2.0,
-                esc(&self.title)
+                escape(&self.title)
             );
         }
         for (i, p) in self.panels.iter().enumerate() {
@@ -249,24 +248,71 @@ impl Figure {
 
     fn panel_svg(&self, s: &mut String, p: &Panel, ox: f64, oy: f64) {
         let (ml, mr, mt, mb) = (62.0, 12.0, 24.0, 40.0);
-        let (pw, ph) = (self.panel_width - ml - mr, self.panel_height - mt - mb);
-        let (x0, y0) = (ox + ml, oy + mt);
-        let ((xl, xh), (yl, yh)) = p.ranges();
-        let sx = |x: f64| x0 + (x - xl) / (xh - xl) * pw;
-        let sy = |y: f64| y0 + ph - (y - yl) / (yh - yl) * ph;
+        let (xr, yr) = p.ranges();
+        let area = Area {
+            x0: ox + ml,
+            y0: oy + mt,
+            pw: self.panel_width - ml - mr,
+            ph: self.panel_height - mt - mb,
+            xr,
+            yr,
+        };
+        area.axes(s, p, ox, oy);
+        let clip = format!("c{}_{}", ox as i64, oy as i64);
+        let _ = writeln!(
+            s,
+            r#"<clipPath id="{clip}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
+            area.x0, area.y0, area.pw, area.ph
+        );
+        let _ = writeln!(s, r#"<g clip-path="url(#{clip})">"#);
+        for se in &p.series {
+            area.series(s, se);
+        }
+        s.push_str("</g>\n");
+        area.legend(s, p);
+    }
+
+    /// Writes the SVG file.
+    pub fn save(&self, path: &Path) -> Result<(), Error> {
+        std::fs::write(path, self.to_svg()).map_err(Error::io("writing", path))
+    }
+}
+
+/// A panel's plot area on the page, and the data ranges it shows.
+struct Area {
+    x0: f64,
+    y0: f64,
+    pw: f64,
+    ph: f64,
+    xr: (f64, f64),
+    yr: (f64, f64),
+}
+
+impl Area {
+    fn sx(&self, x: f64) -> f64 {
+        self.x0 + (x - self.xr.0) / (self.xr.1 - self.xr.0) * self.pw
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        self.y0 + self.ph - (y - self.yr.0) / (self.yr.1 - self.yr.0) * self.ph
+    }
+
+    /// The panel's title, frame, grid, tick labels and axis labels.
+    fn axes(&self, s: &mut String, p: &Panel, ox: f64, oy: f64) {
+        let (x0, y0, pw, ph) = (self.x0, self.y0, self.pw, self.ph);
         let _ = writeln!(
             s,
             r#"<text x="{}" y="{}" text-anchor="middle" font-size="12">{}</text>"#,
             x0 + pw / 2.0,
             oy + 16.0,
-            esc(&p.title)
+            escape(&p.title)
         );
         let _ = writeln!(
             s,
             r##"<rect x="{x0}" y="{y0}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##
         );
-        for t in nice_ticks(xl, xh, 6) {
-            let x = sx(t);
+        for t in nice_ticks(self.xr.0, self.xr.1, 6) {
+            let x = self.sx(t);
             let _ = writeln!(
                 s,
                 r##"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="#eee"/>"##,
@@ -279,8 +325,8 @@ impl Figure {
                 tick_label(t)
             );
         }
-        for t in nice_ticks(yl, yh, 5) {
-            let y = sy(t);
+        for t in nice_ticks(self.yr.0, self.yr.1, 5) {
+            let y = self.sy(t);
             let _ = writeln!(
                 s,
                 r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#eee"/>"##,
@@ -299,70 +345,62 @@ impl Figure {
             r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
             x0 + pw / 2.0,
             y0 + ph + 32.0,
-            esc(&p.x_label)
+            escape(&p.x_label)
         );
         let (lx, ly) = (ox + 14.0, y0 + ph / 2.0);
         let _ = writeln!(
             s,
             r#"<text x="{lx}" y="{ly}" text-anchor="middle" transform="rotate(-90 {lx} {ly})">{}</text>"#,
-            esc(&p.y_label)
+            escape(&p.y_label)
         );
-        let _ = writeln!(
-            s,
-            r#"<clipPath id="c{}_{}"><rect x="{x0}" y="{y0}" width="{pw}" height="{ph}"/></clipPath>"#,
-            ox as i64, oy as i64
-        );
-        let _ = writeln!(s, r#"<g clip-path="url(#c{}_{})">"#, ox as i64, oy as i64);
-        for se in &p.series {
-            let col = PALETTE[se.color % PALETTE.len()];
-            match se.style {
-                Style::Scatter => {
-                    for &(x, y) in se
-                        .points
-                        .iter()
-                        .filter(|p| p.0.is_finite() && p.1.is_finite())
-                    {
-                        let _ = writeln!(
-                            s,
-                            r#"<circle cx="{:.2}" cy="{:.2}" r="{}" fill="{col}" fill-opacity="{}"/>"#,
-                            sx(x),
-                            sy(y),
-                            se.width,
-                            se.opacity
-                        );
-                    }
-                }
-                Style::Line | Style::Dashed => {
-                    let dash = if se.style == Style::Dashed {
-                        r#" stroke-dasharray="6 4""#
-                    } else {
-                        ""
-                    };
-                    for run in se.points.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
-                        if run.len() < 2 {
-                            continue;
-                        }
-                        let pts: Vec<String> = run
-                            .iter()
-                            .map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y)))
-                            .collect();
-                        let _ = writeln!(
-                            s,
-                            r#"<polyline points="{}" fill="none" stroke="{col}" stroke-width="{}" stroke-opacity="{}"{dash}/>"#,
-                            pts.join(" "),
-                            se.width,
-                            se.opacity
-                        );
-                    }
-                }
+    }
+
+    /// One series: a dot per finite point, or a polyline per run of finite points.
+    fn series(&self, s: &mut String, se: &Series) {
+        let col = PALETTE[se.color % PALETTE.len()];
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        if se.style == Style::Scatter {
+            for &(x, y) in se.points.iter().filter(|p| finite(p)) {
+                let _ = writeln!(
+                    s,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{}" fill="{col}" fill-opacity="{}"/>"#,
+                    self.sx(x),
+                    self.sy(y),
+                    se.width,
+                    se.opacity
+                );
             }
+            return;
         }
-        s.push_str("</g>\n");
-        // Legend (top right inside the plot area).
-        let labelled: Vec<&Series> = p.series.iter().filter(|s| !s.label.is_empty()).collect();
-        for (k, se) in labelled.iter().enumerate() {
+        let dash = if se.style == Style::Dashed {
+            r#" stroke-dasharray="6 4""#
+        } else {
+            ""
+        };
+        for run in se.points.split(|p| !finite(p)) {
+            if run.len() < 2 {
+                continue;
+            }
+            let pts: Vec<String> = run
+                .iter()
+                .map(|&(x, y)| format!("{:.2},{:.2}", self.sx(x), self.sy(y)))
+                .collect();
+            let _ = writeln!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{col}" stroke-width="{}" stroke-opacity="{}"{dash}/>"#,
+                pts.join(" "),
+                se.width,
+                se.opacity
+            );
+        }
+    }
+
+    /// The legend of the labelled series, top right inside the plot area.
+    fn legend(&self, s: &mut String, p: &Panel) {
+        let labelled = p.series.iter().filter(|s| !s.label.is_empty());
+        for (k, se) in labelled.enumerate() {
             let col = PALETTE[se.color % PALETTE.len()];
-            let (lx, ly) = (x0 + pw - 130.0, y0 + 12.0 + 13.0 * k as f64);
+            let (lx, ly) = (self.x0 + self.pw - 130.0, self.y0 + 12.0 + 13.0 * k as f64);
             match se.style {
                 Style::Scatter => {
                     let _ = writeln!(
@@ -391,15 +429,9 @@ impl Figure {
                 s,
                 r#"<text x="{}" y="{ly}">{}</text>"#,
                 lx + 22.0,
-                esc(&se.label)
+                escape(&se.label)
             );
         }
-    }
-
-    /// Writes the SVG file.
-    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
-        std::fs::write(path, self.to_svg())
-            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
     }
 }
 
