@@ -237,6 +237,21 @@ fn column<const N: usize>(t_s: &[f64], rows: &[[f64; N]], j: usize) -> Vec<(f64,
     t_s.iter().zip(rows).map(|(&t, r)| (t, r[j])).collect()
 }
 
+/// Saves `panels` as `dir/file` titled `title` (two panels a row) and adds it to `files`.
+fn save_figure(
+    dir: &Path,
+    files: &mut Vec<PathBuf>,
+    (file, title): (&str, &str),
+    panels: Vec<Panel>,
+) -> anyhow::Result<()> {
+    let mut fig = Figure::new(title, panels.len().min(2));
+    fig.panels = panels;
+    let path = dir.join(file);
+    fig.save(&path)?;
+    files.push(path);
+    Ok(())
+}
+
 /// Writes Fig. 11 (a)–(f) and returns the files written.
 fn write_fig11<const N: usize>(
     dir: &Path,
@@ -247,23 +262,19 @@ fn write_fig11<const N: usize>(
     let joints = &on.experiment.tracked_joints(N);
     let name = |j: usize| on.joints[j].name.as_str();
     let mut files = Vec::new();
-    let mut save = |file: &str, title: &str, panels: Vec<Panel>| -> anyhow::Result<()> {
-        let mut fig = Figure::new(title, panels.len().min(2));
-        fig.panels = panels;
-        let path = dir.join(file);
-        fig.save(&path)?;
-        files.push(path);
-        Ok(())
-    };
-    for (file, title, r) in [
+    for (figure, r) in [
         (
-            "fig11a_tracking_no_learning.svg",
-            "Fig. 11(a) without NN learning",
+            (
+                "fig11a_tracking_no_learning.svg",
+                "Fig. 11(a) without NN learning",
+            ),
             off,
         ),
         (
-            "fig11b_tracking_learning.svg",
-            "Fig. 11(b) with NN learning",
+            (
+                "fig11b_tracking_learning.svg",
+                "Fig. 11(b) with NN learning",
+            ),
             on,
         ),
     ] {
@@ -277,17 +288,21 @@ fn write_fig11<const N: usize>(
                 p
             })
             .collect();
-        save(file, title, panels)?;
+        save_figure(dir, &mut files, figure, panels)?;
     }
-    for (file, title, r) in [
+    for (figure, r) in [
         (
-            "fig11c_errors_no_learning.svg",
-            "Fig. 11(c) tracking errors without NN learning",
+            (
+                "fig11c_errors_no_learning.svg",
+                "Fig. 11(c) tracking errors without NN learning",
+            ),
             off,
         ),
         (
-            "fig11d_errors_learning.svg",
-            "Fig. 11(d) tracking errors with NN learning",
+            (
+                "fig11d_errors_learning.svg",
+                "Fig. 11(d) tracking errors with NN learning",
+            ),
             on,
         ),
     ] {
@@ -296,33 +311,44 @@ fn write_fig11<const N: usize>(
         for (c, &j) in joints.iter().enumerate() {
             p.line(name(j), column(&s.t_s, &s.e1_rad, j), c);
         }
-        save(file, title, vec![p])?;
+        save_figure(dir, &mut files, figure, vec![p])?;
     }
+    write_fig11_nn(dir, &mut files, on, joints)?;
+    Ok(files)
+}
+
+/// Fig. 11 (e) and (f): the NN's compensation torques and the norms of its weight columns.
+fn write_fig11_nn<const N: usize>(
+    dir: &Path,
+    files: &mut Vec<PathBuf>,
+    on: &TrackingReport<N>,
+    joints: &[usize],
+) -> anyhow::Result<()> {
+    let name = |j: usize| on.joints[j].name.as_str();
     let s = &on.series;
     let mut p = Panel::new("compensation ŴᵀB", "t (s)", "torque (N·m)");
     for (c, &j) in joints.iter().enumerate() {
         p.line(name(j), column(&s.t_s, &s.compensation_nm, j), c);
     }
-    save(
+    let e = (
         "fig11e_compensation.svg",
         "Fig. 11(e) compensation torques of the NN",
-        vec![p],
-    )?;
+    );
+    save_figure(dir, files, e, vec![p])?;
     let mut all = Panel::new("‖Ŵ_j‖, every column (joint)", "t (s)", "norm");
     for j in 0..N {
         all.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
     }
     // The shoulder's gravity columns dwarf the wrist's: show the tracked joints on their own.
     let mut tracked = Panel::new("‖Ŵ_j‖, tracked joints", "t (s)", "norm");
-    for &j in joints.iter() {
+    for &j in joints {
         tracked.line(name(j), column(&s.t_s, &s.weight_column_norms, j), j);
     }
-    save(
+    let f = (
         "fig11f_weight_norms.svg",
         "Fig. 11(f) norm of each column of Ŵ",
-        vec![all, tracked],
-    )?;
-    Ok(files)
+    );
+    save_figure(dir, files, f, vec![all, tracked])
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, bail};
-use foxglove::{Context, McapAttachment, McapWriteOptions};
+use foxglove::{Context, McapAttachment, McapWriteOptions, McapWriterHandle};
 
 use crate::arm::RecordedArm;
 use crate::channels::{Channels, Converter, now_unix_ns};
@@ -99,6 +99,9 @@ pub fn run(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyh
     record(args, config, prefix).with_context(|| format!("recording to {}", args.out.display()))
 }
 
+/// The MCAP file's writer.
+type Mcap = McapWriterHandle<CheckedWriter>;
+
 fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
     // The recorder runs at the default niceness on purpose: the loop and the plant are
@@ -109,98 +112,24 @@ fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyho
     let layout_json = crate::layout::layout(arm.joint_names.len(), &arm.root_frame);
     std::fs::write(&layout, serde_json::to_vec_pretty(&layout_json)?)
         .with_context(|| format!("writing the layout {}", layout.display()))?;
-    let file =
-        File::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let error = Arc::new(Mutex::new(None));
-    let writer = CheckedWriter {
-        inner: BufWriter::with_capacity(1 << 16, file),
-        error: error.clone(),
-    };
     let ctx = Context::new();
     let channels = Channels::new(&ctx)?;
-    // Uncompressed on purpose, and said explicitly: mcap's default compression is zstd once any
-    // crate of the build enables its `zstd` feature (lfd-import does, to read ros2 bags), and a
-    // recorder's chunks cost no compression CPU beside the loop.
-    let options = McapWriteOptions::new()
-        .compression(None)
-        .chunk_size(Some(256 << 10))
-        .profile("lfd");
-    let mcap = ctx
-        .mcap_writer_with_options(options)
-        .create(writer)
-        .with_context(|| format!("starting the MCAP file {}", args.out.display()))?;
-    let now = now_unix_ns();
-    mcap.attach(&McapAttachment {
-        log_time: now,
-        create_time: now,
-        name: "robot.urdf".into(),
-        media_type: "application/xml".into(),
-        data: arm.urdf.as_bytes().into(),
-    })?;
-    mcap.write_metadata(
-        "lfd",
-        BTreeMap::from([
-            ("prefix".to_owned(), prefix.to_owned()),
-            (
-                "robot".to_owned(),
-                config.robot.preset.clone().unwrap_or_default(),
-            ),
-            ("urdf_source".to_owned(), arm.urdf_source.clone()),
-            ("root_frame".to_owned(), arm.root_frame.clone()),
-            ("joints".to_owned(), arm.joint_names.join(",")),
-            ("every_ticks".to_owned(), args.every_ticks.to_string()),
-            (
-                "layout".to_owned(),
-                layout
-                    .file_name()
-                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-            ),
-        ]),
-    )?;
+    let mcap = create_file(&ctx, &args.out, &error)?;
+    write_header(&mcap, args, config, prefix, &arm, &layout)?;
     let mut conv = Converter::new(arm, channels, args.every_ticks);
     conv.log_robot_description();
     let source = Source::open(prefix)?;
-
-    let start = Instant::now();
-    let mut next_flush = start + FLUSH_PERIOD;
-    let mut announced = false;
     let write_error = || error.lock().ok().and_then(|e| e.clone());
-    let result = loop {
-        if let Some(sig) = lfd_rt::signals::stop_requested() {
-            eprintln!(
-                "lfd-foxglove: signal {sig}: finalizing {}",
-                args.out.display()
-            );
-            break Ok(());
-        }
-        if args
-            .seconds
-            .is_some_and(|s| start.elapsed().as_secs_f64() >= s)
-        {
-            break Ok(());
-        }
-        if let Err(e) = source.poll(&mut conv) {
-            break Err(e);
-        }
-        if !announced && conv.counts().samples > 0 {
-            announced = true;
-            eprintln!(
-                "lfd-foxglove: recording '{prefix}' to {} (layout {})",
-                args.out.display(),
-                layout.display()
-            );
-        }
-        if Instant::now() >= next_flush {
-            next_flush += FLUSH_PERIOD;
-            if let Err(e) = mcap.flush() {
-                break Err(anyhow::anyhow!(e));
-            }
-        }
-        if let Some(e) = write_error() {
-            break Err(anyhow::anyhow!("{e}"));
-        }
-        std::thread::sleep(POLL_PERIOD);
-    };
+    let result = record_until_stop(
+        args,
+        prefix,
+        &layout,
+        &source,
+        &mut conv,
+        &mcap,
+        &write_error,
+    );
     // What arrived before the stop still goes in; then the summary and indexes.
     let drained = result.and_then(|()| source.poll(&mut conv).map(|_| ()));
     let closed = mcap.close().map(|_| ());
@@ -215,4 +144,112 @@ fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyho
     drained?;
     closed.with_context(|| format!("finalizing {}", args.out.display()))?;
     Ok(())
+}
+
+/// Creates `out` as an MCAP file written through a [`CheckedWriter`] keeping its first error
+/// in `error`.
+fn create_file(
+    ctx: &Arc<Context>,
+    out: &Path,
+    error: &Arc<Mutex<Option<String>>>,
+) -> anyhow::Result<Mcap> {
+    let file = File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let writer = CheckedWriter {
+        inner: BufWriter::with_capacity(1 << 16, file),
+        error: error.clone(),
+    };
+    // Uncompressed on purpose, and said explicitly: mcap's default compression is zstd once any
+    // crate of the build enables its `zstd` feature (lfd-import does, to read ros2 bags), and a
+    // recorder's chunks cost no compression CPU beside the loop.
+    let options = McapWriteOptions::new()
+        .compression(None)
+        .chunk_size(Some(256 << 10))
+        .profile("lfd");
+    ctx.mcap_writer_with_options(options)
+        .create(writer)
+        .with_context(|| format!("starting the MCAP file {}", out.display()))
+}
+
+/// The URDF as an attachment and the recording's metadata (prefix, robot, joints, layout).
+fn write_header(
+    mcap: &Mcap,
+    args: &RecordArgs,
+    config: &lfd_config::Config,
+    prefix: &str,
+    arm: &RecordedArm,
+    layout: &Path,
+) -> anyhow::Result<()> {
+    let now = now_unix_ns();
+    mcap.attach(&McapAttachment {
+        log_time: now,
+        create_time: now,
+        name: "robot.urdf".into(),
+        media_type: "application/xml".into(),
+        data: arm.urdf.as_bytes().into(),
+    })?;
+    let layout_name = layout
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let robot = config.robot.preset.clone().unwrap_or_default();
+    mcap.write_metadata(
+        "lfd",
+        BTreeMap::from([
+            ("prefix".to_owned(), prefix.to_owned()),
+            ("robot".to_owned(), robot),
+            ("urdf_source".to_owned(), arm.urdf_source.clone()),
+            ("root_frame".to_owned(), arm.root_frame.clone()),
+            ("joints".to_owned(), arm.joint_names.join(",")),
+            ("every_ticks".to_owned(), args.every_ticks.to_string()),
+            ("layout".to_owned(), layout_name),
+        ]),
+    )?;
+    Ok(())
+}
+
+/// Drains the topics into the file until a stop signal, `--seconds` or an error; the chunk in
+/// progress is ended every [`FLUSH_PERIOD`].
+fn record_until_stop(
+    args: &RecordArgs,
+    prefix: &str,
+    layout: &Path,
+    source: &Source,
+    conv: &mut Converter,
+    mcap: &Mcap,
+    write_error: &dyn Fn() -> Option<String>,
+) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let mut next_flush = start + FLUSH_PERIOD;
+    let mut announced = false;
+    loop {
+        if let Some(sig) = lfd_rt::signals::stop_requested() {
+            eprintln!(
+                "lfd-foxglove: signal {sig}: finalizing {}",
+                args.out.display()
+            );
+            return Ok(());
+        }
+        if args
+            .seconds
+            .is_some_and(|s| start.elapsed().as_secs_f64() >= s)
+        {
+            return Ok(());
+        }
+        source.poll(conv)?;
+        if !announced && conv.counts().samples > 0 {
+            announced = true;
+            eprintln!(
+                "lfd-foxglove: recording '{prefix}' to {} (layout {})",
+                args.out.display(),
+                layout.display()
+            );
+        }
+        if Instant::now() >= next_flush {
+            next_flush += FLUSH_PERIOD;
+            mcap.flush().map_err(|e| anyhow::anyhow!(e))?;
+        }
+        if let Some(e) = write_error() {
+            return Err(anyhow::anyhow!("{e}"));
+        }
+        std::thread::sleep(POLL_PERIOD);
+    }
 }

@@ -408,56 +408,83 @@ fn answer(
     latest: &Latest,
     counters: &Counters,
 ) -> Result<(String, Value), Refusal> {
-    let id = &opts.robot_id;
     let leaf = key.rsplit('/').next().unwrap_or_default().to_owned();
     if leaf == "status" || leaf == "stats" {
-        let l = latest.lock().unwrap_or_else(|p| p.into_inner()).clone();
-        let Some(l) = l else {
-            return Err(refuse(
-                "no-status",
-                format!("no lfdd status on prefix '{}' yet", opts.prefix),
-            ));
-        };
-        let v = robot_status(&l, opts);
-        return Ok(if leaf == "status" {
-            (leaf, v)
-        } else {
-            let mut s = stats_json(&v);
-            s["gateway"] = counters.json();
-            (leaf, s)
-        });
+        let v = answer_status(&leaf, opts, latest, counters)?;
+        return Ok((leaf, v));
     }
-    if !wire::COMMANDS.contains(&leaf.as_str()) {
+    let command = parse_command(key, &leaf, payload, &opts.robot_id)?;
+    check_commands_allowed(&leaf, opts)?;
+    let v = forward(&leaf, command, conn, counters)?;
+    Ok((leaf, v))
+}
+
+/// The robot's latest status (`status`), or its statistics with the gateway's counters
+/// (`stats`).
+fn answer_status(
+    leaf: &str,
+    opts: &GatewayOptions,
+    latest: &Latest,
+    counters: &Counters,
+) -> Result<Value, Refusal> {
+    let l = latest.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    let Some(l) = l else {
+        return Err(refuse(
+            "no-status",
+            format!("no lfdd status on prefix '{}' yet", opts.prefix),
+        ));
+    };
+    let v = robot_status(&l, opts);
+    if leaf == "status" {
+        return Ok(v);
+    }
+    let mut s = stats_json(&v);
+    s["gateway"] = counters.json();
+    Ok(s)
+}
+
+/// The command a query on `key` carries: a known command leaf, on this one robot (`id`),
+/// with a payload that parses.
+fn parse_command(
+    key: &str,
+    leaf: &str,
+    payload: Option<Result<String, std::str::Utf8Error>>,
+    id: &str,
+) -> Result<Command, Refusal> {
+    if !wire::COMMANDS.contains(&leaf) {
         return Err(refuse(
             "unknown-key",
             format!("{key}: this gateway answers status, stats, goal, obstacle, reset and stop"),
         ));
     }
     // A wildcard (`lfd/*/stop`) would command every robot at once: commands name one.
-    if key != wire::key(id, &leaf) {
+    if key != wire::key(id, leaf) {
         return Err(refuse(
             "bad-request",
             format!(
                 "{key}: a command must name one robot exactly ({})",
-                wire::key(id, &leaf)
+                wire::key(id, leaf)
             ),
         ));
     }
-    let command: Command = match payload {
-        None => Command::default(),
+    match payload {
+        None => Ok(Command::default()),
         Some(Ok(text)) => serde_json::from_str(&text).map_err(|e| {
             refuse(
                 "bad-request",
                 format!("{leaf}: payload is not a command: {e}"),
             )
-        })?,
-        Some(Err(e)) => {
-            return Err(refuse(
-                "bad-request",
-                format!("{leaf}: payload is not UTF-8: {e}"),
-            ));
-        }
-    };
+        }),
+        Some(Err(e)) => Err(refuse(
+            "bad-request",
+            format!("{leaf}: payload is not UTF-8: {e}"),
+        )),
+    }
+}
+
+/// Refuses commands on a read-only robot, and on one without authentication.
+fn check_commands_allowed(leaf: &str, opts: &GatewayOptions) -> Result<(), Refusal> {
+    let id = &opts.robot_id;
     if opts.read_only {
         return Err(refuse(
             "read-only",
@@ -476,8 +503,19 @@ fn answer(
             ),
         ));
     }
+    Ok(())
+}
+
+/// Forwards `command` to the local stack over the same request path a local `lfdctl` takes;
+/// the reply as JSON.
+fn forward(
+    leaf: &str,
+    command: Command,
+    conn: &Connection,
+    counters: &Counters,
+) -> Result<Value, Refusal> {
     let local = |e: LocalError| refuse("local-error", e.to_string());
-    let v = match leaf.as_str() {
+    let v = match leaf {
         "goal" | "obstacle" => {
             let Some(r) = command.request else {
                 return Err(refuse(
@@ -486,7 +524,7 @@ fn answer(
                 ));
             };
             counters.commands_forwarded.fetch_add(1, Ordering::Relaxed);
-            let reply = conn.goal(&leaf, &r.to_request()).map_err(local)?;
+            let reply = conn.goal(leaf, &r.to_request()).map_err(local)?;
             serde_json::to_value(WireGoalReply::from(&reply))
         }
         _ => {
@@ -500,5 +538,5 @@ fn answer(
             serde_json::to_value(WireControlReply::from(&reply))
         }
     };
-    Ok((leaf, v.unwrap_or_default()))
+    Ok(v.unwrap_or_default())
 }
