@@ -24,8 +24,8 @@ pub struct ConfigArgs {
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Robot preset: baxter-left, baxter-right, panda, ur5 (overrides the file's
-    /// `[robot] preset`; default baxter-left unless the file names its own URDF). With
-    /// `--remote`: the id of the robot to talk to (default: the only one reachable).
+    /// `[robot] preset`; default baxter-left unless the file names its own URDF; for `stats`
+    /// through a gateway, the robot's id).
     #[arg(long, global = true, value_name = "NAME")]
     pub robot: Option<String>,
 }
@@ -160,7 +160,10 @@ impl Shared for PrefixArgs {
 
 impl Shared for RemoteArgs {
     fn merge_into(&self, into: &mut CommonArgs) {
-        into.remote.extend(self.remote.iter().cloned());
+        // clap has already copied these global values over the ones before the subcommand.
+        if !self.remote.is_empty() {
+            into.remote.clone_from(&self.remote);
+        }
         over(&mut into.user, &self.user);
         over(&mut into.password_file, &self.password_file);
     }
@@ -325,7 +328,9 @@ mod tests {
         let c = common(&[
             "lfdctl", "--remote", "tcp/a:1", "status", "--remote", "tcp/b:2",
         ]);
-        assert_eq!(c.remote, ["tcp/a:1", "tcp/b:2"]);
+        assert_eq!(c.remote, ["tcp/b:2"]);
+        let c = common(&["lfdctl", "--remote", "tcp/a:1", "status"]);
+        assert_eq!(c.remote, ["tcp/a:1"]);
         let c = common(&["lfdctl", "--prefix", "p1", "stats", "--config", "x.toml"]);
         assert_eq!(c.prefix.as_deref(), Some("p1"));
         assert_eq!(c.config.as_deref(), Some(std::path::Path::new("x.toml")));
