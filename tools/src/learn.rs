@@ -417,7 +417,7 @@ pub fn plot(learned: &[&Learning], path: &std::path::Path) -> anyhow::Result<()>
     for a in 0..n_axes {
         fig.panels.push(forcing_panel(learned, a));
     }
-    fig.save(path)
+    Ok(fig.save(path)?)
 }
 
 /// The colour of the demonstrations and the data.
