@@ -12,7 +12,8 @@
 //! verified together so `After=`/`Requires=` between them resolve. `--man=no` keeps it from
 //! looking up man pages. `security --offline=yes` needs no binary and runs on the shipped file.
 //!
-//! Where `systemd-analyze` is not installed the test says so and passes.
+//! Where `systemd-analyze` is not installed the tests fail naming the package that brings it
+//! (`systemd`, which scripts/test.sh installs), rather than pass without checking anything.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -28,10 +29,14 @@ fn units_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("systemd")
 }
 
-fn analyze(args: &[&str]) -> Option<Output> {
+/// Runs `systemd-analyze args`; panics naming the install command if it is not installed.
+fn analyze(args: &[&str]) -> Output {
     match Command::new("systemd-analyze").args(args).output() {
-        Ok(out) => Some(out),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Ok(out) => out,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => panic!(
+            "systemd-analyze is not installed: `bash scripts/test.sh` installs it (as root on \
+             Debian); or: apt-get install systemd"
+        ),
         Err(e) => panic!("running systemd-analyze: {e}"),
     }
 }
@@ -45,25 +50,13 @@ fn show(out: &Output) -> String {
     )
 }
 
-fn have_analyze() -> bool {
-    if analyze(&["--version"]).is_none() {
-        println!("systemd-analyze is not installed; the systemd unit checks are skipped");
-        return false;
-    }
-    true
-}
-
 #[test]
 fn shipped_units_pass_the_security_threshold() {
-    if !have_analyze() {
-        return;
-    }
     let mut failures = Vec::new();
     for unit in UNITS {
         let path = units_dir().join(unit);
         let path = path.to_str().expect("UTF-8 path");
-        let out = analyze(&["security", "--offline=yes", "--threshold=20", path])
-            .expect("systemd-analyze vanished");
+        let out = analyze(&["security", "--offline=yes", "--threshold=20", path]);
         let overall = String::from_utf8_lossy(&out.stdout)
             .lines()
             .find(|l| l.contains("Overall exposure level"))
@@ -83,9 +76,6 @@ fn shipped_units_pass_the_security_threshold() {
 
 #[test]
 fn shipped_units_verify() {
-    if !have_analyze() {
-        return;
-    }
     let scratch = std::env::temp_dir().join(format!("lfd-systemd-verify-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
     let bin = scratch.join("bin");
@@ -112,7 +102,7 @@ fn shipped_units_verify() {
     }
     let mut args = vec!["verify", "--man=no"];
     args.extend(copies.iter().map(String::as_str));
-    let out = analyze(&args).expect("systemd-analyze vanished");
+    let out = analyze(&args);
     let _ = std::fs::remove_dir_all(&scratch);
     assert!(
         out.status.success() && out.stderr.is_empty(),

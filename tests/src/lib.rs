@@ -326,17 +326,89 @@ fn merge_daemon_section(toml: &str) -> String {
     out
 }
 
-/// Debian's Chromium (scripts/test.sh installs the `chromium` package when it is missing).
-pub const CHROMIUM: &str = "/usr/bin/chromium";
+/// A program a test runs that is not ours, and how it is installed: a test whose tool is
+/// missing fails naming the command, never passes as a skip (scripts/test.sh installs every
+/// one on a Debian machine, as root).
+#[derive(Debug, Clone, Copy)]
+pub struct Tool {
+    /// The program as the tests run it (a name on PATH or an absolute path).
+    pub program: &'static str,
+    /// Arguments of a run that succeeds only when the tool is usable (e.g. its packages
+    /// import).
+    pub check: &'static [&'static str],
+    /// The command that installs it, besides `bash scripts/test.sh`.
+    pub install: &'static str,
+}
+
+/// PyPI's MCAP packages under python3: the independent writer and reader of MCAP files.
+pub const PYTHON_MCAP: Tool = Tool {
+    program: "python3",
+    check: &[
+        "-c",
+        "import mcap, mcap_ros2, mcap_protobuf, foxglove_schemas_protobuf",
+    ],
+    install: "apt-get install python3 python3-pip; \
+              python3 -m pip install -r tests/python/requirements.txt",
+};
+
+/// Node.js with Foxglove's ws-protocol client library (and `ws`) from npm, pinned in
+/// tests/node/package-lock.json.
+pub const NODE_WS_PROTOCOL: Tool = Tool {
+    program: "node",
+    check: &[
+        "-e",
+        "const m = require('path').resolve(process.argv[1], 'node_modules');\
+         require(m + '/@foxglove/ws-protocol'); require(m + '/ws');",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/node"),
+    ],
+    install: "apt-get install nodejs npm && npm ci --prefix tests/node",
+};
+
+/// stress-ng, the load test's load.
+pub const STRESS_NG: Tool = Tool {
+    program: "stress-ng",
+    check: &["--version"],
+    install: "apt-get install stress-ng",
+};
+
+/// Debian's Chromium, the report page's browser.
+pub const CHROMIUM: Tool = Tool {
+    program: "/usr/bin/chromium",
+    check: &["--version"],
+    install: "apt-get install chromium",
+};
+
+impl Tool {
+    /// Panics unless `program check…` runs and succeeds, naming the program, what it printed
+    /// and the commands that install it.
+    pub fn require(&self) {
+        let failed = match std::process::Command::new(self.program)
+            .args(self.check)
+            .stdin(Stdio::null())
+            .output()
+        {
+            Ok(out) if out.status.success() => return,
+            Ok(out) => format!(
+                "`{}` failed ({}):\n{}",
+                [&[self.program], self.check].concat().join(" "),
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim_end()
+            ),
+            Err(e) => format!("{} cannot be run: {e}", self.program),
+        };
+        panic!(
+            "{failed}\nThis test needs it: `bash scripts/test.sh` installs it (as root on Debian); \
+             or: {}",
+            self.install
+        );
+    }
+}
 
 /// Runs headless Chromium on `args` after the flags that keep it from reaching the network
 /// or a profile (a new empty user-data directory each run), its standard output into
 /// `stdout_file`; panics if it is missing, fails, or runs past `timeout`.
 pub fn headless_chromium(args: &[&std::ffi::OsStr], stdout_file: &Path, timeout: Duration) {
-    assert!(
-        Path::new(CHROMIUM).exists(),
-        "{CHROMIUM} is missing: install Debian's chromium package (scripts/test.sh does, as root)"
-    );
+    CHROMIUM.require();
     let profile = std::env::temp_dir().join(format!(
         "lfd-e2e-chromium-{}-{}",
         std::process::id(),
@@ -348,7 +420,7 @@ pub fn headless_chromium(args: &[&std::ffi::OsStr], stdout_file: &Path, timeout:
     let stdout = std::fs::File::create(stdout_file).expect("chromium output file");
     let stderr_file = stdout_file.with_extension("stderr");
     let stderr = std::fs::File::create(&stderr_file).expect("chromium stderr file");
-    let mut child = std::process::Command::new(CHROMIUM)
+    let mut child = std::process::Command::new(CHROMIUM.program)
         .args([
             "--headless",
             "--no-sandbox",
@@ -383,6 +455,32 @@ pub fn headless_chromium(args: &[&std::ffi::OsStr], stdout_file: &Path, timeout:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[should_panic(
+        expected = "lfd-e2e-no-such-tool cannot be run: No such file or directory (os error 2)\n\
+                    This test needs it: `bash scripts/test.sh` installs it (as root on Debian); \
+                    or: apt-get install no-such-tool"
+    )]
+    fn a_missing_tool_fails_naming_its_install() {
+        Tool {
+            program: "lfd-e2e-no-such-tool",
+            check: &["--version"],
+            install: "apt-get install no-such-tool",
+        }
+        .require();
+    }
+
+    #[test]
+    #[should_panic(expected = "`false` failed (exit status: 1)")]
+    fn a_tool_whose_check_fails_fails() {
+        Tool {
+            program: "false",
+            check: &[],
+            install: "apt-get install coreutils",
+        }
+        .require();
+    }
 
     #[test]
     fn repeated_daemon_sections_are_merged() {

@@ -59,9 +59,8 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
         "the end frame came {clearance} m inside the obstacle"
     );
     // Timing is the machine's: the zero-miss target is measured in BENCHMARKS.md, not here.
-    // A shared VM stalls a 1 kHz loop now and then (cyclictest's own max reaches 1–20 ms; a
-    // busy host made 3 % of a run's ticks late here); a tenth of the ticks missed would be
-    // the loop's fault.
+    // A shared VM stalls a 1 kHz loop now and then; a tenth of the ticks missed would be the
+    // loop's fault.
     let misses = s["deadline_misses"].as_u64().unwrap();
     let ticks = s["ticks"].as_u64().unwrap();
     assert!(ticks > 2500, "the motion ran: {s}");
@@ -71,7 +70,7 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     );
     // The BLF keeps |e1| < k_b = 0.2 rad whatever happens (eq. 29). Tighter than that, this
     // shortened motion (τ_s = 2.5 s, the CMAC starting from zero weights) tracks to ≤ 0.01 rad
-    // when no tick and no setpoint was late (BENCHMARKS.md, "Demo tracking"); late ticks and
+    // when no tick and no setpoint was late (measured in BENCHMARKS.md); late ticks and
     // late setpoints (the client is not real-time) let the error grow, so a run that had
     // either is held to twice that.
     let underruns = s["setpoint_underruns"].as_u64().unwrap();
@@ -136,7 +135,7 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     }
     // The recording: finalized, every schema and message decodes, joint states at >= 100 Hz
     // equal to telemetry.csv's, a transform for every URDF link per sample; the same checked
-    // by an independent (Python) reader where python3 is.
+    // by an independent (Python) reader.
     let mcap = dir.join("demo.mcap");
     assert_eq!(s["recording"], mcap.display().to_string(), "{s}");
     let rec = recording::read_finalized(&mcap);

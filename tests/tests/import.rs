@@ -6,35 +6,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use lfd_e2e::bin;
+use lfd_e2e::{PYTHON_MCAP, bin};
 
 fn scratch(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("lfd-e2e-import-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
-}
-
-/// Whether python3 is there; panics if it is but lacks the writer's packages (scripts/test.sh
-/// installs them), so a missing install never passes as a skip.
-fn python_ready() -> bool {
-    let Ok(out) = Command::new("python3")
-        .args([
-            "-c",
-            "import mcap, mcap_ros2, mcap_protobuf, foxglove_schemas_protobuf",
-        ])
-        .output()
-    else {
-        eprintln!("python3 is not on PATH: the MCAP import test (independent writer) is skipped");
-        return false;
-    };
-    assert!(
-        out.status.success(),
-        "python3 lacks the writer's PyPI packages (scripts/test.sh installs them: pip install \
-         mcap mcap-ros2-support mcap-protobuf-support foxglove-schemas-protobuf):\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    true
 }
 
 /// Runs the independent writer; returns the poses it wrote in frame `base`, per demonstration
@@ -169,9 +147,7 @@ fn import_base_frame(mcap: &Path, demos: &Path, written: &[Vec<[f64; 8]>]) {
 
 #[test]
 fn ros2_pose_stamped_imports_to_demonstrations_learn_accepts() {
-    if !python_ready() {
-        return;
-    }
+    PYTHON_MCAP.require();
     let dir = scratch("ros2");
     let mcap = dir.join("poses.mcap");
     let written = write_mcap(&mcap, "ros2");
@@ -276,9 +252,7 @@ fn ros2_pose_stamped_imports_to_demonstrations_learn_accepts() {
 
 #[test]
 fn foxglove_json_and_protobuf_import_and_unreadable_encodings_are_named() {
-    if !python_ready() {
-        return;
-    }
+    PYTHON_MCAP.require();
     let dir = scratch("foxglove");
     for mode in ["foxglove-json", "foxglove-protobuf"] {
         let mcap = dir.join(format!("{mode}.mcap"));
@@ -303,9 +277,7 @@ fn foxglove_json_and_protobuf_import_and_unreadable_encodings_are_named() {
 /// boundaries (the writer's chunks are 16 KiB), and a compression outside MCAP's is named.
 #[test]
 fn zstd_and_lz4_chunks_import_and_an_unknown_compression_is_named() {
-    if !python_ready() {
-        return;
-    }
+    PYTHON_MCAP.require();
     let dir = scratch("compressed");
     for (mode, compression) in [("ros2-zstd", "zstd"), ("ros2-lz4", "lz4")] {
         let mcap = dir.join(format!("{mode}.mcap"));

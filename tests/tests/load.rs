@@ -7,7 +7,7 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use lfd_e2e::Stack;
+use lfd_e2e::{STRESS_NG, Stack};
 
 fn state(s: &serde_json::Value) -> &str {
     s["state"].as_str().unwrap_or("")
@@ -30,8 +30,7 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(60);
-    let stress = which("stress-ng")
-        .expect("stress-ng is needed (scripts/test.sh installs it: apt-get install stress-ng)");
+    STRESS_NG.require();
     let mut stack = Stack::new_realtime("load", "[daemon]\ntelemetry_every_ticks = 1\n");
     stack.spawn("lfd-plant", &[]);
     stack.spawn("lfdd", &[]);
@@ -41,7 +40,7 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
         .expect("holding");
     let goals = [[0.72, 0.20, 0.11], [0.68, 0.40, 0.14]];
 
-    let mut load = Command::new(stress)
+    let mut load = Command::new(STRESS_NG.program)
         .args(["--cpu", "2", "--timeout"])
         .arg(format!("{seconds}s"))
         .stdout(Stdio::null())
@@ -121,12 +120,4 @@ fn the_loop_survives_stress_on_both_cores_and_tracking_recovers() {
     );
     // Recovered: back within the line the unloaded demo holds (tests/tests/demo.rs).
     assert!(after <= 0.02, "tracking did not recover: {after} rad");
-}
-
-fn which(name: &str) -> Option<std::path::PathBuf> {
-    std::env::var_os("PATH")?
-        .to_str()?
-        .split(':')
-        .map(|d| std::path::Path::new(d).join(name))
-        .find(|p| p.exists())
 }

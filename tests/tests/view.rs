@@ -137,31 +137,13 @@ fn closed_by(ws: &mut WebSocket<TcpStream>, deadline: Instant) -> bool {
     false
 }
 
-/// Whether Foxglove's client library is installed for `node` (scripts/test.sh does it where
-/// npm is); without node this half of the test is skipped.
-fn node_client_ready(dir: &Path) -> bool {
-    if Command::new("node").arg("--version").output().is_err() {
-        eprintln!("node is not on PATH: the old-protocol client library check is skipped");
-        return false;
-    }
-    let lib = dir.join("node_modules/@foxglove/ws-protocol");
-    assert!(
-        lib.is_dir(),
-        "{} is missing (scripts/test.sh installs it: npm ci --prefix tests/node)",
-        lib.display()
-    );
-    true
-}
-
 /// A viewer on Foxglove's own ws-protocol client library, which offers only the protocol's
 /// old subprotocol name: it is answered under that name, gets the server's name and every
 /// channel, and receives joint states (payloads of at least a position per joint) with
 /// increasing log times.
 fn old_protocol_client_library(stack: &Stack, port: u16, joints: usize) {
+    lfd_e2e::NODE_WS_PROTOCOL.require();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("node");
-    if !node_client_ready(&dir) {
-        return;
-    }
     let out = Command::new("node")
         .arg(dir.join("old_client.js"))
         .arg(format!("ws://127.0.0.1:{port}"))

@@ -1,6 +1,6 @@
 //! Reading an lfd recording back: with the `mcap` crate (every schema and message decoded,
-//! protobuf against the Foxglove types, JSON with serde_json) and, where python3 is, with
-//! PyPI's `mcap` and `mcap-protobuf-support` (tests/python/check_recording.py).
+//! protobuf against the Foxglove types, JSON with serde_json) and with PyPI's `mcap` and
+//! `mcap-protobuf-support` (tests/python/check_recording.py).
 
 #![allow(dead_code, reason = "each test file uses the part it needs")]
 
@@ -230,13 +230,10 @@ pub fn check_transforms(rec: &Recording) {
     }
 }
 
-/// Runs the independent Python reader; `false` (with the reason printed) without python3.
-pub fn check_with_python(mcap_path: &Path, telemetry_csv: &Path) -> bool {
-    let python = Command::new("python3").arg("--version").output();
-    if python.is_err() {
-        eprintln!("SKIPPED the Python reader: python3 is not installed");
-        return false;
-    }
+/// Runs the independent Python reader; panics naming the install command if python3 or its
+/// packages are missing.
+pub fn check_with_python(mcap_path: &Path, telemetry_csv: &Path) {
+    lfd_e2e::PYTHON_MCAP.require();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/check_recording.py");
     let out = Command::new("python3")
         .arg(&script)
@@ -252,5 +249,4 @@ pub fn check_with_python(mcap_path: &Path, telemetry_csv: &Path) -> bool {
         mcap_path.display()
     );
     eprintln!("python reader: {}", stdout.trim());
-    true
 }
