@@ -7,23 +7,14 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use lfd_ipc::{DaemonState, FaultReason};
-use lfd_rt::LatencySummary;
 
 use crate::telemetry::{LoopStats, TickRecord};
-
-/// JSON of one histogram summary (`lfdctl stats --json` uses the same keys).
-pub fn summary_json(s: &LatencySummary) -> serde_json::Value {
-    serde_json::json!({
-        "count": s.count, "p50": s.p50, "p90": s.p90, "p99": s.p99,
-        "p999": s.p999, "p9999": s.p9999, "max": s.max, "mean": s.mean,
-    })
-}
 
 /// The statistics as JSON: `{"ticks":…,"deadline_misses":…,"histograms":{…}}`.
 pub fn stats_json(stats: &LoopStats, state: u32, fault: u32) -> serde_json::Value {
     let mut hist = serde_json::Map::new();
     for (name, h) in stats.histograms() {
-        hist.insert(name.to_owned(), summary_json(&h.summary()));
+        hist.insert(name.to_owned(), h.summary().to_json());
     }
     let c = &stats.counters;
     serde_json::json!({

@@ -1,7 +1,8 @@
-//! The hard loop thread: iceoryx2 ports around [`LoopCore`], on an absolute-deadline clock.
+//! The hard loop thread: lfdd's iceoryx2 ports around [`LoopCore`], on an absolute-deadline
+//! clock, driven by the one tick driver [`TickDriver`].
 //!
 //! Set-up (allowed to allocate): node, ports, buffers, RT scheduling, memory lock. Then the
-//! loop is armed and each tick runs in phases:
+//! loop is armed and each tick runs in the driver's phases, these ports filling them in:
 //!
 //! 1. **wait** for the absolute deadline (with `warm_tick`, a dry run of the tick in the
 //!    hybrid wait's spin window);
@@ -26,14 +27,17 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crossbeam_channel::{Receiver, Sender};
 use lfd_ipc::{
-    ArmIdentity, ArmMessage, ArmMismatch, ArmState, CommandFlags, ControlCommand,
-    ControlReplyReason, IpcError, IpcService, MESSAGE_VERSION, PlantState, ServiceNames, Setpoint,
-    Subscriber, Topic, TorqueCommand, from_wire, to_wire,
+    ArmIdentity, ArmMessage, ArmMismatch, ArmState, ControlCommand, ControlReplyReason, IpcError,
+    IpcService, MESSAGE_VERSION, ServiceNames, Setpoint, Subscriber, from_wire, to_wire,
 };
+use lfd_plant::PlantLink;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until, wait_until_warming};
 
-use lfd_loop::replay::{EntryCounter, LogEntry};
-use lfd_loop::{DaemonState, LoopCore, LoopEffect, LoopInput, Reference, TickOutput};
+use lfd_loop::replay::LogEntry;
+use lfd_loop::{
+    DaemonState, Flow, LoopCore, LoopEffect, LoopInput, PlantSample, Reference, Requests,
+    TickDriver, TickLog, TickOutput, TickPorts, TickReport,
+};
 
 use crate::telemetry::{LoopStats, TickRecord};
 
@@ -180,38 +184,55 @@ pub struct Armed {
     pub cleaned_dead_nodes: u64,
 }
 
-struct Ports {
+/// lfdd's iceoryx2 ports and what the loop keeps between ticks besides the core: the plant
+/// link, the client's setpoints, the arm state for clients, the supervisor's channels and the
+/// statistics, with every buffer allocated before arming.
+struct DaemonPorts<const N: usize> {
     _node: iceoryx2::node::Node<IpcService>,
-    state: Subscriber<IpcService, PlantState>,
-    command: lfd_ipc::Publisher<IpcService, TorqueCommand>,
+    plant: PlantLink,
     setpoints: Subscriber<IpcService, Setpoint>,
     arm_state: lfd_ipc::Publisher<IpcService, ArmState>,
-    /// Wakes a plant that waits for commands by event (`[plant_process.wait] strategy =
-    /// "sleep"`); with no listener connected a notify touches no kernel object.
-    command_event: lfd_ipc::Notifier<IpcService>,
+    cfg: LoopConfig,
+    shared: Arc<LoopShared>,
+    ch: LoopChannels<N>,
+    stats: Box<LoopStats>,
+    stamps: StampRing,
+    /// Setpoints taken from the subscriber per tick at most: the core's buffer holds no more.
+    max_setpoints_per_tick: usize,
+    start_ns: u64,
+    arm_seq: u64,
+    /// The torque last sent: what the plant holds while a tick sends nothing.
+    last_tau: [f64; N],
+    /// How the last setpoint received differed from lfdd's arm.
+    client_mismatch: ArmMismatch,
+    stop_ticks: u64,
+    last_woke: u64,
+    /// The tick's wake-up error, for its record.
+    wake_error_ns: u64,
 }
 
-fn open_ports(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
+/// Opens the ports (the command publisher first: it is the single-daemon lock); returns the
+/// node, the plant link, the setpoint subscriber, the arm-state publisher and the dead nodes
+/// cleaned.
+#[allow(clippy::type_complexity)]
+fn open_ports(
+    cfg: &LoopConfig,
+) -> Result<
+    (
+        iceoryx2::node::Node<IpcService>,
+        PlantLink,
+        Subscriber<IpcService, Setpoint>,
+        lfd_ipc::Publisher<IpcService, ArmState>,
+        u64,
+    ),
+    LoopError,
+> {
     let node = lfd_ipc::create_node::<IpcService>(&cfg.node_name)?;
     let cleaned = lfd_ipc::cleanup_dead_nodes(&node).cleaned;
-    // The command publisher first: it is the single-daemon lock.
-    let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &cfg.names)?;
-    let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &cfg.names)?;
+    let plant = PlantLink::open(&node, &cfg.names, cfg.arm)?;
     let setpoints = lfd_ipc::open_subscriber::<IpcService, Setpoint>(&node, &cfg.names)?;
     let arm_state = lfd_ipc::open_publisher::<IpcService, ArmState>(&node, &cfg.names)?;
-    let command_event =
-        lfd_ipc::open_notifier::<IpcService>(&node, &cfg.names, Topic::CommandEvent)?;
-    Ok((
-        Ports {
-            _node: node,
-            state,
-            command,
-            setpoints,
-            arm_state,
-            command_event,
-        },
-        cleaned,
-    ))
+    Ok((node, plant, setpoints, arm_state, cleaned))
 }
 
 /// Setpoint client stamps by due tick, for the setpoint-age histogram.
@@ -238,141 +259,232 @@ impl StampRing {
     }
 }
 
-/// The armed loop's state between ticks: ports, the core, statistics, sequence numbers, and
-/// the buffers allocated before arming.
-struct ArmedLoop<const N: usize> {
-    cfg: LoopConfig,
-    ports: Ports,
-    core: LoopCore<N>,
-    shared: Arc<LoopShared>,
-    ch: LoopChannels<N>,
-    stats: Box<LoopStats>,
-    stamps: StampRing,
-    /// The tick's replay entries, sent in the bookkeeping phase (capacity fixed at arming).
-    entries: Vec<LogEntry<N>>,
-    counter: EntryCounter,
-    /// Setpoints taken from the subscriber per tick at most: the core's buffer holds no more.
-    max_setpoints_per_tick: usize,
-    start_ns: u64,
-    tick: u64,
-    command_seq: u64,
-    arm_seq: u64,
-    last_plant_seq: u64,
-    /// A plant state received while polling for the answer, kept for the next tick.
-    pending: Option<PlantState>,
-    /// The torque last sent: what the plant holds while a tick sends nothing.
-    last_tau: [f64; N],
-    /// How the last plant state received differed from lfdd's arm.
-    plant_mismatch: ArmMismatch,
-    /// How the last setpoint received differed from lfdd's arm.
-    client_mismatch: ArmMismatch,
-    overrun_prev: bool,
-    stop_ticks: u64,
-    deadline: u64,
-    last_woke: u64,
-}
+type Door<'a, const N: usize> = lfd_loop::Door<'a, N, LoopCore<N>>;
 
-/// What the read-inputs phase found.
-struct Inputs {
-    woke_ns: u64,
-    /// When reading began (compute time starts here).
-    t0_ns: u64,
-    /// This tick's new plant state, if one of lfdd's arm arrived.
-    fresh: Option<PlantState>,
-    stopping: bool,
-}
+impl<const N: usize> DaemonPorts<N> {
+    /// Answers one supervisor request (reset, stats reset, stop).
+    fn answer_request(&mut self, req: LoopRequest, door: &mut Door<'_, N>) {
+        let reason = match req.command {
+            ControlCommand::Reset => match door.apply(LoopInput::Reset) {
+                LoopEffect::Reset(Err(r)) => r,
+                _ => ControlReplyReason::Done,
+            },
+            ControlCommand::StatsReset => {
+                self.stats.reset();
+                door.apply(LoopInput::ResetTimingCounters);
+                ControlReplyReason::Done
+            }
+            ControlCommand::Stop => {
+                self.shared.stop.store(true, Ordering::SeqCst);
+                ControlReplyReason::Done
+            }
+        };
+        let _ = self.ch.replies.try_send(LoopReply {
+            request_id: req.request_id,
+            reason,
+            state: door.core().state().code(),
+            fault: door.core().safety().reason().code(),
+        });
+    }
 
-/// The tick's timings, for its record.
-struct RecordTiming {
-    woke_ns: u64,
-    wake_error_ns: u64,
-    compute_ns: u64,
-    plant_rtt_ns: u64,
-}
+    /// Offers one setpoint of lfdd's arm to the core; an accepted one's stamp is kept for the
+    /// setpoint-age histogram.
+    fn offer_setpoint(&mut self, sp: &Setpoint, tick: u64, door: &mut Door<'_, N>) {
+        let input = LoopInput::Setpoint {
+            due_tick: sp.tick,
+            reference: Reference {
+                q_rad: from_wire::<N>(&sp.q_d_rad).into(),
+                qdot_rad_s: from_wire::<N>(&sp.qdot_d_rad_s).into(),
+                qddot_rad_s2: from_wire::<N>(&sp.qddot_d_rad_s2).into(),
+            },
+            last_of_motion: sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL),
+            now_tick: tick,
+        };
+        if let LoopEffect::Setpoint(Ok(())) = door.apply(input) {
+            self.stamps.put(sp.tick, sp.client_stamp_ns);
+        }
+    }
 
-/// What the publish phase did.
-struct Published {
-    sent: bool,
-    sent_at_ns: u64,
-    done_ns: u64,
-}
+    /// What the warm tick touches besides the core's dry run: the buffers the read-inputs
+    /// phase polls. Reads only, so the tick that follows is the same with or without it.
+    fn warm_buffers(&self) {
+        self.plant.warm();
+        let _ = std::hint::black_box(self.setpoints.has_messages());
+        std::hint::black_box(self.ch.requests.is_empty());
+    }
 
-impl<const N: usize> ArmedLoop<N> {
-    /// Applies one input to the core and keeps it for the replay log.
-    fn apply(&mut self, input: LoopInput<N>) -> LoopEffect<N> {
-        let effect = self.core.apply(&input);
-        if self.ch.replay.is_some() {
-            let entry = self.counter.entry(input, self.core.recorded(&effect));
-            if self.entries.len() < self.entries.capacity() {
-                self.entries.push(entry);
-            } else {
-                self.stats.counters.replay_dropped += 1;
+    /// Fault injection (`stall_after_ticks`): the loop hangs, the thread stays alive, until
+    /// stopped — the supervisor's watchdog must notice.
+    fn stall(&self) {
+        while !self.shared.stop.load(Ordering::Relaxed) {
+            lfd_rt::clock::sleep_until_ns(monotonic_ns() + 1_000_000);
+        }
+    }
+
+    /// The tick's timings into the histograms and counters.
+    fn record_timing(&mut self, r: &TickReport<'_, N>) {
+        self.stats.compute_ns.record(r.published_ns - r.read_ns);
+        if let Some(rtt) = r.plant_rtt_ns {
+            self.stats.plant_rtt_ns.record(rtt);
+        }
+        if r.deadline_missed {
+            self.stats.counters.deadline_misses += 1;
+        }
+        if let Some(stamp) = self.stamps.get(r.tick)
+            && r.output.state == DaemonState::Tracking
+        {
+            self.stats
+                .setpoint_age_ns
+                .record(r.start_ns.saturating_sub(stamp));
+        }
+    }
+
+    /// The arm state for clients, once a plant has been seen.
+    fn publish_arm_state(&mut self, core: &LoopCore<N>, state: DaemonState, tick: u64) {
+        let Some(p) = core.last_plant() else {
+            return;
+        };
+        self.arm_seq += 1;
+        let mut arm_state = ArmState {
+            version: MESSAGE_VERSION,
+            daemon_state: state.code(),
+            seq: self.arm_seq,
+            tick,
+            stamp_ns: monotonic_ns(),
+            q_rad: to_wire::<N>(&p.q_rad.into()),
+            qdot_rad_s: to_wire::<N>(&p.qdot_rad_s.into()),
+            tau_nm: to_wire(&self.last_tau),
+            ..ArmState::default()
+        };
+        arm_state.set_arm(&self.cfg.arm);
+        let _ = self.arm_state.publish(&arm_state);
+    }
+
+    /// The core's counters into the loop's statistics.
+    fn copy_core_counters(&mut self, core: &LoopCore<N>, tick: u64, start_ns: u64) {
+        let c = *core.counters();
+        let counters = &mut self.stats.counters;
+        counters.ticks = tick;
+        counters.setpoints_accepted = c.setpoints_accepted;
+        counters.setpoints_rejected = c.setpoints_rejected.iter().sum();
+        counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
+        counters.faults = core.safety().faults_total();
+        counters.plant_late = c.plant_late;
+        counters.setpoint_underruns = c.setpoint_underruns;
+        counters.plant_states_refused = self.plant.refused();
+        counters.uptime_ns = start_ns - self.start_ns;
+    }
+
+    /// The tick as the supervisor sees it.
+    fn tick_record(&self, r: &TickReport<'_, N>, core: &LoopCore<N>) -> TickRecord<N> {
+        let out = r.output;
+        let plant = core.last_plant();
+        TickRecord {
+            tick: r.tick,
+            woke_ns: r.start_ns,
+            state: out.state.code(),
+            fault: core.safety().reason().code(),
+            q_rad: plant.map_or([0.0; N], |p| p.q_rad.into()),
+            qdot_rad_s: plant.map_or([0.0; N], |p| p.qdot_rad_s.into()),
+            q_d_rad: out.reference.q_rad.into(),
+            qdot_d_rad_s: out.reference.qdot_rad_s.into(),
+            e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
+            tau_nm: self.last_tau,
+            compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
+            // O(N) running sums kept by the CMAC: cheap enough for every tick.
+            weight_norms: core.controller().cmac().column_norms_tracked().into(),
+            wake_error_ns: self.wake_error_ns,
+            compute_ns: r.published_ns - r.read_ns,
+            plant_rtt_ns: r.plant_rtt_ns.unwrap_or(0),
+            plant_silent_ticks: core.plant_silent_ticks(),
+            plant_mismatch: self.plant.mismatch().code(),
+            client_mismatch: self.client_mismatch.code(),
+        }
+    }
+
+    /// The tick's replay entries to the supervisor (drops counted).
+    fn send_replay_entries(&mut self, log: &mut TickLog<N>) {
+        self.stats.counters.replay_dropped += log.take_dropped();
+        if let Some(tx) = &self.ch.replay {
+            for e in log.drain() {
+                if tx.try_send(e).is_err() {
+                    self.stats.counters.replay_dropped += 1;
+                }
             }
         }
-        effect
     }
 
-    /// Phase 2a: requests from the supervisor (reset, stats reset, stop).
-    fn read_requests(&mut self) {
+    /// A controlled stop ends once the hold reference has come to rest (at most
+    /// [`STOP_SETTLE_MAX_S`]), with one last braking command so the plant holds without
+    /// waiting for its timeout. Returns whether the loop is done.
+    fn stop_settled(&mut self, r: &TickReport<'_, N>) -> bool {
+        if !r.stopping {
+            return false;
+        }
+        self.stop_ticks += 1;
+        let at_rest = r.output.reference.qdot_rad_s.iter().all(|v| *v == 0.0);
+        if !(at_rest || self.stop_ticks > self.cfg.stop_settle_ticks()) {
+            return false;
+        }
+        // The newest state of lfdd's arm: a plant of another arm gets no command.
+        if let Some(s) = self.plant.newest() {
+            let _ = self.plant.send(s.tick, true, &[0.0; N]);
+        }
+        true
+    }
+}
+
+impl<const N: usize> TickPorts<N, LoopCore<N>> for DaemonPorts<N> {
+    fn now_ns(&self) -> u64 {
+        monotonic_ns()
+    }
+
+    /// Waits (warming, if configured); records wake-up error and period.
+    fn wait(&mut self, deadline_ns: u64, warm: &dyn Fn()) -> u64 {
+        let woke = if self.cfg.warm_tick {
+            wait_until_warming(self.cfg.wait, deadline_ns, || {
+                warm();
+                self.warm_buffers();
+            })
+        } else {
+            wait_until(self.cfg.wait, deadline_ns)
+        };
+        self.wake_error_ns = woke.saturating_sub(deadline_ns);
+        self.stats.wake_error_ns.record(self.wake_error_ns);
+        self.stats.period_ns.record(woke - self.last_woke);
+        self.last_woke = woke;
+        woke
+    }
+
+    fn read_requests(&mut self, tick: u64, door: &mut Door<'_, N>) -> Requests {
+        self.shared.heartbeat.store(tick, Ordering::Relaxed);
+        if self.cfg.stall_after_ticks.is_some_and(|n| tick > n) {
+            self.stall();
+            return Requests::End;
+        }
         while let Ok(req) = self.ch.requests.try_recv() {
-            let reason = match req.command {
-                ControlCommand::Reset => match self.apply(LoopInput::Reset) {
-                    LoopEffect::Reset(Err(r)) => r,
-                    _ => ControlReplyReason::Done,
-                },
-                ControlCommand::StatsReset => {
-                    self.stats.reset();
-                    self.apply(LoopInput::ResetTimingCounters);
-                    ControlReplyReason::Done
-                }
-                ControlCommand::Stop => {
-                    self.shared.stop.store(true, Ordering::SeqCst);
-                    ControlReplyReason::Done
-                }
-            };
-            let _ = self.ch.replies.try_send(LoopReply {
-                request_id: req.request_id,
-                reason,
-                state: self.core.state().code(),
-                fault: self.core.safety().reason().code(),
-            });
+            self.answer_request(req, door);
+        }
+        if self.shared.stop.load(Ordering::Relaxed) {
+            Requests::Stopping
+        } else {
+            Requests::Run
         }
     }
 
-    /// How `message`'s arm differs from lfdd's.
-    fn mismatch_of(&self, message: &impl ArmMessage) -> ArmMismatch {
-        let (joint_count, names_hash) = message.arm();
-        self.cfg.arm.compare(joint_count, names_hash)
+    fn read_plant(&mut self) -> Option<PlantSample<N>> {
+        let (q_rad, qdot_rad_s) = self.plant.read_joints::<N>()?;
+        Some(lfd_loop::input::plant_sample(&q_rad, &qdot_rad_s))
     }
 
-    /// Phase 2b: the newest plant state since the last tick, if it is new and of lfdd's arm.
-    fn read_plant(&mut self) -> Option<PlantState> {
-        if let Ok(Some(s)) = self.ports.state.receive_latest() {
-            self.pending = Some(s);
-        }
-        let s = self.pending.take()?;
-        // A plant restarted (its seq starts again) is a new plant.
-        if s.seq == self.last_plant_seq {
-            return None;
-        }
-        self.last_plant_seq = s.seq;
-        // Each new state of another arm is counted once; to the core it is a tick without one.
-        self.plant_mismatch = self.mismatch_of(&s);
-        if self.plant_mismatch != ArmMismatch::None {
-            self.stats.counters.plant_states_refused += 1;
-            return None;
-        }
-        Some(s)
-    }
-
-    /// Phase 2c: client setpoints (bounded per tick; none taken while stopping).
-    fn read_setpoints(&mut self) {
+    /// Client setpoints, bounded per tick; those of another arm never reach the core.
+    fn read_setpoints(&mut self, tick: u64, door: &mut Door<'_, N>) {
         for _ in 0..self.max_setpoints_per_tick {
-            match self.ports.setpoints.receive() {
+            match self.setpoints.receive() {
                 Ok(Some(sp)) => {
-                    self.client_mismatch = self.mismatch_of(&sp);
+                    self.client_mismatch = self.plant.mismatch_of(&sp);
                     if self.client_mismatch == ArmMismatch::None {
-                        self.offer_setpoint(&sp);
+                        self.offer_setpoint(&sp, tick, door);
                     } else {
                         // Its arrays would map onto other joints: never offered to the core.
                         self.stats.counters.setpoints_refused_arm += 1;
@@ -385,379 +497,87 @@ impl<const N: usize> ArmedLoop<N> {
         }
     }
 
-    /// Offers one setpoint of lfdd's arm to the core; an accepted one's stamp is kept for the
-    /// setpoint-age histogram.
-    fn offer_setpoint(&mut self, sp: &Setpoint) {
-        let input = LoopInput::Setpoint {
-            due_tick: sp.tick,
-            reference: Reference {
-                q_rad: from_wire::<N>(&sp.q_d_rad).into(),
-                qdot_rad_s: from_wire::<N>(&sp.qdot_d_rad_s).into(),
-                qddot_rad_s2: from_wire::<N>(&sp.qddot_d_rad_s2).into(),
-            },
-            last_of_motion: sp.setpoint_flags().contains(lfd_ipc::SetpointFlags::FINAL),
-            now_tick: self.tick,
-        };
-        if let LoopEffect::Setpoint(Ok(())) = self.apply(input) {
-            self.stamps.put(sp.tick, sp.client_stamp_ns);
+    /// The command, answering this tick's plant state.
+    fn publish(&mut self, out: &TickOutput<N>) -> Option<u64> {
+        if !out.publish {
+            return None;
         }
+        let tau_nm: [f64; N] = out.tau_nm.into();
+        let sent_at = self.plant.answer(out.brake, &tau_nm)?;
+        self.last_tau = tau_nm;
+        Some(sent_at)
     }
 
-    /// Phase 2: everything the core consumes this tick.
-    fn read_inputs(&mut self, woke_ns: u64) -> Inputs {
-        self.read_requests();
-        let stopping = self.shared.stop.load(Ordering::Relaxed);
-        if stopping {
-            self.apply(LoopInput::Hold);
-        }
-        let t0_ns = monotonic_ns();
-        let fresh = self.read_plant();
-        if !stopping {
-            self.read_setpoints();
-        }
-        Inputs {
-            woke_ns,
-            t0_ns,
-            fresh,
-            stopping,
-        }
+    fn await_answer(&mut self, sent_at_ns: u64, published_ns: u64) -> Option<u64> {
+        self.plant
+            .await_answer(sent_at_ns, published_ns + self.cfg.plant_wait_ns)
     }
 
-    /// Phase 3: the core's tick.
-    fn tick_core(&mut self, inputs: &Inputs) -> TickOutput<N> {
-        let plant = inputs.fresh.map(|s| {
-            lfd_loop::input::plant_sample::<N>(&from_wire(&s.q_rad), &from_wire(&s.qdot_rad_s))
-        });
-        let input = LoopInput::Tick {
-            tick: self.tick,
-            now_ns: inputs.woke_ns,
-            plant,
-            overrun: self.overrun_prev,
-        };
-        match self.apply(input) {
-            LoopEffect::Tick(out) => out,
-            _ => unreachable!("a tick input yields a tick output"),
-        }
-    }
-
-    fn send_command(&mut self, plant_tick: u64, brake: bool, tau_nm: [f64; N]) -> Option<u64> {
-        self.command_seq += 1;
-        let mut flags = CommandFlags::EMPTY;
-        flags.set(CommandFlags::BRAKE, brake);
-        let sent_at = monotonic_ns();
-        let mut cmd = TorqueCommand {
-            version: MESSAGE_VERSION,
-            flags: flags.0,
-            seq: self.command_seq,
-            tick: plant_tick,
-            sent_at_ns: sent_at,
-            tau_nm: to_wire(&tau_nm),
-            ..TorqueCommand::default()
-        };
-        cmd.set_arm(&self.cfg.arm);
-        self.ports.command.publish(&cmd).ok().map(|_| sent_at)
-    }
-
-    /// Phase 4: the command, answering the plant state of this tick.
-    fn publish(&mut self, inputs: &Inputs, out: &TickOutput<N>) -> Published {
-        let mut sent_at_ns = 0;
-        let mut sent = false;
-        if out.publish
-            && let Some(s) = inputs.fresh
-            && let Some(at) = self.send_command(s.tick, out.brake, out.tau_nm.into())
-        {
-            let _ = self.ports.command_event.notify();
-            self.last_tau = out.tau_nm.into();
-            sent = true;
-            sent_at_ns = at;
-        }
-        Published {
-            sent,
-            sent_at_ns,
-            done_ns: monotonic_ns(),
-        }
-    }
-
-    /// Phase 5: poll for the plant's answer within the window (lockstep: it comes in µs);
-    /// returns the round trip, 0 when it did not come.
-    fn await_plant(&mut self, published: &Published) -> u64 {
-        if !published.sent {
-            return 0;
-        }
-        let window_end = published.done_ns + self.cfg.plant_wait_ns;
-        loop {
-            if let Ok(Some(s)) = self.ports.state.receive_latest() {
-                let rtt = if s.command_seq == self.command_seq {
-                    let rtt = monotonic_ns().saturating_sub(published.sent_at_ns);
-                    self.stats.plant_rtt_ns.record(rtt);
-                    rtt
-                } else {
-                    0
-                };
-                self.pending = Some(s);
-                return rtt;
-            }
-            if monotonic_ns() >= window_end {
-                return 0;
-            }
-            std::hint::spin_loop();
-        }
-    }
-
-    /// Phase 6: everything after the deadline-critical part.
     fn bookkeeping(
         &mut self,
-        inputs: &Inputs,
-        out: &TickOutput<N>,
-        published: &Published,
-        rtt_ns: u64,
-        wake_error_ns: u64,
-    ) {
-        let compute_ns = published.done_ns - inputs.t0_ns;
-        self.stats.compute_ns.record(compute_ns);
-        if let Some(stamp) = self.stamps.get(self.tick)
-            && out.state == DaemonState::Tracking
-        {
-            self.stats
-                .setpoint_age_ns
-                .record(inputs.woke_ns.saturating_sub(stamp));
-        }
-        self.publish_arm_state(out.state);
-        self.copy_core_counters(inputs.woke_ns);
-        let timing = RecordTiming {
-            woke_ns: inputs.woke_ns,
-            wake_error_ns,
-            compute_ns,
-            plant_rtt_ns: rtt_ns,
-        };
-        let record = self.tick_record(out, &timing);
+        r: &TickReport<'_, N>,
+        core: &LoopCore<N>,
+        log: &mut TickLog<N>,
+    ) -> Flow {
+        self.record_timing(r);
+        self.publish_arm_state(core, r.output.state, r.tick);
+        self.copy_core_counters(core, r.tick, r.start_ns);
+        let record = self.tick_record(r, core);
         if self.ch.records.try_send(record).is_err() {
             self.stats.counters.records_dropped += 1;
         }
-        self.send_replay_entries();
+        self.send_replay_entries(log);
         if let Ok(mut buf) = self.ch.snapshot_requests.try_recv() {
             buf.copy_from(&self.stats);
             let _ = self.ch.snapshots.try_send(buf);
         }
-    }
-
-    /// The arm state for clients, once a plant has been seen.
-    fn publish_arm_state(&mut self, state: DaemonState) {
-        let Some(p) = self.core.last_plant() else {
-            return;
-        };
-        self.arm_seq += 1;
-        let mut arm_state = ArmState {
-            version: MESSAGE_VERSION,
-            daemon_state: state.code(),
-            seq: self.arm_seq,
-            tick: self.tick,
-            stamp_ns: monotonic_ns(),
-            q_rad: to_wire::<N>(&p.q_rad.into()),
-            qdot_rad_s: to_wire::<N>(&p.qdot_rad_s.into()),
-            tau_nm: to_wire(&self.last_tau),
-            ..ArmState::default()
-        };
-        arm_state.set_arm(&self.cfg.arm);
-        let _ = self.ports.arm_state.publish(&arm_state);
-    }
-
-    /// The core's counters into the loop's statistics.
-    fn copy_core_counters(&mut self, woke_ns: u64) {
-        let c = *self.core.counters();
-        let counters = &mut self.stats.counters;
-        counters.ticks = self.tick;
-        counters.setpoints_accepted = c.setpoints_accepted;
-        counters.setpoints_rejected = c.setpoints_rejected.iter().sum();
-        counters.last_setpoint_reject = c.last_reject.map_or(0, |r| r.code());
-        counters.faults = self.core.safety().faults_total();
-        counters.plant_late = c.plant_late;
-        counters.setpoint_underruns = c.setpoint_underruns;
-        counters.uptime_ns = woke_ns - self.start_ns;
-    }
-
-    /// The tick as the supervisor sees it.
-    fn tick_record(&self, out: &TickOutput<N>, timing: &RecordTiming) -> TickRecord<N> {
-        let plant = self.core.last_plant();
-        TickRecord {
-            tick: self.tick,
-            woke_ns: timing.woke_ns,
-            state: out.state.code(),
-            fault: self.core.safety().reason().code(),
-            q_rad: plant.map_or([0.0; N], |p| p.q_rad.into()),
-            qdot_rad_s: plant.map_or([0.0; N], |p| p.qdot_rad_s.into()),
-            q_d_rad: out.reference.q_rad.into(),
-            qdot_d_rad_s: out.reference.qdot_rad_s.into(),
-            e1_rad: out.control.map_or([0.0; N], |c| c.e1_rad.into()),
-            tau_nm: self.last_tau,
-            compensation_nm: out.control.map_or([0.0; N], |c| c.compensation_nm.into()),
-            // O(N) running sums kept by the CMAC: cheap enough for every tick.
-            weight_norms: self.core.controller().cmac().column_norms_tracked().into(),
-            wake_error_ns: timing.wake_error_ns,
-            compute_ns: timing.compute_ns,
-            plant_rtt_ns: timing.plant_rtt_ns,
-            plant_silent_ticks: self.core.plant_silent_ticks(),
-            plant_mismatch: self.plant_mismatch.code(),
-            client_mismatch: self.client_mismatch.code(),
-        }
-    }
-
-    /// The tick's replay entries to the supervisor (drops counted).
-    fn send_replay_entries(&mut self) {
-        if let Some(tx) = &self.ch.replay {
-            for e in self.entries.drain(..) {
-                if tx.try_send(e).is_err() {
-                    self.stats.counters.replay_dropped += 1;
-                }
-            }
-        }
-    }
-
-    /// What the warm tick touches while the hybrid wait spins: the controller's dry run for
-    /// the coming tick and the buffers the read-inputs phase polls. Reads only (the dry run is
-    /// `&self` all the way down), so the tick that follows is the same with or without it.
-    fn warm(&self) {
-        std::hint::black_box(self.core.warm(self.tick + 1));
-        let _ = std::hint::black_box(self.ports.state.has_messages());
-        let _ = std::hint::black_box(self.ports.setpoints.has_messages());
-        std::hint::black_box(self.ch.requests.is_empty());
-    }
-
-    /// Phase 1: wait for the deadline (warming, if configured); records wake-up error and
-    /// period.
-    fn wait(&mut self) -> (u64, u64) {
-        let woke = if self.cfg.warm_tick {
-            wait_until_warming(self.cfg.wait, self.deadline, || self.warm())
+        if self.stop_settled(r) {
+            Flow::Stop
         } else {
-            wait_until(self.cfg.wait, self.deadline)
-        };
-        let wake_error = woke.saturating_sub(self.deadline);
-        self.stats.wake_error_ns.record(wake_error);
-        self.stats.period_ns.record(woke - self.last_woke);
-        self.last_woke = woke;
-        (woke, wake_error)
-    }
-
-    /// Fault injection (`stall_after_ticks`): the loop hangs, the thread stays alive, until
-    /// stopped — the supervisor's watchdog must notice.
-    fn stall(&self) {
-        while !self.shared.stop.load(Ordering::Relaxed) {
-            lfd_rt::clock::sleep_until_ns(monotonic_ns() + 1_000_000);
+            Flow::Continue
         }
     }
 
-    /// A controlled stop ends once the hold reference has come to rest (at most
-    /// [`STOP_SETTLE_MAX_S`]), with one last braking command so the plant holds without
-    /// waiting for its timeout. Returns whether the loop is done.
-    fn stop_settled(&mut self, inputs: &Inputs, out: &TickOutput<N>) -> bool {
-        if !inputs.stopping {
-            return false;
-        }
-        self.stop_ticks += 1;
-        let at_rest = out.reference.qdot_rad_s.iter().all(|v| *v == 0.0);
-        if !(at_rest || self.stop_ticks > self.cfg.stop_settle_ticks()) {
-            return false;
-        }
-        // The newest state of lfdd's arm: a plant of another arm gets no command.
-        let newest = self
-            .pending
-            .filter(|s| self.mismatch_of(s) == ArmMismatch::None)
-            .or(inputs.fresh);
-        if let Some(s) = newest {
-            let _ = self.send_command(s.tick, true, [0.0; N]);
-        }
-        true
-    }
-
-    /// The next deadline; if a whole period was lost, skip ahead (counted) rather than burst.
-    fn advance_deadline(&mut self) {
-        let period = self.cfg.period_ns;
-        self.deadline += period;
-        let now = monotonic_ns();
-        self.overrun_prev = now > self.deadline;
-        if now > self.deadline + period {
-            let behind = (now - self.deadline) / period;
-            self.stats.counters.overruns += behind;
-            self.deadline += behind * period;
-        }
-    }
-
-    /// One tick, all phases; returns whether the loop is done.
-    fn run_tick(&mut self) -> bool {
-        let (woke, wake_error_ns) = self.wait();
-        self.tick += 1;
-        self.shared.heartbeat.store(self.tick, Ordering::Relaxed);
-        if self.cfg.stall_after_ticks.is_some_and(|n| self.tick > n) {
-            self.stall();
-            return true;
-        }
-        let inputs = self.read_inputs(woke);
-        let out = self.tick_core(&inputs);
-        let published = self.publish(&inputs, &out);
-        if published.done_ns > self.deadline + self.cfg.period_ns {
-            self.stats.counters.deadline_misses += 1;
-        }
-        let rtt_ns = self.await_plant(&published);
-        self.bookkeeping(&inputs, &out, &published, rtt_ns, wake_error_ns);
-        if self.stop_settled(&inputs, &out) {
-            return true;
-        }
-        self.advance_deadline();
-        false
-    }
-}
-
-impl<const N: usize> ArmedLoop<N> {
-    /// The loop state around open ports, with every buffer allocated (the last allocation
-    /// of the loop thread outside iceoryx2).
-    fn new(
-        cfg: LoopConfig,
-        ports: Ports,
-        core: LoopCore<N>,
-        shared: Arc<LoopShared>,
-        ch: LoopChannels<N>,
-    ) -> Self {
-        let buffer = core.params().setpoint_buffer;
-        // A tick consumes at most: the requests, a hold, every setpoint it may take, the tick.
-        let entries_per_tick = buffer + REQUESTS_PER_TICK_MAX + 2;
-        let start_ns = monotonic_ns();
-        ArmedLoop {
-            deadline: start_ns + cfg.period_ns,
-            last_woke: start_ns,
-            cfg,
-            ports,
-            core,
-            shared,
-            ch,
-            stats: Box::default(),
-            stamps: StampRing::new(buffer),
-            entries: Vec::with_capacity(entries_per_tick),
-            counter: EntryCounter::default(),
-            max_setpoints_per_tick: buffer,
-            start_ns,
-            tick: 0,
-            command_seq: 0,
-            arm_seq: 0,
-            last_plant_seq: 0,
-            pending: None,
-            last_tau: [0.0; N],
-            plant_mismatch: ArmMismatch::None,
-            client_mismatch: ArmMismatch::None,
-            overrun_prev: false,
-            stop_ticks: 0,
-        }
+    fn next_deadline(&mut self, _deadline_ns: u64, skipped_periods: u64) -> Flow {
+        self.stats.counters.overruns += skipped_periods;
+        Flow::Continue
     }
 }
 
 /// Checks the configuration against the core and opens the ports.
-fn prepare<const N: usize>(cfg: &LoopConfig) -> Result<(Ports, u64), LoopError> {
+fn prepare<const N: usize>(
+    cfg: LoopConfig,
+    shared: Arc<LoopShared>,
+    ch: LoopChannels<N>,
+    buffer: usize,
+) -> Result<(DaemonPorts<N>, u64), LoopError> {
     if cfg.arm.joint_count as usize != N {
         return Err(LoopError::ArmJointCount {
             arm: cfg.arm.joint_count,
             core: N,
         });
     }
-    open_ports(cfg)
+    let (node, plant, setpoints, arm_state, cleaned) = open_ports(&cfg)?;
+    let ports = DaemonPorts {
+        _node: node,
+        plant,
+        setpoints,
+        arm_state,
+        cfg,
+        shared,
+        ch,
+        stats: Box::default(),
+        stamps: StampRing::new(buffer),
+        max_setpoints_per_tick: buffer,
+        start_ns: 0,
+        arm_seq: 0,
+        last_tau: [0.0; N],
+        client_mismatch: ArmMismatch::None,
+        stop_ticks: 0,
+        last_woke: 0,
+        wake_error_ns: 0,
+    };
+    Ok((ports, cleaned))
 }
 
 /// Runs the loop of an `N`-joint arm on the calling thread until `shared.stop` is set and the
@@ -770,7 +590,13 @@ pub fn run<const N: usize>(
     ch: LoopChannels<N>,
     armed_tx: Sender<Result<Armed, LoopError>>,
 ) -> Box<LoopStats> {
-    let (ports, cleaned) = match prepare::<N>(&cfg) {
+    let buffer = core.params().setpoint_buffer;
+    // A tick consumes at most: the requests, a hold, every setpoint it may take, the tick.
+    let log = match ch.replay {
+        Some(_) => TickLog::with_capacity(buffer + REQUESTS_PER_TICK_MAX + 2),
+        None => TickLog::off(),
+    };
+    let (mut ports, cleaned) = match prepare::<N>(cfg, shared.clone(), ch, buffer) {
         Ok(p) => p,
         Err(e) => {
             let _ = armed_tx.send(Err(e));
@@ -778,15 +604,18 @@ pub fn run<const N: usize>(
             return Box::default();
         }
     };
-    let setup = cfg.realtime.apply();
-    let mut l = ArmedLoop::new(cfg, ports, core, shared, ch);
+    let setup = ports.cfg.realtime.apply();
+    let period_ns = ports.cfg.period_ns;
+    let start_ns = monotonic_ns();
+    (ports.start_ns, ports.last_woke) = (start_ns, start_ns);
+    let mut driver = TickDriver::new(core, ports, log, period_ns, start_ns);
     let _ = armed_tx.send(Ok(Armed {
         setup,
         cleaned_dead_nodes: cleaned,
     }));
-    l.shared.armed.store(true, Ordering::SeqCst);
+    shared.armed.store(true, Ordering::SeqCst);
     // ---- armed: nothing below allocates ----
-    while !l.run_tick() {}
-    l.shared.finished.store(true, Ordering::SeqCst);
-    l.stats
+    driver.run();
+    shared.finished.store(true, Ordering::SeqCst);
+    driver.into_parts().1.stats
 }

@@ -1,15 +1,17 @@
-//! The paper's experiments driven through the one loop core on a simulated clock: each tick
-//! the [`Plant`]'s state goes into [`LoopCore::tick`] with the setpoints the experiment's
-//! generator offers `lead_ticks` ahead (as lfd-client streams them), and the core's torque —
-//! or its brake — goes back into the plant. Safety, hold, the setpoint buffer and every fault
-//! path run exactly as in lfdd; only the drivers differ. As fast as the CPU allows.
+//! The paper's experiments driven through the one loop core on a simulated clock, by lfdd's
+//! own tick driver ([`TickDriver`]) over in-process ports: each tick the [`Plant`]'s state and
+//! the setpoints the experiment's generator offers `lead_ticks` ahead (as lfd-client streams
+//! them) go through [`LoopCore::apply`], and the core's torque — or its brake — goes back into
+//! the plant. Safety, hold, the setpoint buffer and every fault path run exactly as in lfdd;
+//! only the ports differ. As fast as the CPU allows.
 
 use std::fmt;
 
 use lfd_control::{Fault, ParamError};
+use lfd_loop::safety::Transition;
 use lfd_loop::{
-    CoreCounters, CoreParams, DaemonState, FaultReason, LoopCore, PlantSample, Reference,
-    TickOutput,
+    CoreCounters, CoreParams, DaemonState, Door, FaultReason, Flow, LoopCore, LoopInput,
+    PlantSample, Reference, Requests, TickDriver, TickLog, TickOutput, TickPorts, TickReport,
 };
 use lfd_model::ArmModel;
 use lfd_sim::{Plant, PlantParams, SimError, StepError};
@@ -334,9 +336,139 @@ impl<const N: usize> Tally<N> {
     }
 }
 
-/// Runs `config` on the plant built from the nominal `model`, through a [`LoopCore`].
+/// The trajectory's first setpoint is due at tick 2 (tick 1 shows the core the plant, which
+/// it starts holding, braked); setpoint i is due at tick 2 + i.
+const FIRST_DUE: u64 = 2;
+
+/// The experiment's side of the tick driver: the simulated plant, the setpoint generator
+/// streaming `lead_ticks` ahead as lfd-client does, and the tally, on a simulated clock (a
+/// tick starts at its deadline and takes no time).
+struct SimPorts<'a, const N: usize> {
+    config: &'a TrackingConfig<N>,
+    plant: Plant<N>,
+    setpoints: SetpointGenerator<N>,
+    tally: Tally<N>,
+    /// This tick's plant state (before the step).
+    sample: PlantSample<N>,
+    now_ns: u64,
+    tick: u64,
+    next_offer: u64,
+    last_due: u64,
+    window_start: u64,
+    step_error: Option<ExperimentError>,
+}
+
+impl<const N: usize> SimPorts<'_, N> {
+    /// Simulated time of driver tick `tick` (the first at 0), s.
+    fn time_s(&self, tick: u64) -> f64 {
+        (tick - 1) as f64 * self.config.period_s()
+    }
+}
+
+impl<const N: usize> TickPorts<N, LoopCore<N>> for SimPorts<'_, N> {
+    fn now_ns(&self) -> u64 {
+        self.now_ns
+    }
+
+    fn wait(&mut self, deadline_ns: u64, _warm: &dyn Fn()) -> u64 {
+        self.now_ns = deadline_ns;
+        deadline_ns
+    }
+
+    fn read_requests(&mut self, tick: u64, _door: &mut Door<'_, N, LoopCore<N>>) -> Requests {
+        self.tick = tick;
+        Requests::Run
+    }
+
+    fn read_plant(&mut self) -> Option<PlantSample<N>> {
+        self.sample = PlantSample {
+            q_rad: *self.plant.q(),
+            qdot_rad_s: *self.plant.qdot(),
+        };
+        Some(self.sample)
+    }
+
+    /// Setpoints are offered once the core has seen the plant, as a client streams them once
+    /// the daemon holds; the last one marks the end of the motion.
+    fn read_setpoints(&mut self, tick: u64, door: &mut Door<'_, N, LoopCore<N>>) {
+        if tick < FIRST_DUE {
+            return;
+        }
+        let period_s = self.config.period_s();
+        while self.next_offer <= (tick + self.config.lead_ticks).min(self.last_due) {
+            let sp = self
+                .setpoints
+                .sample((self.next_offer - FIRST_DUE) as f64 * period_s);
+            let input = LoopInput::Setpoint {
+                due_tick: self.next_offer,
+                reference: Reference {
+                    q_rad: sp.q_rad,
+                    qdot_rad_s: sp.qdot_rad_s,
+                    qddot_rad_s2: sp.qddot_rad_s2,
+                },
+                last_of_motion: self.next_offer == self.last_due,
+                now_tick: tick,
+            };
+            // A rejection is counted by the core and reported; the run goes on.
+            door.apply(input);
+            self.next_offer += 1;
+        }
+    }
+
+    /// The command (torque or brake) steps the plant by one period.
+    fn publish(&mut self, out: &TickOutput<N>) -> Option<u64> {
+        self.plant.set_brake(out.brake);
+        if let Err(error) = self.plant.step(&out.tau_nm, self.config.period_s()) {
+            let t_s = self.time_s(self.tick);
+            self.step_error = Some(ExperimentError::Step { t_s, error });
+        }
+        out.publish.then_some(self.now_ns)
+    }
+
+    /// In process the plant has answered by the time `publish` returns.
+    fn await_answer(&mut self, _sent_at_ns: u64, _published_ns: u64) -> Option<u64> {
+        Some(0)
+    }
+
+    fn bookkeeping(
+        &mut self,
+        r: &TickReport<'_, N>,
+        core: &LoopCore<N>,
+        _log: &mut TickLog<N>,
+    ) -> Flow {
+        let out = r.output;
+        if let Transition::SafeStop(reason) = out.transition {
+            let t_s = self.time_s(r.tick);
+            self.tally.first_safe_stop.get_or_insert((t_s, reason));
+        }
+        if r.tick >= FIRST_DUE {
+            let i = r.tick - FIRST_DUE;
+            let t = i as f64 * self.config.period_s();
+            let k_b = self.config.core.controller.k_b_rad;
+            let e1 = self
+                .tally
+                .add(t, &self.sample, out, &k_b, i >= self.window_start);
+            if i.is_multiple_of(self.config.record_every_ticks as u64) {
+                self.tally.series.push(t, &self.sample, &e1, out, core);
+            }
+        }
+        if self.step_error.is_some() || r.tick == self.last_due {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+
+    /// A simulated tick takes no time: nothing is ever skipped.
+    fn next_deadline(&mut self, _deadline_ns: u64, _skipped_periods: u64) -> Flow {
+        Flow::Continue
+    }
+}
+
+/// Runs `config` on the plant built from the nominal `model`, through a [`LoopCore`] driven by
+/// the one tick driver ([`TickDriver`]) on a simulated clock.
 ///
-/// Tick 0 shows the core the plant (it starts holding, braked); from tick 1 the trajectory's
+/// Tick 1 shows the core the plant (it starts holding, braked); from tick 2 the trajectory's
 /// setpoints are due, one per tick, each offered `lead_ticks` ahead, the last one marked as the
 /// end of the motion. Metrics are taken over the trajectory's ticks.
 pub fn run_tracking<const N: usize>(
@@ -349,68 +481,42 @@ pub fn run_tracking<const N: usize>(
         .trajectory(model, &config.neutral_rad)
         .map_err(ExperimentError::Trajectory)?;
     let period_s = config.period_s();
-    let mut core = LoopCore::new(config.core).map_err(ExperimentError::Controller)?;
-    let mut plant = Plant::new(model, &config.plant).map_err(ExperimentError::Plant)?;
+    let core = LoopCore::new(config.core).map_err(ExperimentError::Controller)?;
+    let plant = Plant::new(model, &config.plant).map_err(ExperimentError::Plant)?;
     let setpoints = SetpointGenerator::new(trajectory, *plant.q(), config.ramp_s);
-    let k_b = config.core.controller.k_b_rad;
-
     let ticks = (config.duration_s / period_s).round() as u64;
     let window_start = ticks.saturating_sub((config.final_window_s / period_s).round() as u64);
-    let mut tally = Tally::new(ticks as usize / config.record_every_ticks + 1);
-
-    // The trajectory's first setpoint is due at tick 1; setpoint i is due at tick 1 + i.
-    const FIRST_DUE: u64 = 1;
-    let last_due = FIRST_DUE + ticks - 1;
-    let mut next_offer = FIRST_DUE;
-    for k in 0..=last_due {
-        // Setpoints are offered once the core has seen the plant, as a client streams them
-        // once the daemon holds.
-        if k >= FIRST_DUE {
-            while next_offer <= (k + config.lead_ticks).min(last_due) {
-                let sp = setpoints.sample((next_offer - FIRST_DUE) as f64 * period_s);
-                let reference = Reference {
-                    q_rad: sp.q_rad,
-                    qdot_rad_s: sp.qdot_rad_s,
-                    qddot_rad_s2: sp.qddot_rad_s2,
-                };
-                // A rejection is counted by the core and reported; the run goes on.
-                let _ = core.offer_setpoint(next_offer, reference, next_offer == last_due, k);
-                next_offer += 1;
-            }
-        }
-        let sample = PlantSample {
-            q_rad: *plant.q(),
-            qdot_rad_s: *plant.qdot(),
-        };
-        let out = core.tick(k, Some(&sample), false);
-        if let lfd_loop::safety::Transition::SafeStop(reason) = out.transition {
-            tally
-                .first_safe_stop
-                .get_or_insert((k as f64 * period_s, reason));
-        }
-        if k >= FIRST_DUE {
-            let i = k - FIRST_DUE;
-            let t = i as f64 * period_s;
-            let e1 = tally.add(t, &sample, &out, &k_b, i >= window_start);
-            if i.is_multiple_of(config.record_every_ticks as u64) {
-                tally.series.push(t, &sample, &e1, &out, &core);
-            }
-        }
-        plant.set_brake(out.brake);
-        plant
-            .step(&out.tau_nm, period_s)
-            .map_err(|error| ExperimentError::Step {
-                t_s: k as f64 * period_s,
-                error,
-            })?;
+    let sample = PlantSample {
+        q_rad: *plant.q(),
+        qdot_rad_s: *plant.qdot(),
+    };
+    let ports = SimPorts {
+        config,
+        plant,
+        setpoints,
+        tally: Tally::new(ticks as usize / config.record_every_ticks + 1),
+        sample,
+        now_ns: 0,
+        tick: 0,
+        next_offer: FIRST_DUE,
+        last_due: FIRST_DUE + ticks - 1,
+        window_start,
+        step_error: None,
+    };
+    let mut driver = TickDriver::new(core, ports, TickLog::off(), config.core.period_ns, 0);
+    driver.run();
+    let (core, ports) = driver.into_parts();
+    if let Some(e) = ports.step_error {
+        return Err(e);
     }
-    let joints = tally
+    let joints = ports
+        .tally
         .errors
         .joint_reports(model, ticks, ticks - window_start);
     Ok(report(
         config,
         &core,
-        tally,
+        ports.tally,
         joints,
         ticks as f64 * period_s,
     ))

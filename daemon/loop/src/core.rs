@@ -1,10 +1,11 @@
 //! One tick of the daemon without any IPC: plant sample and setpoints in, torque out.
 //!
-//! [`LoopCore::tick`] is the whole per-tick decision: choose the reference (client setpoint
-//! due this tick, or the hold reference), run the CMAC-BLF controller (eq. 31, 38, 44), feed
-//! the safety state machine, and produce the command. lfdd's loop thread, the simulated
-//! experiments, `lfdctl replay` and the in-process tests drive this same code; nothing here
-//! allocates after construction.
+//! `LoopCore::tick`, reached only through [`LoopCore::apply`] (the mutators are private to
+//! this crate), is the whole per-tick decision: choose the reference (client setpoint due this
+//! tick, or the hold reference), run the CMAC-BLF controller (eq. 31, 38, 44), feed the safety
+//! state machine, and produce the command. lfdd's loop thread, the simulated experiments,
+//! `lfdctl replay` and the in-process tests drive this same code; nothing here allocates after
+//! construction.
 
 use crate::codes::{DaemonState, FaultReason, SetpointRejectReason};
 use lfd_control::{BarrierLyapunov, ControllerOutput, ControllerParams, Fault, ParamError};
@@ -159,7 +160,7 @@ impl<const N: usize> LoopCore<N> {
 
     /// Zeroes the timing counters the core keeps (`plant_late`, `setpoint_underruns`), for
     /// `lfdctl stats --reset`; the loop's own timing counters are reset with its histograms.
-    pub fn reset_timing_counters(&mut self) {
+    pub(crate) fn reset_timing_counters(&mut self) {
         self.counters.plant_late = 0;
         self.counters.setpoint_underruns = 0;
     }
@@ -177,7 +178,7 @@ impl<const N: usize> LoopCore<N> {
 
     /// Offers a client setpoint due at `due_tick` while the loop is at `now_tick`;
     /// `last_of_motion` marks the final setpoint of a motion.
-    pub fn offer_setpoint(
+    pub(crate) fn offer_setpoint(
         &mut self,
         due_tick: u64,
         reference: Reference<N>,
@@ -213,14 +214,14 @@ impl<const N: usize> LoopCore<N> {
     }
 
     /// `lfdctl reset`.
-    pub fn request_reset(&mut self) -> Result<(), crate::codes::ControlReplyReason> {
+    pub(crate) fn request_reset(&mut self) -> Result<(), crate::codes::ControlReplyReason> {
         let t = self.safety.request_reset()?;
         self.apply_transition(t);
         Ok(())
     }
 
     /// A controlled stop: fall back to hold.
-    pub fn request_hold(&mut self) {
+    pub(crate) fn request_hold(&mut self) {
         let t = self.safety.request_hold();
         self.apply_transition(t);
     }
@@ -270,7 +271,7 @@ impl<const N: usize> LoopCore<N> {
     /// One tick at daemon tick `tick`. `plant` is this tick's fresh state, if it arrived;
     /// `overrun` tells whether the previous tick finished after its deadline. The rules count
     /// ticks, not time, so the core needs no clock.
-    pub fn tick(
+    pub(crate) fn tick(
         &mut self,
         tick: u64,
         plant: Option<&PlantSample<N>>,

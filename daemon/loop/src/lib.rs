@@ -10,6 +10,8 @@
 //!   reference to rest with bounded deceleration so no joint velocity steps.
 //! * [`safety`]: the state machine WaitingForPlant → Holding ⇄ Tracking → SafeStop.
 //! * [`core`]: one tick — reference, controller, safety, command.
+//! * [`driver`]: the one tick driver — wait, inputs, core tick, publish, plant answer,
+//!   bookkeeping — over the ports of lfdd, the probe or a simulated clock.
 //! * [`input`]: every input of the core as one value, applied through
 //!   [`LoopCore::apply`] — the one door lfdd and replay both use.
 //! * [`replay`]: the binary log of those inputs and their answers, and its replay.
@@ -21,6 +23,7 @@
 
 pub mod codes;
 pub mod core;
+pub mod driver;
 pub mod hold;
 pub mod input;
 pub mod replay;
@@ -32,6 +35,7 @@ pub use codes::{
     MotionRequestKind, SetpointRejectReason,
 };
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
+pub use driver::{Door, Flow, Requests, TickCore, TickDriver, TickLog, TickPorts, TickReport};
 pub use input::{LoopEffect, LoopInput, Recorded};
 
 /// A joint-space vector of an `N`-joint arm.

@@ -2,8 +2,10 @@
 //! Baxter's 7 joints, the UR5's 6 and a synthetic 3-joint arm, by the same generic checks.
 
 mod common;
+mod door;
 
 use common::{Arm, ToyPlant, baxter, three_joint, ur5};
+use door::{offer, reset, tick};
 use lfd_loop::codes::{DaemonState, FaultReason, SetpointRejectReason};
 use lfd_loop::core::{LoopCore, PlantSample};
 use lfd_loop::safety::Transition;
@@ -23,7 +25,7 @@ fn run<const N: usize>(
     plant: &mut ToyPlant<N>,
     k: u64,
 ) -> lfd_loop::TickOutput<N> {
-    let out = core.tick(k, Some(&plant.sample()), false);
+    let out = tick(core, k, Some(&plant.sample()), false);
     plant.step(&out.tau_nm, out.brake);
     out
 }
@@ -33,7 +35,7 @@ fn waits_holds_tracks_and_falls_back_smoothly<const N: usize>(arm: &Arm<N>) {
     let mut core = arm.core();
     let mut plant = arm.plant();
     // No plant yet: nothing published.
-    let out = core.tick(0, None, false);
+    let out = tick(&mut core, 0, None, false);
     assert!(!out.publish);
     assert_eq!(out.state, DaemonState::WaitingForPlant);
 
@@ -54,7 +56,7 @@ fn waits_holds_tracks_and_falls_back_smoothly<const N: usize>(arm: &Arm<N>) {
         for ahead in 0..5 {
             let due = k + ahead;
             let t = (due - start) as f64 * 1e-3;
-            let _ = core.offer_setpoint(due, arm.setpoint(t), false, k);
+            let _ = offer(&mut core, due, arm.setpoint(t), false, k);
         }
         let out = run(&mut core, &mut plant, k);
         assert_eq!(out.state, DaemonState::Tracking, "{name} tick {k}");
@@ -106,17 +108,17 @@ fn bad_setpoints_are_counted_and_never_tracked_on<const N: usize>(arm: &Arm<N>) 
     let mut core = arm.core();
     let plant = arm.plant();
     let neutral = arm.neutral;
-    core.tick(1, Some(&plant.sample()), false);
+    tick(&mut core, 1, Some(&plant.sample()), false);
     let mut bad = Reference::at_rest(neutral);
     bad.q_rad[0] = f64::NAN;
     assert_eq!(
-        core.offer_setpoint(5, bad, false, 2),
+        offer(&mut core, 5, bad, false, 2),
         Err(SetpointRejectReason::NonFinite)
     );
     let mut far = Reference::at_rest(neutral);
     far.q_rad[N - 1] += 0.5;
     assert_eq!(
-        core.offer_setpoint(5, far, false, 2),
+        offer(&mut core, 5, far, false, 2),
         Err(SetpointRejectReason::JumpBeyondBound)
     );
     // Just past the upper limit of the last joint that has one.
@@ -127,16 +129,16 @@ fn bad_setpoints_are_counted_and_never_tracked_on<const N: usize>(arm: &Arm<N>) 
     let mut outside = Reference::at_rest(neutral);
     outside.q_rad[bounded] = limits.upper_rad[bounded] + 1e-3;
     assert_eq!(
-        core.offer_setpoint(5, outside, false, 2),
+        offer(&mut core, 5, outside, false, 2),
         Err(SetpointRejectReason::OutsideJointLimits),
         "{name}"
     );
     assert_eq!(
-        core.offer_setpoint(1, Reference::at_rest(neutral), false, 2),
+        offer(&mut core, 1, Reference::at_rest(neutral), false, 2),
         Err(SetpointRejectReason::Stale)
     );
     assert_eq!(
-        core.offer_setpoint(1000, Reference::at_rest(neutral), false, 2),
+        offer(&mut core, 1000, Reference::at_rest(neutral), false, 2),
         Err(SetpointRejectReason::Future)
     );
     // Starting to track away from the held position (a stream resuming after a SafeStop) is
@@ -144,7 +146,7 @@ fn bad_setpoints_are_counted_and_never_tracked_on<const N: usize>(arm: &Arm<N>) 
     let mut resumed = Reference::at_rest(neutral);
     resumed.q_rad[arm.moved] += 0.11;
     assert_eq!(
-        core.offer_setpoint(5, resumed, false, 2),
+        offer(&mut core, 5, resumed, false, 2),
         Err(SetpointRejectReason::JumpBeyondBound)
     );
     let c = core.counters();
@@ -152,7 +154,7 @@ fn bad_setpoints_are_counted_and_never_tracked_on<const N: usize>(arm: &Arm<N>) 
     assert_eq!(c.setpoints_accepted, 0);
     assert_eq!(c.last_reject, Some(SetpointRejectReason::JumpBeyondBound));
     for k in 2..50 {
-        let out = core.tick(k, Some(&plant.sample()), false);
+        let out = tick(&mut core, k, Some(&plant.sample()), false);
         assert_eq!(out.state, DaemonState::Holding, "{name}");
     }
 }
@@ -189,14 +191,20 @@ fn a_continuous_joint_tracks_beyond_a_turn() {
     };
     let start = k + 1;
     for due in start..start + 2 {
-        core.offer_setpoint(due, turning(0.0), false, k).unwrap();
+        offer(&mut core, due, turning(0.0), false, k).unwrap();
     }
     let mut max_err: f64 = 0.0;
     for _ in 0..6000 {
         k += 1;
         let due = k + 2;
-        core.offer_setpoint(due, turning((due - start - 2) as f64 * 1e-3), false, k)
-            .unwrap();
+        offer(
+            &mut core,
+            due,
+            turning((due - start - 2) as f64 * 1e-3),
+            false,
+            k,
+        )
+        .unwrap();
         let out = run(&mut core, &mut plant, k);
         assert_eq!(out.state, DaemonState::Tracking, "tick {k}");
         max_err = max_err.max(out.control.unwrap().e1_rad.abs().max());
@@ -217,7 +225,7 @@ fn silent_plant_is_plant_lost_and_picked_up_on<const N: usize>(arm: &Arm<N>) {
     let mut lost_after = None;
     for i in 0..30 {
         k += 1;
-        let out = core.tick(k, None, false);
+        let out = tick(&mut core, k, None, false);
         assert!(!out.publish);
         if out.transition == Transition::SafeStop(FaultReason::PlantLost) {
             lost_after = Some(i + 1);
@@ -243,12 +251,12 @@ fn silent_plant_is_plant_lost_and_picked_up_on<const N: usize>(arm: &Arm<N>) {
     // `lfdctl stats --reset` clears the core's timing counters (30 late ticks) and nothing else.
     assert_eq!(core.counters().plant_late, 30);
     let ticks = core.counters().ticks;
-    core.reset_timing_counters();
+    core.apply(&lfd_loop::LoopInput::ResetTimingCounters);
     assert_eq!(core.counters().plant_late, 0);
     assert_eq!(core.counters().setpoint_underruns, 0);
     assert_eq!(core.counters().ticks, ticks);
     k += 1;
-    core.tick(k, None, false);
+    tick(&mut core, k, None, false);
     assert_eq!(core.counters().plant_late, 1, "counting resumes from zero");
 }
 
@@ -260,20 +268,20 @@ fn silent_plant_is_plant_lost_and_a_returning_plant_is_picked_up() {
 fn non_finite_plant_state_is_a_safe_stop_on<const N: usize>(arm: &Arm<N>) {
     let mut core = arm.core();
     let plant = arm.plant();
-    core.tick(1, Some(&plant.sample()), false);
-    core.tick(2, Some(&plant.sample()), false);
+    tick(&mut core, 1, Some(&plant.sample()), false);
+    tick(&mut core, 2, Some(&plant.sample()), false);
     let nan = PlantSample {
         q_rad: JointVector::<N>::repeat(f64::NAN),
         qdot_rad_s: JointVector::zeros(),
     };
-    let out = core.tick(3, Some(&nan), false);
+    let out = tick(&mut core, 3, Some(&nan), false);
     assert_eq!(
         out.transition,
         Transition::SafeStop(FaultReason::PlantStateNonFinite)
     );
     assert!(out.brake);
     assert_eq!(out.tau_nm, JointVector::<N>::zeros());
-    assert!(core.request_reset().is_err(), "cause still present");
+    assert!(reset(&mut core).is_err(), "cause still present");
 }
 
 #[test]
@@ -294,7 +302,12 @@ fn only_consecutive_silent_ticks_make_the_plant_lost() {
     }
     for k in 51..=550u64 {
         let answered = k % 10 == 0;
-        let out = core.tick(k, answered.then(|| plant.sample()).as_ref(), false);
+        let out = tick(
+            &mut core,
+            k,
+            answered.then(|| plant.sample()).as_ref(),
+            false,
+        );
         assert_ne!(
             out.state,
             DaemonState::SafeStop,
@@ -325,8 +338,8 @@ fn warming_changes_nothing_on<const N: usize>(arm: &Arm<N>) {
             for ahead in 0..5 {
                 let due = k + ahead;
                 let r = arm.setpoint((due - 300) as f64 * 1e-3);
-                let _ = warmed.offer_setpoint(due, r, false, k);
-                let _ = plain.offer_setpoint(due, r, false, k);
+                let _ = offer(&mut warmed, due, r, false, k);
+                let _ = offer(&mut plain, due, r, false, k);
             }
         }
         let dry = warmed.warm(k);
@@ -335,8 +348,8 @@ fn warming_changes_nothing_on<const N: usize>(arm: &Arm<N>) {
             warm_nonzero += 1;
         }
         let s = plant.sample();
-        let a = warmed.tick(k, Some(&s), false);
-        let b = plain.tick(k, Some(&s), false);
+        let a = tick(&mut warmed, k, Some(&s), false);
+        let b = tick(&mut plain, k, Some(&s), false);
         assert_eq!(a.state, b.state, "{name} tick {k}");
         for i in 0..N {
             assert_eq!(

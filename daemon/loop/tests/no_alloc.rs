@@ -1,12 +1,16 @@
 //! The loop core allocates nothing after warm-up: its tick, its dry run (`warm`), its setpoint
-//! intake, and the apply-and-record path lfdd drives it through — on Baxter's 7 joints, the
-//! UR5's 6 and a synthetic 3-joint arm.
+//! intake, and the tick driver lfdd drives it with (every input through the door, recorded) —
+//! on Baxter's 7 joints, the UR5's 6 and a synthetic 3-joint arm.
 
 mod common;
+mod door;
 
 use common::{Arm, PERIOD_NS, ToyPlant, baxter, three_joint, ur5};
-use lfd_loop::replay::{EntryCounter, LogEntry};
-use lfd_loop::{LoopCore, LoopEffect, LoopInput, Reference};
+use door::{offer, tick};
+use lfd_loop::{
+    Door, Flow, LoopCore, LoopInput, PlantSample, Reference, Requests, TickDriver, TickLog,
+    TickOutput, TickPorts, TickReport,
+};
 
 use lfd_rt::alloc_count::CountingAllocator;
 
@@ -29,9 +33,9 @@ fn tick_and_setpoint_intake<const N: usize>(arm: &Arm<N>) {
             for _ in 0..n {
                 *k += 1;
                 if stream {
-                    let _ = core.offer_setpoint(*k + 3, near_neutral(arm, *k), false, *k);
+                    let _ = offer(core, *k + 3, near_neutral(arm, *k), false, *k);
                 }
-                let out = core.tick(*k, Some(&plant.sample()), false);
+                let out = tick(core, *k, Some(&plant.sample()), false);
                 plant.step(&out.tau_nm, out.brake);
                 // The dry run of lfdd's warm tick, between two ticks.
                 std::hint::black_box(core.warm(*k + 1));
@@ -45,7 +49,7 @@ fn tick_and_setpoint_intake<const N: usize>(arm: &Arm<N>) {
     run(&mut core, &mut plant, 300, false, &mut k);
     for _ in 0..20 {
         k += 1;
-        let _ = core.tick(k, None, false);
+        let _ = tick(&mut core, k, None, false);
     }
     let after = CountingAllocator::this_thread();
     assert_eq!(
@@ -68,60 +72,112 @@ fn tick_and_setpoint_intake_do_not_allocate() {
     tick_and_setpoint_intake(&three_joint());
 }
 
-/// lfdd's path: every input through `LoopCore::apply`, each answer turned into a replay entry
-/// in a buffer reserved before arming.
-fn applying_and_recording<const N: usize>(arm: &Arm<N>) {
-    let mut core = arm.core();
-    let mut plant = arm.plant();
-    let mut counter = EntryCounter::default();
-    let mut entries: Vec<LogEntry<N>> = Vec::with_capacity(16);
-    let mut run = |core: &mut LoopCore<N>, from: u64, to: u64, stream: bool| {
-        for k in from..to {
-            entries.clear();
-            let mut apply = |core: &mut LoopCore<N>, input: LoopInput<N>| {
-                let effect = core.apply(&input);
-                entries.push(counter.entry(input, core.recorded(&effect)));
-                effect
-            };
-            if k % 500 == 0 {
-                apply(core, LoopInput::Reset);
-                apply(core, LoopInput::ResetTimingCounters);
-            }
-            if stream {
-                apply(
-                    core,
-                    LoopInput::Setpoint {
-                        due_tick: k + 3,
-                        reference: near_neutral(arm, k),
-                        last_of_motion: false,
-                        now_tick: k,
-                    },
-                );
-            } else {
-                apply(core, LoopInput::Hold);
-            }
-            let input = LoopInput::Tick {
-                tick: k,
-                now_ns: k * PERIOD_NS,
-                plant: Some(plant.sample()),
-                overrun: false,
-            };
-            if let LoopEffect::Tick(out) = apply(core, input) {
-                plant.step(&out.tau_nm, out.brake);
-            }
+/// In-process ports on a simulated clock around the toy plant: a reset and a timing-counter
+/// reset every 500 ticks, a setpoint 3 ticks ahead each tick while streaming, a controlled
+/// stop's hold while not; every replay entry drained in the bookkeeping phase.
+struct ToyPorts<'a, const N: usize> {
+    arm: &'a Arm<N>,
+    plant: ToyPlant<N>,
+    now_ns: u64,
+    stream: bool,
+    until_tick: u64,
+    entries: u64,
+}
+
+impl<const N: usize> TickPorts<N, LoopCore<N>> for ToyPorts<'_, N> {
+    fn now_ns(&self) -> u64 {
+        self.now_ns
+    }
+    fn wait(&mut self, deadline_ns: u64, warm: &dyn Fn()) -> u64 {
+        warm();
+        self.now_ns = deadline_ns;
+        deadline_ns
+    }
+    fn read_requests(&mut self, tick: u64, door: &mut Door<'_, N, LoopCore<N>>) -> Requests {
+        if tick.is_multiple_of(500) {
+            door.apply(LoopInput::Reset);
+            door.apply(LoopInput::ResetTimingCounters);
         }
+        if self.stream {
+            Requests::Run
+        } else {
+            Requests::Stopping
+        }
+    }
+    fn read_plant(&mut self) -> Option<PlantSample<N>> {
+        Some(self.plant.sample())
+    }
+    fn read_setpoints(&mut self, tick: u64, door: &mut Door<'_, N, LoopCore<N>>) {
+        door.apply(LoopInput::Setpoint {
+            due_tick: tick + 3,
+            reference: near_neutral(self.arm, tick),
+            last_of_motion: false,
+            now_tick: tick,
+        });
+    }
+    fn publish(&mut self, out: &TickOutput<N>) -> Option<u64> {
+        self.plant.step(&out.tau_nm, out.brake);
+        out.publish.then_some(self.now_ns)
+    }
+    fn await_answer(&mut self, _sent_at_ns: u64, _published_ns: u64) -> Option<u64> {
+        Some(0)
+    }
+    fn bookkeeping(
+        &mut self,
+        r: &TickReport<'_, N>,
+        _core: &LoopCore<N>,
+        log: &mut TickLog<N>,
+    ) -> Flow {
+        self.entries += log.drain().count() as u64 + log.take_dropped();
+        if r.tick + 1 >= self.until_tick {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+    fn next_deadline(&mut self, _deadline_ns: u64, _skipped_periods: u64) -> Flow {
+        Flow::Continue
+    }
+}
+
+/// lfdd's path: the one tick driver, every input through its door (and so `LoopCore::apply`),
+/// each answer turned into a replay entry in the log reserved before arming.
+fn applying_and_recording<const N: usize>(arm: &Arm<N>) {
+    let ports = ToyPorts {
+        arm,
+        plant: arm.plant(),
+        now_ns: 0,
+        stream: true,
+        until_tick: 600,
+        entries: 0,
     };
-    run(&mut core, 1, 600, true);
-    run(&mut core, 600, 700, false);
+    let log = TickLog::with_capacity(16);
+    let mut driver = TickDriver::new(arm.core(), ports, log, PERIOD_NS, 0);
+    let run = |driver: &mut TickDriver<N, LoopCore<N>, ToyPorts<'_, N>>, to, stream| {
+        driver.ports_mut().until_tick = to;
+        driver.ports_mut().stream = stream;
+        driver.run();
+    };
+    run(&mut driver, 600, true);
+    run(&mut driver, 700, false);
     let before = CountingAllocator::this_thread();
-    run(&mut core, 700, 3700, true);
-    run(&mut core, 3700, 4000, false);
+    run(&mut driver, 3700, true);
+    run(&mut driver, 4000, false);
     let after = CountingAllocator::this_thread();
     assert_eq!(
         after - before,
         0,
-        "{}: allocations on lfdd's apply-and-record path",
+        "{}: allocations on lfdd's tick driver",
         arm.name
+    );
+    // Every tick, setpoint, hold and request went through the door into the log.
+    let (core, ports) = driver.into_parts();
+    assert_eq!(core.counters().ticks, 3999, "{}", arm.name);
+    assert!(
+        ports.entries > 2 * 3999,
+        "{}: {} entries",
+        arm.name,
+        ports.entries
     );
 }
 

@@ -6,17 +6,19 @@
 //! * `echo` — lfd-plant's lockstep loop (`lfd_plant::serve_lockstep`, the same command wait,
 //!   `[plant_process]` scheduling and ports) around a core that answers each command of its
 //!   tick at once with a [`PlantState`]: no plant step.
-//! * `loop` — lfdd's tick without the controller: `[daemon]` scheduling, the absolute-deadline
-//!   wait of `[daemon.wait]`, one [`TorqueCommand`] per fresh state for that state's tick (and
-//!   lfdd's `command_event` notify), then polling for the answer for `plant_wait_us`. Records
-//!   wake-up error, receive → published ("compute"), round trip, deadline misses and overruns
-//!   exactly where lfdd does.
+//! * `loop` — lfdd's tick without the controller: lfdd's tick driver (`lfd_loop::TickDriver`)
+//!   and plant link (`lfd_plant::PlantLink`) with a torque law in the core's place, on
+//!   `[daemon]` scheduling and the absolute-deadline wait of `[daemon.wait]`: one
+//!   [`TorqueCommand`] per fresh state for that state's tick (and lfdd's `command_event`
+//!   notify), then polling for the answer for `plant_wait_us`. Records wake-up error, receive →
+//!   published ("compute"), round trip, deadline misses and overruns exactly where lfdd does.
 //! * `pair` — `echo` and `loop` as child processes of this binary on a fresh unique prefix;
 //!   prints one JSON object `{"loop": …, "echo": …}`.
 //!
 //! With `--hold-torque` and the overrides (`--cpu`, `--priority`, `--wait`,
 //! `--answer-wait-us`) the `loop` role drives a real lfd-plant with a gravity-compensating PD
-//! hold: scripts/bench-latency.sh's companion load for cyclictest.
+//! hold: scripts/bench-latency.sh's companion load for cyclictest; with `--plant-pid` it
+//! reports that plant's CPU use (plant/scripts/measure-wait.sh).
 //!
 //! `lfd-echo-probe [--config FILE] [--robot NAME] [--json FILE] loop|echo|pair …`. The JSON
 //! (to FILE, else stdout) names its histograms like lfdd's `stats.json` (ns; count, p50, p90,
@@ -29,10 +31,14 @@ use anyhow::{Context, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use lfd_config::Config;
 use lfd_ipc::{
-    ArmIdentity, ArmMessage, CommandFlags, IpcService, MESSAGE_VERSION, NO_COMMAND, PlantState,
-    ServiceNames, Topic, TorqueCommand,
+    ArmIdentity, ArmMessage, IpcService, NO_COMMAND, PlantState, ServiceNames, TorqueCommand,
 };
-use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, RunStats, ServeOptions};
+use lfd_loop::safety::Transition;
+use lfd_loop::{
+    DaemonState, Door, Flow, LoopEffect, LoopInput, PlantSample, Recorded, Reference, Requests,
+    TickCore, TickDriver, TickLog, TickOutput, TickPorts, TickReport,
+};
+use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, PlantLink, RunStats, ServeOptions};
 use lfd_rt::latency::LatencyHistogram;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
 use nalgebra::SVector;
@@ -96,6 +102,9 @@ struct LoopArgs {
     /// lfd-plant) instead of zero torque.
     #[arg(long)]
     hold_torque: bool,
+    /// The plant's pid: report its CPU use over the run (from `/proc`).
+    #[arg(long)]
+    plant_pid: Option<u32>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -125,10 +134,9 @@ enum WaitArg {
     Spin,
 }
 
-/// Histogram summary with the keys of lfdd's `stats.json`.
 /// JSON of one histogram with the keys of lfdd's `stats.json`.
 fn summary_json(h: &LatencyHistogram) -> Value {
-    lfd_daemon::report::summary_json(&h.summary())
+    h.summary().to_json()
 }
 
 fn setup_json(r: &lfd_rt::SetupReport) -> Value {
@@ -219,33 +227,158 @@ impl LoopMeasured {
             overruns: 0,
         }
     }
+
+    /// One measured tick's figures, as lfdd records them.
+    fn record<const N: usize>(&mut self, r: &TickReport<'_, N>) {
+        self.ticks += 1;
+        if r.deadline_missed {
+            self.deadline_misses += 1;
+        }
+        if r.sent_at_ns.is_none() {
+            self.stale_ticks += 1;
+            return;
+        }
+        self.commands += 1;
+        self.compute_ns.record(r.published_ns - r.read_ns);
+        match r.plant_rtt_ns {
+            Some(rtt) => self.plant_rtt_ns.record(rtt),
+            None => self.answers_missing += 1,
+        }
+    }
 }
 
-/// The torque of one command: zero for the echo, a PD hold on gravity for a real plant.
-struct Torque<const N: usize> {
+/// The core phase without the controller: zero torque for the echo, a PD hold on gravity for
+/// a real plant; it consumes only ticks and always answers a fresh state.
+struct HoldCore<const N: usize> {
     model: Option<lfd_model::ArmModel<N>>,
     hold_q_rad: SVector<f64, N>,
 }
 
-impl<const N: usize> Torque<N> {
-    /// Gains of lfd-plant-probe's hold: stiff enough to keep the arm near its pose.
+impl<const N: usize> HoldCore<N> {
+    /// Gains of the hold: stiff enough to keep the arm near its pose.
     const KP_NM_PER_RAD: f64 = 50.0;
     const KD_NMS_PER_RAD: f64 = 5.0;
 
-    fn of(&self, s: &PlantState) -> [f64; N] {
+    fn torque(&self, s: &PlantSample<N>) -> SVector<f64, N> {
         let Some(model) = &self.model else {
-            return [0.0; N];
+            return SVector::zeros();
         };
-        let q = SVector::<f64, N>::from(lfd_ipc::from_wire::<N>(&s.q_rad));
-        let qdot = SVector::<f64, N>::from(lfd_ipc::from_wire::<N>(&s.qdot_rad_s));
-        let tau = model.gravity(&q) + (self.hold_q_rad - q) * Self::KP_NM_PER_RAD
-            - qdot * Self::KD_NMS_PER_RAD;
-        tau.into()
+        model.gravity(&s.q_rad) + (self.hold_q_rad - s.q_rad) * Self::KP_NM_PER_RAD
+            - s.qdot_rad_s * Self::KD_NMS_PER_RAD
     }
 }
 
-fn run_loop<const N: usize>(config: &Config, args: &LoopArgs) -> anyhow::Result<Value> {
-    let settings = loop_settings(config, args);
+impl<const N: usize> TickCore<N> for HoldCore<N> {
+    fn apply(&mut self, input: &LoopInput<N>) -> LoopEffect<N> {
+        let LoopInput::Tick { plant, .. } = input else {
+            return LoopEffect::Done;
+        };
+        LoopEffect::Tick(TickOutput {
+            publish: plant.is_some(),
+            brake: false,
+            tau_nm: plant.map_or(SVector::zeros(), |p| self.torque(&p)),
+            reference: Reference::at_rest(self.hold_q_rad),
+            control: None,
+            state: DaemonState::Holding,
+            transition: Transition::None,
+        })
+    }
+    fn recorded(&self, _effect: &LoopEffect<N>) -> Recorded<N> {
+        Recorded::Done
+    }
+    fn warm(&self, _tick: u64) {}
+}
+
+/// The loop role's ports: lfdd's plant link on lfdd's clock, no client, no supervisor.
+struct ProbePorts {
+    _node: iceoryx2::node::Node<IpcService>,
+    plant: PlantLink,
+    settings: LoopSettings,
+    measured: LoopMeasured,
+    measure_from_ns: u64,
+    end_ns: u64,
+    measuring: bool,
+    last_woke_ns: u64,
+}
+
+impl<const N: usize> TickPorts<N, HoldCore<N>> for ProbePorts {
+    fn now_ns(&self) -> u64 {
+        monotonic_ns()
+    }
+
+    fn wait(&mut self, deadline_ns: u64, _warm: &dyn Fn()) -> u64 {
+        let woke = wait_until(self.settings.wait, deadline_ns);
+        self.measuring = woke >= self.measure_from_ns;
+        if self.measuring {
+            let wake_error = woke.saturating_sub(deadline_ns);
+            let m = &mut self.measured;
+            m.wake_error_ns.record(wake_error);
+            m.period_ns.record(woke - self.last_woke_ns);
+            if wake_error > self.settings.period_ns {
+                m.wake_over_period += 1;
+            }
+        }
+        self.last_woke_ns = woke;
+        woke
+    }
+
+    fn read_requests(&mut self, _tick: u64, _door: &mut Door<'_, N, HoldCore<N>>) -> Requests {
+        if lfd_rt::signals::stop_requested().is_some() {
+            Requests::End
+        } else {
+            Requests::Run
+        }
+    }
+
+    fn read_plant(&mut self) -> Option<PlantSample<N>> {
+        let (q_rad, qdot_rad_s) = self.plant.read_joints::<N>()?;
+        Some(lfd_loop::input::plant_sample(&q_rad, &qdot_rad_s))
+    }
+
+    fn publish(&mut self, out: &TickOutput<N>) -> Option<u64> {
+        if !out.publish {
+            return None;
+        }
+        let tau_nm: [f64; N] = out.tau_nm.into();
+        self.plant.answer(out.brake, &tau_nm)
+    }
+
+    fn await_answer(&mut self, sent_at_ns: u64, published_ns: u64) -> Option<u64> {
+        self.plant
+            .await_answer(sent_at_ns, published_ns + self.settings.answer_wait_ns)
+    }
+
+    fn bookkeeping(
+        &mut self,
+        r: &TickReport<'_, N>,
+        _core: &HoldCore<N>,
+        _log: &mut TickLog<N>,
+    ) -> Flow {
+        if self.measuring {
+            self.measured.record(r);
+        }
+        Flow::Continue
+    }
+
+    /// As lfdd, whole lost periods are skipped (counted while measuring); the run ends at the
+    /// first deadline past the measured window.
+    fn next_deadline(&mut self, deadline_ns: u64, skipped_periods: u64) -> Flow {
+        if self.measuring {
+            self.measured.overruns += skipped_periods;
+        }
+        if deadline_ns >= self.end_ns {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+/// The loop role's ports and core, the first plant state awaited (before arming).
+fn arm_loop<const N: usize>(
+    config: &Config,
+    args: &LoopArgs,
+) -> anyhow::Result<(ProbePorts, HoldCore<N>)> {
     let names = ServiceNames::new(&args.prefix)?;
     let arm = ArmIdentity::new(&config.robot.joints)?;
     let model = if args.hold_torque {
@@ -253,142 +386,102 @@ fn run_loop<const N: usize>(config: &Config, args: &LoopArgs) -> anyhow::Result<
     } else {
         None
     };
-    lfd_rt::signals::install_stop_handler().context("installing the SIGTERM/SIGINT handler")?;
     let node =
         lfd_ipc::create_node::<IpcService>(&format!("lfd-echo-loop-{}", std::process::id()))?;
     lfd_ipc::cleanup_dead_nodes(&node);
-    // The command publisher first, as in lfdd: it is the single-daemon lock.
-    let command = lfd_ipc::open_publisher::<IpcService, TorqueCommand>(&node, &names)?;
-    let state = lfd_ipc::open_subscriber::<IpcService, PlantState>(&node, &names)?;
-    let command_event = lfd_ipc::open_notifier::<IpcService>(&node, &names, Topic::CommandEvent)?;
-
-    // The peer heartbeats every few ms: wait for its first state.
-    let give_up = monotonic_ns() + 5_000_000_000;
-    let first = loop {
-        if let Some(s) = state.receive_latest()? {
-            break s;
-        }
-        if monotonic_ns() > give_up {
-            bail!("no state on '{}' within 5 s", args.prefix);
-        }
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    };
-    let torque = Torque {
+    let mut plant = PlantLink::open(&node, &names, arm)?;
+    let first = plant
+        .first_state(5_000_000_000)
+        .with_context(|| format!("no state on '{}' within 5 s", args.prefix))?;
+    let core = HoldCore {
         model,
         hold_q_rad: SVector::from(lfd_ipc::from_wire::<N>(&first.q_rad)),
     };
-    let setup = settings.realtime.apply();
+    let ports = ProbePorts {
+        _node: node,
+        plant,
+        settings: loop_settings(config, args),
+        measured: LoopMeasured::new(),
+        measure_from_ns: 0,
+        end_ns: 0,
+        measuring: false,
+        last_woke_ns: 0,
+    };
+    Ok((ports, core))
+}
+
+fn run_loop<const N: usize>(config: &Config, args: &LoopArgs) -> anyhow::Result<Value> {
+    lfd_rt::signals::install_stop_handler().context("installing the SIGTERM/SIGINT handler")?;
+    let (mut ports, core) = arm_loop::<N>(config, args)?;
+    let cpu0 = args.plant_pid.map(cpu_ticks).transpose()?;
+    let setup = ports.settings.realtime.apply();
     for w in &setup.warnings {
         eprintln!("lfd-echo-probe loop: warning: {w}");
     }
-
-    let period = settings.period_ns;
-    let mut m = LoopMeasured::new();
-    let mut pending = Some(first);
-    let (mut last_seq, mut command_seq) = (0u64, 0u64);
     let start = monotonic_ns();
-    let measure_from = start + (args.warmup_s.max(0.0) * 1e9) as u64;
-    let end = measure_from + (args.seconds.max(0.0) * 1e9) as u64;
-    let mut deadline = start + period;
-    let mut last_woke = start;
-    // ---- armed: the tick, as lfdd's, without inputs other than the state and no core ----
-    while deadline < end && lfd_rt::signals::stop_requested().is_none() {
-        let woke = wait_until(settings.wait, deadline);
-        let measuring = woke >= measure_from;
-        let wake_error = woke.saturating_sub(deadline);
-        let t0 = monotonic_ns();
-        if let Some(s) = state.receive_latest()? {
-            pending = Some(s);
-        }
-        let fresh = pending.take().filter(|s| s.seq != last_seq);
-        let mut sent_at = None;
-        if let Some(s) = fresh {
-            last_seq = s.seq;
-            command_seq += 1;
-            let at = monotonic_ns();
-            let mut cmd = TorqueCommand {
-                version: MESSAGE_VERSION,
-                flags: CommandFlags::EMPTY.0,
-                seq: command_seq,
-                tick: s.tick,
-                sent_at_ns: at,
-                tau_nm: lfd_ipc::to_wire(&torque.of(&s)),
-                ..TorqueCommand::default()
-            };
-            cmd.set_arm(&arm);
-            if command.publish(&cmd).is_ok() {
-                let _ = command_event.notify();
-                sent_at = Some(at);
-            }
-        }
-        let done = monotonic_ns();
-        // Lockstep: the answer comes in µs; polled within the window like lfdd's phase 5.
-        let mut rtt = None;
-        if let Some(at) = sent_at {
-            let window_end = done + settings.answer_wait_ns;
-            loop {
-                if let Some(s) = state.receive_latest()? {
-                    if s.command_seq == command_seq {
-                        rtt = Some(monotonic_ns().saturating_sub(at));
-                    }
-                    pending = Some(s);
-                    break;
-                }
-                if monotonic_ns() >= window_end {
-                    break;
-                }
-                std::hint::spin_loop();
-            }
-        }
-        if measuring {
-            m.ticks += 1;
-            m.wake_error_ns.record(wake_error);
-            m.period_ns.record(woke - last_woke);
-            if wake_error > period {
-                m.wake_over_period += 1;
-            }
-            if done > deadline + period {
-                m.deadline_misses += 1;
-            }
-            match (sent_at, rtt) {
-                (None, _) => m.stale_ticks += 1,
-                (Some(_), None) => {
-                    m.commands += 1;
-                    m.answers_missing += 1;
-                    m.compute_ns.record(done - t0);
-                }
-                (Some(_), Some(r)) => {
-                    m.commands += 1;
-                    m.compute_ns.record(done - t0);
-                    m.plant_rtt_ns.record(r);
-                }
-            }
-        }
-        last_woke = woke;
-        // As lfdd: if a whole period was lost, skip ahead (counted) rather than burst.
-        deadline += period;
-        let now = monotonic_ns();
-        if now > deadline + period {
-            let behind = (now - deadline) / period;
-            if measuring {
-                m.overruns += behind;
-            }
-            deadline += behind * period;
-        }
-    }
+    ports.measure_from_ns = start + (args.warmup_s.max(0.0) * 1e9) as u64;
+    ports.end_ns = ports.measure_from_ns + (args.seconds.max(0.0) * 1e9) as u64;
+    ports.last_woke_ns = start;
+    let period_ns = ports.settings.period_ns;
+    // ---- armed: lfdd's tick, without the controller, the client and the supervisor ----
+    let mut driver = TickDriver::new(core, ports, TickLog::off(), period_ns, start);
+    driver.run();
+    let elapsed_s = (monotonic_ns() - start) as f64 * 1e-9;
+    let (_, ports) = driver.into_parts();
+    let plant_cpu = match (args.plant_pid, cpu0) {
+        (Some(pid), Some(t0)) => Some(cpu_percent(pid, t0, elapsed_s)?),
+        _ => None,
+    };
+    Ok(loop_json(args, &ports, &setup, plant_cpu))
+}
+
+/// utime + stime of a process, in clock ticks.
+fn cpu_ticks(pid: u32) -> anyhow::Result<u64> {
+    let path = format!("/proc/{pid}/stat");
+    let stat = std::fs::read_to_string(&path).with_context(|| format!("reading {path}"))?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat
+        .rsplit_once(')')
+        .with_context(|| format!("{path}: no ')' after the command name"))?
+        .1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let field = |i: usize, name: &str| -> anyhow::Result<u64> {
+        let v = fields
+            .get(i)
+            .with_context(|| format!("{path}: no {name} field"))?;
+        v.parse()
+            .with_context(|| format!("{path}: {name} '{v}' is not a count"))
+    };
+    Ok(field(11, "utime")? + field(12, "stime")?)
+}
+
+/// A process's CPU use since `ticks0`, over `elapsed_s`, in percent of one CPU.
+fn cpu_percent(pid: u32, ticks0: u64, elapsed_s: f64) -> anyhow::Result<f64> {
+    // SAFETY: sysconf has no preconditions.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    Ok((cpu_ticks(pid)?.saturating_sub(ticks0)) as f64 / hz / elapsed_s * 100.0)
+}
+
+fn loop_json(
+    args: &LoopArgs,
+    ports: &ProbePorts,
+    setup: &lfd_rt::SetupReport,
+    plant_cpu_percent: Option<f64>,
+) -> Value {
+    let (settings, m) = (&ports.settings, &ports.measured);
     let wait_name = match settings.wait {
         WaitStrategy::Hybrid { spin_window_ns } => {
             format!("hybrid {} us", spin_window_ns / 1000)
         }
         w => w.name().to_owned(),
     };
-    Ok(json!({
+    json!({
         "role": "loop",
         "prefix": args.prefix,
         "wait": wait_name,
         "answer_wait_ns": settings.answer_wait_ns,
         "torque": if args.hold_torque { "hold" } else { "zero" },
-        "setup": setup_json(&setup),
+        "setup": setup_json(setup),
         "seconds": args.seconds,
         "ticks": m.ticks,
         "commands": m.commands,
@@ -397,13 +490,14 @@ fn run_loop<const N: usize>(config: &Config, args: &LoopArgs) -> anyhow::Result<
         "deadline_misses": m.deadline_misses,
         "wake_over_period": m.wake_over_period,
         "overruns": m.overruns,
+        "plant_cpu_percent": plant_cpu_percent,
         "histograms": {
             "wake_error_ns": summary_json(&m.wake_error_ns),
             "compute_ns": summary_json(&m.compute_ns),
             "plant_rtt_ns": summary_json(&m.plant_rtt_ns),
             "period_ns": summary_json(&m.period_ns),
         },
-    }))
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

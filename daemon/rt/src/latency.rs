@@ -42,6 +42,17 @@ pub struct LatencySummary {
     pub mean: f64,
 }
 
+impl LatencySummary {
+    /// JSON with the keys of lfdd's `stats.json` (values in ns): count, p50, p90, p99, p999,
+    /// p9999, max, mean — the one shape every lfd report of a histogram uses.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "count": self.count, "p50": self.p50, "p90": self.p90, "p99": self.p99,
+            "p999": self.p999, "p9999": self.p9999, "max": self.max, "mean": self.mean,
+        })
+    }
+}
+
 impl Default for LatencyHistogram {
     fn default() -> Self {
         Self::new()
