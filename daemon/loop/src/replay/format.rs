@@ -152,34 +152,6 @@ impl std::fmt::Display for LogError {
 
 impl std::error::Error for LogError {}
 
-/// CRC-32 (IEEE), the checksum of the header body and of each block.
-pub fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut t = [0u32; 256];
-        let mut i = 0;
-        while i < 256 {
-            let mut c = i as u32;
-            let mut k = 0;
-            while k < 8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-                k += 1;
-            }
-            t[i] = c;
-            i += 1;
-        }
-        t
-    };
-    let mut c = !0u32;
-    for &b in bytes {
-        c = TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
-    }
-    !c
-}
-
 /// The header's bytes.
 pub fn encode_header<const N: usize>(header: &LogHeader<N>) -> Vec<u8> {
     let mut body = Encoder::default();
@@ -195,7 +167,7 @@ pub fn encode_header<const N: usize>(header: &LogHeader<N>) -> Vec<u8> {
     out.bytes.extend_from_slice(&MAGIC);
     out.u32(FORMAT_VERSION);
     out.u32(body.bytes.len() as u32);
-    let crc = crc32(&body.bytes);
+    let crc = crc32fast::hash(&body.bytes);
     out.bytes.extend_from_slice(&body.bytes);
     out.u32(crc);
     out.bytes
@@ -420,7 +392,7 @@ fn header_body(bytes: &[u8]) -> Result<(&[u8], usize), LogError> {
     }
     let body = &bytes[body_start..body_end];
     let crc = u32::from_le_bytes(bytes[body_end..body_end + 4].try_into().expect("4 bytes"));
-    if crc32(body) != crc {
+    if crc32fast::hash(body) != crc {
         return Err(LogError::Corrupt {
             offset: 0,
             what: "the header's checksum does not match".to_owned(),
@@ -494,7 +466,7 @@ pub fn parse_log<const N: usize>(bytes: &[u8]) -> Result<ReplayLog<N>, LogError>
             return Err(truncated(at, "block"));
         }
         let payload = &bytes[start..end];
-        if crc32(payload) != crc {
+        if crc32fast::hash(payload) != crc {
             return Err(LogError::Corrupt {
                 offset: at as u64,
                 what: "the block's checksum does not match".to_owned(),
@@ -578,7 +550,7 @@ impl BlockEncoder {
         let payload = std::mem::take(&mut self.payload.bytes);
         let mut out = Vec::with_capacity(payload.len() + 8);
         out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
-        out.extend_from_slice(&crc32(&payload).to_le_bytes());
+        out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
         out.extend_from_slice(&payload);
         out
     }
