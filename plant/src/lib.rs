@@ -1,5 +1,6 @@
-//! lfd-plant: the Baxter arm simulator process, serving state and taking torque commands over
-//! iceoryx2.
+//! lfd-plant: the arm simulator process, serving state and taking torque commands over
+//! iceoryx2. The arm is whichever its configuration names (a preset or a URDF with its joints),
+//! simulated by lfd-sim.
 //!
 //! The binary is thin; this library holds its two parts so they can be tested:
 //!

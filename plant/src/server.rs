@@ -74,8 +74,8 @@ pub enum CommandWait {
         spin_window_ns: u64,
     },
     /// Block on the `command_event` event service; the daemon must `notify()` it after each
-    /// command. No busy CPU; wake-up latency as the kernel gives it (tens of µs here: the
-    /// `event` run in BENCHMARKS.md).
+    /// command. No busy CPU; wake-up latency as the kernel gives it (tens of µs, measured in
+    /// BENCHMARKS.md).
     Event,
 }
 

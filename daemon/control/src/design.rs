@@ -32,11 +32,9 @@ use crate::error::{DesignError, positive};
 /// damped in discrete time. Near e1 = 0 the loop is a PD with stiffness K·K_e/2 per joint.
 pub const E2_BANDWIDTH_PER_S: f64 = 200.0;
 /// K_e, 1/s (e1 converges along e2 = 0 at K_e/2). Near e1 = 0 each joint's error obeys
-/// s² + 200 s + 200·K_e/2; K_e = 200/s gives ζ = 0.71 at ω = 141/s. Critical damping (100/s)
-/// halves the stiffness, and with it the error that dynamics the CMAC has not learned yet
-/// leave while tracking: the shipped demo's worst joint error was 0.0126 rad at 100,
-/// 0.0093 at 150 and 0.0074 at 200 (`lfdctl demo --config` with `[controller] k_e`), with
-/// no change in the torque while holding.
+/// s² + 200 s + 200·K_e/2; K_e = 200/s gives ζ = 0.71 at ω = 141/s, twice the stiffness of
+/// critical damping (100/s), which halves the error that dynamics the CMAC has not learned
+/// yet leave while tracking (measured in BENCHMARKS.md).
 pub const K_E_PER_S: f64 = 200.0;
 /// Share of the e2 gain in K_p1 (the rest is K_p2).
 pub const K_P1_SHARE: f64 = 0.5;

@@ -28,8 +28,7 @@ pub enum Experiment {
 pub const PAPER_JOINTS: [usize; 2] = [4, 5];
 
 /// Largest amplitude of the all-joints experiment per chain position, rad, before the joint's
-/// limits shrink it: the joints nearer the root move more of the arm and swing less (the
-/// values tuned on Baxter, whose all-joints trajectory they are exactly).
+/// limits shrink it: the joints nearer the root move more of the arm and swing less.
 pub const ALL_JOINTS_AMPLITUDE_RAD: [f64; 7] = [0.3, 0.2, 0.3, 0.3, 0.5, 0.4, 0.5];
 /// Periods of the all-joints experiment per chain position, s (all divide 6 s).
 pub const ALL_JOINTS_PERIOD_S: [f64; 7] = [6.0, 6.0, 3.0, 6.0, 3.0, 3.0, 2.0];

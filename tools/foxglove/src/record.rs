@@ -101,9 +101,9 @@ pub fn run(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyh
 
 fn record(args: &RecordArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
-    // The recorder runs at the default niceness on purpose: the loop and the plant are
-    // SCHED_FIFO and preempt it anyway, while at nice 19 a busy host starved it until the
-    // telemetry buffer overflowed (most samples lost; BENCHMARKS.md).
+    // The default niceness on purpose: the loop and the plant are SCHED_FIFO and preempt it
+    // anyway, while at nice 19 a busy host starves it into losing samples (measured in
+    // BENCHMARKS.md).
     let arm = RecordedArm::load(config)?;
     let layout = layout_path(&args.out);
     let layout_json = crate::layout::layout(arm.joint_names.len(), &arm.root_frame);

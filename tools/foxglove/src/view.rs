@@ -96,7 +96,8 @@ fn start_server(
 /// has shut down.
 pub fn run(args: &ViewArgs, config: &lfd_config::Config, prefix: &str) -> anyhow::Result<()> {
     lfd_rt::signals::install_stop_handler().context("signal handlers")?;
-    // Default niceness, like the recorder: at nice 19 a busy host starves it (BENCHMARKS.md).
+    // Default niceness, like the recorder: at nice 19 a busy host starves it (measured in
+    // BENCHMARKS.md).
     let arm = RecordedArm::load(config)?;
     let ctx = Context::new();
     let channels = Channels::new(&ctx)?;
