@@ -10,6 +10,8 @@
 //!   reference to rest with bounded deceleration so no joint velocity steps.
 //! * [`safety`]: the state machine WaitingForPlant → Holding ⇄ Tracking → SafeStop.
 //! * [`core`]: one tick — reference, controller, safety, command.
+//! * [`driver`]: the one tick driver — wait, inputs, core tick, publish, plant answer,
+//!   bookkeeping — over the ports of lfdd, the probe or a simulated clock.
 //! * [`input`]: every input of the core as one value, applied through
 //!   [`LoopCore::apply`] — the one door lfdd and replay both use.
 //! * [`config`]: the core's parameters from the configuration.
@@ -24,6 +26,7 @@
 pub use lfd_vocab::codes;
 pub mod config;
 pub mod core;
+pub mod driver;
 pub mod hold;
 pub mod input;
 pub mod replay;
@@ -36,6 +39,7 @@ pub use codes::{
 };
 pub use config::CoreSection;
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
+pub use driver::{Door, Flow, Requests, TickCore, TickDriver, TickLog, TickPorts, TickReport};
 pub use input::{LoopEffect, LoopInput, Recorded};
 
 /// A joint-space vector of an `N`-joint arm.
