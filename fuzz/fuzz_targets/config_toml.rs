@@ -10,12 +10,12 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 
-fn baxter() -> &'static lfd_model::BaxterArm {
-    static MODEL: OnceLock<lfd_model::BaxterArm> = OnceLock::new();
+fn baxter() -> &'static lfd_model::ArmModel<7> {
+    static MODEL: OnceLock<lfd_model::ArmModel<7>> = OnceLock::new();
     MODEL.get_or_init(|| {
         let config = lfd_config::Config::from_toml_str("", "defaults", Path::new("/"))
             .expect("the embedded defaults parse");
-        lfd_model::BaxterArm::from_urdf_str(
+        lfd_model::ArmModel::<7>::from_urdf_str(
             lfd_config::BAXTER_URDF,
             &config.robot.arm_spec(),
             "builtin:baxter",

@@ -269,51 +269,31 @@ impl<const N: usize> PlantCore<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lfd_model::{ArmModel, ArmSpec};
     use lfd_sim::PlantParams;
 
     const PERIOD_NS: u64 = 1_000_000;
     const TIMEOUT_NS: u64 = 20_000_000;
     const N_JOINTS: usize = 7;
 
-    fn urdf(robot: &str) -> std::path::PathBuf {
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join(format!("../config/robots/{robot}/{robot}.urdf"))
-    }
-
-    fn arm_spec(joints: &[&str], end_frame: &str) -> ArmSpec {
-        ArmSpec {
-            joints: joints.iter().map(|j| j.to_string()).collect(),
-            end_frame: end_frame.into(),
-            ..ArmSpec::baxter_left()
-        }
-    }
-
-    fn core_of<const N: usize>(spec: &ArmSpec, robot: &str, coupling: Coupling) -> PlantCore<N> {
-        let nominal = ArmModel::<N>::from_urdf_file(&urdf(robot), spec).unwrap();
+    /// The core of robot preset `name` (lfd-testkit reads `config/robots/<name>.toml`).
+    fn core_of<const N: usize>(name: &str, coupling: Coupling) -> PlantCore<N> {
+        let preset = lfd_testkit::preset(name);
+        let nominal = preset.model::<N>();
         let plant = Plant::new(&nominal, &PlantParams::for_arm(&nominal)).unwrap();
-        let arm = ArmIdentity::new(&spec.joints).unwrap();
+        let arm = ArmIdentity::new(&preset.joints).unwrap();
         PlantCore::new(plant, arm, coupling, PERIOD_NS, TIMEOUT_NS, 0)
     }
 
     fn baxter(coupling: Coupling) -> PlantCore<N_JOINTS> {
-        core_of(&ArmSpec::baxter_left(), "baxter", coupling)
+        core_of("baxter-left", coupling)
     }
 
     fn ur5() -> PlantCore<6> {
-        let joints = [
-            "shoulder_pan_joint",
-            "shoulder_lift_joint",
-            "elbow_joint",
-            "wrist_1_joint",
-            "wrist_2_joint",
-            "wrist_3_joint",
-        ];
-        core_of(&arm_spec(&joints, "tool0"), "ur5", Coupling::Lockstep)
+        core_of("ur5", Coupling::Lockstep)
     }
 
     fn baxter_arm() -> ArmIdentity {
-        ArmIdentity::new(&ArmSpec::baxter_left().joints).unwrap()
+        ArmIdentity::new(&lfd_testkit::preset("baxter-left").joints).unwrap()
     }
 
     fn command(seq: u64, tick: u64, tau: f64) -> TorqueCommand {

@@ -17,12 +17,11 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, IpcService, PlantFlags, PlantState, ServiceNames, TorqueCommand,
     from_wire, to_wire, unique_prefix,
 };
-use lfd_model::{ArmModel, ArmSpec};
+use lfd_model::ArmModel;
 use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
 use lfd_sim::{Plant, PlantParams};
 
-type BaxterArm = ArmModel<7>;
 type JointVector = lfd_sim::JointVector<7>;
 
 use lfd_rt::alloc_count::CountingAllocator;
@@ -30,14 +29,13 @@ use lfd_rt::alloc_count::CountingAllocator;
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-fn nominal() -> BaxterArm {
-    let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../config/robots/baxter/baxter.urdf");
-    BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap()
+/// Baxter's left arm as its URDF gives it (preset baxter-left, from lfd-testkit).
+fn nominal() -> ArmModel<7> {
+    lfd_testkit::baxter_left()
 }
 
 fn arm() -> ArmIdentity {
-    ArmIdentity::new(&ArmSpec::baxter_left().joints).unwrap()
+    ArmIdentity::new(&lfd_testkit::preset("baxter-left").joints).unwrap()
 }
 
 fn serve_counting(wait: CommandWait) {

@@ -10,12 +10,11 @@ use lfd_ipc::{
     ArmIdentity, ArmMessage, IpcService, PlantFlags, PlantState, Publisher, ServiceNames,
     Subscriber, TorqueCommand, from_wire, monotonic_now_ns as monotonic_ns, to_wire, unique_prefix,
 };
-use lfd_model::{ArmModel, ArmSpec};
+use lfd_model::ArmModel;
 use lfd_plant::{Coupling, PlantCore};
 use lfd_sim::Plant;
 
 /// The embedded defaults' arm: Baxter's left, 7 joints.
-type BaxterArm = ArmModel<7>;
 type JointVector = lfd_sim::JointVector<7>;
 
 fn q_of(s: &PlantState) -> JointVector {
@@ -83,7 +82,7 @@ struct Driver {
 
 impl Driver {
     fn new(prefix: &str) -> Self {
-        Self::for_arm(prefix, &ArmSpec::baxter_left().joints)
+        Self::for_arm(prefix, &lfd_testkit::preset("baxter-left").joints)
     }
 
     /// A driver that stamps the identity of the arm with `joints` on its commands.
@@ -142,15 +141,14 @@ impl Driver {
     }
 }
 
-fn nominal() -> BaxterArm {
-    let urdf = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../config/robots/baxter/baxter.urdf");
-    BaxterArm::from_urdf_file(&urdf, &ArmSpec::baxter_left()).unwrap()
+/// Baxter's left arm as its URDF gives it (preset baxter-left, from lfd-testkit).
+fn nominal() -> ArmModel<7> {
+    lfd_testkit::baxter_left()
 }
 
 /// The torque sequence both determinism runs send: gravity of the nominal model plus a
 /// deterministic excitation (a function of the state only, so equal states → equal commands).
-fn torque(model: &BaxterArm, s: &PlantState, k: u64) -> JointVector {
+fn torque(model: &ArmModel<7>, s: &PlantState, k: u64) -> JointVector {
     let q = q_of(s);
     let mut tau = model.gravity(&q);
     tau[(k % 7) as usize] += ((k % 11) as f64 - 5.0) * 0.8;

@@ -365,24 +365,9 @@ fn bad_setpoints_and_goals_are_refused_with_reasons_and_no_torque_spike() {
 fn bad_configuration_exits_2_naming_key_or_file_for_every_binary() {
     let dir = std::env::temp_dir().join(format!("lfd-e2e-badcfg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let other_urdf = dir.join("other.urdf");
-    std::fs::write(
-        &other_urdf,
-        r#"<robot name="r"><link name="base"/><link name="l1"/>
-           <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
-    )
-    .unwrap();
-    let split_urdf = dir.join("split.urdf");
-    std::fs::write(
-        &split_urdf,
-        r#"<robot name="r"><link name="base"/><link name="l1"/><link name="l2"/>
-           <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
-           <joint name="j2" type="revolute"><parent link="base"/><child link="l2"/>
-           <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>"#,
-    )
-    .unwrap();
+    // lfd-testkit's one-joint arm (j1 from base to l1) and two joints off one base.
+    let other_urdf = lfd_testkit::urdf::file("one_joint.urdf");
+    let split_urdf = lfd_testkit::urdf::file("split_chain.urdf");
     let own = |urdf: &std::path::Path, rest: &str| {
         format!("[robot]\nurdf = \"{}\"\n{rest}", urdf.display())
     };

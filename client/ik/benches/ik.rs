@@ -1,5 +1,5 @@
-//! Criterion benches of the IK, one group per robot preset (`presets.rs`, shared with
-//! lfd-model's tests: `baxter-left/solve_cold_...`, `ur5/joint_velocity`, ...). Targets on
+//! Criterion benches of the IK, one group per robot preset (lfd-testkit's `presets`:
+//! `baxter-left/solve_cold_...`, `ur5/joint_velocity`, ...). Targets on
 //! Baxter's left arm: cold solve under TRAC-IK's protocol faster than its 0.43 ms mean;
 //! warm-started streaming solve (1 mm step) ≤ 20 µs. The success-rate table is printed by
 //! the `trac_ik_protocol` example.
@@ -7,8 +7,7 @@
 //! `cargo bench -p lfd-ik --bench ik -- --warm-up-time 1 --measurement-time 3` (append a
 //! preset name, e.g. `panda/`, to run one group).
 
-#[path = "../../../plant/model/tests/common/presets.rs"]
-mod presets;
+use lfd_testkit::presets;
 
 use std::hint::black_box;
 

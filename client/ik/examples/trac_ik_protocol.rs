@@ -7,17 +7,10 @@
 //! 10 000 poses, seed 2026). Last, the reachability of a table-top box with the paper's
 //! gripper-down orientation (rpy [−π, 0, 0]).
 
-use std::path::Path;
 use std::time::Instant;
 
 use lfd_ik::{IkParams, IkSolver, SplitMix64};
-use lfd_model::{ArmSpec, BaxterArm};
 use nalgebra::{Isometry3, Translation3};
-
-const URDF: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../config/robots/baxter/baxter.urdf"
-);
 
 struct Row {
     name: &'static str,
@@ -30,7 +23,7 @@ struct Row {
     mean_iterations: f64,
 }
 
-fn run(name: &'static str, ik: &mut IkSolver, targets: &[Isometry3<f64>]) -> Row {
+fn run(name: &'static str, ik: &mut IkSolver<7>, targets: &[Isometry3<f64>]) -> Row {
     let seed = ik.mid_range_rad();
     let mut times = Vec::with_capacity(targets.len());
     let mut solved = 0;
@@ -68,8 +61,7 @@ fn main() {
         .nth(1)
         .map(|s| s.parse().expect("POSES is a count"))
         .unwrap_or(10_000);
-    let model = BaxterArm::from_urdf_file(Path::new(URDF), &ArmSpec::baxter_left())
-        .expect("Baxter URDF loads");
+    let model = lfd_testkit::baxter_left();
     let mut ik = IkSolver::new(model.clone(), IkParams::cold_start()).expect("params valid");
     let rng_seed: u64 = std::env::args()
         .nth(2)

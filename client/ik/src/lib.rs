@@ -21,12 +21,19 @@
 //!
 //! ```no_run
 //! use lfd_ik::{IkParams, IkSolver};
-//! use lfd_model::{ArmSpec, BaxterArm};
-//! use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector6};
+//! use lfd_model::{ArmModel, ArmSpec};
+//! use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 //!
-//! let model = BaxterArm::from_urdf_file(
+//! // Baxter's left arm (the baxter-left preset's joints and end frame).
+//! let spec = ArmSpec {
+//!     joints: ["s0", "s1", "e0", "e1", "w0", "w1", "w2"].map(|j| format!("left_{j}")).to_vec(),
+//!     end_frame: "left_gripper".into(),
+//!     locked_joints: Vec::new(),
+//!     gravity_mps2: Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2),
+//! };
+//! let model = ArmModel::<7>::from_urdf_file(
 //!     std::path::Path::new("config/robots/baxter/baxter.urdf"),
-//!     &ArmSpec::baxter_left(),
+//!     &spec,
 //! )?;
 //! let mut goal_check = IkSolver::new(model.clone(), IkParams::cold_start())?;
 //! let mut stream = IkSolver::new(model, IkParams::streaming())?;

@@ -13,7 +13,7 @@ use crate::error::IkParamsError;
 /// grows ×4 on a step that increases the error and shrinks on success, `Jw` has the columns
 /// of joints held at a limit zeroed, and `d` is the null-space posture bias.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IkParams<const N: usize = 7> {
+pub struct IkParams<const N: usize> {
     /// Converged when the end-frame position error is at most this, m.
     pub tolerance_m: f64,
     /// … and the orientation error (rotation angle) is at most this, rad.

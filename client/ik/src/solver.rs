@@ -28,7 +28,7 @@ const CONTINUOUS_SAMPLE_RAD: f64 = std::f64::consts::PI;
 
 /// A converged solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IkSolution<const N: usize = 7> {
+pub struct IkSolution<const N: usize> {
     /// Joint angles within the limits whose end-frame pose matches the target, rad.
     pub q_rad: SVector<f64, N>,
     /// Remaining end-frame position error, m (≤ `tolerance_m`).
@@ -80,11 +80,11 @@ enum AttemptEnd<const N: usize> {
     OutOfTime,
 }
 
-/// Inverse kinematics of an `N`-joint arm (default 7, [`lfd_model::BaxterArm`]).
+/// Inverse kinematics of an `N`-joint arm.
 ///
 /// Owns its model and parameters; every method is allocation-free after [`IkSolver::new`].
 #[derive(Debug, Clone)]
-pub struct IkSolver<const N: usize = 7> {
+pub struct IkSolver<const N: usize> {
     model: ArmModel<N>,
     params: IkParams<N>,
     lower_rad: SVector<f64, N>,

@@ -2,8 +2,7 @@
 //! counting global allocator watches this thread while it solves (cold, warm, unreachable)
 //! and differentiates.
 
-#[path = "../../../plant/model/tests/common/presets.rs"]
-mod presets;
+use lfd_testkit::presets;
 
 use lfd_ik::{IkParams, IkSolver, SplitMix64};
 use lfd_model::ArmModel;

@@ -1,11 +1,10 @@
-//! Solver properties on every robot preset (`presets.rs`, shared with lfd-model's tests):
+//! Solver properties on every robot preset (lfd-testkit's `presets`):
 //! FK(IK(pose)) round trips from the mid-range seed, warm starts from a nearby seed, joint
 //! limits, unreachable and non-finite targets, determinism, position-only mode, the posture
 //! bias and the streaming derivatives against finite differences. Each property is one
 //! generic function `f::<N>(preset)`, run as one `#[test]` per preset (`f::panda`, ...).
 
-#[path = "../../../plant/model/tests/common/presets.rs"]
-mod presets;
+use lfd_testkit::presets;
 
 use lfd_ik::{IkError, IkParams, IkSolver, SplitMix64, StopReason};
 use lfd_model::ArmModel;

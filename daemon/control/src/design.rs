@@ -353,71 +353,29 @@ fn radical_inverse(mut i: u64, base: u64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lfd_model::ArmSpec;
-    use nalgebra::Vector3;
-
-    const G: f64 = ArmSpec::STANDARD_GRAVITY_MPS2;
-
-    /// A two-link arm pitching about y under gravity -z: link i is a rod of mass `m_i` along its
-    /// local z, length `len_i`, its centre of mass at half length; the arm stands straight up at
-    /// q = 0. `joint2` is the second joint's element (type, limits), for the variants.
-    fn two_link(effort1_nm: f64, lower1: f64, upper1: f64, joint2: &str) -> String {
-        format!(
-            r#"<robot name="two_link">
-  <link name="base"/>
-  <link name="upper">
-    <inertial><origin xyz="0 0 0.25"/><mass value="4.0"/>
-      <inertia ixx="0.09" iyy="0.09" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial>
-  </link>
-  <link name="fore">
-    <inertial><origin xyz="0 0 0.2"/><mass value="2.0"/>
-      <inertia ixx="0.03" iyy="0.03" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial>
-  </link>
-  <link name="tip"/>
-  <joint name="shoulder" type="revolute">
-    <parent link="base"/><child link="upper"/><axis xyz="0 1 0"/>
-    <limit lower="{lower1}" upper="{upper1}" effort="{effort1_nm}" velocity="2.0"/>
-  </joint>
-  {joint2}
-  <joint name="tip_fixed" type="fixed">
-    <parent link="fore"/><child link="tip"/><origin xyz="0 0 0.4"/>
-  </joint>
-</robot>"#
-        )
-    }
-
-    const ELBOW: &str = r#"<joint name="elbow" type="revolute">
-    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
-    <limit lower="-2.5" upper="2.5" effort="20.0" velocity="3.0"/>
-  </joint>"#;
+    // lfd-testkit's two-link arm pitching about y under gravity −z (upper arm 4 kg over 0.5 m,
+    // forearm 2 kg over 0.4 m, centres of mass at half length), standing up at q = 0.
+    use lfd_testkit::urdf::G_MPS2 as G;
+    use lfd_testkit::urdf::pitch_two_link::{
+        self, BARE_CONTINUOUS_ELBOW, CONTINUOUS_ELBOW, ELBOW, PRISMATIC_ELBOW, urdf as two_link,
+    };
 
     /// Shoulder's load with the arm stretched horizontally: g (m1 0.25 + m2 (0.5 + 0.2)).
     const SHOULDER_MAX_NM: f64 = G * (4.0 * 0.25 + 2.0 * 0.7);
     /// Elbow's: g m2 0.2.
     const ELBOW_MAX_NM: f64 = G * 2.0 * 0.2;
 
-    fn spec() -> ArmSpec {
-        ArmSpec {
-            joints: vec!["shoulder".into(), "elbow".into()],
-            end_frame: "tip".into(),
-            locked_joints: Vec::new(),
-            gravity_mps2: Vector3::new(0.0, 0.0, -G),
-        }
-    }
-
     fn model(xml: &str) -> ArmModel<2> {
-        ArmModel::from_urdf_str(xml, &spec(), "two_link").unwrap()
+        ArmModel::from_urdf_str(xml, &pitch_two_link::spec(), "two_link").unwrap()
     }
 
     fn baxter_left() -> ArmModel<7> {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../config/robots/baxter/baxter.urdf"
-        );
-        ArmModel::from_urdf_file(path.as_ref(), &ArmSpec::baxter_left()).unwrap()
+        lfd_testkit::baxter_left()
     }
 
-    const BAXTER_NEUTRAL_RAD: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    fn baxter_neutral_rad() -> [f64; 7] {
+        lfd_testkit::preset("baxter-left").neutral()
+    }
 
     #[test]
     fn two_link_design_takes_limits_inertia_and_finds_the_horizontal_load() {
@@ -497,11 +455,7 @@ mod tests {
 
     #[test]
     fn a_continuous_joint_gets_one_turn_of_cmac_range_around_neutral() {
-        let elbow = r#"<joint name="elbow" type="continuous">
-    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
-    <limit effort="20.0" velocity="3.0"/>
-  </joint>"#;
-        let m = model(&two_link(50.0, -3.0, 3.0, elbow));
+        let m = model(&two_link(50.0, -3.0, 3.0, CONTINUOUS_ELBOW));
         assert_eq!(m.joints()[1].kind, JointKind::Continuous);
         let p = ControllerParams::design(&m, &[0.0, 0.7]).unwrap();
         assert_eq!(p.validate(), Ok(()));
@@ -518,21 +472,14 @@ mod tests {
     #[test]
     fn unusable_joints_and_poses_are_refused_by_name() {
         // A continuous joint without <limit> has neither effort nor velocity limit.
-        let bare = r#"<joint name="elbow" type="continuous">
-    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
-  </joint>"#;
-        let e = ControllerParams::design(&model(&two_link(50.0, -3.0, 3.0, bare)), &[0.0; 2])
-            .unwrap_err();
+        let bare = two_link(50.0, -3.0, 3.0, BARE_CONTINUOUS_ELBOW);
+        let e = ControllerParams::design(&model(&bare), &[0.0; 2]).unwrap_err();
         assert_eq!(
             e.to_string(),
             "joint \"elbow\": effort limit = 0 is out of range: allowed finite and > 0 N·m"
         );
-        let slide = r#"<joint name="elbow" type="prismatic">
-    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>
-    <limit lower="0" upper="0.2" effort="20.0" velocity="0.5"/>
-  </joint>"#;
-        let e = ControllerParams::design(&model(&two_link(50.0, -3.0, 3.0, slide)), &[0.0; 2])
-            .unwrap_err();
+        let slide = two_link(50.0, -3.0, 3.0, PRISMATIC_ELBOW);
+        let e = ControllerParams::design(&model(&slide), &[0.0; 2]).unwrap_err();
         assert_eq!(
             e,
             DesignError::UnsupportedJoint {
@@ -558,7 +505,7 @@ mod tests {
     #[test]
     fn baxter_design_matches_its_former_tables_and_needs_the_s1_override() {
         let mut m = baxter_left();
-        let e = ControllerParams::design(&m, &BAXTER_NEUTRAL_RAD).unwrap_err();
+        let e = ControllerParams::design(&m, &baxter_neutral_rad()).unwrap_err();
         match &e {
             DesignError::GravityExceedsEffort {
                 joint,
@@ -573,7 +520,7 @@ mod tests {
             other => panic!("{other}"),
         }
         m.set_effort_limit("left_s1", 100.0).unwrap();
-        let p = ControllerParams::design(&m, &BAXTER_NEUTRAL_RAD).unwrap();
+        let p = ControllerParams::design(&m, &baxter_neutral_rad()).unwrap();
         assert_eq!(p.validate(), Ok(()));
         assert_eq!(
             p.effort_limit_nm,
@@ -598,7 +545,7 @@ mod tests {
     #[test]
     fn baxter_e2_loop_modes_span_the_documented_band() {
         let m = baxter_left();
-        let mass = m.mass_matrix(&SVector::from(BAXTER_NEUTRAL_RAD));
+        let mass = m.mass_matrix(&SVector::from(baxter_neutral_rad()));
         let inertia = effective_inertia(&mass).unwrap();
         // M⁻¹ D is similar to D^½ M⁻¹ D^½, symmetric: real eigenvalues.
         let d_half = SMatrix::<f64, 7, 7>::from_diagonal(&SVector::from(inertia.map(f64::sqrt)));

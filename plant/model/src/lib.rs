@@ -2,9 +2,9 @@
 //! (RNEA, CRBA, Coriolis matrix, forward dynamics), allocation-free after construction.
 //!
 //! [`ArmModel::from_urdf_file`] loads a URDF with urdf-rs and extracts the serial chain of
-//! the joints named in an [`ArmSpec`] (default: Baxter's left arm). Every other joint is
-//! locked, and every link rigidly attached to a moving body is merged into that body's
-//! inertia. The per-tick functions work on fixed-size nalgebra types only (`SVector`,
+//! the joints named in an [`ArmSpec`] (a robot preset's, in `config/robots/`). Every other
+//! joint is locked, and every link rigidly attached to a moving body is merged into that
+//! body's inertia. The per-tick functions work on fixed-size nalgebra types only (`SVector`,
 //! `SMatrix`) with 6D spatial algebra in body coordinates, so they never allocate.
 //!
 //! The dynamics is the rigid-body part of the paper's eq. 22,
@@ -34,9 +34,6 @@ use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
 use spatial::{FactoredInertia, RigidInertia, Xform};
-
-/// The 7-joint Baxter arm.
-pub type BaxterArm = ArmModel<7>;
 
 /// How a moving joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

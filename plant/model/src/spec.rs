@@ -21,27 +21,4 @@ pub struct ArmSpec {
 impl ArmSpec {
     /// Standard gravity pointing down the root frame's z axis (m/s²).
     pub const STANDARD_GRAVITY_MPS2: f64 = 9.81;
-
-    /// Baxter's left arm: `left_s0 … left_w2`, end frame `left_gripper`, gravity (0, 0, −9.81).
-    pub fn baxter_left() -> Self {
-        Self::baxter("left")
-    }
-
-    /// Baxter's right arm: `right_s0 … right_w2`, end frame `right_gripper`.
-    pub fn baxter_right() -> Self {
-        Self::baxter("right")
-    }
-
-    fn baxter(side: &str) -> Self {
-        let joints = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"]
-            .iter()
-            .map(|j| format!("{side}_{j}"))
-            .collect();
-        Self {
-            joints,
-            end_frame: format!("{side}_gripper"),
-            locked_joints: Vec::new(),
-            gravity_mps2: Vector3::new(0.0, 0.0, -Self::STANDARD_GRAVITY_MPS2),
-        }
-    }
 }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{Sample, SplitMix64, baxter_left};
-use lfd_model::BaxterArm;
+use lfd_model::ArmModel;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 type V7 = SVector<f64, 7>;
@@ -110,7 +110,7 @@ fn gravity_is_the_gradient_of_potential_energy() {
 }
 
 /// One classical RK4 step of free motion (τ = 0) in state (q, v).
-fn rk4(model: &BaxterArm, q: &V7, v: &V7, dt: f64) -> (V7, V7) {
+fn rk4(model: &ArmModel<7>, q: &V7, v: &V7, dt: f64) -> (V7, V7) {
     let zero = V7::zeros();
     let f = |q: &V7, v: &V7| (*v, model.forward_dynamics(q, v, &zero));
     let (k1q, k1v) = f(q, v);
@@ -363,9 +363,7 @@ fn baxter_model_facts() {
 #[test]
 fn right_arm_mirrors_left_arm() {
     let left = baxter_left();
-    let right =
-        BaxterArm::from_urdf_file(&common::urdf_path(), &lfd_model::ArmSpec::baxter_right())
-            .unwrap();
+    let right: ArmModel<7> = common::presets::preset("baxter-right").model();
     assert!((left.total_moving_mass_kg() - right.total_moving_mass_kg()).abs() < 1e-9);
     let q = V7::from_column_slice(&[0.0, -0.5, 0.0, 1.0, 0.0, 0.5, 0.0]);
     assert!(rel_err(&left.mass_matrix(&q), &right.mass_matrix(&q)) < 1e-2);

@@ -8,7 +8,7 @@ mod common;
 use std::path::PathBuf;
 
 use common::presets::{self, for_each_preset};
-use lfd_model::{ArmModel, ArmSpec, BaxterArm};
+use lfd_model::{ArmModel, ArmSpec};
 use nalgebra::{SMatrix, SVector, Vector3};
 use serde_json::Value;
 
@@ -175,7 +175,7 @@ mod matches_pinocchio {
 
 #[test]
 fn baxter_left_arm_matches_reference() {
-    let model = BaxterArm::from_urdf_file(&common::urdf_path(), &ArmSpec::baxter_left()).unwrap();
+    let model = common::baxter_left();
     let data = load("baxter_left_arm_reference.json");
     let cases = data["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);

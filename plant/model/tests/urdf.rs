@@ -1,59 +1,18 @@
-//! URDF handling: an analytic planar two-link arm (with a fixed base offset, a merged fixed
-//! link and a locked joint) and every construction error.
+//! URDF handling: an analytic planar two-link arm (lfd-testkit's `planar_two_link`, with a
+//! fixed base offset, a merged fixed link and a locked joint) and every construction error.
 
 mod common;
 
-use lfd_model::{ArmModel, ArmSpec, BaxterArm, ModelError};
+use lfd_model::{ArmModel, ArmSpec, ModelError};
 use nalgebra::{Vector2, Vector3};
 
-const L1: f64 = 0.7;
-const L2: f64 = 0.5;
-const LC1: f64 = 0.3;
-const LC2: f64 = 0.2;
-const M1: f64 = 2.0;
-const M2: f64 = 1.5;
-const I1: f64 = 0.04;
-const I2: f64 = 0.02;
-const G: f64 = 9.81;
-const TOOL: f64 = 0.1;
-const LOCK_RAD: f64 = std::f64::consts::FRAC_PI_2;
+use lfd_testkit::urdf::planar_two_link::{
+    G, I1, I2, L1, L2, LC1, LC2, LOCK_RAD, M1, M2, TOOL, spec as two_link_spec,
+    urdf as two_link_urdf,
+};
 
-/// Planar two-link arm in the x–y plane, joints about z, gravity along −y. Body 2's mass
-/// sits in a separate link fixed to it (rotated: the isotropic inertia must survive the
-/// merge); the end frame hangs behind a locked revolute joint; the base has a heavy
-/// pedestal before the first joint that must not matter.
-fn two_link_urdf(m2: &str) -> String {
-    format!(
-        r#"<robot name="two_link">
-  <link name="world"/>
-  <link name="pedestal"><inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
-  <link name="link1"><inertial><origin xyz="{LC1} 0 0"/><mass value="{M1}"/>
-    <inertia ixx="0.001" ixy="0" ixz="0" iyy="{I1}" iyz="0" izz="{I1}"/></inertial></link>
-  <link name="link2"/>
-  <link name="link2_mass"><inertial><origin xyz="0 0 0" rpy="0.4 -0.3 1.1"/><mass value="{m2}"/>
-    <inertia ixx="{I2}" ixy="0" ixz="0" iyy="{I2}" iyz="0" izz="{I2}"/></inertial></link>
-  <link name="wrist"/>
-  <link name="tool"/>
-  <joint name="mount" type="fixed"><parent link="world"/><child link="pedestal"/><origin xyz="0.1 0.2 0.3"/></joint>
-  <joint name="j1" type="revolute"><parent link="pedestal"/><child link="link1"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/><dynamics damping="0.5" friction="0.1"/></joint>
-  <joint name="j2" type="continuous"><parent link="link1"/><child link="link2"/><origin xyz="{L1} 0 0"/>
-    <axis xyz="0 0 2"/></joint>
-  <joint name="mass_fix" type="fixed"><parent link="link2"/><child link="link2_mass"/><origin xyz="{LC2} 0 0" rpy="0.2 0.1 -0.7"/></joint>
-  <joint name="wrist_lock" type="revolute"><parent link="link2"/><child link="wrist"/><origin xyz="{L2} 0 0"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-  <joint name="tool_fix" type="fixed"><parent link="wrist"/><child link="tool"/><origin xyz="{TOOL} 0 0"/></joint>
-</robot>"#
-    )
-}
-
-fn two_link_spec() -> ArmSpec {
-    ArmSpec {
-        joints: vec!["j1".into(), "j2".into()],
-        end_frame: "tool".into(),
-        locked_joints: vec![("wrist_lock".into(), LOCK_RAD)],
-        gravity_mps2: Vector3::new(0.0, -G, 0.0),
-    }
+fn baxter_left_spec() -> ArmSpec {
+    common::presets::preset("baxter-left").spec()
 }
 
 fn two_link() -> ArmModel<2> {
@@ -121,7 +80,7 @@ fn err_of<const N: usize>(xml: &str, spec: &ArmSpec) -> ModelError {
 #[test]
 fn missing_file_names_the_path() {
     let path = std::path::Path::new("/nonexistent/robot.urdf");
-    let err = BaxterArm::from_urdf_file(path, &ArmSpec::baxter_left()).unwrap_err();
+    let err = ArmModel::<7>::from_urdf_file(path, &baxter_left_spec()).unwrap_err();
     assert!(matches!(err, ModelError::FileUnreadable { .. }), "{err:?}");
     assert!(err.to_string().contains("/nonexistent/robot.urdf"), "{err}");
 }
@@ -166,7 +125,7 @@ fn unknown_joint_and_frame() {
 fn non_serial_chains_are_rejected() {
     let xml = std::fs::read_to_string(common::urdf_path()).unwrap();
     // Left-arm joints but the right gripper as end frame.
-    let mut spec = ArmSpec::baxter_left();
+    let mut spec = baxter_left_spec();
     spec.end_frame = "right_gripper".into();
     let err = err_of::<7>(&xml, &spec);
     assert!(matches!(err, ModelError::NotSerialChain { .. }), "{err:?}");
@@ -175,26 +134,26 @@ fn non_serial_chains_are_rejected() {
         "{err}"
     );
     // Wrong order.
-    let mut spec = ArmSpec::baxter_left();
+    let mut spec = baxter_left_spec();
     spec.joints.swap(2, 3);
     let err = err_of::<7>(&xml, &spec);
     assert!(matches!(err, ModelError::NotSerialChain { .. }), "{err:?}");
     // A joint listed twice.
-    let mut spec = ArmSpec::baxter_left();
+    let mut spec = baxter_left_spec();
     spec.joints[6] = "left_w1".into();
     assert!(matches!(
         err_of::<7>(&xml, &spec),
         ModelError::NotSerialChain { .. }
     ));
     // End frame before the last joint.
-    let mut spec = ArmSpec::baxter_left();
+    let mut spec = baxter_left_spec();
     spec.end_frame = "left_upper_elbow".into();
     assert!(matches!(
         err_of::<7>(&xml, &spec),
         ModelError::NotSerialChain { .. }
     ));
     // Count mismatch with N.
-    let mut spec = ArmSpec::baxter_left();
+    let mut spec = baxter_left_spec();
     spec.joints.pop();
     assert!(matches!(
         err_of::<7>(&xml, &spec),

@@ -647,24 +647,14 @@ impl Stop {
     };
 }
 
-/// The synthetic three-joint arm of `tests/data/three_joint.urdf`, for the unit tests.
+/// lfd-testkit's synthetic three-joint arm, for the unit tests.
 #[cfg(test)]
 mod test_arm {
-    use lfd_model::{ArmModel, ArmSpec};
-    use nalgebra::Vector3;
+    use lfd_model::ArmModel;
+    use lfd_testkit::urdf::{THREE_JOINT, three_joint_spec};
 
     pub fn three_joint_arm() -> ArmModel<3> {
-        let spec = ArmSpec {
-            joints: vec!["turn".into(), "shoulder".into(), "elbow".into()],
-            end_frame: "tool".into(),
-            locked_joints: Vec::new(),
-            gravity_mps2: Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2),
-        };
-        ArmModel::from_urdf_str(
-            include_str!("../tests/data/three_joint.urdf"),
-            &spec,
-            "three_joint.urdf",
-        )
-        .expect("the synthetic arm loads")
+        ArmModel::from_urdf_str(THREE_JOINT, &three_joint_spec(), "three_joint.urdf")
+            .expect("the synthetic arm loads")
     }
 }

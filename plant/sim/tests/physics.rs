@@ -472,32 +472,15 @@ fn baxter_defaults_derived_from_its_urdf_keep_the_tuned_values() {
 
 #[test]
 fn a_one_joint_pendulum_swings_at_its_natural_period() {
-    // A 1 kg point-like bob 0.5 m below a y-axis pivot (inertia 0.01 kg·m² about its centre):
-    // T = 2π·sqrt(I_pivot / (m g l)), I_pivot = 0.01 + 1·0.5², times 1 + θ₀²/16 for the
-    // amplitude θ₀ = 0.05 rad.
-    let urdf = r#"<robot name="pendulum">
-      <link name="base"/>
-      <link name="bob">
-        <inertial>
-          <origin xyz="0 0 -0.5" rpy="0 0 0"/>
-          <mass value="1.0"/>
-          <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
-        </inertial>
-      </link>
-      <joint name="pivot" type="revolute">
-        <parent link="base"/>
-        <child link="bob"/>
-        <axis xyz="0 1 0"/>
-        <limit effort="20" lower="-3" upper="3" velocity="10"/>
-      </joint>
-    </robot>"#;
-    let spec = ArmSpec {
-        joints: vec!["pivot".into()],
-        end_frame: "bob".into(),
-        locked_joints: Vec::new(),
-        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
-    };
-    let nominal = ArmModel::<1>::from_urdf_str(urdf, &spec, "pendulum").unwrap();
+    // lfd-testkit's pendulum, a 1 kg point-like bob 0.5 m below a y-axis pivot (inertia
+    // 0.01 kg·m² about its centre): T = 2π·sqrt(I_pivot / (m g l)), I_pivot = 0.01 + 1·0.5²,
+    // times 1 + θ₀²/16 for the amplitude θ₀ = 0.05 rad.
+    let nominal = ArmModel::<1>::from_urdf_str(
+        lfd_testkit::urdf::PENDULUM,
+        &lfd_testkit::urdf::pendulum_spec(),
+        "pendulum.urdf",
+    )
+    .unwrap();
     let theta0_rad = 0.05;
     let params = PlantParams {
         initial_q_rad: [theta0_rad],

@@ -1,5 +1,5 @@
 //! The arms the tests and benches drive the controller for, from the shipped robot presets
-//! (`config/robots/<name>.toml`, read by the shared `presets` module), effort overrides applied
+//! (`config/robots/<name>.toml`, read by lfd-testkit's `presets`), effort overrides applied
 //! as the configuration applies them (Baxter's s1 at Rethink's 100 N·m: the URDF's 50 N·m is
 //! below s1's gravity load).
 #![allow(dead_code)] // each test binary uses a part
@@ -7,8 +7,7 @@
 use lfd_control::ControllerParams;
 use lfd_model::ArmModel;
 
-#[path = "../../../../plant/model/tests/common/presets.rs"]
-pub mod presets;
+pub use lfd_testkit::presets;
 
 /// Baxter's neutral pose, rad (s0, s1, e0, e1, w0, w1, w2), from its preset.
 pub fn baxter_neutral_rad() -> [f64; 7] {

@@ -8,8 +8,7 @@ use lfd_loop::core::{CoreParams, LoopCore, PlantSample};
 use lfd_loop::safety::SafetyLimits;
 use lfd_loop::setpoints::SetpointLimits;
 use lfd_loop::{JointVector, Reference};
-use lfd_model::{ArmModel, ArmSpec};
-use nalgebra::Vector3;
+use lfd_model::ArmModel;
 
 pub const PERIOD_NS: u64 = 1_000_000;
 
@@ -24,22 +23,6 @@ pub struct Arm<const N: usize> {
     pub inertia: [f64; N],
     /// The joint the tests' setpoints move (Baxter's w0).
     pub moved: usize,
-}
-
-/// The arm `joints` → `end_frame` of `config/robots/<file>`, gravity -z.
-fn model<const N: usize>(file: &str, joints: &[&str], end_frame: &str) -> ArmModel<N> {
-    let path = format!("{}/../../config/robots/{file}", env!("CARGO_MANIFEST_DIR"));
-    ArmModel::from_urdf_file(path.as_ref(), &spec(joints, end_frame))
-        .unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn spec(joints: &[&str], end_frame: &str) -> ArmSpec {
-    ArmSpec {
-        joints: joints.iter().map(|j| j.to_string()).collect(),
-        end_frame: end_frame.into(),
-        locked_joints: Vec::new(),
-        gravity_mps2: Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2),
-    }
 }
 
 impl<const N: usize> Arm<N> {
@@ -102,67 +85,26 @@ impl<const N: usize> Arm<N> {
     }
 }
 
-/// Baxter's left arm, s1's effort at Rethink's 100 N·m as the config sets it; w0 moves.
+/// Baxter's left arm from its preset (s1's effort at Rethink's 100 N·m, as the configuration
+/// sets it), at its neutral pose; w0 moves.
 pub fn baxter() -> Arm<7> {
-    let spec = ArmSpec::baxter_left();
-    let joints: Vec<&str> = spec.joints.iter().map(String::as_str).collect();
-    let mut m = model("baxter/baxter.urdf", &joints, &spec.end_frame);
-    m.set_effort_limit("left_s1", 100.0).unwrap();
-    Arm::new("baxter", &m, [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0], 4)
+    let preset = lfd_testkit::preset("baxter-left");
+    Arm::new("baxter", &preset.configured_model(), preset.neutral(), 4)
 }
 
-/// The UR5 at its tool-down pose; wrist 1 moves.
+/// The UR5 from its preset, at its neutral pose (tool0 down); wrist 1 moves.
 pub fn ur5() -> Arm<6> {
-    let joints = [
-        "shoulder_pan_joint",
-        "shoulder_lift_joint",
-        "elbow_joint",
-        "wrist_1_joint",
-        "wrist_2_joint",
-        "wrist_3_joint",
-    ];
-    let m = model("ur5/ur5.urdf", &joints, "tool0");
-    Arm::new("ur5", &m, [0.0, -1.571, 1.571, -1.571, -1.571, 0.0], 3)
+    let preset = lfd_testkit::preset("ur5");
+    Arm::new("ur5", &preset.configured_model(), preset.neutral(), 3)
 }
 
-/// A continuous base yaw, then shoulder and elbow pitch; the base yaw moves.
-const THREE_JOINT_URDF: &str = r#"<robot name="three_joint">
-  <link name="base"/>
-  <link name="turret">
-    <inertial><origin xyz="0 0 0.05"/><mass value="2.0"/>
-      <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
-  </link>
-  <link name="upper">
-    <inertial><origin xyz="0 0 0.2"/><mass value="3.0"/>
-      <inertia ixx="0.04" iyy="0.04" izz="0.003" ixy="0" ixz="0" iyz="0"/></inertial>
-  </link>
-  <link name="fore">
-    <inertial><origin xyz="0 0 0.15"/><mass value="1.5"/>
-      <inertia ixx="0.012" iyy="0.012" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
-  </link>
-  <link name="tip"/>
-  <joint name="yaw" type="continuous">
-    <parent link="base"/><child link="turret"/><axis xyz="0 0 1"/>
-    <limit effort="30.0" velocity="2.0"/>
-  </joint>
-  <joint name="shoulder" type="revolute">
-    <parent link="turret"/><child link="upper"/><origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
-    <limit lower="-2.0" upper="2.0" effort="40.0" velocity="2.0"/>
-  </joint>
-  <joint name="elbow" type="revolute">
-    <parent link="upper"/><child link="fore"/><origin xyz="0 0 0.4"/><axis xyz="0 1 0"/>
-    <limit lower="-2.5" upper="2.5" effort="15.0" velocity="3.0"/>
-  </joint>
-  <joint name="tip_fixed" type="fixed">
-    <parent link="fore"/><child link="tip"/><origin xyz="0 0 0.3"/>
-  </joint>
-</robot>"#;
-
+/// lfd-testkit's yaw-pitch-pitch arm (a continuous base yaw, then shoulder and elbow pitch);
+/// the base yaw moves.
 pub fn three_joint() -> Arm<3> {
     let m = ArmModel::from_urdf_str(
-        THREE_JOINT_URDF,
-        &spec(&["yaw", "shoulder", "elbow"], "tip"),
-        "three_joint",
+        lfd_testkit::urdf::YAW_PITCH_PITCH,
+        &lfd_testkit::urdf::yaw_pitch_pitch_spec(),
+        "yaw_pitch_pitch.urdf",
     )
     .unwrap();
     Arm::new("three_joint", &m, [0.0, 0.4, 0.8], 0)

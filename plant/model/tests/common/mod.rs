@@ -1,23 +1,23 @@
-//! Shared test helpers: the Baxter model, the robot presets and sampling over lfd's PRNG.
+//! Shared test helpers: the Baxter model, the robot presets (from lfd-testkit) and sampling
+//! over lfd's PRNG.
 #![allow(dead_code)]
-
-pub mod presets;
 
 use std::path::PathBuf;
 
-use lfd_model::{ArmModel, ArmSpec, BaxterArm};
+use lfd_model::ArmModel;
 use nalgebra::SVector;
 
 pub use lfd_prng::SplitMix64;
+pub use lfd_testkit::presets;
 
-/// The project's Baxter URDF.
+/// The project's Baxter URDF (the baxter-left and baxter-right presets').
 pub fn urdf_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/baxter/baxter.urdf")
+    presets::repo_path(&presets::preset("baxter-left").urdf)
 }
 
 /// Baxter's left arm.
-pub fn baxter_left() -> BaxterArm {
-    BaxterArm::from_urdf_file(&urdf_path(), &ArmSpec::baxter_left()).expect("Baxter URDF loads")
+pub fn baxter_left() -> ArmModel<7> {
+    lfd_testkit::baxter_left()
 }
 
 /// Sampling helpers over lfd's PRNG.

@@ -10,8 +10,8 @@ use nalgebra::Vector3;
 
 pub use lfd_prng::SplitMix64;
 
-#[path = "../../../model/tests/common/presets.rs"]
-pub mod presets;
+pub use lfd_testkit::presets;
+pub use lfd_testkit::urdf::{THREE_JOINT as THREE_JOINT_URDF, three_joint_spec};
 
 /// An arm as the tests use it.
 #[derive(Debug, Clone)]
@@ -75,10 +75,6 @@ fn without_gravity(spec: &ArmSpec) -> ArmSpec {
     }
 }
 
-fn standard_gravity() -> Vector3<f64> {
-    Vector3::new(0.0, 0.0, -ArmSpec::STANDARD_GRAVITY_MPS2)
-}
-
 /// The arm of robot preset `name` (`config/robots/<name>.toml`): the nominal models with the
 /// preset's effort overrides, as lfd's configuration applies them, and the plant's parameters
 /// derived from the URDF model.
@@ -118,19 +114,6 @@ pub fn ur5() -> Arm<6> {
 /// The Franka Panda, end frame panda_hand_tcp, at the middle of its limits.
 pub fn panda() -> Arm<7> {
     arm("panda")
-}
-
-/// The text of the synthetic three-joint arm (`tests/data/three_joint.urdf`).
-pub const THREE_JOINT_URDF: &str = include_str!("../data/three_joint.urdf");
-
-/// The synthetic arm's spec: joints turn, shoulder, elbow (continuous); end frame tool.
-pub fn three_joint_spec() -> ArmSpec {
-    ArmSpec {
-        joints: ["turn", "shoulder", "elbow"].map(String::from).to_vec(),
-        end_frame: "tool".into(),
-        locked_joints: Vec::new(),
-        gravity_mps2: standard_gravity(),
-    }
 }
 
 /// The synthetic three-joint arm, at the middle of its limits (upper arm level).

@@ -1,15 +1,12 @@
 //! The robot presets every per-robot test and bench runs on, read from the presets the
 //! configuration ships (`config/robots/<name>.toml`: URDF, joints, end frame, neutral pose,
 //! effort overrides), so tests and configuration share one copy of each robot's data; and
-//! [`for_each_preset!`], which instantiates generic code once per preset with its compile-time
-//! joint count.
+//! [`for_each_preset!`](crate::for_each_preset), which instantiates generic code once per
+//! preset with its compile-time joint count.
 //!
-//! Shared through `#[path]` by the tests and benches of lfd-model, lfd-ik, lfd-sim and
-//! lfd-control (each with `toml` as a dev-dependency), so a new robot is added to the
-//! configuration once and to [`PRESET_NAMES`] and the macro here. Every joint not listed is
-//! locked at 0; gravity is (0, 0, −9.81) in the URDF root frame, as in the Pinocchio references
-//! (`tests/data/<name>_reference.json`).
-#![allow(dead_code)]
+//! A new robot is added to the configuration once and to [`PRESET_NAMES`] and the macro here.
+//! Every joint not listed is locked at 0; gravity is (0, 0, −9.81) in the URDF root frame, as
+//! in the Pinocchio references (`plant/model/tests/data/<name>_reference.json`).
 
 use std::path::PathBuf;
 
@@ -23,7 +20,7 @@ pub const PRESET_NAMES: [&str; 4] = ["baxter-left", "baxter-right", "panda", "ur
 /// One serial arm of a URDF, as its preset file describes it.
 #[derive(Debug, Clone)]
 pub struct Preset {
-    /// Preset name, as in `tests/data/<name>_reference.json`.
+    /// Preset name, as in `plant/model/tests/data/<name>_reference.json`.
     pub name: String,
     /// URDF path relative to the repository root.
     pub urdf: String,
@@ -40,7 +37,7 @@ pub struct Preset {
 /// Calls `$m!(ident, N, "name")` for every preset: a test-name identifier, the number of
 /// moving joints (a const generic, so it cannot come from the files at run time) and the
 /// preset's name in [`PRESET_NAMES`].
-#[allow(unused_macros)] // test binaries that use only the table
+#[macro_export]
 macro_rules! for_each_preset {
     ($m:ident) => {
         $m!(baxter_left, 7, "baxter-left");
@@ -49,10 +46,9 @@ macro_rules! for_each_preset {
         $m!(ur5, 6, "ur5");
     };
 }
-#[allow(unused_imports)] // likewise
-pub(crate) use for_each_preset;
+pub use crate::for_each_preset;
 
-/// A path relative to the repository root (every crate using this file sits two levels down).
+/// A path relative to the repository root.
 pub fn repo_path(relative: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
