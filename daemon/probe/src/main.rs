@@ -33,12 +33,12 @@ use lfd_config::Config;
 use lfd_ipc::{
     ArmIdentity, ArmMessage, IpcService, NO_COMMAND, PlantState, ServiceNames, TorqueCommand,
 };
-use lfd_model::RobotSection;
 use lfd_loop::safety::Transition;
 use lfd_loop::{
     DaemonState, Door, Flow, LoopEffect, LoopInput, PlantSample, Recorded, Reference, Requests,
     TickCore, TickDriver, TickLog, TickOutput, TickPorts, TickReport,
 };
+use lfd_model::RobotSection;
 use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, PlantLink, RunStats, ServeOptions};
 use lfd_rt::latency::LatencyHistogram;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};

@@ -6,9 +6,8 @@
 mod common;
 
 use common::{Arm, Sample, SplitMix64, THREE_JOINT_URDF, baxter, three_joint_spec};
-use lfd_model::{ArmModel, ArmSpec};
+use lfd_model::ArmModel;
 use lfd_sim::{JointVector, Plant, PlantParams, SimError, StepError};
-use nalgebra::Vector3;
 
 const DT_S: f64 = 1e-3;
 
