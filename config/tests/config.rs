@@ -192,7 +192,7 @@ fn a_section_read_by_its_owner_names_the_layer_key_and_line() {
     assert!(e.to_string().starts_with("test.toml"), "{e}");
     let e = c
         .section("client")
-        .invalid("client.tau_s", -1.0, "positive");
+        .invalid("client.arrival_tolerance_m", -1.0, "positive");
     assert!(e.to_string().starts_with(EMBEDDED), "{e}");
     let e = c
         .section("client")
