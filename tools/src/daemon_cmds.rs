@@ -87,7 +87,10 @@ pub fn stats(args: &StatsArgs, prefix: &str, state_dir: &Path) -> anyhow::Result
     if args.reset {
         let r = conn.control(ControlCommand::StatsReset)?;
         if r.reason() != Ok(ControlReplyReason::Done) {
-            bail!("stats reset refused: {:?}", r.reason());
+            bail!(
+                "stats reset refused: {}",
+                crate::goal::reason_words(r.reason())
+            );
         }
     }
     Ok(())

@@ -221,8 +221,8 @@ fn place_obstacle(plan: &Plan, run: &Running) -> anyhow::Result<Option<[f64; 4]>
     match run.request(Duration::from_secs(20), &request) {
         Answer::Accepted => Ok(obstacle),
         Answer::Refused(reply) => bail!(
-            "the obstacle {x},{y},{z},{r:?} was refused: {:?}",
-            reply.reason()
+            "the obstacle {x},{y},{z},{r} was refused: {}",
+            crate::goal::reason_words(reply.reason())
         ),
         Answer::Unanswered(_) => bail!(
             "lfd-client did not take the obstacle; see {}",
@@ -236,7 +236,10 @@ fn send_first_goal(plan: &Plan, run: &Running) -> anyhow::Result<()> {
     let request = crate::goal::goal_request(plan.goal, None, plan.args.tau_s, false);
     match run.request(Duration::from_secs(20), &request) {
         Answer::Accepted => Ok(()),
-        Answer::Refused(reply) => bail!("the first goal was refused: {:?}", reply.reason()),
+        Answer::Refused(reply) => bail!(
+            "the first goal was refused: {}",
+            crate::goal::reason_words(reply.reason())
+        ),
         Answer::Unanswered(_) => bail!(
             "lfd-client did not take the goal; see {}",
             run.stack.log_path("lfd-client").display()
@@ -269,7 +272,10 @@ fn drive(plan: &Plan, run: &mut Running) -> anyhow::Result<Motion> {
         if m.retarget_tick.is_none() && t0.elapsed().as_secs_f64() >= 0.5 * plan.tau_s {
             let r = crate::goal::send_goal(&run.conn, plan.goal2_m, None, true)?;
             if r.accepted != 1 {
-                bail!("the halfway goal was refused: {:?}", r.reason());
+                bail!(
+                    "the halfway goal was refused: {}",
+                    crate::goal::reason_words(r.reason())
+                );
             }
             m.retarget_tick = Some(m.arm_log.last().map_or(0, |a| a.2));
         }

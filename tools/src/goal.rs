@@ -93,6 +93,14 @@ pub fn send(conn: &Connection, request: &GoalRequest) -> anyhow::Result<GoalRepl
     Ok(conn.goal("goal", request)?)
 }
 
+/// A reply's reason in words (the code's name, or what was wrong with the code), for messages.
+pub(crate) fn reason_words<T: std::fmt::Display, E: std::fmt::Display>(r: Result<T, E>) -> String {
+    match r {
+        Ok(reason) => reason.to_string(),
+        Err(e) => e.to_string(),
+    }
+}
+
 /// Prints the answer to `what` (text or `--json`); returns whether it was accepted.
 pub(crate) fn report(what: &str, r: &GoalReply, json: bool) -> bool {
     let reason = r.reason().unwrap_or(GoalReplyReason::NotReady);
@@ -205,4 +213,18 @@ pub fn run_obstacle(args: &ObstacleArgs, prefix: &str) -> anyhow::Result<bool> {
     let conn = Connection::open(prefix, "goal")?;
     let r = send(&conn, &request)?;
     Ok(report(&what, &r, args.json))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reason_words;
+    use lfd_ipc::GoalReplyReason;
+
+    #[test]
+    fn a_refusal_reads_as_the_reasons_name_not_rust_debug_text() {
+        let ok: Result<GoalReplyReason, String> = Ok(GoalReplyReason::NotReady);
+        assert_eq!(reason_words(ok), GoalReplyReason::NotReady.as_str());
+        let bad: Result<GoalReplyReason, String> = Err("unknown reason code 99".into());
+        assert_eq!(reason_words(bad), "unknown reason code 99");
+    }
 }
