@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::bail;
-use lfd_gateway::local::Connection;
 use lfd_gateway::status::{stats_json, status_json, status_text};
+use lfd_ipc::local::Connection;
 use lfd_ipc::{
     ControlCommand, ControlReply, ControlReplyReason, DaemonState, DaemonStatus, FaultReason,
 };

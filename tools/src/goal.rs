@@ -8,7 +8,7 @@ use lfd_ipc::{
 use nalgebra::UnitQuaternion;
 
 use crate::arm::{orientation_arg, parse_n};
-use lfd_gateway::local::Connection;
+use lfd_ipc::local::Connection;
 
 /// A point in the base frame, as three positional numbers X Y Z (m).
 #[derive(clap::Args, Debug)]

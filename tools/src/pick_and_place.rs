@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use lfd_config::ClientConfig;
-use lfd_gateway::local::Connection;
+use lfd_ipc::local::Connection;
 use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService, Subscriber};
 use lfd_motion::learning::{LearnOptions, Learning, learn};
 use lfd_stack::scenario::{Answer, send_until_answered};

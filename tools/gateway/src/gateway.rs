@@ -12,10 +12,10 @@ use lfd_ipc::{ArmState, ControlCommand, DaemonStatus};
 use serde_json::Value;
 use zenoh::Wait;
 
-use crate::local::{Connection, LocalError};
 use crate::net::{Auth, Credentials, NetError, zenoh_err};
 use crate::status::{stats_json, status_json};
 use crate::wire::{self, Command, Refusal, WireArmState, WireControlReply, WireGoalReply};
+use lfd_ipc::local::{Connection, LocalError};
 
 /// Period of the `status` publication (10 Hz, lfdd's own status rate).
 pub const STATUS_PERIOD: Duration = Duration::from_millis(100);

@@ -6,13 +6,11 @@
 //! `[gateway] arm_state_hz`), `stats` (1 Hz), with a liveliness token `lfd/<robot_id>`. It
 //! answers queries on `lfd/<robot_id>/{status,stats,goal,obstacle,reset,stop}`, forwarding the
 //! commands through the same iceoryx2 request-response path local `lfdctl` takes
-//! ([`local::Connection`]); Zenoh's user/password authentication admits the session and its
+//! ([`lfd_ipc::local::Connection`]); Zenoh's user/password authentication admits the session and its
 //! access control shows the command keys only to the command users. The hard loop
 //! never waits on any of this: lfdd publishes into shared memory whether or not a gateway
 //! reads, and answers commands as it does a local `lfdctl`.
 //!
-//! * [`local`]: the iceoryx2 side, lfd-ipc's (re-exported here for one release; use
-//!   `lfd_ipc::local`).
 //! * [`status`]: the status as JSON and text (`lfdctl status`'s rendering, local and remote).
 //! * [`wire`]: keys and JSON payloads.
 //! * [`net`]: the Zenoh session configuration.
@@ -20,7 +18,6 @@
 //! * [`remote`]: the caller's side (`lfdctl --remote`).
 
 pub mod gateway;
-pub use lfd_ipc::local;
 pub mod net;
 pub mod remote;
 pub mod status;
