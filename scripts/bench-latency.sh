@@ -17,10 +17,16 @@
 #        answer polling against lfd-plant's command wait on the same CPUs, the same messages,
 #        no controller and no plant step;
 # then lfdd. Every window records the host's steal time on the daemon's CPU. Prints a Markdown
-# table and lfdd ÷ floor ratios (wake-up p99, p99.9, max against (a), (a') and (b); the plant
-# round trip p99 against (b)'s; deadline misses against each floor's samples later than one
-# period) and, with --write FILE, puts them into FILE between the markers
+# table and lfdd ÷ floor ratios (the sleep's wake-up p99, p99.9, max against (a), (a') and
+# (b); the plant round trip p99 against (b)'s; deadline misses against each floor's samples
+# later than one period) and, with --write FILE, puts them into FILE between the markers
 # <!-- bench-latency:begin --> and <!-- bench-latency:end -->.
+#
+# Two wake-up measures, kept apart: the sleep's wake-up error (`sleep_wake_error_ns`: how late
+# clock_nanosleep returned against the time it asked for — the deadline with `sleep`, the
+# deadline − the spin window with `hybrid`; none with `spin`), the quantity cyclictest
+# measures and the one compared with it; and the tick's start error (`wake_error_ns`: the
+# tick's start − its deadline, after a hybrid wait's spin), shown beside it.
 #
 #   scripts/bench-latency.sh [--seconds N] [--runs "sleep hybrid spin"] [--write BENCHMARKS.md]
 #                            [--out-dir DIR] [--build] [--no-cyclictest] [--no-echo]
@@ -303,8 +309,9 @@ companion_window() { # index cfg prefix
 }
 
 # ---- floor (b): the bare iceoryx2 echo pair with the run's scheduling and waits ----
-# Prints "wake_p50 wake_p99 wake_p999 wake_max rtt_p50 rtt_p99 rtt_p999 compute_p50 compute_p99
-# misses overruns missing ticks wake_over_period steal" (ns for the times).
+# Prints "sleep_p50 sleep_p99 sleep_p999 sleep_max sleep_count start_p99 start_max rtt_p50 rtt_p99 rtt_p999
+# compute_p50 compute_p99 misses overruns missing ticks wake_over_period steal" (ns for the
+# times; sleep_* = the sleep's wake-up error, start_* = the tick's start error).
 echo_window() { # index cfg
     local dir="$out_dir/echo-$1" j0 j1 steal
     mkdir -p "$dir"
@@ -314,14 +321,18 @@ echo_window() { # index cfg
     j1="$(cpu_jiffies "$daemon_cpu")"
     steal="$(steal_pct "$j0" "$j1")"
     jq -r --arg steal "$steal" '.loop as $l | $l.histograms as $h |
-        [$h.wake_error_ns.p50, $h.wake_error_ns.p99, $h.wake_error_ns.p999, $h.wake_error_ns.max,
+        [$h.sleep_wake_error_ns.p50, $h.sleep_wake_error_ns.p99, $h.sleep_wake_error_ns.p999,
+         $h.sleep_wake_error_ns.max, $h.sleep_wake_error_ns.count, $h.wake_error_ns.p99,
+         $h.wake_error_ns.max,
          $h.plant_rtt_ns.p50, $h.plant_rtt_ns.p99, $h.plant_rtt_ns.p999,
          $h.compute_ns.p50, $h.compute_ns.p99,
          $l.deadline_misses, $l.overruns, $l.answers_missing, $l.ticks, $l.wake_over_period, $steal]
         | map(tostring) | join(" ")' "$dir/pair.json"
 }
 
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "–" }'; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a != "–" && b != "–" && b > 0) printf "%.2f", a / b; else print "–" }'; }
+# A sleep wake-up of the echo pair in µs, – when its loop never slept (count 0 gives 0 ns).
+sleep_us() { if [[ "${e_wcount:-1}" -gt 0 ]]; then us "$1"; else echo "–"; fi; }
 
 rows=()
 ratios=()
@@ -341,21 +352,21 @@ for run in $runs; do
         cyc_load="$(loadavg)"
         cyc="$(cyclictest_window "$run_index-alone")"
         read -r cyc_n cyc_p50 cyc_p99 cyc_p999 cyc_max cyc_late cyc_steal <<< "$cyc"
-        rows+=("| (a) cyclictest alone | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples, $cyc_late later than 1 ms) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | $cyc_late | | | $cyc_n | | | $cyc_steal | $cyc_load → $(loadavg) |")
+        rows+=("| (a) cyclictest alone | \`cyclictest -m -p 80 -i 1000 -t 1 -a $daemon_cpu -l $((seconds * 1000)) -q -h 20000\` ($cyc_n samples, $cyc_late later than 1 ms) | $cyc_p50 | $cyc_p99 | $cyc_p999 | $cyc_max | | | | | | | | | | $cyc_late | | | $cyc_n | | | $cyc_steal | $cyc_load → $(loadavg) |")
         echo "bench-latency: cyclictest ${seconds} s on CPU $daemon_cpu with the companion load of '$run' (load $(loadavg))" >&2
         cmp_load="$(loadavg)"
         # Not in a $(…) subshell: the processes it starts stay in started_pids for clean-up.
         companion_window "$run_index" "$rdir/config.toml" "${prefix}_cmp" > "$rdir/companion.summary"
         cmp="$(cat "$rdir/companion.summary")"
         read -r cmp_n cmp_p50 cmp_p99 cmp_p999 cmp_max cmp_late cmp_steal cmp_cmds cmp_steps <<< "$cmp"
-        rows+=("| (a') cyclictest + companion | the same, while lfd-plant (CPU $plant_cpu, this run's config) is driven by \`lfd-echo-probe loop --hold-torque\` on CPU $plant_cpu, FIFO 90, sleep ($cmp_cmds commands, $cmp_steps plant steps) | $cmp_p50 | $cmp_p99 | $cmp_p999 | $cmp_max | | | | | | | | $cmp_late | | | $cmp_n | | | $cmp_steal | $cmp_load → $(loadavg) |")
+        rows+=("| (a') cyclictest + companion | the same, while lfd-plant (CPU $plant_cpu, this run's config) is driven by \`lfd-echo-probe loop --hold-torque\` on CPU $plant_cpu, FIFO 90, sleep ($cmp_cmds commands, $cmp_steps plant steps) | $cmp_p50 | $cmp_p99 | $cmp_p999 | $cmp_max | | | | | | | | | | $cmp_late | | | $cmp_n | | | $cmp_steal | $cmp_load → $(loadavg) |")
     fi
     if [[ $echo_on -eq 1 ]]; then
         echo "bench-latency: echo pair ${seconds} s with the scheduling of '$run' (load $(loadavg))" >&2
         ech_load="$(loadavg)"
         ech="$(echo_window "$run_index" "$rdir/config.toml")"
-        read -r e_w50 e_w99 e_w999 e_wmax e_r50 e_r99 e_r999 e_c50 e_c99 e_miss e_over e_missing e_ticks e_wlate e_steal <<< "$ech"
-        rows+=("| (b) echo pair | \`lfd-echo-probe --config <this run's> pair --seconds $seconds\`: lfdd's wait and polling vs lfd-plant's command wait, no controller, no step ($e_wlate wake-ups later than 1 ms) | $(us "$e_w50") | $(us "$e_w99") | $(us "$e_w999") | $(us "$e_wmax") | $(us "$e_r50") | $(us "$e_r99") | $(us "$e_r999") | $(us "$e_c50") | $(us "$e_c99") | | | $e_miss | $e_over | $e_missing | $e_ticks | | | $e_steal | $ech_load → $(loadavg) |")
+        read -r e_w50 e_w99 e_w999 e_wmax e_wcount e_s99 e_smax e_r50 e_r99 e_r999 e_c50 e_c99 e_miss e_over e_missing e_ticks e_wlate e_steal <<< "$ech"
+        rows+=("| (b) echo pair | \`lfd-echo-probe --config <this run's> pair --seconds $seconds\`: lfdd's wait and polling vs lfd-plant's command wait, no controller, no step ($e_wlate tick starts later than 1 ms) | $(sleep_us "$e_w50") | $(sleep_us "$e_w99") | $(sleep_us "$e_w999") | $(sleep_us "$e_wmax") | $(us "$e_s99") | $(us "$e_smax") | $(us "$e_r50") | $(us "$e_r99") | $(us "$e_r999") | $(us "$e_c50") | $(us "$e_c99") | | | $e_miss | $e_over | $e_missing | $e_ticks | | | $e_steal | $ech_load → $(loadavg) |")
     fi
     load_before="$(loadavg)"; others_before="$(busy_others)"
     echo "bench-latency: run '$run' ($sched_desc), ${seconds} s, load $load_before" >&2
@@ -404,11 +415,14 @@ for run in $runs; do
     # ... and daemon's send stamp -> plant's answer published (forward path + step).
     fwd=$(sed -n 's/.*command sent → state published: p50 \([0-9]*\) p99 \([0-9]*\) p99.9 [0-9]* max \([0-9]*\) ns.*/\1 \2 \3/p' "$rdir/plant.log")
     read -r fwd_p50 fwd_p99 fwd_max <<< "${fwd:-0 0 0}"
-    row="| $run | $sched_desc | $(us "$(h wake_error_ns p50)") | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns p999)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $run_steal | $load_before → $load_after ($others_before → $others_after) |"
+    # With `spin` (or a hybrid wait that never began before its window) nothing slept: "–".
+    sw() { if [[ "$(h sleep_wake_error_ns count)" -gt 0 ]]; then us "$(h sleep_wake_error_ns "$1")"; else echo "–"; fi; }
+    row="| $run | $sched_desc | $(sw p50) | $(sw p99) | $(sw p999) | $(sw max) | $(us "$(h wake_error_ns p99)") | $(us "$(h wake_error_ns max)") | $(us "$(h plant_rtt_ns p50)") | $(us "$(h plant_rtt_ns p99)") | $(us "$(h plant_rtt_ns p999)") | $(us "$(h compute_ns p50)") | $(us "$(h compute_ns p99)") | $(us "$fwd_p50") / $(us "$fwd_p99") | $(us "$step_p50") / $(us "$step_p99") | $(c deadline_misses) | $(c overruns) | $(c plant_late) | $(h wake_error_ns count) | $d_cpu | $p_cpu | $run_steal | $load_before → $load_after ($others_before → $others_after) |"
     rows+=("$row")
     echo "$row" >&2
     # lfdd ÷ each floor measured just before it: "a / a' / b", – where a floor was skipped.
-    w99=$(us "$(h wake_error_ns p99)"); w999=$(us "$(h wake_error_ns p999)"); wmax=$(us "$(h wake_error_ns max)")
+    # The sleep's wake-up against cyclictest's (the same quantity); – when nothing slept.
+    w99=$(sw p99); w999=$(sw p999); wmax=$(sw max)
     three() { # lfdd_value a a' b(µs)
         local x="–" y="–" z="–"
         [[ -n "$cyc" ]] && x=$(ratio "$1" "$2") && y=$(ratio "$1" "$3")
@@ -417,7 +431,7 @@ for run in $runs; do
     }
     rtt_ratio="–"; [[ -n "$ech" ]] && rtt_ratio="$(ratio "$(us "$(h plant_rtt_ns p99)")" "$(us "$e_r99")") ($(us "$(h plant_rtt_ns p99)") vs $(us "$e_r99"))"
     misses="$(c deadline_misses) vs $([[ -n "$cyc" ]] && echo "$cyc_late / $cmp_late" || echo "– / –") / $([[ -n "$ech" ]] && echo "$e_miss" || echo "–")"
-    ratios+=("| $run | $(three "$w99" "${cyc_p99:-0}" "${cmp_p99:-0}" "$(us "${e_w99:-0}")") | $(three "$w999" "${cyc_p999:-0}" "${cmp_p999:-0}" "$(us "${e_w999:-0}")") | $(three "$wmax" "${cyc_max:-0}" "${cmp_max:-0}" "$(us "${e_wmax:-0}")") | $rtt_ratio | $misses | $run_steal vs $([[ -n "$cyc" ]] && echo "$cyc_steal / $cmp_steal" || echo "– / –") / $([[ -n "$ech" ]] && echo "$e_steal" || echo "–") |")
+    ratios+=("| $run | $(three "$w99" "${cyc_p99:-0}" "${cmp_p99:-0}" "$(sleep_us "${e_w99:-0}")") | $(three "$w999" "${cyc_p999:-0}" "${cmp_p999:-0}" "$(sleep_us "${e_w999:-0}")") | $(three "$wmax" "${cyc_max:-0}" "${cmp_max:-0}" "$(sleep_us "${e_wmax:-0}")") | $rtt_ratio | $misses | $run_steal vs $([[ -n "$cyc" ]] && echo "$cyc_steal / $cmp_steal" || echo "– / –") / $([[ -n "$ech" ]] && echo "$e_steal" || echo "–") |")
     jq -n --arg run "$run" --arg sched "$sched_desc" --argjson wall "$wall_s" \
         --argjson dcpu "$d_cpu" --argjson pcpu "$p_cpu" --arg lb "$load_before" --arg la "$load_after" \
         --argjson sp50 "$step_p50" --argjson sp99 "$step_p99" --argjson smax "$step_max" \
@@ -438,17 +452,21 @@ table="$out_dir/table.md"
     echo "\`scripts/bench-latency.sh --seconds $seconds --runs \"$runs\"$([[ $window_us -ne 100 ]] && echo " --spin-window-us $window_us")$([[ $idle_poll -eq 1 ]] && echo " --idle-poll")$([[ $cyclictest_on -eq 0 ]] && echo " --no-cyclictest")$([[ $echo_on -eq 0 ]] && echo " --no-echo")\`. All times µs."
     echo "Daemon on CPU $daemon_cpu, plant on CPU $plant_cpu, memory locked; holding, no client.$([[ $idle_poll -eq 1 ]] && echo " A SCHED_IDLE busy loop on each CPU kept the vCPUs out of HLT (--idle-poll).")${cyc_note:+ $cyc_note}"
     echo
-    echo "| run | scheduling | wake p50 | wake p99 | wake p99.9 | wake max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | host steal % (daemon CPU) | load avg before → after (what else ran) |"
-    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    echo "| run | scheduling | sleep wake-up p50 | sleep wake-up p99 | sleep wake-up p99.9 | sleep wake-up max | tick start p99 | tick start max | RTT p50 | RTT p99 | RTT p99.9 | compute p50 | compute p99 | sent → plant published p50 / p99 | plant step p50 / p99 | deadline misses | overruns | plant late | ticks measured | lfdd CPU % | plant CPU % | host steal % (daemon CPU) | load avg before → after (what else ran) |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     printf '%s\n' "${rows[@]}"
     echo
     echo "lfdd against the floors measured just before it, each cell \"÷ (a) / ÷ (a') / ÷ (b)\":"
     echo
-    echo "| run | wake p99 ÷ floor | wake p99.9 ÷ floor | wake max ÷ floor | RTT p99 ÷ echo pair's | deadline misses: lfdd vs (a) / (a') samples > 1 ms / (b) misses | steal % run vs (a) / (a') / (b) |"
+    echo "| run | sleep wake-up p99 ÷ floor | sleep wake-up p99.9 ÷ floor | sleep wake-up max ÷ floor | RTT p99 ÷ echo pair's | deadline misses: lfdd vs (a) / (a') samples > 1 ms / (b) misses | steal % run vs (a) / (a') / (b) |"
     echo "|---|---|---|---|---|---|---|"
     printf '%s\n' "${ratios[@]}"
     echo
-    echo "wake = tick wake-up error (actual − scheduled); RTT = plant round trip (command sent →"
+    echo "sleep wake-up = how late the wait's clock_nanosleep returned against the time it asked for"
+    echo "(lfdd's and the echo pair's \`sleep_wake_error_ns\`: the deadline with sleep, the deadline −"
+    echo "the spin window with hybrid, – with spin, which never sleeps): cyclictest's quantity, so the"
+    echo "one its rows and the ratios compare; tick start = the tick's start − its deadline"
+    echo "(\`wake_error_ns\`: with hybrid, after the spin to the deadline). RTT = plant round trip (command sent →"
     echo "state of that tick received); compute = the daemon's tick work (state receive → command"
     echo "published; the echo pair's: receive → published without a controller); sent → plant"
     echo "published = the daemon's send stamp → the plant's answer published (forward path + step,"

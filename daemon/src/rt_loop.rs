@@ -31,7 +31,7 @@ use lfd_ipc::{
     IpcService, MESSAGE_VERSION, ServiceNames, Setpoint, Subscriber, from_wire, to_wire,
 };
 use lfd_plant::PlantLink;
-use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until, wait_until_warming};
+use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until_warming};
 
 use lfd_loop::replay::LogEntry;
 use lfd_loop::{
@@ -439,21 +439,25 @@ impl<const N: usize> TickPorts<N, LoopCore<N>> for DaemonPorts<N> {
         monotonic_ns()
     }
 
-    /// Waits (warming, if configured); records wake-up error and period.
+    /// Waits (warming, if configured); records the sleep's wake-up error, the tick's start
+    /// error and the period.
     fn wait(&mut self, deadline_ns: u64, warm: &dyn Fn()) -> u64 {
-        let woke = if self.cfg.warm_tick {
-            wait_until_warming(self.cfg.wait, deadline_ns, || {
+        let warm_tick = self.cfg.warm_tick;
+        let woke = wait_until_warming(self.cfg.wait, deadline_ns, || {
+            if warm_tick {
                 warm();
                 self.warm_buffers();
-            })
-        } else {
-            wait_until(self.cfg.wait, deadline_ns)
-        };
-        self.wake_error_ns = woke.saturating_sub(deadline_ns);
+            }
+        });
+        if let Some(late) = woke.sleep_wake_error_ns {
+            self.stats.sleep_wake_error_ns.record(late);
+        }
+        let start = woke.start_ns;
+        self.wake_error_ns = start.saturating_sub(deadline_ns);
         self.stats.wake_error_ns.record(self.wake_error_ns);
-        self.stats.period_ns.record(woke - self.last_woke);
-        self.last_woke = woke;
-        woke
+        self.stats.period_ns.record(start - self.last_woke);
+        self.last_woke = start;
+        start
     }
 
     fn read_requests(&mut self, tick: u64, door: &mut Door<'_, N>) -> Requests {

@@ -33,7 +33,8 @@ pub struct TickRecord<const N: usize> {
     pub compensation_nm: [f64; N],
     /// Column norms of Ŵ.
     pub weight_norms: [f64; N],
-    /// Wake-up error.
+    /// Tick start error: the tick's start (the wait's return; with `hybrid`, after the spin)
+    /// − its deadline.
     pub wake_error_ns: u64,
     /// Compute time (plant read → command published).
     pub compute_ns: u64,
@@ -74,11 +75,20 @@ impl<const N: usize> Default for TickRecord<N> {
     }
 }
 
+/// Report name of [`LoopStats::sleep_wake_error_ns`] (its `.hgrm` stem and `stats.json` key).
+pub const SLEEP_WAKE_ERROR_NAME: &str = "sleep_wake_error_ns";
+
 /// The loop's histograms and counters, copied out without allocating.
 #[derive(Debug, Clone, Default)]
 pub struct LoopStats {
-    /// Wake-up error: actual − scheduled.
+    /// Tick start error: the tick's start (the wait's return; with `hybrid`, after the spin to
+    /// the deadline) − its deadline. Reported as `wake_error_ns`.
     pub wake_error_ns: LatencyHistogram,
+    /// The wait's sleep alone: how late `clock_nanosleep` returned against the time it asked
+    /// for (the deadline with `sleep`, the deadline − the spin window with `hybrid`; no sample
+    /// with `spin` or a hybrid wait begun inside its window). The kernel's wake-up latency,
+    /// what cyclictest measures.
+    pub sleep_wake_error_ns: LatencyHistogram,
     /// Compute time per tick.
     pub compute_ns: LatencyHistogram,
     /// Command sent → state of that tick received.
@@ -129,6 +139,8 @@ impl LoopStats {
     /// Copies `other` in without allocating (same histogram bounds).
     pub fn copy_from(&mut self, other: &LoopStats) {
         self.wake_error_ns.copy_from(&other.wake_error_ns);
+        self.sleep_wake_error_ns
+            .copy_from(&other.sleep_wake_error_ns);
         self.compute_ns.copy_from(&other.compute_ns);
         self.plant_rtt_ns.copy_from(&other.plant_rtt_ns);
         self.period_ns.copy_from(&other.period_ns);
@@ -141,6 +153,7 @@ impl LoopStats {
     /// (`lfd_loop::LoopCore::reset_timing_counters`).
     pub fn reset(&mut self) {
         self.wake_error_ns.reset();
+        self.sleep_wake_error_ns.reset();
         self.compute_ns.reset();
         self.plant_rtt_ns.reset();
         self.period_ns.reset();
@@ -150,8 +163,10 @@ impl LoopStats {
         self.counters.records_dropped = 0;
     }
 
-    /// The histograms with their report names ([`lfd_ipc::HISTOGRAM_NAMES`] order).
-    pub fn histograms(&self) -> [(&'static str, &LatencyHistogram); 5] {
+    /// The histograms with their report names: [`lfd_ipc::HISTOGRAM_NAMES`] (those the status
+    /// message carries) in order, then [`SLEEP_WAKE_ERROR_NAME`] (`stats.json` and `.hgrm`
+    /// only).
+    pub fn histograms(&self) -> [(&'static str, &LatencyHistogram); 6] {
         let h = [
             &self.wake_error_ns,
             &self.compute_ns,
@@ -159,6 +174,10 @@ impl LoopStats {
             &self.period_ns,
             &self.setpoint_age_ns,
         ];
-        std::array::from_fn(|i| (lfd_ipc::HISTOGRAM_NAMES[i], h[i]))
+        let names = lfd_ipc::HISTOGRAM_NAMES;
+        std::array::from_fn(|i| match i {
+            5 => (SLEEP_WAKE_ERROR_NAME, &self.sleep_wake_error_ns),
+            _ => (names[i], h[i]),
+        })
     }
 }

@@ -51,7 +51,15 @@ fn holds_against_the_plant_and_stops_cleanly_on_sigterm_with_reports_on_disk() {
     let stats: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
     assert!(stats["ticks"].as_u64() > Some(1500), "{stats}");
-    for name in ["wake_error_ns", "compute_ns", "plant_rtt_ns", "period_ns"] {
+    // The default `hybrid` wait sleeps before it spins: its sleep's wake-up error is kept
+    // apart from the tick's start error.
+    for name in [
+        "wake_error_ns",
+        "sleep_wake_error_ns",
+        "compute_ns",
+        "plant_rtt_ns",
+        "period_ns",
+    ] {
         let text = std::fs::read_to_string(dir.join(format!("{name}.hgrm"))).unwrap();
         assert!(text.trim_start().starts_with("Value"), "{name}.hgrm header");
         assert!(text.contains("#[Max"), "{name}.hgrm footer");

@@ -65,42 +65,71 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     }
 }
 
+/// How a wait for a deadline ended: two different measures, one for each part of the wait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Woke {
+    /// When the wait returned, ns: the start of the work the deadline begins (with `Hybrid`,
+    /// the end of the spin). `start_ns` − deadline is the tick's start error.
+    pub start_ns: u64,
+    /// How late the wait's `clock_nanosleep` returned against the time it asked for (the
+    /// deadline with `Sleep`, the deadline − the spin window with `Hybrid`), ns: the kernel's
+    /// wake-up latency, the quantity cyclictest measures. `None` when the wait did not sleep
+    /// (`Spin`, or a hybrid wait that began inside its window).
+    pub sleep_wake_error_ns: Option<u64>,
+}
+
 /// Waits until `deadline_ns` with `strategy` and returns the time it woke.
 #[inline]
 pub fn wait_until(strategy: WaitStrategy, deadline_ns: u64) -> u64 {
-    match strategy {
-        WaitStrategy::Sleep => sleep_until_ns(deadline_ns),
-        WaitStrategy::Hybrid { spin_window_ns } => {
-            let wake = deadline_ns.saturating_sub(spin_window_ns);
-            if monotonic_ns() < wake {
-                sleep_until_ns(wake);
-            }
-            spin_until(deadline_ns);
-        }
-        WaitStrategy::Spin => spin_until(deadline_ns),
-    }
-    monotonic_ns()
+    wait_until_warming(strategy, deadline_ns, || {}).start_ns
 }
 
-/// [`wait_until`], with `warm` run once when a [`WaitStrategy::Hybrid`] wait wakes into its
-/// spin window (before spinning the rest of it), so the work the deadline starts finds its
-/// data and code in the caches. `Sleep` and `Spin` never call it; neither does a hybrid wait
-/// that wakes too late for a window.
+/// Sleeps until `until_ns`; returns when it woke and how late.
 #[inline]
-pub fn wait_until_warming(strategy: WaitStrategy, deadline_ns: u64, warm: impl FnOnce()) -> u64 {
+fn sleep_measured(until_ns: u64) -> (u64, u64) {
+    sleep_until_ns(until_ns);
+    let woke = monotonic_ns();
+    (woke, woke.saturating_sub(until_ns))
+}
+
+/// Waits until `deadline_ns` with `strategy`, with `warm` run once when a
+/// [`WaitStrategy::Hybrid`] wait wakes into its spin window (before spinning the rest of it),
+/// so the work the deadline starts finds its data and code in the caches. `Sleep` and `Spin`
+/// never call it; neither does a hybrid wait that wakes too late for a window.
+#[inline]
+pub fn wait_until_warming(strategy: WaitStrategy, deadline_ns: u64, warm: impl FnOnce()) -> Woke {
     match strategy {
+        WaitStrategy::Sleep => {
+            let (woke, late) = sleep_measured(deadline_ns);
+            Woke {
+                start_ns: woke,
+                sleep_wake_error_ns: Some(late),
+            }
+        }
         WaitStrategy::Hybrid { spin_window_ns } => {
             let wake = deadline_ns.saturating_sub(spin_window_ns);
-            if monotonic_ns() < wake {
-                sleep_until_ns(wake);
+            let mut now = monotonic_ns();
+            let mut sleep_wake_error_ns = None;
+            if now < wake {
+                let (woke, late) = sleep_measured(wake);
+                (now, sleep_wake_error_ns) = (woke, Some(late));
             }
-            if monotonic_ns() < deadline_ns {
+            if now < deadline_ns {
                 warm();
             }
             spin_until(deadline_ns);
-            monotonic_ns()
+            Woke {
+                start_ns: monotonic_ns(),
+                sleep_wake_error_ns,
+            }
         }
-        other => wait_until(other, deadline_ns),
+        WaitStrategy::Spin => {
+            spin_until(deadline_ns);
+            Woke {
+                start_ns: monotonic_ns(),
+                sleep_wake_error_ns: None,
+            }
+        }
     }
 }
 
@@ -160,7 +189,7 @@ mod tests {
                 deadline,
                 || warmed_at = Some(monotonic_ns()),
             );
-            assert!(woke >= deadline);
+            assert!(woke.start_ns >= deadline);
             if let Some(at) = warmed_at {
                 assert!(
                     at >= deadline - window_ns && at < deadline,
@@ -175,6 +204,31 @@ mod tests {
             wait_until_warming(s, monotonic_ns() + 100_000, || called = true);
             assert!(!called, "{} does not warm", s.name());
         }
+    }
+
+    #[test]
+    fn the_sleep_is_measured_apart_from_the_tick_start() {
+        let window_ns = 300_000;
+        let hybrid = WaitStrategy::Hybrid {
+            spin_window_ns: window_ns,
+        };
+        let deadline = monotonic_ns() + 2_000_000;
+        let woke = wait_until_warming(hybrid, deadline, || {});
+        assert!(woke.start_ns >= deadline);
+        let late = woke
+            .sleep_wake_error_ns
+            .expect("a hybrid wait begun early sleeps");
+        // The sleep returned `late` after deadline - window, before the tick's start.
+        assert!(deadline - window_ns + late <= woke.start_ns, "{woke:?}");
+        let deadline = monotonic_ns() + 1_000_000;
+        let woke = wait_until_warming(WaitStrategy::Sleep, deadline, || {});
+        let late = woke.sleep_wake_error_ns.expect("a sleep wait sleeps");
+        assert_eq!(woke.start_ns, deadline + late);
+        let woke = wait_until_warming(WaitStrategy::Spin, monotonic_ns() + 100_000, || {});
+        assert_eq!(woke.sleep_wake_error_ns, None, "a spin never sleeps");
+        // Begun inside its window, a hybrid wait only spins.
+        let woke = wait_until_warming(hybrid, monotonic_ns() + window_ns / 2, || {});
+        assert_eq!(woke.sleep_wake_error_ns, None);
     }
 
     #[test]

@@ -24,6 +24,6 @@ pub mod notify;
 pub mod setup;
 pub mod signals;
 
-pub use clock::{WaitStrategy, monotonic_ns, wait_until, wait_until_warming};
+pub use clock::{WaitStrategy, Woke, monotonic_ns, wait_until, wait_until_warming};
 pub use latency::{LatencyHistogram, LatencySummary};
 pub use setup::{RealtimeSetup, SetupReport};

@@ -11,7 +11,9 @@
 //!   `[daemon]` scheduling and the absolute-deadline wait of `[daemon.wait]`: one
 //!   [`TorqueCommand`] per fresh state for that state's tick (and lfdd's `command_event`
 //!   notify), then polling for the answer for `plant_wait_us`. Records wake-up error, receive →
-//!   published ("compute"), round trip, deadline misses and overruns exactly where lfdd does.
+//!   published ("compute"), round trip, deadline misses and overruns exactly where lfdd does,
+//!   the wake-up as lfdd splits it: the sleep's own (`sleep_wake_error_ns`) and the tick's
+//!   start (`wake_error_ns`).
 //! * `pair` — `echo` and `loop` as child processes of this binary on a fresh unique prefix;
 //!   prints one JSON object `{"loop": …, "echo": …}`.
 //!
@@ -41,7 +43,7 @@ use lfd_loop::{
 use lfd_model::RobotSection;
 use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, PlantLink, RunStats, ServeOptions};
 use lfd_rt::latency::LatencyHistogram;
-use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until};
+use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until_warming};
 use nalgebra::SVector;
 use serde_json::{Value, json};
 
@@ -199,7 +201,10 @@ fn loop_settings(config: &Config, args: &LoopArgs) -> LoopSettings {
 
 /// The loop's measurements over the measured window.
 struct LoopMeasured {
+    /// The tick's start − its deadline (lfdd's `wake_error_ns`).
     wake_error_ns: LatencyHistogram,
+    /// The wait's sleep alone: how late it returned against the time it asked for.
+    sleep_wake_error_ns: LatencyHistogram,
     compute_ns: LatencyHistogram,
     plant_rtt_ns: LatencyHistogram,
     period_ns: LatencyHistogram,
@@ -216,6 +221,7 @@ impl LoopMeasured {
     fn new() -> Self {
         LoopMeasured {
             wake_error_ns: LatencyHistogram::new(),
+            sleep_wake_error_ns: LatencyHistogram::new(),
             compute_ns: LatencyHistogram::new(),
             plant_rtt_ns: LatencyHistogram::new(),
             period_ns: LatencyHistogram::new(),
@@ -308,11 +314,15 @@ impl<const N: usize> TickPorts<N, HoldCore<N>> for ProbePorts {
     }
 
     fn wait(&mut self, deadline_ns: u64, _warm: &dyn Fn()) -> u64 {
-        let woke = wait_until(self.settings.wait, deadline_ns);
+        let waited = wait_until_warming(self.settings.wait, deadline_ns, || {});
+        let woke = waited.start_ns;
         self.measuring = woke >= self.measure_from_ns;
         if self.measuring {
             let wake_error = woke.saturating_sub(deadline_ns);
             let m = &mut self.measured;
+            if let Some(late) = waited.sleep_wake_error_ns {
+                m.sleep_wake_error_ns.record(late);
+            }
             m.wake_error_ns.record(wake_error);
             m.period_ns.record(woke - self.last_woke_ns);
             if wake_error > self.settings.period_ns {
@@ -494,6 +504,7 @@ fn loop_json(
         "plant_cpu_percent": plant_cpu_percent,
         "histograms": {
             "wake_error_ns": summary_json(&m.wake_error_ns),
+            "sleep_wake_error_ns": summary_json(&m.sleep_wake_error_ns),
             "compute_ns": summary_json(&m.compute_ns),
             "plant_rtt_ns": summary_json(&m.plant_rtt_ns),
             "period_ns": summary_json(&m.period_ns),
