@@ -2,7 +2,7 @@
 //! placed where the configured robot can do them: the one place both lfd-client and
 //! `lfdctl learn` read them from.
 
-use lfd_config::ClientConfig;
+use crate::ClientConfig;
 use lfd_motion::MotionError;
 use lfd_motion::demo::Demo;
 
@@ -35,12 +35,16 @@ pub fn shipped_demonstrations(client: &ClientConfig) -> Result<Vec<Demo>, Motion
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lfd_config::{Config, DemonstrationPlacement};
+    use crate::{ClientSection, DemonstrationPlacement};
+    use lfd_config::Config;
     use lfd_motion::quaternion::angular_distance_rad;
     use nalgebra::{UnitQuaternion, Vector3};
 
     fn client(preset: &str, oriented: bool) -> ClientConfig {
-        let mut c = Config::load_for(None, Some(preset)).unwrap().client;
+        let mut c = Config::load_for(None, Some(preset))
+            .unwrap()
+            .client()
+            .unwrap();
         c.demonstrations.oriented = oriented;
         c
     }

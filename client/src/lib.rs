@@ -5,11 +5,13 @@
 //! ([`pick_and_place`]). The `lfd-client` binary only moves messages between
 //! iceoryx2 and these types, and logs.
 
+pub mod config;
 pub mod core;
 pub mod demos;
 pub mod pick_and_place;
 pub mod streamer;
 
+pub use crate::config::{ClientConfig, ClientSection, DemonstrationPlacement, ObstacleConfig};
 pub use crate::core::{
     ArmView, DEFAULT_START_MARGIN_TICKS, GoalAccepted, GoalCommand, MotionClient,
     MotionClientParams, MotionEvent, OutgoingSetpoint,

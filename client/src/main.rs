@@ -16,8 +16,8 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::Parser;
 use lfd_client::{
-    ArmView, GoalCommand, JointVector, MotionClient, MotionClientParams, MotionEvent,
-    ObstacleChange, Streamer, StreamerParams,
+    ArmView, ClientConfig, ClientSection, GoalCommand, JointVector, MotionClient,
+    MotionClientParams, MotionEvent, ObstacleChange, Streamer, StreamerParams,
 };
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
@@ -53,12 +53,14 @@ struct Cli {
     model: Option<PathBuf>,
 }
 
-fn learned_model(config: &Config, path: Option<&std::path::Path>) -> anyhow::Result<LearnedModel> {
+fn learned_model(
+    client: &ClientConfig,
+    path: Option<&std::path::Path>,
+) -> anyhow::Result<LearnedModel> {
     if let Some(p) = path {
         return LearnedModel::load(p).with_context(|| format!("loading model {}", p.display()));
     }
-    let demos =
-        lfd_client::shipped_demonstrations(&config.client).context("shipped demonstrations")?;
+    let demos = lfd_client::shipped_demonstrations(client).context("shipped demonstrations")?;
     Ok(learn(&demos, &LearnOptions::default())
         .context("learning (the default: LSM) from the shipped demonstrations")?
         .model)
@@ -66,14 +68,17 @@ fn learned_model(config: &Config, path: Option<&std::path::Path>) -> anyhow::Res
 
 /// The pose generator of the learned model with the configured obstacles (`[[client.obstacles]]`,
 /// room for `client.max_obstacles`).
-fn pose_dmp(m: &LearnedModel, config: &Config, params: &StreamerParams) -> anyhow::Result<PoseDmp> {
+fn pose_dmp(
+    m: &LearnedModel,
+    c: &ClientConfig,
+    params: &StreamerParams,
+) -> anyhow::Result<PoseDmp> {
     if m.axes.len() != 3 {
         bail!(
             "the model has {} axes; lfd-client needs x, y, z",
             m.axes.len()
         );
     }
-    let c = &config.client;
     let mut obstacles = Obstacles::with_capacity(c.max_obstacles)?;
     for o in &c.obstacles {
         obstacles.add(Obstacle {
@@ -113,16 +118,28 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
+    let client = match config.client() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("lfd-client: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
     let n = config.robot.joint_count();
     lfd_config::for_joint_count!(
         n,
-        run_arm(&cli, &config, &prefix),
+        run_arm(&cli, &config, &client, &prefix),
         anyhow::anyhow!("{n} joints")
     )
 }
 
 /// Builds the streamer for the `N`-joint arm and runs the client's 1 kHz loop.
-fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::Result<ExitCode> {
+fn run_arm<const N: usize>(
+    cli: &Cli,
+    config: &Config,
+    c: &ClientConfig,
+    prefix: &str,
+) -> anyhow::Result<ExitCode> {
     let model = match config.robot.load_model::<N>(&config.source) {
         Ok(m) => m,
         Err(e) => {
@@ -131,12 +148,9 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
         }
     };
     let arm = ArmIdentity::new(&config.robot.joints)?;
-    let learned = learned_model(
-        config,
-        cli.model.as_deref().or(config.client.model.as_deref()),
-    )?;
-    let params = StreamerParams::from_config(config, learned.default_tau_s());
-    let pose = pose_dmp(&learned, config, &params)?;
+    let learned = learned_model(c, cli.model.as_deref().or(c.model.as_deref()))?;
+    let params = StreamerParams::from_config(config, learned.default_tau_s())?;
+    let pose = pose_dmp(&learned, c, &params)?;
     // The null-space posture bias pulls toward the arm's neutral pose: the middle of the
     // limits can be a singular alignment (the Panda's joints 1 and 3 at joint 2 = 0).
     let neutral = config.robot.neutral_for(&model, &config.source)?;
@@ -162,7 +176,6 @@ fn run_arm<const N: usize>(cli: &Cli, config: &Config, prefix: &str) -> anyhow::
         }
         Err(e) => return Err(e.into()),
     };
-    let c = &config.client;
     eprintln!(
         "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s \
          ({}), {}, {} obstacles)",

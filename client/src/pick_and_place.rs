@@ -4,7 +4,7 @@
 //! themselves (`[client.demonstrations]`). The sequence is a function of the seed only, so the
 //! real stack and an in-process client play the same goals.
 
-use lfd_config::DemonstrationPlacement;
+use crate::DemonstrationPlacement;
 
 /// Place goals are drawn from this box (the demonstrations' frame, Baxter's base, m; placed
 /// for the robot like them): inside the spread of the shipped demonstrations' goals, so every
@@ -108,7 +108,9 @@ mod tests {
     #[test]
     fn goals_are_placed_for_the_robot() {
         let config = Config::load_for(None, Some("baxter-right")).unwrap();
-        let p = config.client.demonstrations;
+        let p = crate::ClientSection::client(&config)
+            .unwrap()
+            .demonstrations;
         let here: Vec<_> = GoalSequence::new(7, p).take(20).collect();
         for ((kind, g), (k0, g0)) in here.iter().zip(sequence(7)) {
             assert_eq!(*kind, k0);

@@ -62,9 +62,12 @@ impl StreamerParams {
     /// The streamer's parameters from `[client]` and the loop period of `config`, the default
     /// τ_s `client.tau_s` or else `model_tau_s` (the learned model's
     /// [`default_tau_s`](lfd_motion::learning::LearnedModel::default_tau_s)).
-    pub fn from_config(config: &lfd_config::Config, model_tau_s: f64) -> Self {
-        let c = &config.client;
-        StreamerParams {
+    pub fn from_config(
+        config: &lfd_config::Config,
+        model_tau_s: f64,
+    ) -> Result<Self, lfd_config::ConfigError> {
+        let c = crate::ClientSection::client(config)?;
+        Ok(StreamerParams {
             dt_s: config.timing.period_ns as f64 * 1e-9,
             orientation_rpy_rad: c.orientation_rpy_rad,
             tau_s: c.tau_s.unwrap_or(model_tau_s),
@@ -72,7 +75,7 @@ impl StreamerParams {
             arrival_tolerance_rad: c.arrival_tolerance_rad,
             workspace_min_m: c.workspace_min_m,
             workspace_max_m: c.workspace_max_m,
-        }
+        })
     }
 
     /// The task orientation as a quaternion.

@@ -8,7 +8,7 @@ mod common;
 
 use common::Arm;
 use lfd_client::pick_and_place::GoalSequence;
-use lfd_client::{ArmView, GoalCommand, JointVector, MotionClient, MotionEvent};
+use lfd_client::{ArmView, ClientSection, GoalCommand, JointVector, MotionClient, MotionEvent};
 use lfd_config::Config;
 use lfd_ipc::DaemonState;
 use nalgebra::Vector3;
@@ -59,7 +59,11 @@ fn play<const N: usize>(
     cycles: usize,
     follower: Follower,
 ) -> Vec<Outcome> {
-    let placement = Config::load(None).expect("defaults").client.demonstrations;
+    let placement = Config::load(None)
+        .expect("defaults")
+        .client()
+        .expect("the embedded [client]")
+        .demonstrations;
     let dt_s = arm.params.dt_s;
     let mut q = arm.start_q_rad;
     let mut qdot = JointVector::<N>::zeros();

@@ -1,14 +1,22 @@
 //! Typed TOML configuration for every lfd process.
 //!
 //! A file is parsed into raw serde structs (`deny_unknown_fields`, every key optional), then
-//! validated into typed values: a missing key takes the embedded default, an unknown key, a
+//! validated into typed values: a missing key takes the embedded default; an unknown key, a
 //! wrong type or an out-of-range value fails with the file and the dotted key path. The
 //! embedded defaults (no file at all) are what `config/presets/default.toml` spells out.
 //!
-//! The sections one process reads alone belong to the crate that reads them: the owner
-//! deserializes its own raw struct from [`Config::section`] and validates it (lfd-sim
-//! `[plant]`, lfd-control `[controller]`); this crate keeps the layers, the key paths and
-//! layer names in errors, the presets, and the sections every process reads.
+//! Each section belongs to the crate that reads it: the owner deserializes its own raw struct
+//! from [`Config::section`] and validates it with the shared checks of [`Section`] (lfd-loop
+//! `[daemon]`, lfd-plant `[plant_process]`, lfd-client `[client]`, lfd-sim `[plant]`,
+//! lfd-control `[controller]`, lfd-gateway `[gateway]`, lfdctl `[demo]`). This crate keeps the
+//! layers, the key paths and layer names in errors, the presets, and the two sections every
+//! process reads, `[robot]` and `[timing]`.
+//!
+//! One place per default: a literal default is a key of the embedded defaults
+//! (`config/presets/default.toml`), which every load layers first, and owners read it with
+//! [`Section::required`] rather than repeating it in code; a default computed from the arm
+//! (the neutral pose, the plant's friction, the controller's gains) lives in the code that
+//! computes it, and default.toml names the key without a value.
 //!
 //! The real-time loops never see this crate's types directly: binaries reduce them to the
 //! plain `Copy` parameter structs of the algorithm libraries before arming.
@@ -24,7 +32,7 @@ mod typed;
 pub use credentials::CredentialsError;
 pub use error::ConfigError;
 pub use preset::{PRESETS, RobotPreset};
-pub use section::Section;
+pub use section::{RawRealtime, RawWait, Section};
 pub use typed::*;
 
 use std::path::{Path, PathBuf};

@@ -9,6 +9,8 @@
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
+use lfd_rt::{RealtimeSetup, WaitStrategy};
+use serde::Deserialize;
 use serde::de::{DeserializeOwned, DeserializeSeed, IgnoredAny, MapAccess, Visitor};
 
 use crate::layers::Layers;
@@ -17,10 +19,10 @@ use crate::{Config, ConfigError, EMBEDDED};
 /// The section `name` of a loaded [`Config`] (see [`Config::section`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Section<'a> {
-    name: &'static str,
-    layers: &'a Layers,
-    file: &'a str,
-    base_dir: &'a Path,
+    pub(crate) name: &'static str,
+    pub(crate) layers: &'a Layers,
+    pub(crate) file: &'a str,
+    pub(crate) base_dir: &'a Path,
 }
 
 impl Config {
@@ -96,6 +98,139 @@ impl Section<'_> {
     pub fn path(&self, key: &str, p: &str) -> PathBuf {
         resolve(self.layers, self.file, self.base_dir, key, p)
     }
+}
+
+/// The shared checks every owner validates its values with: each error names the key and the
+/// layer that set it.
+impl Section<'_> {
+    /// A key the embedded defaults (`config/presets/default.toml`) always set, as read; an
+    /// error naming the key if no layer has it (a defaults file that lost the key).
+    pub fn required<T>(&self, key: &str, v: Option<T>) -> Result<T, ConfigError> {
+        v.ok_or_else(|| {
+            ConfigError::invalid(
+                EMBEDDED,
+                key,
+                "nothing",
+                "a value: config/presets/default.toml sets every key it lists, and it has lost this one",
+            )
+        })
+    }
+
+    /// `v` (of `key`) if finite and in [`lo`, `hi`].
+    pub fn finite_in(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.invalid(key, v, format!("a finite number in [{lo}, {hi}]")))
+        }
+    }
+
+    /// A required integer key within `range`, else an error naming it with the range.
+    pub fn int_in<T>(
+        &self,
+        key: &str,
+        v: Option<T>,
+        range: std::ops::RangeInclusive<T>,
+    ) -> Result<T, ConfigError>
+    where
+        T: PartialOrd + std::fmt::Display,
+    {
+        let v = self.required(key, v)?;
+        if range.contains(&v) {
+            Ok(v)
+        } else {
+            let allowed = format!("an integer in [{}, {}]", range.start(), range.end());
+            Err(self.invalid(key, v, allowed))
+        }
+    }
+
+    /// A duration key in milliseconds, in [`lo_ms`, `hi_ms`], as nanoseconds.
+    pub fn ms_to_ns(&self, key: &str, ms: f64, lo_ms: f64, hi_ms: f64) -> Result<u64, ConfigError> {
+        Ok((self.finite_in(key, ms, lo_ms, hi_ms)? * 1e6).round() as u64)
+    }
+
+    /// A 3-vector key, each component finite within ±`bound`.
+    pub fn xyz(&self, key: &str, v: [f64; 3], bound: f64) -> Result<[f64; 3], ConfigError> {
+        for (i, x) in v.iter().enumerate() {
+            self.finite_in(&format!("{key}[{i}]"), *x, -bound, bound)?;
+        }
+        Ok(v)
+    }
+
+    /// `<section>.wait`: how a real-time loop waits for its deadline.
+    pub fn wait(&self, w: Option<RawWait>) -> Result<WaitStrategy, ConfigError> {
+        let w = w.unwrap_or_default();
+        let key = |k: &str| format!("{}.wait.{k}", self.name);
+        let window_us = self.required(&key("spin_window_us"), w.spin_window_us)?;
+        if window_us > 900 {
+            return Err(self.invalid(
+                &key("spin_window_us"),
+                window_us,
+                "an integer in [0, 900] µs",
+            ));
+        }
+        match self.required(&key("strategy"), w.strategy)?.as_str() {
+            "sleep" => Ok(WaitStrategy::Sleep),
+            "hybrid" => Ok(WaitStrategy::Hybrid {
+                spin_window_ns: u64::from(window_us) * 1000,
+            }),
+            "spin" => Ok(WaitStrategy::Spin),
+            other => Err(self.invalid(
+                &key("strategy"),
+                format!("{other:?}"),
+                "\"sleep\", \"hybrid\" or \"spin\"",
+            )),
+        }
+    }
+
+    /// `<section>.realtime`: a real-time thread's CPU, priority and memory locking.
+    pub fn realtime(&self, r: Option<RawRealtime>) -> Result<RealtimeSetup, ConfigError> {
+        let r = r.unwrap_or_default();
+        let key = |k: &str| format!("{}.realtime.{k}", self.name);
+        let cpu = match self.required(&key("cpu"), r.cpu)? {
+            c if c < 0 => None,
+            c if c < 1024 => Some(c as usize),
+            c => {
+                return Err(self.invalid(
+                    &key("cpu"),
+                    c,
+                    "a CPU index in [0, 1023], or -1 for none",
+                ));
+            }
+        };
+        let priority = match self.required(&key("priority"), r.priority)? {
+            0 => None,
+            p @ 1..=99 => Some(p as i32),
+            p => return Err(self.invalid(&key("priority"), p, "0 (no SCHED_FIFO) or 1–99")),
+        };
+        Ok(RealtimeSetup {
+            cpu,
+            priority,
+            lock_memory: self.required(&key("lock_memory"), r.lock_memory)?,
+        })
+    }
+}
+
+/// `[<section>.wait]` as written: the shape every real-time process's wait shares.
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWait {
+    /// `sleep`, `hybrid` or `spin`.
+    pub strategy: Option<String>,
+    /// The hybrid wait's spin before the deadline, µs.
+    pub spin_window_us: Option<u32>,
+}
+
+/// `[<section>.realtime]` as written.
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRealtime {
+    /// CPU to pin to; −1: none.
+    pub cpu: Option<i64>,
+    /// SCHED_FIFO priority; 0: none.
+    pub priority: Option<i64>,
+    /// `mlockall`.
+    pub lock_memory: Option<bool>,
 }
 
 /// `p` (the value of `key`) resolved against `base`, the folder of the user's `file`, when

@@ -2,9 +2,7 @@
 
 use std::path::Path;
 
-use lfd_config::{
-    Config, ConfigError, Coupling, EMBEDDED, ObstacleConfig, UrdfSource, WaitStrategy,
-};
+use lfd_config::{Config, ConfigError, Coupling, EMBEDDED, UrdfSource};
 
 fn parse(text: &str) -> Result<Config, ConfigError> {
     Config::from_toml_str(text, "test.toml", Path::new("/etc/lfd"))
@@ -21,17 +19,11 @@ fn embedded_preset_equals_an_empty_file() {
     assert_eq!(empty.robot.preset.as_deref(), Some("baxter-left"));
     assert_eq!(empty.robot.joints[1], "left_s1");
     assert_eq!(empty.robot.end_frame, "left_gripper");
-    assert_eq!(
-        empty.daemon.wait,
-        WaitStrategy::Hybrid {
-            spin_window_ns: 100_000
-        }
-    );
 }
 
 #[test]
 fn unknown_key_names_its_path() {
-    let e = parse("[daemon]\nrate = 5\n").unwrap_err();
+    let e = parse("[timing]\nrate = 5\n").unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("test.toml"), "{msg}");
     assert!(msg.contains("rate"), "{msg}");
@@ -47,38 +39,15 @@ fn wrong_type_names_its_path() {
 }
 
 #[test]
-fn nested_wrong_type_names_its_path() {
-    let e = parse("[daemon.wait]\nspin_window_us = -3\n").unwrap_err();
-    assert_eq!(e.key(), Some("daemon.wait.spin_window_us"), "{e}");
-}
-
-#[test]
 fn out_of_range_names_key_value_and_range() {
     let e = parse("[timing]\nrate_hz = 5\n").unwrap_err();
     let msg = e.to_string();
     assert_eq!(e.key(), Some("timing.rate_hz"));
     assert!(msg.contains('5') && msg.contains("[100, 10000]"), "{msg}");
 
-    let e = parse("[daemon.wait]\nstrategy = \"nap\"\n").unwrap_err();
-    assert_eq!(e.key(), Some("daemon.wait.strategy"));
-    assert!(e.to_string().contains("\"nap\""));
-
-    let e = parse("[client]\ntau_s = nan\n").unwrap_err();
-    assert_eq!(e.key(), Some("client.tau_s"));
-}
-
-#[test]
-fn warm_tick_is_on_by_default_with_the_hybrid_wait_and_only_with_it() {
-    assert!(Config::default().daemon.warm_tick);
-    let c = parse("[daemon]\nwarm_tick = false\n").unwrap();
-    assert!(!c.daemon.warm_tick);
-    let c = parse("[daemon.wait]\nstrategy = \"sleep\"\n").unwrap();
-    assert!(!c.daemon.warm_tick, "off by default with another wait");
-    let e = parse("[daemon]\nwarm_tick = true\n[daemon.wait]\nstrategy = \"sleep\"\n").unwrap_err();
-    assert_eq!(e.key(), Some("daemon.warm_tick"), "{e}");
-    assert!(e.to_string().contains("hybrid"), "{e}");
-    let e = parse("[daemon]\nwarm_tick = 1\n").unwrap_err();
-    assert_eq!(e.key(), Some("daemon.warm_tick"), "{e}");
+    let e = parse("[timing]\ncoupling = \"loose\"\n").unwrap_err();
+    assert_eq!(e.key(), Some("timing.coupling"));
+    assert!(e.to_string().contains("\"loose\""));
 }
 
 #[test]
@@ -104,16 +73,6 @@ fn right_arm_preset_and_relative_paths() {
 }
 
 #[test]
-fn file_keys_override_the_preset_and_errors_name_the_layer() {
-    let c = parse("[robot]\npreset = \"panda\"\n[client]\nworkspace_max_m = [0.8, 0.5, 0.7]\n")
-        .unwrap();
-    assert_eq!(c.client.workspace_max_m, [0.8, 0.5, 0.7]);
-    assert_eq!(c.client.workspace_min_m, [0.2, -0.5, 0.05], "the preset's");
-    assert_eq!(c.origin_of("client.workspace_min_m"), "preset panda");
-    assert_eq!(c.origin_of("client.workspace_max_m"), "test.toml");
-}
-
-#[test]
 fn a_user_urdf_without_a_preset_needs_joints_and_an_end_frame() {
     let e = parse("[robot]\nurdf = \"/x/arm.urdf\"\n").unwrap_err();
     assert_eq!(e.key(), Some("robot.joints"), "{e}");
@@ -127,25 +86,6 @@ fn a_user_urdf_without_a_preset_needs_joints_and_an_end_frame() {
     assert_eq!(e.key(), Some("robot.preset"), "{e}");
     let e = parse("[robot]\nurdf = \"builtin:kuka\"\n").unwrap_err();
     assert_eq!(e.key(), Some("robot.urdf"), "{e}");
-}
-
-#[test]
-fn every_preset_loads_with_its_demo_goals_inside_its_workspace() {
-    for p in lfd_config::PRESETS.iter() {
-        let c = Config::load_for(None, Some(p.name)).unwrap();
-        assert_eq!(c.robot.preset.as_deref(), Some(p.name));
-        let goal = c.demo.goal_m.expect("every preset has demo goals");
-        for i in 0..3 {
-            assert!(
-                (c.client.workspace_min_m[i]..=c.client.workspace_max_m[i]).contains(&goal[i]),
-                "{}: demo goal outside the workspace",
-                p.name
-            );
-        }
-    }
-    let ur5 = Config::load_for(None, Some("ur5")).unwrap();
-    assert_eq!(ur5.robot.joint_count(), 6);
-    assert_eq!(ur5.robot.end_frame, "tool0");
 }
 
 /// A section's owner reads it layer by layer: a key its struct does not know is reported
@@ -208,152 +148,19 @@ fn missing_config_file_names_it() {
     assert!(e.to_string().contains("/nonexistent/lfd.toml"), "{e}");
 }
 
+/// Every section is named at load, so a misspelt one is refused there; its keys are its
+/// owner's to check (lfd-loop's `[daemon]` here), at the owner's read.
 #[test]
-fn obstacles_and_the_oriented_set_are_read_and_bad_entries_name_their_key() {
-    let c = parse(
-        "[client]\nmax_obstacles = 2\n[client.demonstrations]\noriented = true\n\
-         [[client.obstacles]]\nid = 4\ncentre_m = [0.7, 0.3, 0.2]\nradius_m = 0.05\n",
-    )
-    .unwrap();
-    assert!(c.client.demonstrations.oriented);
-    assert_eq!(c.client.max_obstacles, 2);
-    assert_eq!(
-        c.client.obstacles,
-        vec![ObstacleConfig {
-            id: 4,
-            centre_m: [0.7, 0.3, 0.2],
-            radius_m: 0.05
-        }]
-    );
-    let entry = |id: u32, r: &str| {
-        format!("[[client.obstacles]]\nid = {id}\ncentre_m = [0.7, 0.3, 0.2]\nradius_m = {r}\n")
-    };
-    let e = parse(&format!("[client]\n{}", entry(1, "0.0"))).unwrap_err();
-    assert!(
-        e.to_string().contains("client.obstacles[0].radius_m"),
-        "{e}"
-    );
-    let e = parse(&format!("{}{}", entry(1, "0.1"), entry(1, "0.1"))).unwrap_err();
-    assert!(e.to_string().contains("client.obstacles[1].id"), "{e}");
-    let e = parse(&format!(
-        "[client]\nmax_obstacles = 1\n{}{}",
-        entry(1, "0.1"),
-        entry(2, "0.1")
-    ))
-    .unwrap_err();
-    assert!(e.to_string().contains("client.max_obstacles = 1"), "{e}");
-    let e = parse("[[client.obstacles]]\nid = 1\ncentre = [0.0, 0.0, 0.0]\nradius_m = 0.1\n")
+fn a_misspelt_section_is_refused_and_a_section_s_keys_are_left_to_its_owner() {
+    let e = parse("[deamon]\nauto_reset = true\n").unwrap_err();
+    assert!(e.to_string().contains("deamon"), "{e}");
+    assert!(parse("[daemon]\nrate = 5\n").is_ok());
+    // What the shared checks say when the embedded defaults lack a key they should set.
+    let c = parse("").unwrap();
+    let e = c
+        .section("daemon")
+        .required::<u32>("daemon.setpoint_buffer", None)
         .unwrap_err();
-    assert!(e.to_string().contains("centre"), "{e}");
-}
-
-#[test]
-fn gateway_defaults_to_loopback_with_commands_refused_and_errors_name_the_key() {
-    let g = Config::default().gateway;
-    assert_eq!(g.listen, vec!["tcp/127.0.0.1:7447".to_owned()]);
-    assert_eq!(g.mode, lfd_config::GatewayMode::Peer);
-    assert_eq!((g.arm_state_hz, g.read_only), (50.0, false));
-    assert_eq!((g.users_file, g.command_users.len()), (None, 0));
-    // A client listens on nothing unless told: its router may want the port on this host.
-    let g = parse("[gateway]\nmode = \"client\"\nconnect = [\"tcp/router:7447\"]\n")
-        .unwrap()
-        .gateway;
-    assert_eq!(
-        (g.mode, g.listen.len()),
-        (lfd_config::GatewayMode::Client, 0)
-    );
-    let g = parse(
-        "[gateway]\nmode = \"client\"\nconnect = [\"tcp/router:7447\"]\nlisten = [\"tcp/0.0.0.0:7448\"]\n",
-    )
-    .unwrap()
-    .gateway;
-    assert_eq!(g.listen, vec!["tcp/0.0.0.0:7448".to_owned()]);
-    let g = parse(
-        "[gateway.security]\nusers_file = \"users\"\ncommand_users = [\"op\"]\n\
-         user = \"arm\"\npassword_file = \"arm.pw\"\n",
-    )
-    .unwrap()
-    .gateway;
-    assert_eq!(g.users_file.as_deref(), Some(Path::new("/etc/lfd/users")));
-    assert_eq!(
-        g.password_file.as_deref(),
-        Some(Path::new("/etc/lfd/arm.pw"))
-    );
-    assert_eq!(
-        (g.command_users, g.user),
-        (vec!["op".to_owned()], Some("arm".into()))
-    );
-    for (text, key) in [
-        ("[gateway]\nrobot_id = \"a/b\"\n", "gateway.robot_id"),
-        ("[gateway]\nmode = \"router\"\n", "gateway.mode"),
-        (
-            "[gateway]\nlisten = [\"udp/1.2.3.4:7447\"]\n",
-            "gateway.listen[0]",
-        ),
-        (
-            "[gateway]\nconnect = [\"tcp/host\"]\n",
-            "gateway.connect[0]",
-        ),
-        ("[gateway]\nmode = \"client\"\n", "gateway.connect"),
-        ("[gateway]\narm_state_hz = 0.0\n", "gateway.arm_state_hz"),
-        (
-            "[gateway.security]\ncommand_users = [\"op\"]\n",
-            "gateway.security.command_users",
-        ),
-        (
-            "[gateway.security]\nusers_file = \"u\"\ncommand_users = [\"o p\"]\n",
-            "gateway.security.command_users[0]",
-        ),
-        (
-            "[gateway.security]\nuser = \"arm\"\n",
-            "gateway.security.password_file",
-        ),
-        (
-            "[gateway.security]\npassword_file = \"p\"\n",
-            "gateway.security.user",
-        ),
-    ] {
-        let e = parse(text).unwrap_err();
-        assert_eq!(e.key(), Some(key), "{text}: {e}");
-    }
-    let e = parse("[gateway.security]\nread_onl = true\n").unwrap_err();
-    assert!(e.to_string().contains("read_onl"), "{e}");
-}
-
-/// The dictionary is read by the gateway only (`GatewayConfig::users`); its errors name the
-/// config file, the key, the dictionary and its line, and a command user must be in it.
-#[test]
-fn gateway_users_file_is_read_and_checked_with_file_and_line() {
-    let dir = std::env::temp_dir().join(format!("lfd-config-users-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let users = dir.join("users");
-    let load = |command_users: &str| {
-        Config::from_toml_str(
-            &format!(
-                "[gateway.security]\nusers_file = \"users\"\ncommand_users = {command_users}\n"
-            ),
-            "gw.toml",
-            &dir,
-        )
-        .unwrap()
-        .gateway
-    };
-    std::fs::write(&users, "op:0123456789abcdef\nviewer:fedcba9876543210\n").unwrap();
-    assert_eq!(load("[\"op\"]").users("gw.toml").unwrap(), ["op", "viewer"]);
-    let e = load("[\"root\"]").users("gw.toml").unwrap_err();
-    assert_eq!(e.key(), Some("gateway.security.command_users[0]"), "{e}");
-    assert!(e.to_string().contains("op, viewer"), "{e}");
-    std::fs::write(&users, "op:0123456789abcdef\nviewer fedcba9876543210\n").unwrap();
-    let e = load("[]").users("gw.toml").unwrap_err();
-    assert!(matches!(e, ConfigError::Credentials { .. }), "{e:?}");
-    let msg = e.to_string();
-    assert!(
-        msg.starts_with("gw.toml: key `gateway.security.users_file`: ")
-            && msg.contains(&format!("{}:2: no `:`", users.display())),
-        "{msg}"
-    );
-    std::fs::remove_file(&users).unwrap();
-    let e = load("[]").users("gw.toml").unwrap_err();
-    assert!(e.to_string().contains("cannot read"), "{e}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(e.key(), Some("daemon.setpoint_buffer"));
+    assert!(e.to_string().starts_with(EMBEDDED), "{e}");
 }

@@ -17,9 +17,9 @@ use lfd_daemon::rt_loop::{self, Armed, LoopChannels, LoopConfig, LoopError, Loop
 use lfd_daemon::supervisor::{self, SupervisorChannels, SupervisorConfig};
 use lfd_daemon::telemetry::LoopStats;
 use lfd_ipc::{ArmIdentity, ServiceNames};
-use lfd_loop::CoreSection;
 use lfd_loop::replay::LogHeader;
 use lfd_loop::{CoreParams, LoopCore};
+use lfd_loop::{CoreSection, DaemonConfig, DaemonSection};
 use lfd_model::RobotSection;
 use lfd_rt::notify::Notifier;
 
@@ -53,6 +53,8 @@ const ARM_TIMEOUT: Duration = Duration::from_secs(10);
 /// What the arm-independent start found: the validated configuration and the prefix.
 struct Start {
     config: Config,
+    /// `[daemon]`, validated before anything starts.
+    daemon: DaemonConfig,
     prefix: String,
 }
 
@@ -118,10 +120,10 @@ fn loop_config(start: &Start, names: &ServiceNames, arm: ArmIdentity) -> LoopCon
         node_name: format!("lfdd-loop-{}", std::process::id()),
         arm,
         period_ns: config.timing.period_ns,
-        wait: config.daemon.wait,
-        warm_tick: config.daemon.warm_tick,
-        plant_wait_ns: config.daemon.plant_wait_ns,
-        realtime: config.daemon.realtime,
+        wait: start.daemon.wait,
+        warm_tick: start.daemon.warm_tick,
+        plant_wait_ns: start.daemon.plant_wait_ns,
+        realtime: start.daemon.realtime,
         stall_after_ticks: std::env::var("LFDD_FAULT_STALL_AFTER_TICKS")
             .ok()
             .and_then(|v| v.parse().ok()),
@@ -133,24 +135,24 @@ fn supervisor_config<const N: usize>(
     names: ServiceNames,
     setup: &ArmSetup<N>,
 ) -> SupervisorConfig<N> {
-    let (config, prefix) = (&start.config, &start.prefix);
-    let replay = (config.daemon.replay_log_max_bytes > 0).then(|| {
+    let prefix = &start.prefix;
+    let replay = (start.daemon.replay_log_max_bytes > 0).then(|| {
         (
             LogHeader {
                 writer: format!("lfdd {} prefix {prefix}", env!("CARGO_PKG_VERSION")),
                 params: setup.params,
             },
-            config.daemon.replay_log_max_bytes,
-            config.daemon.replay_logs_kept,
+            start.daemon.replay_log_max_bytes,
+            start.daemon.replay_logs_kept,
         )
     });
     SupervisorConfig {
         names,
         node_name: format!("lfdd-supervisor-{}", std::process::id()),
         arm: setup.arm,
-        status_rate_hz: config.daemon.status_rate_hz,
-        state_dir: config.daemon.state_dir_for(prefix),
-        telemetry_every_ticks: config.daemon.telemetry_every_ticks,
+        status_rate_hz: start.daemon.status_rate_hz,
+        state_dir: start.daemon.state_dir_for(prefix),
+        telemetry_every_ticks: start.daemon.telemetry_every_ticks,
         replay,
     }
 }
@@ -180,7 +182,7 @@ fn report_armed(
             .as_deref()
             .unwrap_or("the configured arm"),
         config.timing.rate_hz,
-        config.daemon.wait.name(),
+        start.daemon.wait.name(),
         armed.setup.summary(),
         state_dir.display()
     );
@@ -250,7 +252,7 @@ fn run_arm<const N: usize>(start: Start) -> anyhow::Result<ExitCode> {
     lfd_rt::signals::install_stop_handler().context("installing SIGTERM/SIGINT handlers")?;
     let notifier = Notifier::from_env().context("NOTIFY_SOCKET")?;
     let core = LoopCore::new(setup.params).map_err(|e| anyhow::anyhow!("controller: {e}"))?;
-    let ch = channels::<N>(start.config.daemon.replay_log_max_bytes > 0);
+    let ch = channels::<N>(start.daemon.replay_log_max_bytes > 0);
     let (armed_tx, armed_rx) = crossbeam_channel::bounded(1);
     let shared = Arc::new(LoopShared::default());
     let loop_cfg = loop_config(&start, &names, setup.arm);
@@ -291,8 +293,19 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
+    let daemon = match config.daemon() {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("lfdd: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
     let joints = config.robot.joint_count();
-    let start = Start { config, prefix };
+    let start = Start {
+        config,
+        daemon,
+        prefix,
+    };
     lfd_config::for_joint_count!(
         joints,
         run_arm(start),

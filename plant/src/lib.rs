@@ -13,16 +13,19 @@
 //!   ports are open the loops allocate nothing of their own; iceoryx2 0.10 makes one small
 //!   allocation per published state (see `lfd_ipc`'s port docs; counted in `tests/alloc.rs`).
 //!
+//! * [`config`]: the process's own section, `[plant_process]` ([`PlantProcessSection`]).
 //! * [`link`]: the daemon's end of the lockstep protocol ([`PlantLink`]), which lfdd and
 //!   lfd-echo-probe drive a plant through.
 //!
 //! The protocol itself (who publishes first, how ticks and sequence numbers match) is
 //! documented in `lfd_ipc`'s crate docs.
 
+pub mod config;
 pub mod link;
 pub mod protocol;
 pub mod server;
 
+pub use crate::config::{PlantProcessConfig, PlantProcessSection};
 pub use crate::link::PlantLink;
 pub use crate::protocol::{CommandOutcome, CoreCounters, Coupling, PlantCore};
 pub use crate::server::{

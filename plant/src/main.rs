@@ -14,7 +14,7 @@ use clap::{Parser, ValueEnum};
 use lfd_config::Config;
 use lfd_ipc::{ArmIdentity, IpcService, ServiceNames};
 use lfd_model::RobotSection;
-use lfd_plant::{CommandWait, Coupling, PlantCore, RunStats, ServeOptions};
+use lfd_plant::{CommandWait, Coupling, PlantCore, PlantProcessSection, RunStats, ServeOptions};
 use lfd_rt::clock::monotonic_ns;
 use lfd_sim::Plant;
 use lfd_sim::PlantSection;
@@ -89,7 +89,7 @@ fn setup<const N: usize>(cli: &Cli, config: &Config) -> anyhow::Result<Setup<N>>
     }
     let plant =
         Plant::new(&nominal, &params).with_context(|| format!("{}: plant", config.source))?;
-    let pp = &config.plant_process;
+    let pp = config.plant_process()?;
     let mut wait = CommandWait::from_config(pp.wait);
     let config_window_ns = match pp.wait {
         lfd_rt::WaitStrategy::Hybrid { spin_window_ns } => spin_window_ns,

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use lfd_config::Config;
+use lfd_config::{Config, ConfigError};
 
 use crate::{daemon_cmds, demo, demos, goal, learn, model, record, remote, replay};
 use crate::{rollout, sim, soak};
@@ -33,11 +33,31 @@ pub struct ConfigArgs {
 impl ConfigArgs {
     /// The configuration, or exit status 2 with the reason (file, key, value, allowed).
     pub fn load(&self) -> Result<Config, ExitCode> {
-        Config::load_for(self.config.as_deref(), self.robot.as_deref()).map_err(|e| {
+        let fail = |e: ConfigError| {
             eprintln!("lfdctl: {e}");
             ExitCode::from(2)
-        })
+        };
+        let config =
+            Config::load_for(self.config.as_deref(), self.robot.as_deref()).map_err(fail)?;
+        check_sections(&config).map_err(fail)?;
+        Ok(config)
     }
+}
+
+/// Reads every section whose owner needs no arm model as that owner will, so a mistake in any
+/// of them stops lfdctl before it starts a process, not only the process that reads it.
+/// (`[plant]` and `[controller]` are checked against the arm model where a command builds it.)
+fn check_sections(config: &Config) -> Result<(), ConfigError> {
+    use lfd_client::ClientSection;
+    use lfd_gateway::config::GatewaySection;
+    use lfd_loop::DaemonSection;
+    use lfd_plant::PlantProcessSection;
+    config.daemon()?;
+    config.plant_process()?;
+    config.client()?;
+    config.gateway()?;
+    demo::demo_goals(config)?;
+    Ok(())
 }
 
 /// `--prefix`: the stack a command addresses.

@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use lfd_config::Config;
+use lfd_client::{ClientConfig, ClientSection};
+use lfd_config::{Config, ConfigError};
 use lfd_ipc::{DaemonState, JointArray, MotionRequestKind};
 use lfd_motion::learning::Learning;
 use lfd_stack::scenario::{Answer, POLL, STOP_ORDER, create_report_dir};
@@ -62,6 +63,33 @@ pub struct DemoArgs {
     pub json: bool,
 }
 
+/// `[demo]` as written: the two goals `lfdctl demo` sends on this robot when none are given.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDemo {
+    goal_m: Option<[f64; 3]>,
+    goal2_m: Option<[f64; 3]>,
+}
+
+/// `[demo]`, validated: the goal sent at the start and the one the motion is moved to halfway,
+/// m in the URDF root frame (each finite within ±5 m), where the robot's preset has them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DemoGoals {
+    goal_m: Option<[f64; 3]>,
+    goal2_m: Option<[f64; 3]>,
+}
+
+/// `[demo]` of `config`; errors name `demo.<key>` and the layer that set it.
+pub(crate) fn demo_goals(config: &Config) -> Result<DemoGoals, ConfigError> {
+    let s = config.section("demo");
+    let d: RawDemo = s.read()?;
+    let goal = |key: &str, v: Option<[f64; 3]>| v.map(|v| s.xyz(key, v, 5.0)).transpose();
+    Ok(DemoGoals {
+        goal_m: goal("demo.goal_m", d.goal_m)?,
+        goal2_m: goal("demo.goal2_m", d.goal2_m)?,
+    })
+}
+
 /// The demo's two goals: the flags, else the robot's `[demo]` goals.
 fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3])> {
     let robot = config
@@ -78,9 +106,10 @@ fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3]
             )))
         })
     };
+    let d = demo_goals(config)?;
     Ok((
-        pick(args.goal, config.demo.goal_m, "goal", "goal_m")?,
-        pick(args.goal2, config.demo.goal2_m, "goal2", "goal2_m")?,
+        pick(args.goal, d.goal_m, "goal", "goal_m")?,
+        pick(args.goal2, d.goal2_m, "goal2", "goal2_m")?,
     ))
 }
 
@@ -88,6 +117,7 @@ fn goals(args: &DemoArgs, config: &Config) -> anyhow::Result<([f64; 3], [f64; 3]
 struct Plan<'a> {
     args: &'a DemoArgs,
     config: &'a Config,
+    client: ClientConfig,
     arm: Arm,
     goal: [f64; 3],
     goal2_m: [f64; 3],
@@ -112,7 +142,8 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let (goal, goal2_m) = goals(args, config)?;
     let report = create_report_dir(args.report_dir.as_deref(), "lfd-demo")?;
     // 1. Learn the default model from the shipped demonstrations with orientation (Fig. 9).
-    let learning = learn_oriented(config, &report, args.json)?;
+    let client = config.client()?;
+    let learning = learn_oriented(&client, &report, args.json)?;
     let plan = Plan {
         args,
         config,
@@ -121,8 +152,9 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         goal2_m,
         tau_s: args
             .tau_s
-            .or(config.client.tau_s)
+            .or(client.tau_s)
             .unwrap_or_else(|| learning.model.default_tau_s()),
+        client,
         report,
     };
     // 2. The stack, and the recorder once lfdd holds.
@@ -142,8 +174,8 @@ pub fn run(args: &DemoArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
 
 /// The default model learned from the demonstrations with their orientation, saved and
 /// plotted in the report (Fig. 9).
-fn learn_oriented(config: &Config, report: &Path, json: bool) -> anyhow::Result<Learning> {
-    let mut client = config.client.clone();
+fn learn_oriented(client: &ClientConfig, report: &Path, json: bool) -> anyhow::Result<Learning> {
+    let mut client = client.clone();
     client.demonstrations.oriented = true;
     let (learning, demos) = learn_model(&client, report)?;
     crate::learn::plot(&[&learning], &report.join("fig9_reproduction.svg"))?;
@@ -284,7 +316,7 @@ fn drive(plan: &Plan, run: &mut Running) -> anyhow::Result<Motion> {
         }
         if let Some((_, q, _)) = m.arm_log.last() {
             let err = (arm.position_m(q) - goal2).norm();
-            if m.retarget_tick.is_some() && err <= plan.config.client.arrival_tolerance_m {
+            if m.retarget_tick.is_some() && err <= plan.client.arrival_tolerance_m {
                 let since = *settled_since.get_or_insert_with(Instant::now);
                 if since.elapsed() >= Duration::from_millis(300) {
                     m.reached = true;
@@ -384,7 +416,7 @@ fn goal_orientation(plan: &Plan, learning: &Learning) -> anyhow::Result<UnitQuat
     Ok(match &learning.model.orientation {
         Some(o) => o.goal()?,
         None => {
-            let [r, p, y] = plan.config.client.orientation_rpy_rad;
+            let [r, p, y] = plan.client.orientation_rpy_rad;
             UnitQuaternion::from_euler_angles(r, p, y)
         }
     })
@@ -674,6 +706,8 @@ fn with_telemetry_every_tick(user_toml: &str) -> anyhow::Result<String> {
 #[cfg(test)]
 mod tests {
     use super::with_telemetry_every_tick;
+    use lfd_client::ClientSection;
+    use lfd_config::Config;
 
     #[test]
     fn the_demo_config_keeps_the_users_daemon_section_and_logs_every_tick() {
@@ -689,5 +723,30 @@ mod tests {
         );
         assert!(with_telemetry_every_tick("daemon = 3").is_err());
         assert!(with_telemetry_every_tick("[daemon").is_err());
+    }
+
+    #[test]
+    fn every_preset_has_demo_goals_inside_its_workspace() {
+        for p in lfd_config::PRESETS.iter() {
+            let c = Config::load_for(None, Some(p.name)).unwrap();
+            let d = super::demo_goals(&c).unwrap();
+            let client = c.client().unwrap();
+            for g in [d.goal_m, d.goal2_m] {
+                let g = g.expect("every preset has two demo goals");
+                for i in 0..3 {
+                    assert!(
+                        (client.workspace_min_m[i]..=client.workspace_max_m[i]).contains(&g[i]),
+                        "{}: demo goal {g:?} outside the workspace",
+                        p.name
+                    );
+                }
+            }
+        }
+        let e = super::demo_goals(
+            &Config::from_toml_str("[demo]\ngoal_m = [0.5, 9.0, 0.1]\n", "t.toml", "/".as_ref())
+                .unwrap(),
+        )
+        .unwrap_err();
+        assert_eq!(e.key(), Some("demo.goal_m[1]"), "{e}");
     }
 }

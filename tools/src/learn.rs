@@ -8,7 +8,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use lfd_config::{ClientConfig, Config};
+use lfd_client::{ClientConfig, ClientSection};
+use lfd_config::Config;
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
 use lfd_motion::fgmm::FgmmSelection;
 use lfd_motion::heldout::{Candidate, HeldOut, heldout, select};
@@ -197,7 +198,7 @@ fn learn_row(demos: &[Demo], opts: &LearnOptions) -> anyhow::Result<Row> {
 
 /// Runs `lfdctl learn` for the robot of `config`.
 pub fn run(args: &LearnArgs, config: &Config) -> anyhow::Result<()> {
-    let demos = load_demos(args.demos.as_ref(), &config.client)?;
+    let demos = load_demos(args.demos.as_ref(), &config.client()?)?;
     let base = base_options(args)?;
     let method = (args.method != "auto")
         .then(|| args.method.parse::<Method>())

@@ -47,7 +47,7 @@ fn run_remote(command: &Command, common: &CommonArgs) -> Option<anyhow::Result<b
     if let Some(bad) = common
         .remote
         .iter()
-        .find(|e| !lfd_config::valid_tcp_endpoint(e))
+        .find(|e| !lfd_gateway::config::valid_tcp_endpoint(e))
     {
         return Some(Err(UsageError(format!(
             "--remote {bad:?}: a Zenoh TCP endpoint tcp/HOST:PORT is needed"
@@ -99,7 +99,11 @@ fn run_local(command: &Command, common: &CommonArgs) -> Result<anyhow::Result<bo
         Command::Stats(w) => {
             let config = flags.load()?;
             let p = prefix()?;
-            daemon_cmds::stats(&w.args, &p, &config.daemon.state_dir_for(&p)).map(|()| true)
+            // `flags.load` has read `[daemon]` already.
+            lfd_loop::DaemonSection::daemon(&config)
+                .map_err(anyhow::Error::from)
+                .and_then(|d| daemon_cmds::stats(&w.args, &p, &d.state_dir_for(&p)))
+                .map(|()| true)
         }
         Command::Reset(w) => daemon_cmds::control(ControlCommand::Reset, w.args.json, &prefix()?),
         Command::Stop(w) => daemon_cmds::control(ControlCommand::Stop, w.args.json, &prefix()?),
@@ -127,8 +131,9 @@ fn run(cli: Cli) -> Result<ExitCode, ExitCode> {
         Ok(false) => Ok(ExitCode::FAILURE),
         Err(e) => {
             eprintln!("lfdctl: {e:#}");
-            // A mistake on the command line is not a failed run.
-            let usage = e.downcast_ref::<UsageError>().is_some();
+            // A mistake on the command line or in the configuration is not a failed run.
+            let usage = e.downcast_ref::<UsageError>().is_some()
+                || e.downcast_ref::<lfd_config::ConfigError>().is_some();
             Err(ExitCode::from(if usage { 2 } else { 1 }))
         }
     }

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use lfd_config::ClientConfig;
+use lfd_client::ClientConfig;
 use lfd_ipc::local::Connection;
 use lfd_ipc::{ArmState, DaemonState, DaemonStatus, IpcService, Subscriber};
 use lfd_motion::learning::{LearnOptions, Learning, learn};

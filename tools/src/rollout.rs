@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context as _, bail};
+use lfd_client::ClientSection;
 use lfd_config::Config;
 use lfd_motion::learning::LearnedModel;
 use lfd_motion::obstacle::{AvoidanceParams, MAX_OBSTACLES, Obstacle, Obstacles};
@@ -70,7 +71,8 @@ pub struct RolloutArgs {
 /// A position flag's value inside the configured workspace box (`[client] workspace_min_m`,
 /// `workspace_max_m`, where the client takes goals), else a usage error naming both.
 fn in_workspace(flag: &str, p: Option<[f64; 3]>, config: &Config) -> anyhow::Result<()> {
-    let (lo, hi) = (config.client.workspace_min_m, config.client.workspace_max_m);
+    let client = config.client()?;
+    let (lo, hi) = (client.workspace_min_m, client.workspace_max_m);
     if let Some(p) = p
         && (0..3).any(|i| !(lo[i]..=hi[i]).contains(&p[i]))
     {
@@ -127,7 +129,7 @@ pub fn run(args: &RolloutArgs, config: &Config) -> anyhow::Result<()> {
             model.default_tau_s()
         );
     }
-    let [r, p, y] = config.client.orientation_rpy_rad;
+    let [r, p, y] = config.client()?.orientation_rpy_rad;
     let orientation = crate::arm::orientation_arg;
     let opts = RolloutOptions {
         target: PoseTarget {

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
+use lfd_client::ClientSection;
 use lfd_config::{Config, for_joint_count};
 use lfd_experiment::{Experiment, ExperimentError, TrackingConfig, TrackingReport, run_tracking};
 use lfd_loop::CoreSection;
@@ -88,7 +89,7 @@ fn tracking_config<const N: usize>(
     let mut c = TrackingConfig::new(experiment, core, plant);
     c.neutral_rad = neutral;
     c.duration_s = t.duration_s;
-    c.lead_ticks = u64::from(config.client.lead_ticks);
+    c.lead_ticks = u64::from(config.client()?.lead_ticks);
     Ok(c)
 }
 

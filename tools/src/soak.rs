@@ -18,8 +18,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use lfd_client::pick_and_place::{CycleKind, GoalSequence};
+use lfd_client::{ClientConfig, ClientSection};
 use lfd_config::Config;
 use lfd_ipc::{ArmState, ControlCommand, ControlReplyReason, DaemonState, DaemonStatus};
+use lfd_loop::{DaemonConfig, DaemonSection};
 use lfd_stack::scenario::{Answer, POLL, STOP_ORDER, create_report_dir};
 use lfd_stack::{StackOptions, try_wait_for};
 use nalgebra::Vector3;
@@ -153,7 +155,8 @@ struct Soak<'a> {
     /// The motion duration: `--tau-s`, else `client.tau_s`, else the model's demonstrated one.
     tau_s: f64,
     args: &'a SoakArgs,
-    config: &'a Config,
+    client: ClientConfig,
+    daemon: DaemonConfig,
     arm: Arm,
     run: Running,
     status: Option<DaemonStatus>,
@@ -178,10 +181,11 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
     let arm = Arm::load(config)?;
     let report = create_report_dir(args.report_dir.as_deref(), "lfd-soak")?;
     let state_base = report.join("state");
-    let (learning, _) = learn_model(&config.client, &report)?;
+    let (client, daemon) = (config.client()?, config.daemon()?);
+    let (learning, _) = learn_model(&client, &report)?;
     let tau_s = args
         .tau_s
-        .or(config.client.tau_s)
+        .or(client.tau_s)
         .unwrap_or_else(|| learning.model.default_tau_s());
     let options = StackOptions {
         prefix: lfd_ipc::unique_prefix("soak"),
@@ -190,18 +194,15 @@ pub fn run(args: &SoakArgs, flags: &ConfigArgs, config: &Config) -> anyhow::Resu
         config: flags.config.clone(),
         // The daemon appends the prefix to its base: the configured one, else
         // $STATE_DIRECTORY.
-        state_base: config
-            .daemon
-            .state_dir
-            .clone()
-            .unwrap_or(state_base.clone()),
+        state_base: daemon.state_dir.clone().unwrap_or(state_base.clone()),
         state_directory_env: Some(state_base),
     };
     let model = report.join("model.toml");
     let (run, holding) = Running::start(options, &model, flags.robot.as_deref(), "soak")?;
     let mut soak = Soak {
         args,
-        config,
+        client,
+        daemon,
         arm,
         tau_s,
         run,
@@ -223,7 +224,7 @@ impl Soak<'_> {
     /// cannot be reset.
     fn run_cycles(&mut self) -> anyhow::Result<()> {
         let soak_end = self.t0 + Duration::from_secs_f64(self.args.minutes * 60.0);
-        let sequence = GoalSequence::new(self.args.seed, self.config.client.demonstrations);
+        let sequence = GoalSequence::new(self.args.seed, self.client.demonstrations);
         for (index, (kind, goal_m)) in sequence.enumerate() {
             if Instant::now() >= soak_end || self.args.max_cycles.is_some_and(|m| index >= m) {
                 break;
@@ -357,7 +358,7 @@ impl Soak<'_> {
                 if arrived_at.is_some() {
                     let m = cycle.max_error_after_arrival_m.get_or_insert(err);
                     *m = m.max(err);
-                } else if err <= self.config.client.arrival_tolerance_m {
+                } else if err <= self.client.arrival_tolerance_m {
                     cycle.arrived = true;
                     arrived_at = Some(Instant::now());
                 }
@@ -473,7 +474,7 @@ impl Soak<'_> {
             "accepted": accepted.len(),
             "refused": self.cycles.len() - accepted.len(),
             "arrivals": accepted.iter().filter(|c| c.arrived).count(),
-            "arrival_tolerance_m": self.config.client.arrival_tolerance_m,
+            "arrival_tolerance_m": self.client.arrival_tolerance_m,
             "max_final_error_m": max_of(|c| Some(c.final_error_m)),
             "max_error_at_motion_end_m": max_of(|c| c.error_at_motion_end_m),
             "hold_s": self.args.hold_s,
@@ -481,7 +482,7 @@ impl Soak<'_> {
             "tracking_interruptions": tracking_interruptions,
             "max_tracking_error_rad": max_tracking_error_rad,
             "max_tracking_error_in_cycles_rad": max_of(|c| c.max_tracking_error_rad),
-            "telemetry_every_ticks": self.config.daemon.telemetry_every_ticks,
+            "telemetry_every_ticks": self.daemon.telemetry_every_ticks,
             "ticks": stats["ticks"],
             "deadline_misses": stats["deadline_misses"],
             "overruns": stats["overruns"],

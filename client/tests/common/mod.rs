@@ -6,7 +6,9 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use lfd_client::{JointVector, MotionClient, MotionClientParams, Streamer, StreamerParams};
+use lfd_client::{
+    ClientSection, JointVector, MotionClient, MotionClientParams, Streamer, StreamerParams,
+};
 use lfd_config::Config;
 use lfd_ik::{IkParams, IkSolver};
 use lfd_model::RobotSection;
@@ -46,7 +48,8 @@ pub fn baxter() -> Arm<7> {
             .robot
             .load_model(&config.source)
             .expect("the Baxter model"),
-        params: StreamerParams::from_config(&config, learned_model().default_tau_s()),
+        params: StreamerParams::from_config(&config, learned_model().default_tau_s())
+            .expect("the embedded [client]"),
         start_q_rad: JointVector::from([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]),
         goal_a_m: [0.70, 0.25, 0.12],
         goal_b_m: [0.78, 0.10, 0.10],
@@ -119,7 +122,10 @@ pub fn oriented_model<const N: usize>(arm: &Arm<N>) -> &'static LearnedModel {
         other => panic!("no preset for the test arm {other}"),
     };
     cell.get_or_init(|| {
-        let mut client = Config::load_for(None, Some(preset)).expect("preset").client;
+        let mut client = Config::load_for(None, Some(preset))
+            .expect("preset")
+            .client()
+            .expect("the preset's [client]");
         client.demonstrations.oriented = true;
         client.orientation_rpy_rad = arm.params.orientation_rpy_rad;
         let demos = lfd_client::shipped_demonstrations(&client).expect("oriented demonstrations");

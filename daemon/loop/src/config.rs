@@ -9,6 +9,7 @@ use lfd_model::ArmModel;
 use nalgebra::SVector;
 
 use crate::CoreParams;
+use crate::daemon_config::DaemonSection;
 use crate::safety::SafetyLimits;
 use crate::setpoints::SetpointLimits;
 
@@ -28,7 +29,7 @@ impl CoreSection for Config {
     ) -> Result<CoreParams<N>, ConfigError> {
         let controller = self.controller_params(model)?;
         let joints = model.joints();
-        let d = &self.daemon;
+        let d = self.daemon()?;
         Ok(CoreParams {
             period_ns: self.timing.period_ns,
             controller,

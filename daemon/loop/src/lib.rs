@@ -26,6 +26,7 @@
 pub use lfd_vocab::codes;
 pub mod config;
 pub mod core;
+pub mod daemon_config;
 pub mod driver;
 pub mod hold;
 pub mod input;
@@ -39,6 +40,7 @@ pub use codes::{
 };
 pub use config::CoreSection;
 pub use core::{CoreCounters, CoreParams, LoopCore, PlantSample, TickOutput};
+pub use daemon_config::{DaemonConfig, DaemonSection};
 pub use driver::{Door, Flow, Requests, TickCore, TickDriver, TickLog, TickPorts, TickReport};
 pub use input::{LoopEffect, LoopInput, Recorded};
 

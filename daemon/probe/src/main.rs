@@ -37,11 +37,14 @@ use lfd_ipc::{
 };
 use lfd_loop::safety::Transition;
 use lfd_loop::{
-    DaemonState, Door, Flow, LoopEffect, LoopInput, PlantSample, Recorded, Reference, Requests,
-    TickCore, TickDriver, TickLog, TickOutput, TickPorts, TickReport,
+    DaemonSection, DaemonState, Door, Flow, LoopEffect, LoopInput, PlantSample, Recorded,
+    Reference, Requests, TickCore, TickDriver, TickLog, TickOutput, TickPorts, TickReport,
 };
 use lfd_model::RobotSection;
-use lfd_plant::{CommandOutcome, CommandWait, LockstepCore, PlantLink, RunStats, ServeOptions};
+use lfd_plant::{
+    CommandOutcome, CommandWait, LockstepCore, PlantLink, PlantProcessSection, RunStats,
+    ServeOptions,
+};
 use lfd_rt::latency::LatencyHistogram;
 use lfd_rt::{RealtimeSetup, WaitStrategy, monotonic_ns, wait_until_warming};
 use nalgebra::SVector;
@@ -168,8 +171,8 @@ struct LoopSettings {
     realtime: RealtimeSetup,
 }
 
-fn loop_settings(config: &Config, args: &LoopArgs) -> LoopSettings {
-    let d = &config.daemon;
+fn loop_settings(config: &Config, args: &LoopArgs) -> anyhow::Result<LoopSettings> {
+    let d = config.daemon()?;
     let mut realtime = d.realtime;
     if let Some(cpu) = args.cpu {
         realtime.cpu = usize::try_from(cpu).ok();
@@ -189,14 +192,14 @@ fn loop_settings(config: &Config, args: &LoopArgs) -> LoopSettings {
         },
         Some(WaitArg::Spin) => WaitStrategy::Spin,
     };
-    LoopSettings {
+    Ok(LoopSettings {
         period_ns: config.timing.period_ns,
         wait,
         answer_wait_ns: args
             .answer_wait_us
             .map_or(d.plant_wait_ns, |us| us.saturating_mul(1000)),
         realtime,
-    }
+    })
 }
 
 /// The loop's measurements over the measured window.
@@ -411,7 +414,7 @@ fn arm_loop<const N: usize>(
     let ports = ProbePorts {
         _node: node,
         plant,
-        settings: loop_settings(config, args),
+        settings: loop_settings(config, args)?,
         measured: LoopMeasured::new(),
         measure_from_ns: 0,
         end_ns: 0,
@@ -576,7 +579,7 @@ impl LockstepCore for EchoCore {
 
 fn run_echo(config: &Config, args: &EchoArgs) -> anyhow::Result<Value> {
     let names = ServiceNames::new(&args.prefix)?;
-    let pp = &config.plant_process;
+    let pp = config.plant_process()?;
     let opts = ServeOptions {
         wait: CommandWait::from_config(pp.wait),
         ..ServeOptions::default()

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use lfd_config::GatewayMode;
+use crate::config::GatewayMode;
 use lfd_ipc::{ArmState, ControlCommand, DaemonStatus};
 use serde_json::Value;
 use zenoh::Wait;

@@ -13,10 +13,12 @@
 //!
 //! * [`status`]: the status as JSON and text (`lfdctl status`'s rendering, local and remote).
 //! * [`wire`]: keys and JSON payloads.
+//! * [`config`]: its section, `[gateway]` ([`config::GatewaySection`]).
 //! * [`net`]: the Zenoh session configuration.
 //! * [`gateway`]: the gateway's loops.
 //! * [`remote`]: the caller's side (`lfdctl --remote`).
 
+pub mod config;
 pub mod gateway;
 pub mod net;
 pub mod remote;

@@ -7,7 +7,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use lfd_config::{Config, valid_robot_id, valid_tcp_endpoint};
+use lfd_config::{Config, valid_robot_id};
+use lfd_gateway::config::{GatewaySection, valid_tcp_endpoint};
 use lfd_gateway::gateway::{GatewayOptions, Security, run};
 use lfd_gateway::net::Credentials;
 
@@ -68,7 +69,7 @@ fn host_name() -> String {
 
 fn options(cli: Cli) -> anyhow::Result<GatewayOptions> {
     let config = Config::load(cli.config.as_deref())?;
-    let g = config.gateway;
+    let g = config.gateway()?;
     let prefix = lfd_ipc::resolve_prefix(cli.prefix.as_deref()).context("--prefix")?;
     let robot_id = cli
         .robot_id

@@ -5,7 +5,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
-use lfd_config::GatewayMode;
+use crate::config::GatewayMode;
 
 /// Why a Zenoh operation failed.
 #[derive(Debug)]

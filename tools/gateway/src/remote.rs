@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::time::{Duration, Instant};
 
-use lfd_config::GatewayMode;
+use crate::config::GatewayMode;
 use serde_json::Value;
 use zenoh::Wait;
 

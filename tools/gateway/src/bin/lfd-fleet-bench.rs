@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Parser;
-use lfd_config::GatewayMode;
+use lfd_gateway::config::GatewayMode;
 use lfd_gateway::net::{Auth, open, zenoh_config};
 use lfd_gateway::remote::{FLEET_WAIT, Remote};
 use lfd_gateway::wire;
