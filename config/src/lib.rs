@@ -32,7 +32,7 @@ mod typed;
 pub use credentials::CredentialsError;
 pub use error::ConfigError;
 pub use preset::{PRESETS, RobotPreset};
-pub use section::{RawRealtime, RawWait, Section};
+pub use section::{PATH_KEYS, RawRealtime, RawWait, Section, rebase_paths};
 pub use typed::*;
 
 use std::path::{Path, PathBuf};

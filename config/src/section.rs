@@ -94,8 +94,13 @@ impl Section<'_> {
     }
 
     /// `p` (the value of `key`) resolved against the folder of the user's file when that file
-    /// set it; as written otherwise.
+    /// set it; as written otherwise. `key` must be one of [`PATH_KEYS`], so a copy of the file
+    /// made elsewhere ([`rebase_paths`]) keeps every path pointing where it did.
     pub fn path(&self, key: &str, p: &str) -> PathBuf {
+        debug_assert!(
+            PATH_KEYS.contains(&key),
+            "{key} is not in lfd_config::PATH_KEYS"
+        );
         resolve(self.layers, self.file, self.base_dir, key, p)
     }
 }
@@ -231,6 +236,42 @@ pub struct RawRealtime {
     pub priority: Option<i64>,
     /// `mlockall`.
     pub lock_memory: Option<bool>,
+}
+
+/// Every key whose value is a file or folder path, relative to the file that names it (read
+/// with [`Section::path`], which refuses a key not listed here in debug builds).
+pub const PATH_KEYS: [&str; 5] = [
+    "robot.urdf",
+    "client.model",
+    "daemon.state_dir",
+    "gateway.security.users_file",
+    "gateway.security.password_file",
+];
+
+/// `table` (a configuration file's document, from `from_dir`) with every relative path of
+/// [`PATH_KEYS`] made absolute against `from_dir`, so a copy of the file written elsewhere
+/// (a report's `lfd.toml`, an installed unit's configuration) names the same files. A value
+/// that is not a string is left for the owner to refuse; `builtin:` URDFs are not paths.
+pub fn rebase_paths(table: &mut toml::Table, from_dir: &Path) {
+    for key in PATH_KEYS {
+        let mut parts = key.split('.').peekable();
+        let mut t = &mut *table;
+        while let Some(part) = parts.next() {
+            if parts.peek().is_none() {
+                if let Some(toml::Value::String(p)) = t.get_mut(part)
+                    && !p.starts_with("builtin:")
+                    && Path::new(p.as_str()).is_relative()
+                {
+                    *p = from_dir.join(p.as_str()).display().to_string();
+                }
+            } else {
+                match t.get_mut(part) {
+                    Some(toml::Value::Table(inner)) => t = inner,
+                    _ => break,
+                }
+            }
+        }
+    }
 }
 
 /// `p` (the value of `key`) resolved against `base`, the folder of the user's `file`, when

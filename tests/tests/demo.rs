@@ -10,20 +10,14 @@ use std::time::Duration;
 
 use lfd_e2e::{bin, headless_chromium};
 
-#[test]
-fn shortened_demo_reaches_the_moved_goal_within_targets() {
-    let dir = std::env::temp_dir().join(format!("lfd-e2e-demo-{}", std::process::id()));
-    // The subject here is tracking and arrival, not plant-loss detection (the reliability
-    // tests' subject): a throttled CI host sometimes leaves the plant unscheduled for 15 ms
-    // and more (seen: two plant-lost SafeStops with 958 overruns in 17 s), and the default
-    // timeout then rightly stops the arm mid-motion.
-    let config = dir.with_extension("toml");
-    // (With a [daemon] section of its own the demo leaves the per-tick telemetry to it.)
-    let toml = "[daemon]\nplant_timeout_ms = 250.0\ntelemetry_every_ticks = 1\n";
-    std::fs::write(&config, toml).expect("config");
+/// `lfdctl --config CONFIG demo` shortened, its report in `report`, run from the temporary
+/// directory (nothing may resolve against the working directory); its JSON summary, after
+/// checking that it reached the goal with every process exiting cleanly.
+fn shortened_demo(config: &Path, report: &Path) -> serde_json::Value {
     let out = Command::new(bin("lfdctl"))
+        .current_dir(std::env::temp_dir())
         .arg("--config")
-        .arg(&config)
+        .arg(config)
         .args([
             "demo",
             "--tau-s",
@@ -33,7 +27,7 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
             "--json",
             "--report-dir",
         ])
-        .arg(&dir)
+        .arg(report)
         .output()
         .expect("running lfdctl demo");
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -42,6 +36,25 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     let s: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON summary");
     assert_eq!(s["goal_reached"], true, "{s}");
     assert_eq!(s["processes_exited_cleanly"], true, "{s}");
+    s
+}
+
+/// The demos of this file one at a time: each is three real-time processes on two cores.
+static ONE_DEMO: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+#[test]
+fn shortened_demo_reaches_the_moved_goal_within_targets() {
+    let _one = ONE_DEMO.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-demo-{}", std::process::id()));
+    // The subject here is tracking and arrival, not plant-loss detection (the reliability
+    // tests' subject): a throttled CI host sometimes leaves the plant unscheduled for 15 ms
+    // and more (seen: two plant-lost SafeStops with 958 overruns in 17 s), and the default
+    // timeout then rightly stops the arm mid-motion.
+    let config = dir.with_extension("toml");
+    // (With a [daemon] section of its own the demo leaves the per-tick telemetry to it.)
+    let toml = "[daemon]\nplant_timeout_ms = 250.0\ntelemetry_every_ticks = 1\n";
+    std::fs::write(&config, toml).expect("config");
+    let s = shortened_demo(&config, &dir);
     let final_error = s["final_error_m"].as_f64().unwrap();
     assert!(final_error <= 1e-3, "final end-frame error {final_error} m");
     // The demonstrations carry a wrist turn: the client streams the learned orientation and
@@ -214,4 +227,38 @@ fn index_html_renders_every_plot(dir: &Path) {
         "{} bytes",
         png.len()
     );
+}
+
+/// An arm configured by a user's file outside the repository whose URDF sits beside it,
+/// named relative to the file: every process of the demo (which runs on a copy of the file in
+/// its report folder) finds the URDF the file names. The file is the UR5 preset's content with
+/// its own URDF instead of the built-in one, so nothing but the paths is new.
+#[test]
+fn a_user_file_and_its_relative_urdf_outside_the_repository_run_the_demo() {
+    let _one = ONE_DEMO.lock().unwrap_or_else(|p| p.into_inner());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let home = std::env::temp_dir().join(format!("lfd-e2e-user-arm-{}", std::process::id()));
+    let arms = home.join("arms");
+    std::fs::create_dir_all(&arms).expect("user folder");
+    std::fs::copy(
+        root.join("config/robots/ur5/ur5.urdf"),
+        arms.join("my_arm.urdf"),
+    )
+    .expect("URDF copy");
+    let preset = std::fs::read_to_string(root.join("config/robots/ur5.toml")).expect("preset");
+    assert!(
+        preset.contains("urdf = \"builtin:ur5\""),
+        "the preset's URDF line"
+    );
+    let user = preset.replace("urdf = \"builtin:ur5\"", "urdf = \"arms/my_arm.urdf\"")
+        + "\n[daemon]\nplant_timeout_ms = 250.0\n";
+    let config = home.join("my_arm.toml");
+    std::fs::write(&config, user).expect("user config");
+    let report = home.join("report");
+    let s = shortened_demo(&config, &report);
+    assert!(s["final_error_m"].as_f64().unwrap() <= 1e-3, "{s}");
+    let copy = std::fs::read_to_string(report.join("lfd.toml")).expect("the report's copy");
+    let urdf = arms.join("my_arm.urdf");
+    assert!(copy.contains(&*urdf.to_string_lossy()), "{copy}");
+    std::fs::remove_dir_all(&home).ok();
 }

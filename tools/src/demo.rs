@@ -200,9 +200,13 @@ fn start_stack(plan: &Plan, flags: &ConfigArgs) -> anyhow::Result<Running> {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            with_telemetry_every_tick(&text).with_context(|| p.display().to_string())?
+            let dir = std::path::absolute(p)?
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default();
+            stack_config_text(&text, &dir).with_context(|| p.display().to_string())?
         }
-        None => with_telemetry_every_tick("")?,
+        None => stack_config_text("", Path::new("/"))?,
     };
     std::fs::write(&stack_config, base)?;
     let state_base = report.join("state");
@@ -689,10 +693,13 @@ fn plot_tracking(path: &Path, t: &JointTrace, names: &[String]) -> anyhow::Resul
     Ok(fig.save(path)?)
 }
 
-/// The user's configuration with `[daemon] telemetry_every_ticks = 1` set (the report plots
-/// every setpoint), whatever else its `[daemon]` table holds.
-fn with_telemetry_every_tick(user_toml: &str) -> anyhow::Result<String> {
+/// The user's configuration (from the folder `from_dir`) as the stack's copy in the report
+/// folder: its relative paths made absolute, so they name the same files from there, and
+/// `[daemon] telemetry_every_ticks = 1` set (the report plots every setpoint), whatever else
+/// its `[daemon]` table holds.
+fn stack_config_text(user_toml: &str, from_dir: &Path) -> anyhow::Result<String> {
     let mut table: toml::Table = user_toml.parse().context("not valid TOML")?;
+    lfd_config::rebase_paths(&mut table, from_dir);
     let daemon = table
         .entry("daemon")
         .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -705,24 +712,57 @@ fn with_telemetry_every_tick(user_toml: &str) -> anyhow::Result<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::with_telemetry_every_tick;
+    use super::stack_config_text;
     use lfd_client::ClientSection;
     use lfd_config::Config;
+    use std::path::Path;
 
     #[test]
     fn the_demo_config_keeps_the_users_daemon_section_and_logs_every_tick() {
         let user = "[daemon]\nplant_timeout_ms = 250\ntelemetry_every_ticks = 10\n\n[client]\ntau_s = 3.0\n";
-        let out: toml::Table = with_telemetry_every_tick(user).unwrap().parse().unwrap();
+        let out: toml::Table = stack_config_text(user, Path::new("/u"))
+            .unwrap()
+            .parse()
+            .unwrap();
         assert_eq!(out["daemon"]["telemetry_every_ticks"].as_integer(), Some(1));
         assert_eq!(out["daemon"]["plant_timeout_ms"].as_integer(), Some(250));
         assert_eq!(out["client"]["tau_s"].as_float(), Some(3.0));
-        let empty: toml::Table = with_telemetry_every_tick("").unwrap().parse().unwrap();
+        let empty: toml::Table = stack_config_text("", Path::new("/u"))
+            .unwrap()
+            .parse()
+            .unwrap();
         assert_eq!(
             empty["daemon"]["telemetry_every_ticks"].as_integer(),
             Some(1)
         );
-        assert!(with_telemetry_every_tick("daemon = 3").is_err());
-        assert!(with_telemetry_every_tick("[daemon").is_err());
+        assert!(stack_config_text("daemon = 3", Path::new("/u")).is_err());
+        assert!(stack_config_text("[daemon", Path::new("/u")).is_err());
+    }
+
+    /// The copy in the report folder names the user's files, not files beside the copy.
+    #[test]
+    fn the_demo_config_copy_keeps_relative_paths_pointing_at_the_users_files() {
+        let user = "[robot]\nurdf = \"arms/my_arm.urdf\"\n[client]\nmodel = \"/abs/m.toml\"\n\
+                    [gateway.security]\nusers_file = \"users\"\n";
+        let out: toml::Table = stack_config_text(user, Path::new("/home/u/cfg"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(
+            out["robot"]["urdf"].as_str(),
+            Some("/home/u/cfg/arms/my_arm.urdf")
+        );
+        assert_eq!(out["client"]["model"].as_str(), Some("/abs/m.toml"));
+        assert_eq!(
+            out["gateway"]["security"]["users_file"].as_str(),
+            Some("/home/u/cfg/users")
+        );
+        let builtin = "[robot]\nurdf = \"builtin:panda\"\n";
+        let out: toml::Table = stack_config_text(builtin, Path::new("/x"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(out["robot"]["urdf"].as_str(), Some("builtin:panda"));
     }
 
     #[test]

@@ -7,7 +7,9 @@ use lfd_ipc::{
 };
 use serde_json::Value;
 
-/// One latency summary as JSON (ns).
+/// One latency summary of the status message as JSON (ns). Not lfd-rt's
+/// `LatencySummary::to_json`: the wire summary carries no mean, and `lfdctl status --json`
+/// keeps the keys it always had.
 pub fn summary_json(s: &LatencySummary) -> Value {
     serde_json::json!({
         "count": s.count, "p50": s.p50_ns, "p90": s.p90_ns, "p99": s.p99_ns,
