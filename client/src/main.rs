@@ -177,9 +177,9 @@ fn run_arm<const N: usize>(
         Err(e) => return Err(e.into()),
     };
     eprintln!(
-        "lfd-client: ready on prefix '{prefix}' ({N} joints; {:?} model, {} components, τ_s {} s \
+        "lfd-client: ready on prefix '{prefix}' ({N} joints; {} model, {} components, τ_s {} s \
          ({}), {}, {} obstacles)",
-        learned.method,
+        learned.method.name(),
         learned.components,
         params.tau_s,
         match (c.tau_s, learned.timing) {

@@ -182,10 +182,10 @@ fn run<const N: usize>(s: Setup<N>) -> anyhow::Result<()> {
     );
     let mut stats = RunStats::default();
     eprintln!(
-        "lfd-plant: serving '{}' ({N} joints, {:?}, {} µs period, wait {}, command timeout {} \
+        "lfd-plant: serving '{}' ({N} joints, {}, {} µs period, wait {}, command timeout {} \
          ms, {} dead node(s) cleaned)",
         s.names.prefix(),
-        s.coupling,
+        s.coupling.name(),
         s.period_ns / 1000,
         s.opts.wait.name(),
         s.timeout_ns / 1_000_000,

@@ -16,6 +16,16 @@ pub enum Coupling {
     FreeRunning,
 }
 
+impl Coupling {
+    /// The name `[timing] coupling` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Coupling::Lockstep => "lockstep",
+            Coupling::FreeRunning => "free_running",
+        }
+    }
+}
+
 /// What became of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CommandOutcome {

@@ -177,7 +177,7 @@ fn report_json<const N: usize>(r: &TrackingReport<N>) -> Value {
         "column_converged_s": column_converged,
         "constraint_violations": r.constraint_violations,
         "faults": r.faults,
-        "first_fault": r.first_fault.map(|(t, f)| json!({"t_s": t, "fault": format!("{f:?}")})),
+        "first_fault": r.first_fault.map(|(t, f)| json!({"t_s": t, "fault": f.to_string()})),
         "saturated_ticks": r.saturated_ticks,
         "core": {
             "final_state": r.final_state.as_str(),
@@ -231,7 +231,7 @@ fn print_report<const N: usize>(r: &TrackingReport<N>, wall_s: f64) {
         r.constraint_violations,
         r.faults,
         r.first_fault
-            .map(|(t, f)| format!(" (first at {t:.3} s: {f:?})"))
+            .map(|(t, f)| format!(" (first at {t:.3} s: {f})"))
             .unwrap_or_default()
     );
 }

@@ -146,6 +146,25 @@ pub enum Fault {
     },
 }
 
+impl std::fmt::Display for Fault {
+    /// In words, for people: the joint and the quantity, not the variant's name.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Fault::NonFiniteInput => f.write_str("a non-finite state, setpoint or period"),
+            Fault::ErrorBound { joint, e1_rad } => write!(
+                f,
+                "joint {joint}'s tracking error {e1_rad:.4} rad reached the barrier's fault fraction of k_b"
+            ),
+            Fault::SustainedSaturation { joint } => {
+                write!(
+                    f,
+                    "joint {joint}'s torque stayed at its effort limit too long"
+                )
+            }
+        }
+    }
+}
+
 /// One tick's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerOutput<const N: usize> {
@@ -406,6 +425,23 @@ impl<const N: usize> BarrierLyapunov<N> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn faults_read_as_words_naming_the_joint() {
+        let f = super::Fault::ErrorBound {
+            joint: 3,
+            e1_rad: 0.1834,
+        };
+        assert_eq!(
+            f.to_string(),
+            "joint 3's tracking error 0.1834 rad reached the barrier's fault fraction of k_b"
+        );
+        let s = super::Fault::SustainedSaturation { joint: 6 }.to_string();
+        assert!(
+            s.starts_with("joint 6's torque") && !s.contains("Saturation"),
+            "{s}"
+        );
+    }
+
     use super::*;
     use crate::design::JointLimits;
     use lfd_prng::SplitMix64;
