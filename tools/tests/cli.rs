@@ -437,13 +437,22 @@ fn rollout_runs_at_the_demonstrated_duration_from_a_new_start() {
     assert!(got.dot(q.quaternion()).abs() > 1.0 - 1e-12, "{got} vs {q}");
     assert_eq!(out["settled"], true);
     assert!(num(&out, "final_position_error_m") <= 1e-3);
-    // A file without [timing] (format 3) is read and runs at 1 s, saying so.
-    let start = text.find("[timing]").unwrap();
-    let end = text[start..]
-        .find("\n\n")
-        .map_or(text.len(), |e| start + e + 2);
-    let old = format!("{}{}", &text[..start], &text[end..])
-        .replace("format_version = 4", "format_version = 3");
+    // A file without [timing] (format 3, which had no start-goal term nor [tuning] either) is
+    // read and runs at 1 s, saying so.
+    let mut skipping = false;
+    let old: String = text
+        .lines()
+        .filter(|l| {
+            if l.starts_with('[') {
+                skipping = ["[timing]", "[tuning]", "[[tuning."]
+                    .iter()
+                    .any(|t| l.starts_with(t));
+            }
+            !skipping && !l.starts_with("start_goal_term = ")
+        })
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        .replace("format_version = 5", "format_version = 3");
     let old_path = dir.join("old.toml");
     std::fs::write(&old_path, old).unwrap();
     let o = lfdctl(&["rollout", "--model", old_path.to_str().unwrap(), "--json"]);

@@ -25,6 +25,72 @@ pub struct DmpParams {
     pub n_basis: usize,
     /// Where the centres b_i of eq. 4 lie in [0, 1].
     pub centres: CentreSpacing,
+    /// The factor λ ∈ [0, 1] of eq. 1's −d1 (x_g − x_0) s term: 1 is the paper's eq. 1, 0
+    /// the form without it ([`Formulation`]); absent in model files before format version 5,
+    /// which knew only the paper's.
+    #[serde(default = "paper_start_goal_term")]
+    pub start_goal_term: f64,
+}
+
+fn paper_start_goal_term() -> f64 {
+    Formulation::Paper.start_goal_term()
+}
+
+/// The two published transformation systems that [`DmpParams::start_goal_term`] spans.
+///
+/// Both share eq. 2–4; they differ in how a model learned between one start and goal moves to
+/// another. With the paper's term the attractor slides from x_0 to x_g as the phase decays, so
+/// the learned deviation f stays relative to the start-to-goal interpolation; without it, f
+/// stays relative to the goal and the spring alone pulls the start's offset away. Which
+/// generalizes better depends on how the demonstrations vary (BENCHMARKS.md, "Generalization");
+/// since the reproduction is linear in λ, the default learning fits λ between them
+/// ([`crate::learning::Tuning`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Formulation {
+    /// The paper's eq. 1 (as Pastor et al. 2009, ICRA, "Learning and generalization of motor
+    /// skills by learning from demonstration"): τ_s v̇ = d1 (x_g − x) − d2 v − d1 (x_g − x_0) s
+    /// + d1 f(s); λ = 1.
+    Paper,
+    /// Eq. 1 without the start-goal term: τ_s v̇ = d1 (x_g − x) − d2 v + d1 f(s), the
+    /// transformation system of Ijspeert et al. 2013 (Neural Computation 25(2), eq. 2.1)
+    /// without its (g − y_0) scaling of f, which is how movement_primitives' `DMP` runs by
+    /// default (`smooth_scaling=False`); λ = 0.
+    GoalOnly,
+}
+
+impl Formulation {
+    /// Both, the paper's first.
+    pub const ALL: [Formulation; 2] = [Formulation::Paper, Formulation::GoalOnly];
+
+    /// Name as accepted on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Paper => "paper",
+            Formulation::GoalOnly => "goal-only",
+        }
+    }
+
+    /// Its [`DmpParams::start_goal_term`].
+    pub fn start_goal_term(self) -> f64 {
+        match self {
+            Formulation::Paper => 1.0,
+            Formulation::GoalOnly => 0.0,
+        }
+    }
+}
+
+impl std::str::FromStr for Formulation {
+    type Err = MotionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Formulation::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| {
+                MotionError::Demos(format!(
+                    "unknown formulation `{s}`: expected paper or goal-only"
+                ))
+            })
+    }
 }
 
 /// Placement of the basis centres b_i of eq. 4. The paper says only "distributed evenly in the
@@ -66,6 +132,7 @@ impl Default for DmpParams {
             tau_s: 1.0,
             n_basis: 10,
             centres: CentreSpacing::Time,
+            start_goal_term: 1.0,
         }
     }
 }
@@ -99,6 +166,13 @@ impl DmpParams {
         pos("d2", self.d2)?;
         pos("alpha_s", self.alpha_s)?;
         pos("tau_s", self.tau_s)?;
+        if !(0.0..=1.0).contains(&self.start_goal_term) {
+            return Err(MotionError::InvalidParam {
+                field: "start_goal_term",
+                value: self.start_goal_term,
+                allowed: "in [0, 1]",
+            });
+        }
         if !(2..=MAX_BASIS).contains(&self.n_basis) {
             return Err(MotionError::InvalidParam {
                 field: "n_basis",
@@ -484,9 +558,8 @@ impl Dmp {
     /// term of the last step.
     fn accel(&self, f: f64) -> f64 {
         let p = &self.params;
-        let tv =
-            p.d1 * (self.goal - self.x) - p.d2 * self.v - p.d1 * (self.goal - self.x0) * self.s
-                + p.d1 * f;
+        let span = p.start_goal_term * (self.goal - self.x0);
+        let tv = p.d1 * (self.goal - self.x) - p.d2 * self.v - p.d1 * span * self.s + p.d1 * f;
         tv / (p.tau_s * p.tau_s) + self.coupling_m_s2
     }
 
@@ -539,7 +612,7 @@ impl Dmp {
         // Input u/d1 of τ v̇ = −d1 x − d2 v + u, averaged over the step (trapezoid): the
         // equilibrium x* = u/d1 about which the linear part is propagated exactly. The coupling
         // adds τ² c to u.
-        let span = self.goal - self.x0;
+        let span = self.params.start_goal_term * (self.goal - self.x0);
         let tau = self.params.tau_s;
         let x_star = self.goal - span * 0.5 * (self.s + s1)
             + 0.5 * (self.f_now + f1)
@@ -625,6 +698,7 @@ pub struct ForcingTargets {
 /// f*(s) of eq. 6 for a trajectory `x` sampled every `dt_s` from t = 0, with x_0 its first and
 /// x_g its last sample: f* = (τ_s² ẍ + d2 τ_s ẋ)/d1 − (x_g − x) + (x_g − x_0)s. (The paper's
 /// printed τ_s ẍ + d2 ẋ is the same for τ_s = 1; the squared form follows from v = τ_s ẋ.)
+/// The last term is scaled by [`DmpParams::start_goal_term`], as in eq. 1.
 pub fn forcing_targets(
     params: &DmpParams,
     x: &[f64],
@@ -656,7 +730,7 @@ pub fn forcing_targets(
         s.push(si);
         f.push(
             (tau * tau * xdd[i] + params.d2 * tau * xd[i]) / params.d1 - (xg - x[i])
-                + (xg - x0) * si,
+                + params.start_goal_term * (xg - x0) * si,
         );
     }
     Ok(ForcingTargets {

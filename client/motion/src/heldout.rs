@@ -20,6 +20,10 @@ use crate::learning::{LearnOptions, LearnedModel, Method, learn, sampled};
 use crate::orientation::OrientationDmp;
 use crate::quaternion::{angular_distance_rad, mean_quaternion};
 
+/// The normalized sample spacing the held-out figures compare on (101 samples of the motion),
+/// whatever the learning resampled at, so that every learning is measured on the same grid.
+pub const HELDOUT_DT_S: f64 = 0.01;
+
 /// One demonstration's held-out error.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldOutError {
@@ -59,8 +63,43 @@ impl HeldOut {
     }
 }
 
+/// Per axis, a demonstration's normalized samples and the reproduction at the same instants.
+pub(crate) type AxisRuns = Vec<(Vec<f64>, Vec<f64>)>;
+
+/// `model`'s position axes run from the start to the goal of `nd` (a demonstration normalized
+/// by [`Demo::normalize`]) over `duration_s` (1 ms sub-steps), sampled at `nd`'s fractions of
+/// the motion: (demonstration, reproduction) per axis.
+pub(crate) fn position_run(
+    model: &LearnedModel,
+    nd: &crate::demo::NormalizedDemo,
+    duration_s: f64,
+) -> Result<AxisRuns, MotionError> {
+    let n = nd.positions.first().map_or(0, Vec::len);
+    let mut params = model.dmp;
+    params.tau_s = duration_s * model.dmp.tau_s;
+    let (dt_run, t_run) = (nd.dt_s * duration_s, duration_s);
+    model
+        .axes
+        .iter()
+        .zip(&nd.positions)
+        .map(|(a, x)| {
+            let mut d = Dmp::new(params, &a.weights)?;
+            d.reset(x[0], x[n - 1])?;
+            let rep = sampled(
+                &mut d,
+                dt_run,
+                t_run,
+                |d, h| d.step(h).map(drop),
+                |d| d.state().position,
+            )?;
+            Ok((x.clone(), rep))
+        })
+        .collect()
+}
+
 /// How far `model`, run from `demo`'s start to its goal over its duration, is from `demo` at
-/// the same fractions of the motion (`dt_s`: the normalized sample spacing, as in learning).
+/// the same fractions of the motion (`dt_s`: the normalized sample spacing, [`HELDOUT_DT_S`]
+/// in [`heldout`]).
 pub fn generalization_error(
     model: &LearnedModel,
     demo: &Demo,
@@ -76,27 +115,18 @@ pub fn generalization_error(
         )));
     }
     let n = nd.positions.first().map_or(0, Vec::len);
-    let mut params = model.dmp;
-    params.tau_s = demo.duration_s() * model.dmp.tau_s;
-    let (dt_run, t_run) = (nd.dt_s * demo.duration_s(), demo.duration_s());
     let mut sq = vec![0.0; n];
-    for (a, x) in model.axes.iter().zip(&nd.positions) {
-        let mut d = Dmp::new(params, &a.weights)?;
-        d.reset(x[0], x[n - 1])?;
-        let rep = sampled(
-            &mut d,
-            dt_run,
-            t_run,
-            |d, h| d.step(h).map(drop),
-            |d| d.state().position,
-        )?;
-        for ((s, xi), r) in sq.iter_mut().zip(x).zip(&rep) {
+    for (x, rep) in position_run(model, &nd, demo.duration_s())? {
+        for ((s, xi), r) in sq.iter_mut().zip(&x).zip(&rep) {
             *s += (xi - r).powi(2);
         }
     }
     let rms_m = (sq.iter().sum::<f64>() / n.max(1) as f64).sqrt();
     let rot_rms_rad = match (&model.orientation, &nd.orientations) {
         (Some(o), Some(qs)) => {
+            let mut params = model.dmp;
+            params.tau_s = demo.duration_s() * model.dmp.tau_s;
+            let (dt_run, t_run) = (nd.dt_s * demo.duration_s(), demo.duration_s());
             let mut d = OrientationDmp::new(params, &o.weights)?;
             d.reset(&qs[0], &qs[qs.len() - 1])?;
             let rep = sampled(
@@ -167,6 +197,16 @@ pub fn mean_demo(demos: &[Demo], dt_s: f64) -> Result<Demo, MotionError> {
     })
 }
 
+/// Every demonstration but the `k`-th, in order.
+pub(crate) fn all_but(demos: &[Demo], k: usize) -> Vec<Demo> {
+    demos
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != k)
+        .map(|(_, d)| d.clone())
+        .collect()
+}
+
 /// The held-out errors of `demos` learned with `opts` (see the module doc); at least 2
 /// demonstrations.
 pub fn heldout(demos: &[Demo], opts: &LearnOptions) -> Result<HeldOut, MotionError> {
@@ -178,14 +218,8 @@ pub fn heldout(demos: &[Demo], opts: &LearnOptions) -> Result<HeldOut, MotionErr
     }
     let per_demo = (0..demos.len())
         .map(|k| {
-            let rest: Vec<Demo> = demos
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != k)
-                .map(|(_, d)| d.clone())
-                .collect();
-            let model = learn(&rest, opts)?.model;
-            generalization_error(&model, &demos[k], opts.dt_s)
+            let model = learn(&all_but(demos, k), opts)?.model;
+            generalization_error(&model, &demos[k], HELDOUT_DT_S)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(HeldOut::from_per_demo(per_demo))

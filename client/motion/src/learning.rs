@@ -99,6 +99,64 @@ pub struct LearnOptions {
     pub fgmm_regression: FgmmRegression,
     /// Which objective picks the FGMM among its starts.
     pub fgmm_selection: FgmmSelection,
+    /// Whether `Lsm` chooses its formulation by inner held-out error (ignored by the mixtures).
+    pub tuning: Tuning,
+}
+
+/// What `Method::Lsm` settles before fitting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Tuning {
+    /// The default: for each resampling step of [`TUNING_DT_S`], the factor λ of eq. 1's
+    /// start-goal term ([`DmpParams::start_goal_term`]: 1 the paper's, 0 without it) that
+    /// minimizes the held-out squared position error among the demonstrations being learned
+    /// from, each held out in turn — a least-squares fit in closed form, because the held-out
+    /// reproduction is linear in λ (eq. 6's targets, their least-squares weights and eq. 1's
+    /// input all are), clamped to [0, 1]; then the step whose λ has the lowest held-out score
+    /// ([`crate::heldout::select`]'s; a tie keeps the earlier). Fewer than
+    /// [`MIN_TUNING_DEMOS`] keep the paper's form at the first step. `opts.dt_s` and `dmp.start_goal_term` are
+    /// ignored; the candidates' figures are kept in [`LearnedModel::tuning`].
+    #[default]
+    CrossValidated,
+    /// Learn with `dt_s` and `dmp.start_goal_term` as given.
+    Fixed,
+}
+
+/// The fewest demonstrations [`Tuning::CrossValidated`] tunes with: holding one of two out
+/// leaves a model of a single demonstration, whose held-out error says little about a mean's.
+pub const MIN_TUNING_DEMOS: usize = 3;
+
+/// The resampling steps [`Tuning::CrossValidated`] chooses among, the usual first. Eq. 6
+/// differentiates the linearly interpolated demonstration twice: a grid as coarse as the
+/// demonstration's own samples (the shipped real sets have 72–205) differentiates it poorly,
+/// a finer one amplifies its noise; which matters more depends on the demonstrations.
+pub const TUNING_DT_S: [f64; 2] = [0.01, 0.004];
+
+/// One candidate of [`Tuning::CrossValidated`] and how it generalized among the training
+/// demonstrations.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuningCandidate {
+    /// The resampling step of the normalized demonstrations.
+    pub dt_s: f64,
+    /// The fitted factor λ of eq. 1's start-goal term.
+    pub start_goal_term: f64,
+    /// Its held-out RMS position error among the training demonstrations (m).
+    pub heldout_rms_m: f64,
+    /// Its held-out RMS angle (rad), with orientation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heldout_rot_rms_rad: Option<f64>,
+    /// The score it was chosen by (lowest wins; see [`crate::heldout::select`]).
+    pub score: f64,
+}
+
+/// The record of a [`Tuning::CrossValidated`] choice (model file format 5).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuningChoice {
+    /// Index of the chosen candidate (its λ is `dmp.start_goal_term`).
+    pub chosen: usize,
+    /// Every candidate in the order tried.
+    pub candidates: Vec<TuningCandidate>,
 }
 
 /// The regression used with `Method::Fgmm`.
@@ -164,6 +222,7 @@ impl Default for LearnOptions {
             fuzziness: 2.0,
             fgmm_regression: FgmmRegression::ConditionalMean,
             fgmm_selection: FgmmSelection::Conditional,
+            tuning: Tuning::CrossValidated,
         }
     }
 }
@@ -296,6 +355,11 @@ pub struct LearnedModel {
     /// The demonstrations' timing (absent in files before format version 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<Timing>,
+    /// How `dmp.formulation` and the resampling were chosen, when they were
+    /// ([`Tuning::CrossValidated`] with at least 2 demonstrations; absent in files before
+    /// format version 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<TuningChoice>,
 }
 
 impl LearnedModel {
@@ -615,6 +679,81 @@ fn fit_all(
 
 /// Learns a model from demonstrations (all with the same axes, all or none with orientation).
 pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionError> {
+    if opts.method != Method::Lsm || opts.tuning == Tuning::Fixed {
+        return learn_fixed(demos, opts);
+    }
+    opts.dmp.validate()?;
+    let with = |start_goal_term, dt_s| LearnOptions {
+        dt_s,
+        tuning: Tuning::Fixed,
+        dmp: DmpParams {
+            start_goal_term,
+            ..opts.dmp
+        },
+        ..*opts
+    };
+    if demos.len() < MIN_TUNING_DEMOS {
+        return learn_fixed(demos, &with(1.0, TUNING_DT_S[0]));
+    }
+    let (reach_m, reach_rad) = crate::heldout::reach(demos);
+    let mut candidates = Vec::with_capacity(TUNING_DT_S.len());
+    for dt_s in TUNING_DT_S {
+        let lambda = fit_start_goal_term(demos, &|l| with(l, dt_s))?;
+        let h = crate::heldout::heldout(demos, &with(lambda, dt_s))?;
+        candidates.push(TuningCandidate {
+            dt_s,
+            start_goal_term: lambda,
+            heldout_rms_m: h.rms_m,
+            heldout_rot_rms_rad: h.rot_rms_rad,
+            score: h.rms_m / reach_m + h.rot_rms_rad.map_or(0.0, |r| r / reach_rad),
+        });
+    }
+    // The first of the lowest: a tie keeps the earlier candidate.
+    let chosen = (1..candidates.len()).fold(0, |b, i| {
+        if candidates[i].score < candidates[b].score {
+            i
+        } else {
+            b
+        }
+    });
+    let c = candidates[chosen];
+    let mut l = learn_fixed(demos, &with(c.start_goal_term, c.dt_s))?;
+    l.model.tuning = Some(TuningChoice { chosen, candidates });
+    Ok(l)
+}
+
+/// The λ of [`Tuning::CrossValidated`]: each demonstration k reproduced (as
+/// [`crate::heldout::heldout`] does) by the models learned from the others with λ = 0 and
+/// λ = 1, x̂(λ) = x̂₀ + λ (x̂₁ − x̂₀) exactly; λ minimizes Σ |x̂(λ) − x_k|² over every k and sample.
+fn fit_start_goal_term(
+    demos: &[Demo],
+    with: &dyn Fn(f64) -> LearnOptions,
+) -> Result<f64, MotionError> {
+    let (mut aa, mut ab) = (0.0, 0.0);
+    for k in 0..demos.len() {
+        let rest = crate::heldout::all_but(demos, k);
+        let nd = demos[k].normalize(crate::heldout::HELDOUT_DT_S)?;
+        let duration = demos[k].duration_s();
+        let run = |l: f64| -> Result<_, MotionError> {
+            crate::heldout::position_run(&learn_fixed(&rest, &with(l))?.model, &nd, duration)
+        };
+        for ((x, p0), (_, p1)) in run(0.0)?.iter().zip(&run(1.0)?) {
+            for ((xi, a), b) in x.iter().zip(p0).zip(p1) {
+                aa += (b - a) * (b - a);
+                ab += (a - xi) * (b - a);
+            }
+        }
+    }
+    // No effect of λ at all (every start-goal span equal): keep the paper's form.
+    Ok(if aa > 0.0 {
+        (-ab / aa).clamp(0.0, 1.0)
+    } else {
+        1.0
+    })
+}
+
+/// [`learn`] with the options as given (no tuning).
+fn learn_fixed(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionError> {
     opts.dmp.validate()?;
     check_same_axes(demos)?;
     let normalized = demos
@@ -681,6 +820,7 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
         axes,
         orientation,
         timing: Some(Timing::of(demos)?),
+        tuning: None,
     };
     Ok(Learning {
         model,
@@ -877,6 +1017,49 @@ mod tests {
         let plain = learn(&crate::synth::synth_demos(1, 3), &LearnOptions::default()).unwrap();
         assert!(plain.model.orientation.is_none() && plain.orientation_fits.is_empty());
         assert_eq!(plain.orientation_rms_rad().unwrap(), None);
+    }
+
+    #[test]
+    fn the_held_out_reproduction_is_linear_in_the_start_goal_term() {
+        // The premise of the closed-form λ of `Tuning::CrossValidated`: learned from some
+        // demonstrations and run from another's start to its goal, the reproduction at λ is
+        // the one at 0 plus λ times the difference to the one at 1.
+        let demos = synth_demos(6, 4);
+        let nd = demos[0].normalize(crate::heldout::HELDOUT_DT_S).unwrap();
+        let run = |l: f64| {
+            let opts = LearnOptions {
+                tuning: Tuning::Fixed,
+                dt_s: 0.004,
+                dmp: DmpParams {
+                    start_goal_term: l,
+                    ..LearnOptions::default().dmp
+                },
+                ..Default::default()
+            };
+            let m = learn(&demos[1..], &opts).unwrap().model;
+            crate::heldout::position_run(&m, &nd, demos[0].duration_s()).unwrap()
+        };
+        let (r0, r1, r3) = (run(0.0), run(1.0), run(0.3));
+        let mut moved = 0.0f64;
+        for ((a, b), c) in r0.iter().zip(&r1).zip(&r3) {
+            for ((x0, x1), x3) in a.1.iter().zip(&b.1).zip(&c.1) {
+                assert!((x0 + 0.3 * (x1 - x0) - x3).abs() < 1e-12, "{x0} {x1} {x3}");
+                moved = moved.max((x1 - x0).abs());
+            }
+        }
+        // ... and λ matters here: the held-out start and goal differ from the mean ones.
+        assert!(moved > 1e-3, "{moved}");
+        // The default fits λ and records it with the candidates' figures.
+        let l = learn(&demos, &LearnOptions::default()).unwrap();
+        let t = l.model.tuning.as_ref().unwrap();
+        assert_eq!(t.candidates.len(), TUNING_DT_S.len());
+        let c = t.candidates[t.chosen];
+        assert_eq!(c.start_goal_term, l.model.dmp.start_goal_term);
+        assert!((0.0..=1.0).contains(&c.start_goal_term));
+        assert!(t.candidates.iter().all(|o| o.score >= c.score));
+        // Too few demonstrations to hold one out of a mean: the paper's form, no record.
+        let two = learn(&demos[..2], &LearnOptions::default()).unwrap().model;
+        assert_eq!((two.dmp.start_goal_term, two.tuning), (1.0, None));
     }
 
     #[test]

@@ -22,5 +22,7 @@ pub mod quaternion;
 pub mod rollout;
 pub mod synth;
 
-pub use dmp::{AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams};
+pub use dmp::{
+    AxisState, CartesianDmp, CartesianState, CentreSpacing, Dmp, DmpParams, Formulation,
+};
 pub use error::MotionError;

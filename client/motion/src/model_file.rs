@@ -1,12 +1,15 @@
-//! The learned-model file: versioned TOML (`format_version = 4`) holding the DMP constants, the
+//! The learned-model file: versioned TOML (`format_version = 5`) holding the DMP constants, the
 //! weights, start and goal per axis, the method, the number of components, the sources, the
 //! demonstrations' `[timing]` (mean duration and its spread) and, when the demonstrations
 //! carried orientation, an `[orientation]` table (mean start and goal as `[w, x, y, z]`, three
-//! weight vectors).
+//! weight vectors) and, when the default learning chose the DMP form, the
+//! `[[tuning.candidates]]` (DMP form and resampling) it chose among.
 //!
-//! **Versions.** 3 added the optional `[orientation]` table, 4 the `[timing]` table; neither
-//! changed anything else, so an older file is a newer one without those tables: it loads, and
-//! the loaded model says `format_version = 4` (saving it writes version 4). A model without
+//! **Versions.** 3 added the optional `[orientation]` table, 4 the `[timing]` table, 5 the
+//! `[dmp] start_goal_term` key (absent: 1, the paper's eq. 1, the only form before) and the optional
+//! `[tuning]` table; none changed anything else, so an older file is a newer one without
+//! them: it loads, and the loaded model says `format_version = 5` (saving it writes version
+//! 5). A model without
 //! `[timing]` runs at `dmp.tau_s` (1 s) unless given a τ_s ([`LearnedModel::default_tau_s`]).
 //! Any other version is refused naming the versions this build reads.
 
@@ -17,7 +20,7 @@ use crate::learning::LearnedModel;
 use crate::quaternion::quaternion_from_wxyz;
 
 /// The format version this crate writes.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// The oldest version it still reads (no `[orientation]`, no `[timing]`; see the module doc).
 pub const OLDEST_READ_VERSION: u32 = 2;
@@ -53,13 +56,19 @@ impl LearnedModel {
             None => return Err(err("missing key `format_version`".into())),
         }
         let mut m: LearnedModel = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-        for (table, present, needs) in [
-            ("orientation", m.orientation.is_some(), 3),
-            ("timing", m.timing.is_some(), 4),
+        for (what, present, needs) in [
+            ("[orientation]", m.orientation.is_some(), 3),
+            ("[timing]", m.timing.is_some(), 4),
+            (
+                "[dmp] start_goal_term other than 1",
+                m.dmp.start_goal_term != 1.0,
+                5,
+            ),
+            ("[tuning]", m.tuning.is_some(), 5),
         ] {
             if present && m.format_version < needs {
                 return Err(err(format!(
-                    "[{table}] needs format_version >= {needs}, the file says {}",
+                    "{what} needs format_version >= {needs}, the file says {}",
                     m.format_version
                 )));
             }
@@ -177,9 +186,19 @@ mod tests {
         std::fs::remove_file(&dir).unwrap();
     }
 
+    /// The model's text as version 4 wrote it: without the `[dmp] start_goal_term` key (the
+    /// paper's form), with `version`.
+    fn as_version_4(m: &LearnedModel, version: u32) -> String {
+        assert!(m.tuning.is_none() && m.dmp.start_goal_term == 1.0);
+        m.to_toml()
+            .unwrap()
+            .replace("start_goal_term = 1.0\n", "")
+            .replace("format_version = 5", &format!("format_version = {version}"))
+    }
+
     /// The model's text without its `[timing]` table, as versions 2 and 3 wrote it.
     fn without_timing(m: &LearnedModel, version: u32) -> String {
-        let text = m.to_toml().unwrap();
+        let text = as_version_4(m, 4);
         let start = text.find("[timing]").unwrap();
         let end = text[start..]
             .find("\n\n")
@@ -189,11 +208,74 @@ mod tests {
     }
 
     #[test]
+    fn version_5_and_its_tuning_round_trip_and_version_4_needs_the_paper_form() {
+        let demos = synth_demos(4, 3);
+        let m = learn(&demos, &LearnOptions::default()).unwrap().model;
+        let choice = m.tuning.as_ref().expect("the default chooses");
+        assert_eq!(choice.candidates.len(), 2);
+        assert_eq!(
+            choice.candidates[choice.chosen].start_goal_term,
+            m.dmp.start_goal_term
+        );
+        let text = m.to_toml().unwrap();
+        assert!(
+            text.contains("format_version = 5") && text.contains("[[tuning.candidates]]"),
+            "{text}"
+        );
+        assert_eq!(LearnedModel::from_toml("m.toml", &text).unwrap(), m);
+        // Either named form is written and read back; a version-4 file knows only the paper's
+        // (without the key), and λ is validated.
+        for f in crate::dmp::Formulation::ALL {
+            let fixed = learn(
+                &demos,
+                &LearnOptions {
+                    tuning: crate::learning::Tuning::Fixed,
+                    dmp: crate::DmpParams {
+                        start_goal_term: f.start_goal_term(),
+                        ..LearnOptions::default().dmp
+                    },
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+            .model;
+            let text = fixed.to_toml().unwrap();
+            assert_eq!(LearnedModel::from_toml("m.toml", &text).unwrap(), fixed);
+            let v4 = text.replace("format_version = 5", "format_version = 4");
+            match f {
+                crate::dmp::Formulation::Paper => {
+                    let old = LearnedModel::from_toml("m.toml", &as_version_4(&fixed, 4)).unwrap();
+                    assert_eq!(old, fixed);
+                }
+                crate::dmp::Formulation::GoalOnly => {
+                    let e = LearnedModel::from_toml("m.toml", &v4)
+                        .unwrap_err()
+                        .to_string();
+                    assert!(e.contains("start_goal_term") && e.contains(">= 5"), "{e}");
+                    let bad = text.replace("start_goal_term = 0.0", "start_goal_term = 1.5");
+                    let e = LearnedModel::from_toml("m.toml", &bad)
+                        .unwrap_err()
+                        .to_string();
+                    assert!(e.contains("start_goal_term") && e.contains("[0, 1]"), "{e}");
+                }
+            }
+        }
+        let e = LearnedModel::from_toml(
+            "m.toml",
+            &text.replace("format_version = 5", "format_version = 4"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(">= 5"), "{e}");
+    }
+
+    #[test]
     fn version_4_with_and_without_orientation_and_versions_2_and_3_load() {
         let plain = learn(
             &synth_demos(4, 3),
             &LearnOptions {
                 method: Method::Lsm,
+                tuning: crate::learning::Tuning::Fixed,
                 ..Default::default()
             },
         )
@@ -210,7 +292,7 @@ mod tests {
         .model;
         assert!(plain.orientation.is_none() && oriented.orientation.is_some());
         for m in [&plain, &oriented] {
-            let text = m.to_toml().unwrap();
+            let text = as_version_4(m, 4);
             assert!(text.contains("format_version = 4") && text.contains("[timing]"));
             assert_eq!(text.contains("[orientation]"), m.orientation.is_some());
             assert_eq!(&LearnedModel::from_toml("m.toml", &text).unwrap(), m);
@@ -241,10 +323,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("[orientation] needs format_version >= 3"), "{e}");
-        let bad = plain
-            .to_toml()
-            .unwrap()
-            .replace("format_version = 4", "format_version = 3");
+        let bad = as_version_4(&plain, 3);
         let e = LearnedModel::from_toml("m.toml", &bad)
             .unwrap_err()
             .to_string();
@@ -301,21 +380,21 @@ mod tests {
         let text = l.model.to_toml().unwrap();
         let e = LearnedModel::from_toml(
             "m.toml",
-            &text.replace("format_version = 4", "format_version = 1"),
+            &text.replace("format_version = 5", "format_version = 1"),
         )
         .unwrap_err();
         assert!(
             e.to_string().contains("format_version = 1")
                 && e.to_string().contains("m.toml")
-                && e.to_string().contains("2 to 4"),
+                && e.to_string().contains("2 to 5"),
             "{e}"
         );
         let e = LearnedModel::from_toml(
             "m.toml",
-            &text.replace("format_version = 4", "format_version = 5"),
+            &text.replace("format_version = 5", "format_version = 6"),
         )
         .unwrap_err();
-        assert!(e.to_string().contains("format_version = 5"), "{e}");
+        assert!(e.to_string().contains("format_version = 6"), "{e}");
         let e =
             LearnedModel::from_toml("m.toml", &format!("colour = \"red\"\n{text}")).unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");

@@ -110,7 +110,7 @@ pub struct OrientationDmp {
     /// η = τ_s ω.
     eta: Vector3<f64>,
     s: f64,
-    /// e_0 = 2 log(g ∗ q̄_0).
+    /// e_0 = 2 log(g ∗ q̄_0) scaled by [`DmpParams::start_goal_term`].
     e0: Vector3<f64>,
     /// e(q) = 2 log(g ∗ q̄) at the current q.
     e_now: Vector3<f64>,
@@ -224,8 +224,8 @@ impl OrientationDmp {
         self.q = *q0;
         self.eta = Vector3::zeros();
         self.s = 1.0;
-        self.e0 = rotation_vector(&(goal * q0.inverse()));
-        self.e_now = self.e0;
+        self.e_now = rotation_vector(&(goal * q0.inverse()));
+        self.e0 = self.e_now * self.params.start_goal_term;
         self.f_now = self.forcing(1.0);
         Ok(())
     }
@@ -235,7 +235,7 @@ impl OrientationDmp {
     pub fn set_goal(&mut self, goal: &UnitQuaternion<f64>) -> Result<(), MotionError> {
         check_quaternion("goal", goal)?;
         self.goal = *goal;
-        self.e0 = rotation_vector(&(goal * self.q0.inverse()));
+        self.e0 = rotation_vector(&(goal * self.q0.inverse())) * self.params.start_goal_term;
         self.e_now = rotation_vector(&(goal * self.q.inverse()));
         Ok(())
     }
@@ -392,7 +392,7 @@ pub fn orientation_forcing_targets(
         gradient(&c, dt_s)
     });
     let (q0, g) = (qs[0], qs[qs.len() - 1]);
-    let e0 = rotation_vector(&(g * q0.inverse()));
+    let e0 = rotation_vector(&(g * q0.inverse())) * params.start_goal_term;
     let tau = params.tau_s;
     let mut s = Vec::with_capacity(qs.len());
     let mut f: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(qs.len()));
