@@ -1,7 +1,10 @@
 """lfd against its peers on the shipped demonstrations (BENCHMARKS.md, "Against peers").
 
 Usage: python3 peers.py LFDCTL OUT.md [--sets DIR] [--oriented DIR ...] [--timing DIR]
-LFDCTL is the worktree's built `lfdctl`. Writes the Markdown tables to OUT.md and prints them.
+                        [--peer-figures FILE.tsv]
+LFDCTL is the worktree's built `lfdctl`. Writes the Markdown tables to OUT.md and prints them;
+with --peer-figures also the peers' held-out figures per set as tab-separated values (what
+client/motion/tests/real_sets.rs asserts lfd's default against).
 
 Held-out error (what `lfdctl learn --compare --json` reports as `heldout_rms_m`): for each
 demonstration k, a model learned from the others runs from k's first sample to its last over
@@ -256,20 +259,33 @@ def mm(v):
     return f"{v * 1e3:.2f}"
 
 
-def main(lfdctl, out_md, sets_root, oriented_dirs, timing_dir):
+def main(lfdctl, out_md, sets_root, oriented_dirs, timing_dir, peer_figures=None):
     lines = ["Held-out RMS position error (mm; lower is better) per shipped real set:", "",
              "| set | demos | lfd default | GMM(2) | FGMM(2) | movement_primitives DMP | "
              "minimum-jerk line | default / GMM(2) |",
              "|---|---|---|---|---|---|---|---|"]
+    peers = []
     for folder in sorted(d for d in glob.glob(os.path.join(sets_root, "*")) if os.path.isdir(d)):
         demos = read_set(folder)
         ours = lfd_heldout(lfdctl, folder)
         mp_rms, line_rms = heldout_peers(demos)
+        peers.append((os.path.basename(folder), len(demos), mp_rms, line_rms))
         lines.append(
             f"| {os.path.basename(folder)} | {len(demos)} | {mm(ours['lfd default'])} "
             f"({ours['lfd default is']}) | {mm(ours['GMM(2)'])} | {mm(ours['FGMM(2)'])} | "
             f"{mm(mp_rms)} | {mm(line_rms)} | {ours['lfd default'] / ours['GMM(2)']:.3f} |")
         print(lines[-1], flush=True)
+    if peer_figures:
+        import movement_primitives
+        with open(peer_figures, "w") as f:
+            f.write("# Held-out RMS position error (m) per set of "
+                    f"{os.path.relpath(sets_root, ROOT)}: movement_primitives "
+                    f"{movement_primitives.__version__} DMP ({WEIGHTS} weights per dimension) "
+                    "imitating the mean of the other demonstrations, and the minimum-jerk line.\n"
+                    "# Written by scripts/peers/run.sh (peers.py --peer-figures); do not edit.\n"
+                    "set\tdemos\tmovement_primitives_dmp_m\tminimum_jerk_line_m\n")
+            for name, n, mp_rms, line_rms in peers:
+                f.write(f"{name}\t{n}\t{mp_rms!r}\t{line_rms!r}\n")
     with tempfile.TemporaryDirectory() as work:
         lines += ["", "Reproducing the mean demonstration at its duration (lfd: `lfdctl learn` "
                   "with default options, `lfdctl rollout` with no `--tau`):", "",
@@ -305,8 +321,10 @@ if __name__ == "__main__":
                      help="folder of task folders for the held-out table")
     cli.add_argument("--oriented", action="append",
                      help="an oriented set for the mean-demonstration table (repeatable)")
+    cli.add_argument("--peer-figures", help="also write the peers' held-out figures here (TSV)")
     cli.add_argument("--timing", default=os.path.join(ROOT, "config/demos/kuka-lwr/viapoint-1"),
                      help="the set whose first n demonstrations are timed")
     a = cli.parse_args()
     main(a.lfdctl, a.out, a.sets,
-         a.oriented or [os.path.join(ROOT, "config/demos/pick-and-place-oriented")], a.timing)
+         a.oriented or [os.path.join(ROOT, "config/demos/pick-and-place-oriented")], a.timing,
+         a.peer_figures)
