@@ -698,14 +698,20 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
     let (reach_m, reach_rad) = crate::heldout::reach(demos);
     let mut candidates = Vec::with_capacity(TUNING_DT_S.len());
     for dt_s in TUNING_DT_S {
-        let lambda = fit_start_goal_term(demos, &|l| with(l, dt_s))?;
-        let h = crate::heldout::heldout(demos, &with(lambda, dt_s))?;
+        let (lambda, rms_m) = fit_start_goal_term(demos, &|l| with(l, dt_s))?;
+        // The angle is not linear in λ: held out once more at the fitted λ.
+        let (heldout_rms_m, heldout_rot_rms_rad) = if demos[0].orientations.is_some() {
+            let h = crate::heldout::heldout(demos, &with(lambda, dt_s))?;
+            (h.rms_m, h.rot_rms_rad)
+        } else {
+            (rms_m, None)
+        };
         candidates.push(TuningCandidate {
             dt_s,
             start_goal_term: lambda,
-            heldout_rms_m: h.rms_m,
-            heldout_rot_rms_rad: h.rot_rms_rad,
-            score: h.rms_m / reach_m + h.rot_rms_rad.map_or(0.0, |r| r / reach_rad),
+            heldout_rms_m,
+            heldout_rot_rms_rad,
+            score: heldout_rms_m / reach_m + heldout_rot_rms_rad.map_or(0.0, |r| r / reach_rad),
         });
     }
     // The first of the lowest: a tie keeps the earlier candidate.
@@ -725,11 +731,13 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
 /// The λ of [`Tuning::CrossValidated`]: each demonstration k reproduced (as
 /// [`crate::heldout::heldout`] does) by the models learned from the others with λ = 0 and
 /// λ = 1, x̂(λ) = x̂₀ + λ (x̂₁ − x̂₀) exactly; λ minimizes Σ |x̂(λ) − x_k|² over every k and sample.
+/// Returns λ and the held-out RMS position error at it (m; what `heldout` gives, by the same
+/// linearity, up to rounding).
 fn fit_start_goal_term(
     demos: &[Demo],
     with: &dyn Fn(f64) -> LearnOptions,
-) -> Result<f64, MotionError> {
-    let (mut aa, mut ab) = (0.0, 0.0);
+) -> Result<(f64, f64), MotionError> {
+    let (mut aa, mut ab, mut bb, mut samples) = (0.0, 0.0, 0.0, 0usize);
     for k in 0..demos.len() {
         let rest = crate::heldout::all_but(demos, k);
         let nd = demos[k].normalize(crate::heldout::HELDOUT_DT_S)?;
@@ -741,15 +749,19 @@ fn fit_start_goal_term(
             for ((xi, a), b) in x.iter().zip(p0).zip(p1) {
                 aa += (b - a) * (b - a);
                 ab += (a - xi) * (b - a);
+                bb += (a - xi) * (a - xi);
             }
         }
+        samples += nd.positions.first().map_or(0, Vec::len);
     }
     // No effect of λ at all (every start-goal span equal): keep the paper's form.
-    Ok(if aa > 0.0 {
+    let lambda = if aa > 0.0 {
         (-ab / aa).clamp(0.0, 1.0)
     } else {
         1.0
-    })
+    };
+    let sq = (bb + 2.0 * lambda * ab + lambda * lambda * aa).max(0.0);
+    Ok((lambda, (sq / samples.max(1) as f64).sqrt()))
 }
 
 /// [`learn`] with the options as given (no tuning).
@@ -1057,6 +1069,17 @@ mod tests {
         assert_eq!(c.start_goal_term, l.model.dmp.start_goal_term);
         assert!((0.0..=1.0).contains(&c.start_goal_term));
         assert!(t.candidates.iter().all(|o| o.score >= c.score));
+        let h = crate::heldout::heldout(
+            &demos,
+            &LearnOptions {
+                tuning: Tuning::Fixed,
+                dt_s: c.dt_s,
+                dmp: l.model.dmp,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!((h.rms_m - c.heldout_rms_m).abs() < 1e-12, "{h:?} {c:?}");
         // Too few demonstrations to hold one out of a mean: the paper's form, no record.
         let two = learn(&demos[..2], &LearnOptions::default()).unwrap().model;
         assert_eq!((two.dmp.start_goal_term, two.tuning), (1.0, None));
