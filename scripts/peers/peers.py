@@ -25,7 +25,7 @@ demonstration (at 10 ms spacing) and run at its duration; both compared with the
 normalized instants: RMS position distance and RMS angle.
 
 Learning time: the wall time of `lfdctl learn --demos D` (a process: start-up, CSV reading and
-the held-out figure's n further learnings included) for the first n demonstrations of the
+the held-out figure's n further learnings included, and the default's tuning inside each) for the first n demonstrations of the
 --timing set, each method, interleaved over rounds; and of movement_primitives' `DMP.imitate`
 on their mean, in process. Medians.
 """
@@ -302,8 +302,10 @@ def main(lfdctl, out_md, sets_root, oriented_dirs, timing_dir, peer_figures=None
     lines += ["", f"Learning time (ms, median of {TIMING_ROUNDS} interleaved rounds) for the "
               f"first n demonstrations of {os.path.relpath(timing_dir, ROOT)}; lfd's figures are "
               "a whole `lfdctl learn` process, which learns n + 1 times (the model, then each "
-              "held-out model of its held-out figure); movement_primitives' one imitation in "
-              "process:", "",
+              "held-out model of its held-out figure; with 3 or more demonstrations each of the "
+              "default's learnings first holds out every one of its own twice per resampling "
+              "step to fit its DMP form, so its time grows like n³); movement_primitives' one "
+              "imitation in process:", "",
               "| n | " + " | ".join(labels) + " |", "|---" * (len(labels) + 1) + "|"]
     for n in counts:
         lines.append(f"| {n} | " + " | ".join(f"{med[(l, n)] * 1e3:.1f}" for l in labels) + " |")

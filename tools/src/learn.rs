@@ -12,8 +12,10 @@ use lfd_config::{ClientConfig, Config};
 use lfd_motion::demo::{Demo, check_same_axes, read_dir};
 use lfd_motion::fgmm::FgmmSelection;
 use lfd_motion::heldout::{Candidate, HeldOut, heldout, select};
-use lfd_motion::learning::{FgmmRegression, LearnOptions, Learning, Method, Mixture, learn};
-use lfd_motion::{CentreSpacing, DmpParams};
+use lfd_motion::learning::{
+    FgmmRegression, LearnOptions, Learning, Method, Mixture, Tuning, TuningChoice, learn,
+};
+use lfd_motion::{CentreSpacing, DmpParams, Formulation};
 
 use crate::svg::{Figure, Panel};
 
@@ -78,6 +80,13 @@ pub struct LearnArgs {
     /// over the `phase` s (the literal reading; cannot shape what happens after t ≈ 0.4 τ_s).
     #[arg(long, default_value = "time", value_parser = ["time", "phase"])]
     pub centres: String,
+    /// DMP form: `paper` is eq. 1, `goal-only` eq. 1 without its −d1(x_g − x_0)s term
+    /// (Ijspeert et al. 2013, movement_primitives' default), for every method; `auto` (LSM
+    /// only, the mixtures then run the paper's) scales that term by the λ in [0, 1] and picks
+    /// the resampling with the lowest held-out error among the demonstrations being learned
+    /// from (the model file's [tuning]).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "paper", "goal-only"])]
+    pub formulation: String,
 }
 
 /// `--components`: a count or `auto`.
@@ -112,7 +121,12 @@ pub fn load_demos(dir: Option<&PathBuf>, client: &ClientConfig) -> anyhow::Resul
 
 /// The learning options every row shares, from the flags.
 fn base_options(args: &LearnArgs) -> anyhow::Result<LearnOptions> {
+    let (tuning, formulation) = match args.formulation.as_str() {
+        "auto" => (Tuning::CrossValidated, Formulation::Paper),
+        f => (Tuning::Fixed, f.parse::<Formulation>()?),
+    };
     Ok(LearnOptions {
+        tuning,
         seed: args.seed,
         fgmm_regression: args.regression.parse()?,
         fgmm_selection: if args.selection == "joint" {
@@ -126,6 +140,7 @@ fn base_options(args: &LearnArgs) -> anyhow::Result<LearnOptions> {
             } else {
                 CentreSpacing::Time
             },
+            start_goal_term: formulation.start_goal_term(),
             ..LearnOptions::default().dmp
         },
         ..Default::default()
@@ -302,6 +317,10 @@ fn print_json(
             let mut row = heldout_json(r.heldout.as_ref());
             row["method"] = serde_json::json!(r.learning.model.method.name());
             row["components"] = serde_json::json!(r.learning.model.components);
+            row["start_goal_term"] = serde_json::json!(r.learning.model.dmp.start_goal_term);
+            if let Some(t) = &r.learning.model.tuning {
+                row["tuning"] = tuning_json(t);
+            }
             row["mse"] = axes.iter().cloned().zip(r.mse.iter().map(|v| serde_json::json!(v))).collect();
             row["mse_is"] = serde_json::json!("Table II (the paper's): the mean reproduction against every demonstration, m² per axis");
             if let Some(t) = r.learning.model.timing {
@@ -347,8 +366,43 @@ fn print_json(
     Ok(())
 }
 
+/// What the default learning chose its DMP form and resampling by (`tuning` in the JSON).
+fn tuning_json(t: &TuningChoice) -> serde_json::Value {
+    let c = &t.candidates[t.chosen];
+    serde_json::json!({
+        "start_goal_term": c.start_goal_term,
+        "dt_s": c.dt_s,
+        "by": "per dt_s, the start_goal_term of least held-out squared position error among the demonstrations learned from; then the lowest held-out score: heldout_rms_m / reach_m + heldout_rot_rms_rad / reach_rad",
+        "candidates": t.candidates.iter().map(|c| serde_json::json!({
+            "start_goal_term": c.start_goal_term,
+            "dt_s": c.dt_s,
+            "heldout_rms_m": c.heldout_rms_m,
+            "heldout_rot_rms_rad": c.heldout_rot_rms_rad,
+            "score": c.score,
+        })).collect::<Vec<_>>(),
+    })
+}
+
 /// The text table: held-out figures first (the headline), then Table II's error.
 fn print_table(axes: &[String], rows: &[Row], selection: Option<&Selection>) {
+    for r in rows {
+        if let Some(t) = &r.learning.model.tuning {
+            let c = &t.candidates[t.chosen];
+            let list: Vec<String> = t
+                .candidates
+                .iter()
+                .map(|c| format!("dt {} λ {:.3}: {:.4}", c.dt_s, c.start_goal_term, c.score))
+                .collect();
+            println!(
+                "{}: start-goal term λ = {:.3}, resampling dt {}, the lowest held-out score \
+                 among the demonstrations ({})",
+                r.label,
+                c.start_goal_term,
+                c.dt_s,
+                list.join(", ")
+            );
+        }
+    }
     if let Some((i, scored)) = selection {
         let list: Vec<String> = scored
             .iter()

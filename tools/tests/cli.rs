@@ -216,6 +216,27 @@ fn learn_compare_reports_heldout_and_table_ii_errors_on_real_demonstrations() {
     assert_eq!(rows[3]["regression"], "axis");
     // On this real set the default generalizes better than GMM(2).
     assert!(num(&rows[4], "heldout_rms_m") < num(&rows[0], "heldout_rms_m"));
+    // The default says which DMP form and resampling it chose, and among what; the mixtures
+    // run the paper's form.
+    let t = &rows[4]["tuning"];
+    let candidates = t["candidates"].as_array().unwrap_or_else(|| panic!("{t}"));
+    assert_eq!(candidates.len(), 2, "{t}");
+    let lambda = num(&rows[4], "start_goal_term");
+    assert!(
+        (0.0..=1.0).contains(&lambda) && num(t, "start_goal_term") == lambda,
+        "{t}"
+    );
+    assert!(
+        candidates
+            .iter()
+            .any(|c| num(c, "start_goal_term") == lambda)
+    );
+    for r in &rows[..4] {
+        assert!(
+            r["tuning"].is_null() && num(r, "start_goal_term") == 1.0,
+            "{r}"
+        );
+    }
 }
 
 /// The candidate with the lowest score, and the `selected` block's choice.
