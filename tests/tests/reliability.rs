@@ -373,13 +373,32 @@ fn bad_configuration_exits_2_naming_key_or_file_for_every_binary() {
     };
     let eight =
         "joints = [\"a\", \"b\", \"c\", \"d\", \"e\", \"f\", \"g\", \"h\"]\nend_frame = \"l1\"\n";
+    // Every section belongs to the process that reads it: a bad `[daemon]` key stops lfdd, a
+    // bad `[client]` one lfd-client, and lfdctl, which reads every section before it starts
+    // anything, refuses both; the shared `[robot]` and `[timing]` stop every binary.
+    const ALL: &[&str] = &["lfdd", "lfd-plant", "lfd-client", "lfdctl"];
+    let per_section = [
+        (
+            "[daemon]\nno_such_key = 1\n",
+            "no_such_key",
+            &["lfdd", "lfdctl"],
+        ),
+        (
+            "[client]\ntau_s = -1.0\n",
+            "client.tau_s",
+            &["lfd-client", "lfdctl"],
+        ),
+        (
+            "[plant_process]\ncommand_timeout_ms = 0.0\n",
+            "plant_process.command_timeout_ms",
+            &["lfd-plant", "lfdctl"],
+        ),
+    ];
     let cases = [
-        ("[daemon]\nno_such_key = 1\n".to_owned(), "no_such_key"),
         (
             "[timing]\nrate_hz = \"fast\"\n".to_owned(),
             "timing.rate_hz",
         ),
-        ("[client]\ntau_s = -1.0\n".to_owned(), "client.tau_s"),
         (
             "[robot]\npreset = \"baxter-left\"\nurdf = \"/nonexistent/baxter.urdf\"\n".to_owned(),
             "/nonexistent/baxter.urdf",
@@ -407,17 +426,22 @@ fn bad_configuration_exits_2_naming_key_or_file_for_every_binary() {
         ),
         ("[robot]\npreset = \"kuka\"\n".to_owned(), "robot.preset"),
     ];
-    for (toml, needle) in cases.iter() {
-        let toml = toml.as_str();
+    let cases = cases
+        .iter()
+        .map(|(toml, needle)| (toml.as_str(), *needle, ALL))
+        .chain(per_section.iter().map(|(t, n, b)| (*t, *n, &b[..])));
+    for (toml, needle, bins) in cases {
         let path = dir.join("bad.toml");
         std::fs::write(&path, toml).unwrap();
-        for bin in ["lfdd", "lfd-plant", "lfd-client"] {
-            let out = std::process::Command::new(lfd_e2e::bin(bin))
-                .arg("--config")
-                .arg(&path)
-                .args(["--prefix", "badcfg"])
-                .output()
-                .unwrap();
+        for &bin in bins {
+            let mut command = std::process::Command::new(lfd_e2e::bin(bin));
+            command.arg("--config").arg(&path);
+            if bin == "lfdctl" {
+                command.args(["model", "info"]);
+            } else {
+                command.args(["--prefix", "badcfg"]);
+            }
+            let out = command.output().unwrap();
             let err = String::from_utf8_lossy(&out.stderr);
             assert_eq!(out.status.code(), Some(2), "{bin} with {toml:?}: {err}");
             assert!(

@@ -132,66 +132,27 @@ struct RawGatewaySecurity {
     password_file: Option<String>,
 }
 
-fn validate(s: &Section<'_>, g: RawGateway) -> Result<GatewayConfig, ConfigError> {
-    if let Some(id) = &g.robot_id
-        && !valid_robot_id(id)
-    {
-        return Err(s.invalid(
-            "gateway.robot_id",
-            format!("{id:?}"),
-            "1 to 64 characters of A-Z a-z 0-9 _ - .",
-        ));
-    }
-    let mode = match s.required("gateway.mode", g.mode)?.as_str() {
-        "peer" => GatewayMode::Peer,
-        "client" => GatewayMode::Client,
-        other => {
+/// Each endpoint of `key` a TCP endpoint, else an error naming its index.
+fn endpoints(s: &Section<'_>, key: &str, v: Vec<String>) -> Result<Vec<String>, ConfigError> {
+    for (i, e) in v.iter().enumerate() {
+        if !valid_tcp_endpoint(e) {
             return Err(s.invalid(
-                "gateway.mode",
-                format!("{other:?}"),
-                "\"peer\" or \"client\"",
+                &format!("{key}[{i}]"),
+                format!("{e:?}"),
+                "a Zenoh TCP endpoint \"tcp/HOST:PORT\" (the only transport built in)",
             ));
         }
-    };
-    let endpoints = |key: &str, v: Vec<String>| {
-        for (i, e) in v.iter().enumerate() {
-            if !valid_tcp_endpoint(e) {
-                return Err(s.invalid(
-                    &format!("{key}[{i}]"),
-                    format!("{e:?}"),
-                    "a Zenoh TCP endpoint \"tcp/HOST:PORT\" (the only transport built in)",
-                ));
-            }
-        }
-        Ok(v)
-    };
-    // A client reaches everyone through its router and has nothing to listen for; a
-    // listener of its own would only take the port a router on the same host wants.
-    let default_listen: &[&str] = match mode {
-        GatewayMode::Peer => &[GATEWAY_DEFAULT_LISTEN],
-        GatewayMode::Client => &[],
-    };
-    let listen = endpoints(
-        "gateway.listen",
-        g.listen
-            .unwrap_or_else(|| default_listen.iter().map(|e| (*e).to_owned()).collect()),
-    )?;
-    let connect = endpoints("gateway.connect", s.required("gateway.connect", g.connect)?)?;
-    if mode == GatewayMode::Client && connect.is_empty() {
-        return Err(s.invalid(
-            "gateway.connect",
-            "[]",
-            "at least one router endpoint when gateway.mode = \"client\"",
-        ));
     }
-    let arm_state_hz = s.finite_in(
-        "gateway.arm_state_hz",
-        s.required("gateway.arm_state_hz", g.arm_state_hz)?,
-        0.1,
-        1000.0,
-    )?;
-    let sec = g.security.unwrap_or_default();
-    let command_users = sec.command_users.unwrap_or_default();
+    Ok(v)
+}
+
+/// `[gateway.security]`: valid user names, command users only with their dictionary, and a
+/// user of one's own only with its password file.
+fn check_security(
+    s: &Section<'_>,
+    sec: &RawGatewaySecurity,
+    command_users: &[String],
+) -> Result<(), ConfigError> {
     for (i, u) in command_users.iter().enumerate() {
         if !lfd_config::credentials::valid_user_name(u) {
             return Err(s.invalid(
@@ -229,6 +190,63 @@ fn validate(s: &Section<'_>, g: RawGateway) -> Result<GatewayConfig, ConfigError
             "gateway.security.user and password_file set together",
         ));
     }
+    Ok(())
+}
+
+fn validate(s: &Section<'_>, g: RawGateway) -> Result<GatewayConfig, ConfigError> {
+    if let Some(id) = &g.robot_id
+        && !valid_robot_id(id)
+    {
+        return Err(s.invalid(
+            "gateway.robot_id",
+            format!("{id:?}"),
+            "1 to 64 characters of A-Z a-z 0-9 _ - .",
+        ));
+    }
+    let mode = match s.required("gateway.mode", g.mode)?.as_str() {
+        "peer" => GatewayMode::Peer,
+        "client" => GatewayMode::Client,
+        other => {
+            return Err(s.invalid(
+                "gateway.mode",
+                format!("{other:?}"),
+                "\"peer\" or \"client\"",
+            ));
+        }
+    };
+    // A client reaches everyone through its router and has nothing to listen for; a
+    // listener of its own would only take the port a router on the same host wants.
+    let default_listen: &[&str] = match mode {
+        GatewayMode::Peer => &[GATEWAY_DEFAULT_LISTEN],
+        GatewayMode::Client => &[],
+    };
+    let listen = endpoints(
+        s,
+        "gateway.listen",
+        g.listen
+            .unwrap_or_else(|| default_listen.iter().map(|e| (*e).to_owned()).collect()),
+    )?;
+    let connect = endpoints(
+        s,
+        "gateway.connect",
+        s.required("gateway.connect", g.connect)?,
+    )?;
+    if mode == GatewayMode::Client && connect.is_empty() {
+        return Err(s.invalid(
+            "gateway.connect",
+            "[]",
+            "at least one router endpoint when gateway.mode = \"client\"",
+        ));
+    }
+    let arm_state_hz = s.finite_in(
+        "gateway.arm_state_hz",
+        s.required("gateway.arm_state_hz", g.arm_state_hz)?,
+        0.1,
+        1000.0,
+    )?;
+    let sec = g.security.unwrap_or_default();
+    let command_users = sec.command_users.clone().unwrap_or_default();
+    check_security(s, &sec, &command_users)?;
     Ok(GatewayConfig {
         robot_id: g.robot_id,
         mode,
