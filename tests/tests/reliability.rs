@@ -574,3 +574,70 @@ fn processes_of_another_arm_are_refused_with_reasons() {
     assert_eq!(state(&s), "holding", "{s}");
     assert_eq!(s["setpoints_refused_arm"], 0, "nothing was streamed: {s}");
 }
+
+/// R = Rz(yaw)·Ry(pitch)·Rx(roll), row-major, as `lfdctl goal --rpy` reads it.
+fn rpy_matrix([r, p, y]: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// The angle of the rotation from `a` to `b`, rad: acos((tr(aᵀ b) − 1) / 2).
+fn angle_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
+    let trace: f64 = (0..3)
+        .map(|i| (0..3).map(|k| a[k][i] * b[k][i]).sum::<f64>())
+        .sum();
+    ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+}
+
+/// A goal with an orientation (`lfdctl goal … --rpy`), sent to the running stack, is reached
+/// in orientation: the end frame's rotation at the last tick, from lfdctl's forward
+/// kinematics of the daemon's logged joints, is within 10 mrad of the goal's and 0.4 rad away
+/// from the task orientation the client would otherwise hold.
+#[test]
+fn a_goal_orientation_sent_to_the_running_stack_is_reached() {
+    let stack = full_stack("orient");
+    // Baxter-left's task orientation (gripper down, yaw π), turned 0.4 rad about the vertical.
+    let task = [-std::f64::consts::PI, 0.0, std::f64::consts::PI];
+    let goal_rpy = [task[0], task[1], task[2] - 0.4];
+    let rpy = goal_rpy.map(|v| v.to_string()).join(",");
+    let r = stack
+        .goal(GOAL, &["--restart", "--tau-s", "3", "--rpy", &rpy])
+        .expect("the client answers");
+    assert_eq!(r["accepted"], true, "{r}");
+    stack
+        .wait_status(Duration::from_secs(5), |s| state(s) == "tracking")
+        .expect("the motion starts");
+    stack
+        .wait_status(Duration::from_secs(20), |s| state(s) == "holding")
+        .unwrap_or_else(|| panic!("the motion never ended:\n{}", stack.log("lfd-client")));
+    let telemetry = stack.telemetry();
+    let q_cols = telemetry.joint_columns("q").expect("q columns");
+    let last = telemetry.row(telemetry.len() - 1);
+    let q: Vec<String> = q_cols
+        .iter()
+        .map(|&c| last.f64(c).expect("q").to_string())
+        .collect();
+    let out = stack.lfdctl(&["model", "dynamics", "--q", &q.join(","), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let fk: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let end: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|k| fk["fk"][i][k].as_f64().unwrap()));
+    let off_goal = angle_between(&rpy_matrix(goal_rpy), &end);
+    let off_task = angle_between(&rpy_matrix(task), &end);
+    assert!(
+        off_goal <= 0.01,
+        "end frame {off_goal} rad from the goal orientation"
+    );
+    assert!(
+        (off_task - 0.4).abs() <= 0.02,
+        "end frame {off_task} rad from the task orientation (the goal is 0.4 rad from it)"
+    );
+}
