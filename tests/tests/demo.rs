@@ -13,11 +13,12 @@ use lfd_e2e::{bin, headless_chromium};
 /// `lfdctl --config CONFIG demo` shortened, its report in `report`, run from the temporary
 /// directory (nothing may resolve against the working directory); its JSON summary, after
 /// checking that it reached the goal with every process exiting cleanly.
-fn shortened_demo(config: &Path, report: &Path) -> serde_json::Value {
+fn shortened_demo(config: &Path, report: &Path, robot: Option<&str>) -> serde_json::Value {
     let out = Command::new(bin("lfdctl"))
         .current_dir(std::env::temp_dir())
         .arg("--config")
         .arg(config)
+        .args(robot.map(|r| ["--robot", r]).into_iter().flatten())
         .args([
             "demo",
             "--tau-s",
@@ -54,7 +55,7 @@ fn shortened_demo_reaches_the_moved_goal_within_targets() {
     // (With a [daemon] section of its own the demo leaves the per-tick telemetry to it.)
     let toml = "[daemon]\nplant_timeout_ms = 250.0\ntelemetry_every_ticks = 1\n";
     std::fs::write(&config, toml).expect("config");
-    let s = shortened_demo(&config, &dir);
+    let s = shortened_demo(&config, &dir, None);
     let final_error = s["final_error_m"].as_f64().unwrap();
     assert!(final_error <= 1e-3, "final end-frame error {final_error} m");
     // The demonstrations carry a wrist turn: the client streams the learned orientation and
@@ -255,10 +256,32 @@ fn a_user_file_and_its_relative_urdf_outside_the_repository_run_the_demo() {
     let config = home.join("my_arm.toml");
     std::fs::write(&config, user).expect("user config");
     let report = home.join("report");
-    let s = shortened_demo(&config, &report);
+    let s = shortened_demo(&config, &report, None);
     assert!(s["final_error_m"].as_f64().unwrap() <= 1e-3, "{s}");
     let copy = std::fs::read_to_string(report.join("lfd.toml")).expect("the report's copy");
     let urdf = arms.join("my_arm.urdf");
     assert!(copy.contains(&*urdf.to_string_lossy()), "{copy}");
     std::fs::remove_dir_all(&home).ok();
+}
+
+/// The other presets run the same demo (baxter-left is the test above): each reaches its moved
+/// goal in position and in the learned orientation, every process exiting cleanly.
+#[test]
+fn every_other_preset_runs_the_shortened_demo() {
+    let _one = ONE_DEMO.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = std::env::temp_dir().join(format!("lfd-e2e-presets-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("folder");
+    let config = dir.join("lfd.toml");
+    std::fs::write(&config, "[daemon]\nplant_timeout_ms = 250.0\n").expect("config");
+    for robot in ["baxter-right", "panda", "ur5"] {
+        let s = shortened_demo(&config, &dir.join(robot), Some(robot));
+        let error = s["final_error_m"].as_f64().unwrap();
+        assert!(error <= 1e-3, "{robot}: final end-frame error {error} m");
+        let angle = s["final_orientation_error_rad"].as_f64().unwrap();
+        assert!(
+            angle <= 0.01,
+            "{robot}: final orientation error {angle} rad"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
