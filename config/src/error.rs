@@ -122,13 +122,26 @@ impl fmt::Display for ConfigError {
     }
 }
 
-impl std::error::Error for ConfigError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            ConfigError::Io { source, .. } => Some(source),
-            ConfigError::Model { source, .. } => Some(source.as_ref()),
-            ConfigError::Credentials { source, .. } => Some(source),
-            ConfigError::Parse { .. } | ConfigError::Invalid { .. } => None,
-        }
+/// No `source`: every variant's message already ends with its cause's, so a caller that prints
+/// the chain (`anyhow`'s `{:#}`) would repeat it.
+impl std::error::Error for ConfigError {}
+
+#[cfg(test)]
+mod tests {
+    use super::ConfigError;
+
+    /// The message names the cause, and no source repeats it in a printed chain (`anyhow`'s
+    /// `{:#}` appends every source's message).
+    #[test]
+    fn the_message_names_the_cause_once() {
+        let e = ConfigError::Io {
+            path: "/x/lfd.toml".into(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        };
+        assert_eq!(
+            e.to_string(),
+            "cannot read config file /x/lfd.toml: no such file"
+        );
+        assert!(std::error::Error::source(&e).is_none());
     }
 }
