@@ -223,7 +223,12 @@ fn placement(s: &Section<'_>, d: RawDemonstrations) -> Result<DemonstrationPlace
 
 fn validate(s: &Section<'_>, c: RawClient) -> Result<ClientConfig, ConfigError> {
     let (workspace_min_m, workspace_max_m) = workspace(s, &c)?;
-    let max_obstacles = s.int_in("client.max_obstacles", c.max_obstacles, 1..=256)? as usize;
+    let max_obstacles = s.int_in(
+        "client.max_obstacles",
+        c.max_obstacles,
+        1..=256,
+        "an integer in [1, 256]",
+    )? as usize;
     let tolerance =
         |key: &str, v: Option<f64>, hi: f64| s.finite_in(key, s.required(key, v)?, 1e-5, hi);
     Ok(ClientConfig {
@@ -231,7 +236,12 @@ fn validate(s: &Section<'_>, c: RawClient) -> Result<ClientConfig, ConfigError> 
         workspace_max_m,
         demonstrations: placement(s, c.demonstrations.unwrap_or_default())?,
         model: c.model.as_deref().map(|p| s.path("client.model", p)),
-        lead_ticks: s.int_in("client.lead_ticks", c.lead_ticks, 1..=1000)?,
+        lead_ticks: s.int_in(
+            "client.lead_ticks",
+            c.lead_ticks,
+            1..=1000,
+            "an integer in [1, 1000]",
+        )?,
         tau_s: c
             .tau_s
             .map(|t| s.finite_in("client.tau_s", t, 0.05, 100.0))

@@ -130,12 +130,14 @@ impl Section<'_> {
         }
     }
 
-    /// A required integer key within `range`, else an error naming it with the range.
+    /// A required integer key within `range`, else an error naming it and what is `allowed`
+    /// (the range in words, with what 0 or the unit means).
     pub fn int_in<T>(
         &self,
         key: &str,
         v: Option<T>,
         range: std::ops::RangeInclusive<T>,
+        allowed: &str,
     ) -> Result<T, ConfigError>
     where
         T: PartialOrd + std::fmt::Display,
@@ -144,7 +146,6 @@ impl Section<'_> {
         if range.contains(&v) {
             Ok(v)
         } else {
-            let allowed = format!("an integer in [{}, {}]", range.start(), range.end());
             Err(self.invalid(key, v, allowed))
         }
     }

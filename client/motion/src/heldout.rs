@@ -75,9 +75,7 @@ pub(crate) fn position_run(
     duration_s: f64,
 ) -> Result<AxisRuns, MotionError> {
     let n = nd.positions.first().map_or(0, Vec::len);
-    let mut params = model.dmp;
-    params.tau_s = duration_s * model.dmp.tau_s;
-    let (dt_run, t_run) = (nd.dt_s * duration_s, duration_s);
+    let (params, dt_run, t_run) = run_setup(model, nd, duration_s);
     model
         .axes
         .iter()
@@ -95,6 +93,24 @@ pub(crate) fn position_run(
             Ok((x.clone(), rep))
         })
         .collect()
+}
+
+/// `model`'s constants for a run over `duration_s`, and the run's sample spacing and length (s)
+/// at `nd`'s normalized spacing.
+fn run_setup(
+    model: &LearnedModel,
+    nd: &crate::demo::NormalizedDemo,
+    duration_s: f64,
+) -> (crate::DmpParams, f64, f64) {
+    let mut params = model.dmp;
+    params.tau_s = duration_s * model.dmp.tau_s;
+    (params, nd.dt_s * duration_s, duration_s)
+}
+
+/// The score candidates are chosen by (lowest wins): the held-out position error as a share of
+/// the demonstrations' reach ([`reach`]), plus, with orientation, the angle's share of theirs.
+pub(crate) fn score(rms_m: f64, rot_rms_rad: Option<f64>, (reach_m, reach_rad): (f64, f64)) -> f64 {
+    rms_m / reach_m + rot_rms_rad.map_or(0.0, |r| r / reach_rad)
 }
 
 /// How far `model`, run from `demo`'s start to its goal over its duration, is from `demo` at
@@ -124,9 +140,7 @@ pub fn generalization_error(
     let rms_m = (sq.iter().sum::<f64>() / n.max(1) as f64).sqrt();
     let rot_rms_rad = match (&model.orientation, &nd.orientations) {
         (Some(o), Some(qs)) => {
-            let mut params = model.dmp;
-            params.tau_s = demo.duration_s() * model.dmp.tau_s;
-            let (dt_run, t_run) = (nd.dt_s * demo.duration_s(), demo.duration_s());
+            let (params, dt_run, t_run) = run_setup(model, &nd, demo.duration_s());
             let mut d = OrientationDmp::new(params, &o.weights)?;
             d.reset(&qs[0], &qs[qs.len() - 1])?;
             let rep = sampled(
@@ -278,7 +292,7 @@ pub fn select(
     base: &LearnOptions,
     candidates: &[(Method, usize)],
 ) -> Result<(usize, Vec<Candidate>), MotionError> {
-    let (reach_m, reach_rad) = reach(demos);
+    let reach = reach(demos);
     let mut scored = Vec::with_capacity(candidates.len());
     for &(method, components) in candidates {
         let opts = LearnOptions {
@@ -290,9 +304,9 @@ pub fn select(
             Err(e @ MotionError::Degenerate(_)) => Err(e),
             other => Ok(other?),
         };
-        let score = heldout.as_ref().map_or(f64::INFINITY, |h| {
-            h.rms_m / reach_m + h.rot_rms_rad.map_or(0.0, |r| r / reach_rad)
-        });
+        let score = heldout
+            .as_ref()
+            .map_or(f64::INFINITY, |h| score(h.rms_m, h.rot_rms_rad, reach));
         scored.push(Candidate {
             method,
             components: if method == Method::Lsm { 0 } else { components },

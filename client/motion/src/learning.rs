@@ -355,9 +355,9 @@ pub struct LearnedModel {
     /// The demonstrations' timing (absent in files before format version 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<Timing>,
-    /// How `dmp.formulation` and the resampling were chosen, when they were
-    /// ([`Tuning::CrossValidated`] with at least 2 demonstrations; absent in files before
-    /// format version 5).
+    /// How `dmp.start_goal_term` and the resampling were chosen, when they were
+    /// ([`Tuning::CrossValidated`] with at least [`MIN_TUNING_DEMOS`] demonstrations; absent in
+    /// files before format version 5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tuning: Option<TuningChoice>,
 }
@@ -695,7 +695,7 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
     if demos.len() < MIN_TUNING_DEMOS {
         return learn_fixed(demos, &with(1.0, TUNING_DT_S[0]));
     }
-    let (reach_m, reach_rad) = crate::heldout::reach(demos);
+    let reach = crate::heldout::reach(demos);
     let mut candidates = Vec::with_capacity(TUNING_DT_S.len());
     for dt_s in TUNING_DT_S {
         let (lambda, rms_m) = fit_start_goal_term(demos, &|l| with(l, dt_s))?;
@@ -711,7 +711,7 @@ pub fn learn(demos: &[Demo], opts: &LearnOptions) -> Result<Learning, MotionErro
             start_goal_term: lambda,
             heldout_rms_m,
             heldout_rot_rms_rad,
-            score: heldout_rms_m / reach_m + heldout_rot_rms_rad.map_or(0.0, |r| r / reach_rad),
+            score: crate::heldout::score(heldout_rms_m, heldout_rot_rms_rad, reach),
         });
     }
     // The first of the lowest: a tie keeps the earlier candidate.

@@ -105,23 +105,6 @@ impl DaemonSection for Config {
     }
 }
 
-/// A required integer key within `range`, else an error naming it with `allowed` (which
-/// says what 0 or the unit means where [`Section::int_in`]'s plain range would not).
-fn int_in<T>(
-    s: &Section<'_>,
-    key: &str,
-    v: Option<T>,
-    range: std::ops::RangeInclusive<T>,
-    allowed: &str,
-) -> Result<T, ConfigError>
-where
-    T: PartialOrd + std::fmt::Display + Copy,
-{
-    let v = s.required(key, v)?;
-    s.int_in(key, Some(v), range)
-        .map_err(|_| s.invalid(key, v, allowed))
-}
-
 fn validate(s: &Section<'_>, d: RawDaemon) -> Result<DaemonConfig, ConfigError> {
     let ms =
         |key: &str, v: Option<f64>, lo: f64, hi: f64| s.ms_to_ns(key, s.required(key, v)?, lo, hi);
@@ -137,15 +120,13 @@ fn validate(s: &Section<'_>, d: RawDaemon) -> Result<DaemonConfig, ConfigError> 
             "false unless daemon.wait.strategy = \"hybrid\" (the dry run fills its spin window)",
         ));
     }
-    let plant_wait_us = int_in(
-        s,
+    let plant_wait_us = s.int_in(
         "daemon.plant_wait_us",
         d.plant_wait_us,
         0..=900,
         "an integer in [0, 900] µs",
     )?;
-    let replay_log_max_mb = int_in(
-        s,
+    let replay_log_max_mb = s.int_in(
         "daemon.replay_log_max_mb",
         d.replay_log_max_mb,
         0..=65_536,
@@ -164,8 +145,7 @@ fn validate(s: &Section<'_>, d: RawDaemon) -> Result<DaemonConfig, ConfigError> 
             2.0,
             1000.0,
         )?,
-        setpoint_buffer: int_in(
-            s,
+        setpoint_buffer: s.int_in(
             "daemon.setpoint_buffer",
             d.setpoint_buffer,
             4..=4096,
@@ -177,8 +157,7 @@ fn validate(s: &Section<'_>, d: RawDaemon) -> Result<DaemonConfig, ConfigError> 
             0.1,
             100.0,
         )?,
-        overrun_fault_streak: int_in(
-            s,
+        overrun_fault_streak: s.int_in(
             "daemon.overrun_fault_streak",
             d.overrun_fault_streak,
             1..=u32::MAX,
@@ -191,16 +170,14 @@ fn validate(s: &Section<'_>, d: RawDaemon) -> Result<DaemonConfig, ConfigError> 
             100.0,
         )?,
         auto_reset: s.required("daemon.auto_reset", d.auto_reset)?,
-        telemetry_every_ticks: int_in(
-            s,
+        telemetry_every_ticks: s.int_in(
             "daemon.telemetry_every_ticks",
             d.telemetry_every_ticks,
             0..=100_000,
             "an integer in [0, 100000] (0: off)",
         )?,
         replay_log_max_bytes: u64::from(replay_log_max_mb) << 20,
-        replay_logs_kept: int_in(
-            s,
+        replay_logs_kept: s.int_in(
             "daemon.replay_logs_kept",
             d.replay_logs_kept,
             0..=100,
